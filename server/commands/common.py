@@ -1,0 +1,104 @@
+"""Options and output shared by the commands: --scenario, --set, --json, tables."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from solver.parameters import PARAMETER_NAMES, ParameterError, Rig
+from solver.scenario import rig_from
+
+_EXTRA = ("material",)
+
+
+def add_rig_options(parser):
+    parser.add_argument("--scenario", "-s", metavar="S", help="scenario name (scenarios/) or TOML path")
+    parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
+                        help=f"override a parameter ({', '.join(PARAMETER_NAMES)}, material)")
+
+
+def add_json_option(parser):
+    parser.add_argument("--json", metavar="PATH", help="write the JSON answer to PATH ('-' for standard output)")
+
+
+def parse_value(name: str, text: str):
+    if name == "cables":
+        low = text.strip().lower()
+        if low in ("1", "true", "yes", "on"):
+            return True
+        if low in ("0", "false", "no", "off"):
+            return False
+        raise ParameterError(name, f"must be true or false, got {text!r}")
+    if name == "material":
+        return text.strip()
+    try:
+        value = float(text)
+    except ValueError:
+        raise ParameterError(name, f"must be a number, got {text!r}") from None
+    return value
+
+
+def parse_sets(sets: list[str]) -> dict:
+    out = {}
+    for item in sets:
+        if "=" not in item:
+            raise ParameterError("--set", f"expected NAME=VALUE, got {item!r}")
+        name, text = (s.strip() for s in item.split("=", 1))
+        if name not in PARAMETER_NAMES and name not in _EXTRA:
+            raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES + _EXTRA)})")
+        out[name] = parse_value(name, text)
+    return out
+
+
+def rig_of(args) -> Rig:
+    return rig_from(args.scenario, parse_sets(args.sets))
+
+
+def _clean(obj):
+    """JSON cannot hold inf/NaN: inf becomes null (k_hub), NaN never reaches here."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def write_atomic(path: str | os.PathLike, text: str):
+    """Write ``text`` to a temporary file beside ``path`` and rename it: no partial file on a crash."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def emit_json(args, answer: dict) -> bool:
+    """Write the answer where --json says; True if it went to standard output."""
+    if not args.json:
+        return False
+    text = json.dumps(_clean(answer), indent=2, allow_nan=False)
+    if args.json == "-":
+        sys.stdout.write(text + "\n")
+        return True
+    write_atomic(args.json, text + "\n")
+    return False
+
+
+def table(headers: list[str], rows: list[list], fmt: str = "{:.6g}") -> str:
+    cells = [[h for h in headers]] + [[c if isinstance(c, str) else fmt.format(c) for c in r] for r in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(headers))]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)

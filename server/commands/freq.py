@@ -1,0 +1,36 @@
+"""``cablelink freq``: Table 2/4 of any rig, with chi and the buckling load."""
+from __future__ import annotations
+
+from solver.frequencies import analyse
+from solver.parameters import ParameterError
+
+from .common import add_json_option, add_rig_options, emit_json, rig_of, table
+
+
+def add_parser(sub):
+    p = sub.add_parser("freq", help="natural frequencies with and without cables (Eq. 35)")
+    add_rig_options(p)
+    p.add_argument("--modes", type=int, default=5, metavar="N", help="number of modes (1-200, default 5)")
+    add_json_option(p)
+    p.set_defaults(run=run)
+
+
+def check_modes(modes):
+    if not 1 <= modes <= 200:
+        raise ParameterError("--modes", f"must be from 1 to 200, got {modes}")
+
+
+def run(args) -> int:
+    check_modes(args.modes)
+    rig = rig_of(args)
+    answer = analyse(rig, args.modes).to_json()
+    if emit_json(args, answer):
+        return 0
+    rows = [[f"{i + 1}", wo, w, c] for i, (wo, w, c) in
+            enumerate(zip(answer["without_cables_hz"], answer["with_cables_hz"], answer["chi"]))]
+    print(table(["mode", "without cables [Hz]", "with cables [Hz]", "chi"], rows))
+    nd = answer["nondimensional"]
+    print(f"\nMp = {nd['Mp']:.6g}   Gamma_p = {nd['Gamma_p']:.6g}   K = {nd['K']:.6g}")
+    print(f"Eq. 36 empirical fundamental (no cables): {answer['empirical_fundamental_hz']:.6g} Hz")
+    print(f"buckling: pretension T0 = {answer['buckling_T0_N']:.6g} N (axial load {answer['buckling_load_N']:.6g} N)")
+    return 0

@@ -1,0 +1,1 @@
+"""cablelink's numerics: pure numpy/scipy, no front end."""

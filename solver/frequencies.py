@@ -1,0 +1,171 @@
+"""The paper's derived results: frequencies with and without cables, chi, sweeps.
+
+* :func:`natural_frequencies` -- Tables 2 and 4 (Eq. 35 and the effects);
+* :func:`analyse` -- the ``cablelink freq`` answer (CONVENTIONS.md);
+* :func:`chi` -- Eq. 37; :func:`empirical_fundamental` -- Eq. 36;
+* :func:`sweep` -- any parameter, or Mp, Gamma_p, K (Eq. 39, Fig. 12),
+  vectorised over the whole sweep.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .buckling import buckling_pretension
+from .frequency_equation import BucklingError, Groups, check_stable, eigenvalues, eigenvalues_single, groups_of
+from .parameters import PARAMETER_NAMES, ParameterError, Rig, nondimensional
+
+__all__ = [
+    "natural_frequencies", "analyse", "FrequencyAnswer", "chi", "empirical_fundamental",
+    "sweep", "SweepAnswer", "SWEEP_PARAMETERS", "NONDIMENSIONAL_PARAMETERS",
+]
+
+NONDIMENSIONAL_PARAMETERS = ("Mp", "Gamma_p", "K")
+SWEEP_PARAMETERS = tuple(n for n in PARAMETER_NAMES if n != "cables") + NONDIMENSIONAL_PARAMETERS
+
+
+def _check_pretension(rig: Rig):
+    if rig.cables and rig.T0 > 0:
+        T0_cr, P_cr = buckling_pretension(rig)
+        if rig.T0 >= T0_cr:
+            raise BucklingError(
+                "T0", f"{rig.T0:g} N is at or past buckling: the link buckles at T0 = {T0_cr:.6g} N "
+                      f"(axial load {P_cr:.6g} N)")
+
+
+def natural_frequencies(rig: Rig, modes: int = 5, *, cables: bool | None = None) -> np.ndarray:
+    """The first ``modes`` natural frequencies [Hz] of the rig (Eq. 35 with its effects).
+
+    ``cables`` overrides ``rig.cables``. Raises BucklingError past buckling.
+    """
+    if cables is not None and cables != rig.cables:
+        rig = rig.replace(cables=cables)
+    _check_pretension(rig)
+    G = groups_of(rig)
+    lam = eigenvalues_single(G, modes)[0]
+    return lam**2 * G.omega_scale[0] / (2 * math.pi)
+
+
+def chi(with_cables, without_cables):
+    """Eq. 37: relative gain of each frequency from the cables."""
+    w, wo = np.asarray(with_cables, float), np.asarray(without_cables, float)
+    return (w - wo) / wo
+
+
+def empirical_fundamental(rig: Rig) -> float:
+    """Eq. 36 [Hz]: sqrt(3 EI/((mp + 33/140 rho L) L^3)), a tip-mass cantilever without cables
+    and without the payload inertia. (The paper prints 8.26 rad/s for Table 1; the formula gives
+    8.618 rad/s, which is the 1.372 Hz it also prints.)"""
+    return math.sqrt(3 * rig.EI / ((rig.mp + 33 / 140 * rig.rho * rig.L) * rig.L**3)) / (2 * math.pi)
+
+
+@dataclass
+class FrequencyAnswer:
+    """The ``freq`` JSON answer (CONVENTIONS.md), plus extensions."""
+
+    params: dict
+    without_cables_hz: list
+    with_cables_hz: list
+    chi: list
+    nondimensional: dict
+    buckling_load_N: float | None
+    buckling_T0_N: float | None = None
+    empirical_fundamental_hz: float | None = None
+
+    def to_json(self) -> dict:
+        return dict(self.__dict__)
+
+
+def analyse(rig: Rig, modes: int = 5) -> FrequencyAnswer:
+    """Frequencies with and without cables, chi, Eq. 39 and the buckling load."""
+    without = natural_frequencies(rig, modes, cables=False)
+    with_ = natural_frequencies(rig, modes, cables=True)
+    T0_cr, P_cr = buckling_pretension(rig)
+    return FrequencyAnswer(
+        params=rig.to_dict(),
+        without_cables_hz=without.tolist(),
+        with_cables_hz=with_.tolist(),
+        chi=chi(with_, without).tolist(),
+        nondimensional=nondimensional(rig),
+        buckling_load_N=P_cr,
+        buckling_T0_N=T0_cr,
+        empirical_fundamental_hz=empirical_fundamental(rig),
+    )
+
+
+# --------------------------------------------------------------------------
+# sweeps
+
+
+@dataclass
+class SweepAnswer:
+    """The ``sweep`` JSON answer: rows follow ``values``."""
+
+    param: str
+    values: list
+    without_cables_hz: list
+    with_cables_hz: list
+    chi: list
+    params: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return dict(self.__dict__)
+
+
+def _physical_values(rig: Rig, param: str, values: np.ndarray) -> dict:
+    """Arrays of every physical parameter for the sweep of ``param``."""
+    arrays = {n: np.full(values.shape, float(getattr(rig, n))) for n in PARAMETER_NAMES if n != "cables"}
+    if param == "Mp":
+        arrays["mp"] = values * rig.rho * rig.L
+    elif param == "Gamma_p":
+        arrays["Jp"] = values * rig.rho * rig.L**3
+    elif param == "K":
+        arrays["k"] = values * rig.EI / rig.L**3
+    else:
+        arrays[param] = values
+    return arrays
+
+
+def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
+          chunk: int = 2000, progress: Callable[[int, int], None] | None = None) -> SweepAnswer:
+    """Frequencies with and without cables over ``values`` of ``param``.
+
+    ``param`` is a parameter of :class:`Rig` or ``Mp``, ``Gamma_p``, ``K``
+    (Eq. 39, the others held). Each end of the range is validated as a rig;
+    past buckling raises BucklingError naming the first offending value.
+    ``progress(done, total)`` is called after each chunk.
+    """
+    if param not in SWEEP_PARAMETERS:
+        raise ParameterError("param", f"unknown parameter {param!r} (known: {', '.join(SWEEP_PARAMETERS)})")
+    values = np.asarray(values, float)
+    if values.ndim != 1 or values.size == 0:
+        raise ParameterError("values", "must be a non-empty list of numbers")
+    phys = _physical_values(rig, param, values)
+    for i in np.unique([np.argmin(values), np.argmax(values)]):   # domain rules are intervals
+        try:
+            Rig(cables=rig.cables, **{n: float(v[i]) for n, v in phys.items()})
+        except ParameterError as err:
+            raise ParameterError(param, f"value {values[i]:g}: {err}") from None
+    out = {False: np.empty((values.size, modes)), True: np.empty((values.size, modes))}
+    total = values.size
+    for start in range(0, total, chunk):
+        sl = slice(start, min(start + chunk, total))
+        for cables in (False, True):
+            G = Groups.from_arrays(cables=float(cables), **{n: v[sl] for n, v in phys.items() if n != "Jm"})
+            stable = check_stable(G)
+            if not stable.all():
+                i = sl.start + int(np.flatnonzero(~stable)[0])
+                raise BucklingError(param, f"value {values[i]:g}: the cables' pretension T0 = {phys['T0'][i]:g} N "
+                                           f"buckles the link (see `cablelink freq` for the buckling pretension)")
+            lam = eigenvalues(G, modes)
+            out[cables][sl] = lam**2 * G.omega_scale[:, None] / (2 * math.pi)
+        if progress:
+            progress(sl.stop, total)
+    return SweepAnswer(
+        param=param, values=values.tolist(),
+        without_cables_hz=out[False].tolist(), with_cables_hz=out[True].tolist(),
+        chi=chi(out[True], out[False]).tolist(), params=rig.to_dict(),
+    )

@@ -1,0 +1,514 @@
+r"""The exact frequency equation of the link (Eqs. 26-35) and its effects.
+
+Derivation (paper's notation, motor locked, ``v(s, t) = Psi(s) sin(w t)``)
+--------------------------------------------------------------------------
+With the cables' compression ``P`` (``cable_pretension``; 0 in the paper),
+Eq. 22 becomes the beam-column equation ``EI Psi'''' + P Psi'' - rho w^2 Psi = 0``.
+In ``xi = s/L`` with ``lam = beta L``, ``beta^4 = rho w^2/EI`` (Eq. 29) and
+``p = P L^2/EI``::
+
+    psi'''' + p psi'' - lam^4 psi = 0,
+    psi = A sin(a xi) + B cos(a xi) + C exp(-g xi) + D' 2 exp(-g) sinh(g xi)/g,
+    a^2 = (sqrt(p^2 + 4 lam^4) + p)/2,   g^2 = (sqrt(p^2 + 4 lam^4) - p)/2.
+
+For p = 0, a = g = lam and this is Eq. 30 rewritten in a basis that neither
+overflows nor cancels (the paper's sinh/cosh reach 1e27 by mode 20 and their
+difference is what matters); the last function tends to 2 xi as g -> 0, so
+the basis stays independent down to the static case under compression.
+
+Boundary conditions (the paper's Eqs. 23-25 at zero effects):
+
+* root, Eq. 25 / ``hub_compliance``: ``psi(0) = 0``, ``psi''(0) = kh psi'(0)``
+  with ``kh = k_hub L/EI`` (``kh = inf``: ``psi'(0) = 0``);
+* tip moment, Eq. 23 / ``payload_offset`` (``eps = e/L``):
+  ``T2 = psi'' - lam^4 (Mp eps psi + (Mp eps^2 + Gamma) psi') = 0``;
+* tip shear, Eq. 24 / ``cable_pretension``:
+  ``T1 = psi''' + p psi' + lam^4 Mp (psi + eps psi') - Kt psi = 0``
+  with ``Mp = mp/(rho L)``, ``Gamma = Jp/(rho L^3)``, ``Kt = K_tip L^3/EI``.
+
+Two combinations ``phi1, phi2`` of the basis satisfy the root conditions
+exactly (the paper's Eqs. 33-34 do the same for the clamped root); the tip
+conditions on them give the 2x2 determinant of Eq. 35, whose simple zeros
+are the natural frequencies. Every root is bracketed and *counted* with the
+Wittrick-Williams algorithm (:func:`eigen_count`), so none is missed or
+doubled, then refined to machine precision by Chandrupatla's method,
+vectorised over configurations and modes.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load, tip_spring_and_axial_load
+
+__all__ = [
+    "Groups", "BucklingError", "groups_of", "wavenumbers", "determinant", "eigen_count",
+    "eigenvalues", "critical_load", "EIGEN_MODES_MAX",
+]
+
+EIGEN_MODES_MAX = 200
+_EPS = np.finfo(float).eps
+
+
+class BucklingError(ParameterError):
+    """The cables' compression is at or past the link's buckling load."""
+
+
+@dataclass(frozen=True)
+class Groups:
+    """Non-dimensional boundary data of one or many configurations (arrays).
+
+    ``p`` compression ``P L^2/EI``; ``Kt`` tip spring ``K_tip L^3/EI``;
+    ``kh`` hub stiffness ``k_hub L/EI`` (inf = clamped); ``Mp``, ``Gamma`` as
+    Eq. 39; ``eps = e/L``; ``omega_scale = sqrt(EI/(rho L^4))`` so that
+    ``omega = lam^2 omega_scale``.
+    """
+
+    p: np.ndarray
+    Kt: np.ndarray
+    kh: np.ndarray
+    Mp: np.ndarray
+    Gamma: np.ndarray
+    eps: np.ndarray
+    omega_scale: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(np.size(self.p))
+
+    def take(self, index) -> "Groups":
+        return Groups(*(np.asarray(getattr(self, f))[index] for f in self.__dataclass_fields__))
+
+    @classmethod
+    def from_arrays(cls, *, EI, rho, L, mp, Jp, D, k, cables, k_hub, T0, e) -> "Groups":
+        """Groups from (broadcastable) arrays of physical parameters."""
+        EI, rho, L, mp, Jp, k_hub, e = np.broadcast_arrays(*(np.asarray(x, float) for x in (EI, rho, L, mp, Jp, k_hub, e)))
+        K_tip, P = tip_spring_and_axial_load(cables, k, D, L, T0)
+        shape = np.broadcast_shapes(EI.shape, np.shape(K_tip))
+        b = lambda x: np.broadcast_to(np.asarray(x, float), shape).ravel().copy()
+        return cls(
+            p=b(P * L**2 / EI), Kt=b(K_tip * L**3 / EI), kh=b(k_hub * L / EI),
+            Mp=b(mp / (rho * L)), Gamma=b(Jp / (rho * L**3)), eps=b(e / L),
+            omega_scale=b(np.sqrt(EI / (rho * L**4))),
+        )
+
+
+def groups_of(rig: Rig, *, cables: bool | None = None) -> Groups:
+    """The :class:`Groups` of one rig (``cables`` overrides ``rig.cables``)."""
+    if cables is not None and cables != rig.cables:
+        rig = rig.replace(cables=cables)
+    K_tip, P = rig_tip_spring_and_axial_load(rig)
+    a = lambda x: np.array([x], dtype=float)
+    return Groups(
+        p=a(P * rig.L**2 / rig.EI), Kt=a(K_tip * rig.L**3 / rig.EI), kh=a(rig.k_hub * rig.L / rig.EI),
+        Mp=a(rig.mp / (rig.rho * rig.L)), Gamma=a(rig.Jp / (rig.rho * rig.L**3)), eps=a(rig.e / rig.L),
+        omega_scale=a(math.sqrt(rig.EI / (rig.rho * rig.L**4))),
+    )
+
+
+# --------------------------------------------------------------------------
+# basis functions
+
+
+def wavenumbers(lam, p):
+    """``a, g`` of the beam-column (see module docstring); ``lam, p >= 0``."""
+    lam4 = np.asarray(lam, float) ** 4
+    root = np.sqrt(p * p + 4.0 * lam4)
+    a = np.sqrt(0.5 * (root + p))
+    # g^2 = 2 lam^4/(root + p) avoids cancelling root - p for p >> lam^2
+    denom = root + p
+    g = np.sqrt(np.where(denom > 0, 2.0 * lam4 / np.where(denom > 0, denom, 1.0), 0.0))
+    return a, g
+
+
+def _basis(x, a, g, h=1.0):
+    """Values and derivatives 0..3 of the four basis functions at ``x`` in [0, h].
+
+    Returns an array ``(4 derivatives, 4 functions) + shape``; functions are
+    ``sin(a x), cos(a x), exp(-g x), exp(-g (h-x)) (1 - exp(-2 g x))/g``.
+    """
+    x, a, g = np.broadcast_arrays(np.asarray(x, float), np.asarray(a, float), np.asarray(g, float))
+    s, c = np.sin(a * x), np.cos(a * x)
+    e_root = np.exp(-g * x)
+    e_tip = np.exp(-g * (h - x))
+    m = -np.expm1(-2.0 * g * x)          # 1 - exp(-2 g x), accurate for small g x
+    pl = 2.0 - m                          # 1 + exp(-2 g x)
+    safe_g = np.where(g > 0, g, 1.0)
+    shape_fn = np.where(g > 0, m / safe_g, 2.0 * x)  # (1 - e^{-2gx})/g -> 2x
+    a2, g2 = a * a, g * g
+    out = np.empty((4, 4) + x.shape)
+    out[:, 0] = s, a * c, -a2 * s, -a2 * a * c
+    out[:, 1] = c, -a * s, -a2 * c, a2 * a * s
+    out[:, 2] = e_root, -g * e_root, g2 * e_root, -g2 * g * e_root
+    out[:, 3] = e_tip * shape_fn, e_tip * pl, e_tip * g * m, e_tip * g2 * pl
+    return out
+
+
+def _root_coefficients(a, g, kh):
+    """Coefficients (2 solutions x 4 basis functions) satisfying the root conditions.
+
+    ``phi1 = 2 e^-g u1 - a u4`` and ``phi2 = q u1 + c2 a (u2 - u3)`` with
+    ``q = -(c1 (a^2 + g^2) + c2 g)``, where the root condition is written
+    ``c1 psi''(0) - c2 psi'(0) = 0``, ``c1 = 1/(1 + kh)``, ``c2 = kh/(1 + kh)``.
+    """
+    c1, c2 = _hub_weights(kh)
+    zero = np.zeros_like(a)
+    phi1 = np.stack([2.0 * np.exp(-g), zero, zero, -a])
+    phi2 = np.stack([-(c1 * (a * a + g * g) + c2 * g), c2 * a, -c2 * a, zero])
+    return phi1, phi2
+
+
+def _hub_weights(kh):
+    """``c1, c2`` of the root condition (floats or arrays)."""
+    if np.ndim(kh) == 0:
+        kh = float(kh)
+        return (0.0, 1.0) if math.isinf(kh) else (1.0 / (1.0 + kh), kh / (1.0 + kh))
+    clamped = np.isinf(kh)
+    safe = np.where(clamped, 0.0, kh)
+    return np.where(clamped, 0.0, 1.0 / (1.0 + safe)), np.where(clamped, 1.0, safe / (1.0 + safe))
+
+
+def _tip_determinant(lam, a, g, p, Kt, c1, c2, Mp, Gamma, eps, S, xp):
+    """The 2x2 determinant of the tip conditions on ``phi1, phi2`` at xi = 1.
+
+    Written once for floats (``xp = math``) and arrays (``xp = numpy``): the
+    sweep and the single-configuration path share this formula. ``S`` is
+    ``(1 - exp(-2 g))/g`` (-> 2 as g -> 0).
+    """
+    s, c = xp.sin(a), xp.cos(a)
+    E = xp.exp(-g)
+    m = -xp.expm1(-2.0 * g)
+    pl = 2.0 - m
+    a2, g2 = a * a, g * g
+    q = -(c1 * (a2 + g2) + c2 * g)
+    ca = c2 * a
+    E2 = 2.0 * E
+    # phi1 = 2E u1 - a u4 ; phi2 = q u1 + c2 a (u2 - u3): values and derivatives at xi = 1
+    f0 = E2 * s - a * S
+    f1 = E2 * a * c - a * pl
+    f2 = -E2 * a2 * s - a * g * m
+    f3 = -E2 * a2 * a * c - a * g2 * pl
+    h0 = q * s + ca * (c - E)
+    h1 = q * a * c + ca * (-a * s + g * E)
+    h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
+    h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
+    lam4 = lam * lam * lam * lam
+    T1f, T2f = tip_conditions(f0, f1, f2, f3, lam4, p, Kt, Mp, Gamma, eps)
+    T1h, T2h = tip_conditions(h0, h1, h2, h3, lam4, p, Kt, Mp, Gamma, eps)
+    return T1f * T2h - T1h * T2f
+
+
+def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
+    """Tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a solution with
+    derivatives ``d0..d3`` at xi = 1, with the effects (module docstring)."""
+    T1 = d3 + p * d1 + lam4 * Mp * (d0 + eps * d1) - Kt * d0
+    T2 = d2 - lam4 * (Mp * eps * d0 + (Mp * eps * eps + Gamma) * d1)
+    return T1, T2
+
+
+def determinant(lam, G: Groups):
+    """The frequency determinant (generalised Eq. 35) at ``lam`` (broadcast with G)."""
+    lam = np.asarray(lam, float)
+    a, g = wavenumbers(lam, G.p)
+    c1, c2 = _hub_weights(G.kh)
+    safe = np.where(g > 0, g, 1.0)
+    S = np.where(g > 0, -np.expm1(-2.0 * g) / safe, 2.0)
+    return _tip_determinant(lam, a, g, G.p, G.Kt, c1, c2, G.Mp, G.Gamma, G.eps, S, np)
+
+
+def determinant_scalar(lam, p, Kt, c1, c2, Mp, Gamma, eps):
+    """:func:`determinant` of one configuration at one ``lam > 0`` in plain floats (fast)."""
+    lam4 = lam**4
+    root = math.sqrt(p * p + 4.0 * lam4)
+    a = math.sqrt(0.5 * (root + p))
+    g = math.sqrt(2.0 * lam4 / (root + p))
+    S = -math.expm1(-2.0 * g) / g if g > 0 else 2.0
+    return _tip_determinant(lam, a, g, p, Kt, c1, c2, Mp, Gamma, eps, S, math)
+
+
+# --------------------------------------------------------------------------
+# Wittrick-Williams count
+
+# A sub-element of length h has no clamped-clamped eigenvalue below lam when
+# lam h < 4.7300 (1/2)^(1/4) and p h^2 <= 2 pi^2: its Rayleigh quotient is at
+# least (1 - p h^2/(4 pi^2)) (4.7300/h)^4 >= (4.7300/h)^4 / 2. Then J_m = 0 and
+# the count is the number of negative eigenvalues of the assembled matrix.
+_LAM_H_MAX = 4.730040745 * 0.5**0.25 * 0.99
+_P_H2_MAX = 2.0 * math.pi**2 * 0.99
+
+
+def _element_stiffness(lam, p, h):
+    """Dynamic stiffness (4x4, DOFs psi(0), psi'(0), psi(h), psi'(h)) of a sub-element."""
+    a, g = wavenumbers(lam, p)
+    b0 = _basis(0.0, a, g, h)
+    bh = _basis(h, a, g, h)
+    B = np.stack([b0[0], b0[1], bh[0], bh[1]])                 # (4 rows, 4 fn, ...)
+    F = np.stack([b0[3] + p * b0[1], -b0[2], -(bh[3] + p * bh[1]), bh[2]])
+    B = np.moveaxis(B, (0, 1), (-2, -1))
+    F = np.moveaxis(F, (0, 1), (-2, -1))
+    K = np.linalg.solve(np.swapaxes(B, -1, -2), np.swapaxes(F, -1, -2))  # (F B^-1)^T
+    return 0.5 * (K + np.swapaxes(K, -1, -2))
+
+
+def _negatives_2x2(s11, s12, s22):
+    """Negative eigenvalues of a symmetric 2x2 (floats or arrays)."""
+    det = s11 * s22 - s12 * s12
+    if np.ndim(det) == 0:
+        return 1 if det < 0 else (2 if s11 < 0 else 0) if det > 0 else int(s11 < 0) + int(s22 < 0)
+    return np.where(det < 0, 1, np.where(det > 0, np.where(s11 < 0, 2, 0), (s11 < 0).astype(int) + (s22 < 0)))
+
+
+def _nonzero(x):
+    """Guard a pivot that is exactly zero (a measure-zero coincidence)."""
+    if np.ndim(x) == 0:
+        return x if x != 0 else _EPS
+    return np.where(x == 0, _EPS, x)
+
+
+def eigen_count(lam, G: Groups) -> np.ndarray:
+    """Number of natural frequencies strictly below ``lam`` (Wittrick-Williams).
+
+    ``lam`` broadcasts with the arrays of ``G``. The link is cut into equal
+    sub-elements short enough that none has a clamped-clamped eigenvalue
+    below ``lam`` (so every J_m = 0); the count is then the number of negative
+    pivots of the assembled dynamic stiffness, eliminated node by node from the
+    root to the tip (block LDL^T, Sylvester's law of inertia), with the hub
+    spring at the root and the payload and cable terms at the tip.
+    """
+    lam = np.asarray(lam, float)
+    shape = np.broadcast_shapes(lam.shape, G.p.shape)
+    lam = np.broadcast_to(lam, shape).ravel()
+    Gb = Groups(*(np.broadcast_to(getattr(G, f), shape).ravel() for f in G.__dataclass_fields__))
+    n_sub = int(max(1, np.ceil(np.max(lam) / _LAM_H_MAX), np.ceil(np.sqrt(np.max(Gb.p) / _P_H2_MAX))))
+    Ke = _element_stiffness(lam, Gb.p, 1.0 / n_sub)
+    lam4 = lam**4
+    tip = (Gb.Kt - lam4 * Gb.Mp, -lam4 * Gb.Mp * Gb.eps, -lam4 * (Gb.Mp * Gb.eps**2 + Gb.Gamma))
+    kh = Gb.kh
+    if lam.size == 1:   # plain floats: the same elimination, ten times cheaper for one point
+        Ke = Ke[0].tolist()
+        tip = tuple(float(t[0]) for t in tip)
+        kh = float(kh[0])
+    count = _eliminate(Ke, kh, tip, n_sub)
+    return np.asarray(count).reshape(shape)
+
+
+def _eliminate(Ke, kh, tip, n_sub):
+    """Negative pivots of the assembled matrix (floats or arrays, see eigen_count)."""
+    if isinstance(Ke, list):
+        (A11, A12, _, _), (_, A22, b21, b22), (_, _, C11, C12), (_, _, _, C22) = Ke
+        b11, b12 = Ke[0][2], Ke[0][3]
+        clamped = math.isinf(kh)
+        s0 = A22 + (0.0 if clamped else kh)
+        count = 0 if clamped else int(s0 < 0)
+        s0_inv = 0.0 if clamped else 1.0 / _nonzero(s0)
+    else:
+        A11, A12, A22 = Ke[..., 0, 0], Ke[..., 0, 1], Ke[..., 1, 1]
+        b11, b12, b21, b22 = Ke[..., 0, 2], Ke[..., 0, 3], Ke[..., 1, 2], Ke[..., 1, 3]
+        C11, C12, C22 = Ke[..., 2, 2], Ke[..., 2, 3], Ke[..., 3, 3]
+        clamped = np.isinf(kh)
+        s0 = A22 + np.where(clamped, 0.0, kh)
+        count = ((~clamped) & (s0 < 0)).astype(int)
+        s0_inv = np.where(clamped, 0.0, 1.0 / _nonzero(s0))
+    # node 0 keeps only psi'(0) (psi(0) = 0), coupled to node 1 by the row (b21, b22)
+    S11 = C11 - s0_inv * b21 * b21
+    S12 = C12 - s0_inv * b21 * b22
+    S22 = C22 - s0_inv * b22 * b22
+    for node in range(1, n_sub + 1):
+        if node < n_sub:
+            S11, S12, S22 = S11 + A11, S12 + A12, S22 + A22
+        else:
+            S11, S12, S22 = S11 + tip[0], S12 + tip[1], S22 + tip[2]
+        count = count + _negatives_2x2(S11, S12, S22)
+        if node == n_sub:
+            break
+        det = _nonzero(S11 * S22 - S12 * S12)
+        i11, i12, i22 = S22 / det, -S12 / det, S11 / det
+        x11 = i11 * b11 + i12 * b21      # X = S^-1 B; next S = C - B^T X
+        x12 = i11 * b12 + i12 * b22
+        x21 = i12 * b11 + i22 * b21
+        x22 = i12 * b12 + i22 * b22
+        S11 = C11 - (b11 * x11 + b21 * x21)
+        S12 = C12 - (b11 * x12 + b21 * x22)
+        S22 = C22 - (b12 * x12 + b22 * x22)
+    return count
+
+
+# --------------------------------------------------------------------------
+# roots
+
+
+def _chandrupatla(f, x1, x2, f1, f2, maxiter=100):
+    """Vectorised Chandrupatla root refinement on brackets with ``f1 f2 < 0``.
+
+    ``f(x, index)`` evaluates the function of the rows ``index``. Converges to
+    a few ulps (inverse quadratic steps, bisection safeguard).
+    """
+    x1, x2, f1, f2 = (np.array(v, float) for v in (x1, x2, f1, f2))
+    x3, f3 = x2.copy(), f2.copy()
+    t = np.full(x1.shape, 0.5)
+    active = np.ones(x1.shape, bool)
+    for _ in range(maxiter):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        xt = x1[idx] + t[idx] * (x2[idx] - x1[idx])
+        ft = f(xt, idx)
+        same = np.sign(ft) == np.sign(f1[idx])
+        x3[idx] = np.where(same, x1[idx], x2[idx])
+        f3[idx] = np.where(same, f1[idx], f2[idx])
+        x2[idx] = np.where(same, x2[idx], x1[idx])
+        f2[idx] = np.where(same, f2[idx], f1[idx])
+        x1[idx], f1[idx] = xt, ft
+        a1, a2, a3 = x1[idx], x2[idx], x3[idx]
+        b1, b2, b3 = f1[idx], f2[idx], f3[idx]
+        xm = np.where(np.abs(b1) < np.abs(b2), a1, a2)
+        tol = 4.0 * _EPS * np.abs(xm) + 1e-300
+        width = np.abs(a2 - a1)
+        tl = tol / np.where(width > 0, width, 1.0)
+        done = (tl > 0.5) | (b1 == 0) | (width == 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi = (a1 - a2) / (a3 - a2)
+            ph = (b1 - b2) / (b3 - b2)
+            iq = (ph * ph < xi) & ((1 - ph) ** 2 < 1 - xi)
+            t_iq = b1 / (b2 - b1) * b3 / (b2 - b3) + (a3 - a1) / (a2 - a1) * b1 / (b3 - b1) * b2 / (b3 - b2)
+        tn = np.where(iq & np.isfinite(t_iq), t_iq, 0.5)
+        t[idx] = np.clip(tn, tl, 1 - tl)
+        x1[idx] = np.where(done & (b1 != 0), xm, x1[idx])
+        active[idx] = ~done
+    return np.where(np.abs(f1) <= np.abs(f2), x1, x2)
+
+
+def _upper_bound(n):
+    """lam_n never exceeds the n-th clamped-clamped root (constraint theorem)."""
+    return (np.asarray(n, float) + 0.5) * math.pi + 0.05
+
+
+def check_stable(G: Groups) -> np.ndarray:
+    """True where the static stiffness is positive definite (below buckling)."""
+    stable = np.ones(G.size, bool)
+    loaded = np.flatnonzero(G.p > 0)
+    if loaded.size:
+        stable[loaded] = eigen_count(np.zeros(loaded.size), G.take(loaded)) == 0
+        # exactly singular (at buckling) is unstable too
+        stable[loaded] &= determinant(np.zeros(loaded.size), G.take(loaded)) != 0
+    return stable
+
+
+_GRID_STEP = math.pi / 4
+_GRID_FIRST = _GRID_STEP * 0.5 ** np.arange(6, 0, -1)
+
+
+def _grid(modes: int) -> np.ndarray:
+    top = float(_upper_bound(modes))
+    return np.concatenate([_GRID_FIRST, np.arange(1, int(np.ceil(top / _GRID_STEP)) + 1) * _GRID_STEP])
+
+
+def _raise_if_buckled(G: Groups):
+    stable = check_stable(G)
+    if not stable.all():
+        i = int(np.flatnonzero(~stable)[0])
+        raise BucklingError("T0", f"the cables' compression P L^2/EI = {G.p[i]:.6g} buckles the link")
+
+
+def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
+    """The first ``modes`` roots ``lam = beta L`` of every configuration in ``G``.
+
+    Returns an array ``(G.size, modes)``. Brackets are the first ``modes``
+    sign changes of :func:`determinant` on a grid in (0, lam_max); the
+    Wittrick-Williams count at the top of the last bracket must be exactly
+    ``modes``: the brackets are disjoint and each holds at least one root, so
+    each then holds exactly one and no root lies outside them (none missed or
+    doubled). Configurations that fail are bracketed by bisection on the count
+    itself. Raises :class:`BucklingError` for a configuration past buckling.
+    """
+    _check_modes(modes)
+    _raise_if_buckled(G)
+    n_cfg = G.size
+    grid = _grid(modes)
+    values = determinant(grid[None, :], G.take((slice(None), None)))   # (n_cfg, n_grid)
+    change = np.signbit(values[:, :-1]) != np.signbit(values[:, 1:])
+    change &= (values[:, :-1] != 0) & (values[:, 1:] != 0)
+    csum = np.cumsum(change, axis=1)
+    ok = csum[:, -1] >= modes
+    rows, cols = np.nonzero(change & (csum <= modes))
+    lo = np.zeros((n_cfg, modes))
+    hi = np.zeros((n_cfg, modes))
+    lo[rows, csum[rows, cols] - 1] = grid[cols]
+    hi[rows, csum[rows, cols] - 1] = grid[cols + 1]
+    if verify:
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            ok[idx] = eigen_count(hi[idx, -1], G.take(idx)) == modes
+    bad = np.flatnonzero(~ok)
+    if bad.size:
+        lo[bad], hi[bad] = _bracket_by_count(G.take(bad), modes)
+    pair = G.take(np.repeat(np.arange(n_cfg), modes))
+    x1, x2 = lo.ravel(), hi.ravel()
+
+    def f(x, index):
+        return determinant(x, pair.take(index) if index.size != x1.size else pair)
+
+    every = np.arange(x1.size)
+    f1, f2 = f(x1, every), f(x2, every)
+    if np.any(np.signbit(f1) == np.signbit(f2)):  # impossible for simple roots with a verified count
+        raise ArithmeticError("frequency bracket without a sign change")
+    return _chandrupatla(f, x1, x2, f1, f2).reshape(n_cfg, modes)
+
+
+def eigenvalues_single(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
+    """:func:`eigenvalues` of one configuration, in plain floats (about 10x faster)."""
+    from scipy.optimize import brentq
+
+    _check_modes(modes)
+    _raise_if_buckled(G)
+    c1, c2 = _hub_weights(float(G.kh[0]))
+    args = (float(G.p[0]), float(G.Kt[0]), c1, c2, float(G.Mp[0]), float(G.Gamma[0]), float(G.eps[0]))
+    grid = _grid(modes).tolist()
+    brackets = []
+    x_prev, f_prev = grid[0], determinant_scalar(grid[0], *args)
+    for x in grid[1:]:
+        fx = determinant_scalar(x, *args)
+        if fx != 0 and f_prev != 0 and (fx < 0) != (f_prev < 0):
+            brackets.append((x_prev, x))
+            if len(brackets) == modes:
+                break
+        x_prev, f_prev = x, fx
+    if len(brackets) < modes or (verify and int(eigen_count(brackets[-1][1], G)[0]) != modes):
+        lo, hi = _bracket_by_count(G, modes)
+        brackets = list(zip(lo[0], hi[0]))
+    return np.array([[brentq(determinant_scalar, lo, hi, args=args, xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
+                      for lo, hi in brackets]])
+
+
+def _check_modes(modes):
+    if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)) or not 1 <= modes <= EIGEN_MODES_MAX:
+        raise ParameterError("modes", f"must be a whole number from 1 to {EIGEN_MODES_MAX}, got {modes!r}")
+
+
+def _bracket_by_count(G: Groups, modes: int):
+    """Brackets isolating each root by bisection on the Wittrick-Williams count."""
+    n_cfg = G.size
+    n = np.tile(np.arange(1, modes + 1), n_cfg)
+    cfg = np.repeat(np.arange(n_cfg), modes)
+    Gp = G.take(cfg)
+    lo = np.zeros(n.size)
+    hi = _upper_bound(n)
+    c_lo = np.zeros(n.size, int)
+    c_hi = eigen_count(hi, Gp)
+    if np.any(c_hi < n):
+        raise ArithmeticError("upper bound of a root does not hold")
+    for _ in range(200):
+        todo = np.flatnonzero((c_lo != n - 1) | (c_hi != n))
+        if todo.size == 0:
+            break
+        mid = 0.5 * (lo[todo] + hi[todo])
+        c = eigen_count(mid, Gp.take(todo))
+        upper = c >= n[todo]
+        hi[todo[upper]], c_hi[todo[upper]] = mid[upper], c[upper]
+        lo[todo[~upper]], c_lo[todo[~upper]] = mid[~upper], c[~upper]
+    else:
+        raise ArithmeticError("roots could not be isolated (repeated eigenvalue?)")
+    # a sign change needs lo > 0 where the determinant vanishes at 0
+    return lo.reshape(n_cfg, modes), hi.reshape(n_cfg, modes)

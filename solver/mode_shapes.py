@@ -1,0 +1,97 @@
+"""Mass-normalised mode shapes Psi_i(s) of the link with its payload.
+
+The shape of mode i is the null vector of the tip matrix of
+:mod:`solver.frequency_equation` on the two root solutions, scaled so that
+(the payload's share included)::
+
+    int_0^L rho Psi^2 ds + mp (Psi(L) + e Psi'(L))^2 + Jp Psi'(L)^2 = 1   [1/kg].
+
+The cable spring and the compression P enter the stiffness only, so with
+this normalisation the modal equations are ``q_i'' + w_i^2 q_i = f_i``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .frequency_equation import _basis, _root_coefficients, eigenvalues, groups_of, tip_conditions, wavenumbers
+from .parameters import Rig
+
+__all__ = ["ModeShapes", "mode_shapes"]
+
+
+@dataclass(frozen=True)
+class ModeShapes:
+    """The first modes of one rig (``cables`` as in ``rig.cables``).
+
+    Attributes
+    ----------
+    rig : Rig
+    lam : ndarray (modes,)
+        Roots beta_i L.
+    omega : ndarray (modes,)
+        Natural frequencies [rad/s].
+    """
+
+    rig: Rig
+    lam: np.ndarray
+    omega: np.ndarray
+    _coef: np.ndarray      # (modes, 4) coefficients of the four basis functions, mass-normalised
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        return self.omega / (2 * np.pi)
+
+    def __call__(self, s, derivative: int = 0) -> np.ndarray:
+        """``d^n Psi_i/ds^n`` at positions ``s`` [m]; array (modes, len(s)), n = 0..3."""
+        xi = np.atleast_1d(np.asarray(s, float)) / self.rig.L
+        a, g = wavenumbers(self.lam, self._p)
+        b = _basis(xi[None, :], a[:, None], g[:, None])          # (4 deriv, 4 fn, modes, n)
+        d = np.einsum("fm,fmn->mn", self._coef.T, b[derivative])
+        return d / self.rig.L**derivative
+
+    @property
+    def _p(self) -> float:
+        return float(groups_of(self.rig).p[0])
+
+    def tip(self):
+        """``(Psi_i(L), Psi_i'(L))`` arrays (modes,)."""
+        L = self.rig.L
+        return self(L)[:, 0], self(L, 1)[:, 0]
+
+
+def mode_shapes(rig: Rig, modes: int = 6) -> ModeShapes:
+    """Natural frequencies and mass-normalised shapes of the first ``modes`` modes."""
+    G = groups_of(rig)
+    lam = eigenvalues(G, modes)[0]
+    p = float(G.p[0])
+    a, g = wavenumbers(lam, p)
+    phi1, phi2 = _root_coefficients(a, g, float(G.kh[0]))   # (4 fn, modes)
+    b1 = _basis(1.0, a, g)                                   # (4 deriv, 4 fn, modes)
+    d1 = np.einsum("dfm,fm->dm", b1, phi1)
+    d2 = np.einsum("dfm,fm->dm", b1, phi2)
+    lam4 = lam**4
+    Mp, eps, Gam, Kt = G.Mp[0], G.eps[0], G.Gamma[0], G.Kt[0]
+
+    (T1f, T2f), (T1h, T2h) = (tip_conditions(*d, lam4, p, Kt, Mp, Gam, eps) for d in (d1, d2))
+    # null vector of [[T1f, T1h], [T2f, T2h]] from the better-scaled row
+    use1 = np.hypot(T1f, T1h) >= np.hypot(T2f, T2h)
+    w1 = np.where(use1, T1h, T2h)
+    w2 = np.where(use1, -T1f, -T2f)
+    coef = w1[:, None] * phi1.T + w2[:, None] * phi2.T        # (modes, 4) in xi units
+    # mass normalisation by Gauss-Legendre quadrature, panels finer than a half-wave
+    panels = int(np.ceil(np.max(a) / np.pi)) + 2
+    x, w = np.polynomial.legendre.leggauss(24)
+    edges = np.linspace(0.0, 1.0, panels + 1)
+    xi = (0.5 * (edges[1:, None] - edges[:-1, None]) * (x + 1) + edges[:-1, None]).ravel()
+    wts = (0.5 * (edges[1:, None] - edges[:-1, None]) * w).ravel()
+    shape = np.einsum("mf,fmn->mn", coef, _basis(xi[None, :], a[:, None], g[:, None])[0])
+    tip_v = np.einsum("mf,fm->m", coef, b1[0])
+    tip_r = np.einsum("mf,fm->m", coef, b1[1])                 # d psi/d xi
+    L = rig.L
+    mass = rig.rho * L * shape**2 @ wts + rig.mp * (tip_v + rig.e * tip_r / L) ** 2 + rig.Jp * (tip_r / L) ** 2
+    sign = np.where(np.abs(tip_v) > 1e-9 * np.max(np.abs(shape), axis=1), np.sign(tip_v), np.sign(tip_r))
+    coef = coef * (sign / np.sqrt(mass))[:, None]
+    omega = lam**2 * G.omega_scale[0]
+    return ModeShapes(rig=rig, lam=lam, omega=omega, _coef=coef)

@@ -1,0 +1,233 @@
+"""The rig: parameters of the link, payload, cables and effects (CONVENTIONS.md).
+
+Every quantity is SI. :class:`Rig` is frozen and validated on construction,
+so any function that receives one can trust it. The cable linearisation
+(Eq. 6 and its pretensioned form) has its one owner here:
+:func:`tip_spring_and_axial_load`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from dataclasses import dataclass, field, fields
+
+__all__ = [
+    "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
+    "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
+    "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
+    "rig_tip_spring_and_axial_load",
+]
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, unknown or outside its domain.
+
+    ``name`` is the parameter's CONVENTIONS.md name, so front ends can report
+    the field (CLI message, API 422 ``loc``).
+    """
+
+    def __init__(self, name: str, reason: str):
+        self.name = name
+        self.reason = reason
+        super().__init__(f"{name}: {reason}")
+
+
+@dataclass(frozen=True)
+class Material:
+    """Young's modulus E [Pa] and density [kg/m^3] (Table 3 and CONVENTIONS.md)."""
+
+    name: str
+    E: float
+    density: float
+
+
+MATERIALS: dict[str, Material] = {
+    "steel": Material("steel", 207e9, 7850.0),
+    "copper": Material("copper", 110e9, 8960.0),
+    "aluminium": Material("aluminium", 69e9, 2700.0),
+}
+#: Table 1's bending stiffness belongs to steel; the paper scales it by E/E_steel.
+PAPER_EI_STEEL = 0.1775
+
+
+def _check(name, value, *, positive=False, nonnegative=False, allow_inf=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, f"must be a number, got {value!r}")
+    value = float(value)
+    if math.isnan(value):
+        raise ParameterError(name, "is NaN")
+    if math.isinf(value) and not (allow_inf and value > 0):
+        raise ParameterError(name, f"must be finite, got {value}")
+    if positive and not value > 0:
+        raise ParameterError(name, f"must be > 0, got {value:g}")
+    if nonnegative and not value >= 0:
+        raise ParameterError(name, f"must be >= 0, got {value:g}")
+    return value
+
+
+@dataclass(frozen=True)
+class Rig:
+    """A single-link flexible manipulator with two cables (Fig. 3).
+
+    Parameters
+    ----------
+    EI : float
+        Bending stiffness of the link [N m^2], > 0.
+    rho : float
+        Mass per unit length [kg/m], > 0.
+    L : float
+        Link length [m], > 0.
+    mp, Jp : float
+        Payload mass [kg] and moment of inertia about its own centre [kg m^2], >= 0.
+    D : float
+        Half-length of the rigid hub bar [m]; cable anchors at (0, +-D), >= 0.
+    k : float
+        Axial stiffness of each cable [N/m], >= 0.
+    Jm : float
+        Motor inertia [kg m^2] (torque-driven time simulation only), >= 0.
+    cables : bool
+        Cables attached.
+    k_hub : float
+        Hub torsional stiffness [N m/rad] (effect ``hub_compliance``); ``inf``
+        is the paper's clamped root.
+    T0 : float
+        Cable pretension [N] (effect ``cable_pretension``); 0 is the paper's model.
+    e : float
+        Payload centre offset beyond the tip along the tip tangent [m]
+        (effect ``payload_offset``).
+    """
+
+    EI: float = 0.1775
+    rho: float = 0.164
+    L: float = 0.6
+    mp: float = 0.01
+    Jp: float = 3.537e-3
+    D: float = 0.1
+    k: float = 3700.0
+    Jm: float = 1e-4
+    cables: bool = True
+    k_hub: float = math.inf
+    T0: float = 0.0
+    e: float = 0.0
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "cables":
+                if not isinstance(value, bool):
+                    raise ParameterError("cables", f"must be true or false, got {value!r}")
+                continue
+            rule = _RULES[f.name]
+            object.__setattr__(self, f.name, _check(f.name, value, **rule))
+
+    def replace(self, **changes) -> "Rig":
+        """A copy with ``changes`` applied; unknown names raise ParameterError."""
+        for name in changes:
+            if name not in PARAMETER_NAMES:
+                raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES)})")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """JSON-ready parameters (``k_hub = inf`` becomes ``None``)."""
+        out = dataclasses.asdict(self)
+        if math.isinf(out["k_hub"]):
+            out["k_hub"] = None
+        return out
+
+    @classmethod
+    def from_dict(cls, values: dict, base: "Rig | None" = None) -> "Rig":
+        """A rig from ``values`` over ``base`` (default: Table 1); ``k_hub=None`` is clamped."""
+        values = dict(values)
+        if values.get("k_hub", 0.0) is None:
+            values["k_hub"] = math.inf
+        return (base or cls()).replace(**values)
+
+
+_RULES = {
+    "EI": dict(positive=True), "rho": dict(positive=True), "L": dict(positive=True),
+    "mp": dict(nonnegative=True), "Jp": dict(nonnegative=True), "D": dict(nonnegative=True),
+    "k": dict(nonnegative=True), "Jm": dict(nonnegative=True),
+    "k_hub": dict(positive=True, allow_inf=True), "T0": dict(nonnegative=True), "e": dict(),
+}
+PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig))
+
+#: Table 1, steel link, cables on.
+PAPER_RIG = Rig()
+
+
+def with_material(rig: Rig, material: str, *, paper_scaling: bool = True) -> Rig:
+    """The rig with the link made of ``material``.
+
+    With ``paper_scaling`` (the paper's Tables 2 and 4) only EI changes, as
+    EI_steel E/E_steel, and rho is kept; otherwise the caller should also set
+    rho from a cross-section (:func:`rectangular_section`).
+    """
+    try:
+        m = MATERIALS[material]
+    except KeyError:
+        raise ParameterError("material", f"unknown material {material!r} (known: {', '.join(MATERIALS)})") from None
+    if not paper_scaling:
+        raise ParameterError("material", "use rectangular_section() for a consistent link")
+    return rig.replace(EI=PAPER_EI_STEEL * m.E / MATERIALS["steel"].E)
+
+
+def rectangular_section(material: Material | str, width: float, thickness: float) -> dict:
+    """EI [N m^2] and rho [kg/m] of a rectangular strip bending about its thin axis."""
+    m = MATERIALS[material] if isinstance(material, str) else material
+    width = _check("width", width, positive=True)
+    thickness = _check("thickness", thickness, positive=True)
+    return {"EI": m.E * width * thickness**3 / 12.0, "rho": m.density * width * thickness}
+
+
+def circular_section(material: Material | str, diameter: float) -> dict:
+    """EI [N m^2] and rho [kg/m] of a round rod."""
+    m = MATERIALS[material] if isinstance(material, str) else material
+    d = _check("diameter", diameter, positive=True)
+    return {"EI": m.E * math.pi * d**4 / 64.0, "rho": m.density * math.pi * d**2 / 4.0}
+
+
+def nondimensional(rig: Rig) -> dict:
+    """Eq. 39: Mp = mp/(rho L), Gamma_p = Jp/(rho L^3), K = k L^3/EI."""
+    return {
+        "Mp": rig.mp / (rig.rho * rig.L),
+        "Gamma_p": rig.Jp / (rig.rho * rig.L**3),
+        "K": rig.k * rig.L**3 / rig.EI,
+    }
+
+
+def paper_cable_spring(rig: Rig) -> float:
+    """Eq. 6: the tip spring of the one taut cable, k D^2/(D^2 + L^2) [N/m]."""
+    return rig.k * rig.D**2 / (rig.D**2 + rig.L**2)
+
+
+def tip_spring_and_axial_load(cables, k, D, L, T0):
+    """Transverse tip spring K_tip [N/m] and link compression P [N] of the cables.
+
+    Without cables both are 0. With ``T0 = 0`` one cable is taut at a time and
+    the spring is Eq. 6 with no axial load. With ``T0 > 0`` both cables stay
+    taut for small motion (``cable_pretension``, CONVENTIONS.md)::
+
+        K_tip = 2 (k D^2/l^2 + T0 L^2/l^3),   P = 2 T0 L / l,   l = sqrt(D^2 + L^2).
+
+    The limit T0 -> 0+ doubles the spring of T0 = 0: a real discontinuity of
+    the *linear* frequencies (with T0 tiny the second cable slackens at tiny
+    amplitude); the simulator's backbone curve bridges it.
+
+    Works element-wise on numpy arrays as well as on floats.
+    """
+    cables, k, D, L, T0 = (np.asarray(x, dtype=float) for x in (cables, k, D, L, T0))
+    l2 = D**2 + L**2
+    l = np.sqrt(l2)
+    one_taut = k * D**2 / l2
+    both_taut = 2.0 * (one_taut + T0 * L**2 / (l2 * l))
+    K_tip = np.where(cables > 0, np.where(T0 > 0, both_taut, one_taut), 0.0)
+    P = np.where(cables > 0, 2.0 * T0 * L / l, 0.0)
+    return K_tip[()], P[()]
+
+
+def rig_tip_spring_and_axial_load(rig: Rig) -> tuple[float, float]:
+    """:func:`tip_spring_and_axial_load` of a :class:`Rig`."""
+    K_tip, P = tip_spring_and_axial_load(rig.cables, rig.k, rig.D, rig.L, rig.T0)
+    return float(K_tip), float(P)

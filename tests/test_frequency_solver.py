@@ -1,0 +1,339 @@
+"""The exact frequency solver against what it did not compute.
+
+References: the paper's printed Tables 2 and 4 (tests/data), classical beam
+roots and buckling loads, the closed-form tip-mass cantilever equation and the
+paper's own 4x4 determinant (Eqs. 31-34) solved in 30-digit arithmetic
+(mpmath), and the independent finite-element model of solver/fem.py.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from decimal import ROUND_HALF_UP, Decimal
+from pathlib import Path
+
+import mpmath as mp
+import numpy as np
+import pytest
+
+from solver.buckling import buckling_pretension, critical_load
+from solver.fem import fe_frequencies
+from solver.frequencies import analyse, chi, empirical_fundamental, natural_frequencies, sweep
+from solver.frequency_equation import BucklingError, Groups, eigen_count, eigenvalues, groups_of
+from solver.mode_shapes import mode_shapes
+from solver.parameters import PAPER_RIG, ParameterError, Rig, nondimensional, paper_cable_spring, with_material
+from solver.scenario import load_scenario
+
+DATA = Path(__file__).parent / "data"
+
+
+def _rows(name):
+    with open(DATA / name) as fh:
+        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
+
+
+def _unit(**kw):
+    """A rig in units where EI = rho = L = 1, so lam^2 = omega."""
+    base = dict(EI=1.0, rho=1.0, L=1.0, mp=0.0, Jp=0.0, D=0.0, k=0.0, cables=False)
+    base.update(kw)
+    return Rig(**base)
+
+
+def _lam(rig, modes=5):
+    return eigenvalues(groups_of(rig), modes)[0]
+
+
+# ---------------------------------------------------------------- the paper
+
+
+@pytest.mark.parametrize("material", ["steel", "copper", "aluminium"])
+@pytest.mark.parametrize("cables", [False, True])
+def test_tables_2_and_4_to_every_printed_digit(material, cables):
+    rig = load_scenario(f"tang2021-{material}").rig
+    ours = natural_frequencies(rig, 5, cables=cables)
+    for row in _rows("tang2021_tables_2_4.csv"):
+        if row["material"] != material or (row["cables"] == "true") != cables:
+            continue
+        printed = row["printed_hz"]
+        decimals = len(printed.split(".")[1])
+        value = ours[int(row["mode"]) - 1]
+        if (material, cables, row["mode"]) == ("copper", True, "1"):
+            # The paper's slip: copper with cables, mode 1 is 2.0035 Hz (printed 2.001).
+            assert round(value, 4) == 2.0035
+            assert abs(value - float(printed)) / float(printed) > 1e-3
+            continue
+        # Every printed digit: ours rounded to the printed places, either directly or (steel with
+        # cables, mode 5: 60.284988 printed 60.29) via the paper's one-more-digit value, half up.
+        direct = f"{value:.{decimals}f}"
+        double = str(Decimal(f"{value:.{decimals + 1}f}").quantize(Decimal(printed), rounding=ROUND_HALF_UP))
+        assert printed in (direct, double), (material, cables, row["mode"], value)
+
+
+def test_paper_scenarios_scale_only_EI():
+    steel = load_scenario("tang2021-steel").rig
+    for name, E in (("copper", 110e9), ("aluminium", 69e9)):
+        rig = load_scenario(f"tang2021-{name}").rig
+        assert rig.rho == steel.rho == 0.164
+        assert rig.EI == pytest.approx(steel.EI * E / 207e9, rel=1e-15)
+        assert with_material(steel, name).EI == pytest.approx(rig.EI, rel=1e-15)
+
+
+def _paper_determinant_mp(rig, beta):
+    """Eqs. 31-34 exactly as printed (sinh/cosh basis), in mpmath."""
+    rho, EI, L, Jp, mp_ = (mp.mpf(x) for x in (rig.rho, rig.EI, rig.L, rig.Jp, rig.mp))
+    kc = mp.mpf(rig.k) * mp.mpf(rig.D) ** 2 / (mp.mpf(rig.D) ** 2 + L**2) if rig.cables else 0
+    w2 = beta**4 * EI / rho
+    bL = beta * L
+    s, c, S, C = mp.sin(bL), mp.cos(bL), mp.sinh(bL), mp.cosh(bL)
+    b3 = beta**3
+    H = mp.matrix([
+        [-rho * s - Jp * b3 * c, Jp * b3 * s - rho * c, rho * S - Jp * b3 * C, rho * C - Jp * b3 * S],
+        [-mp_ * w2 * s + EI * b3 * c + kc * s, -mp_ * w2 * c - EI * b3 * s + kc * c,
+         -mp_ * w2 * S - EI * b3 * C + kc * S, -mp_ * w2 * C - EI * b3 * S + kc * C],
+        [0, 1, 0, 1],
+        [1, 0, 1, 0],
+    ])
+    return mp.det(H)
+
+
+@pytest.mark.parametrize("cables", [False, True])
+def test_roots_match_the_papers_determinant_in_30_digits(cables):
+    mp.mp.dps = 30
+    rig = PAPER_RIG.replace(cables=cables)
+    lam = _lam(rig, 8)
+    for x in lam:
+        lo, hi = (mp.mpf(x) * (1 + d) / mp.mpf(rig.L) for d in (-1e-6, 1e-6))
+        beta = mp.findroot(lambda b: _paper_determinant_mp(rig, b), (lo, hi), solver="illinois", verify=False)
+        assert abs(float(beta * rig.L) - x) / x < 1e-13
+
+
+def test_empirical_formula_eq36_and_its_printed_slip():
+    # Eq. 36 gives the printed 1.372 Hz; its printed 8.26 rad/s is a slip for 8.618 rad/s.
+    f = empirical_fundamental(PAPER_RIG)
+    assert f"{f:.3f}" == "1.372"
+    assert 2 * math.pi * f == pytest.approx(8.618, abs=5e-4)
+
+
+def test_chi_and_nondimensional_groups():
+    a = analyse(PAPER_RIG)
+    assert a.chi == pytest.approx(list(chi(a.with_cables_hz, a.without_cables_hz)))
+    assert a.chi[0] == pytest.approx(2.724224 / 1.044648 - 1, rel=1e-6)
+    nd = nondimensional(PAPER_RIG)
+    assert nd["Mp"] == pytest.approx(0.01 / (0.164 * 0.6))
+    assert nd["K"] == pytest.approx(3700 * 0.216 / 0.1775)
+    assert paper_cable_spring(PAPER_RIG) == pytest.approx(3700 * 0.01 / 0.37)
+
+
+# ---------------------------------------------------------------- classical beams
+
+
+def test_clamped_free_roots_to_1e_9():
+    ref = [float(r["value"]) for r in _rows("classical_beams.csv") if r["case"] == "clamped_free"]
+    np.testing.assert_allclose(_lam(_unit(), 5), ref, atol=1e-8)
+    np.testing.assert_allclose(_lam(_unit(), 5), ref, rtol=1e-9)
+
+
+def test_clamped_free_twenty_modes_solve_1_plus_cos_cosh():
+    mp.mp.dps = 40
+    lam = _lam(_unit(), 20)
+    for n, x in enumerate(lam, start=1):
+        root = mp.findroot(lambda t: (1 + mp.cos(t) * mp.cosh(t)) / mp.cosh(t), (n - 0.5) * mp.pi)
+        assert abs(float(root) - x) / x < 1e-14
+    n = np.arange(1, 21)
+    np.testing.assert_allclose(lam[12:], (n[12:] - 0.5) * np.pi, rtol=1e-14)   # e^-lam asymptote
+
+
+def test_stiff_tip_spring_gives_clamped_pinned():
+    ref = [float(r["value"]) for r in _rows("classical_beams.csv") if r["case"] == "clamped_pinned"]
+    errors = []
+    for Kt in (1e6, 1e8, 1e12):
+        lam = eigenvalues(Groups.from_arrays(EI=1, rho=1, L=1, mp=0, Jp=0, D=1, k=2 * Kt, cables=1,
+                                             k_hub=np.inf, T0=0, e=0), 3)[0]
+        errors.append(np.max(np.abs(lam - ref)))
+    # the spring's correction falls as 1/Kt: the limit is approached at that rate
+    assert errors[-1] < 1e-8
+    assert errors[0] / errors[1] == pytest.approx(100, rel=0.05)
+
+
+@pytest.mark.parametrize("Mp, Gamma", [(0.5, 0.0), (1.0, 0.0), (0.3, 0.05), (2.0, 0.5), (0.1016, 0.0998)])
+def test_tip_mass_cantilever_closed_form(Mp, Gamma):
+    mp.mp.dps = 30
+    table = {float(r["Mp"]): float(r["beta1L"]) for r in _rows("laura_tip_mass.csv")}
+
+    def f(x):
+        c, s, C, S = mp.cos(x), mp.sin(x), mp.cosh(x), mp.sinh(x)
+        return 1 + c * C + x * Mp * (c * S - s * C) - x**3 * Gamma * (s * C + c * S) + x**4 * Mp * Gamma * (1 - c * C)
+
+    lam = _lam(_unit(mp=Mp, Jp=Gamma), 4)
+    for x in lam:
+        assert abs(float(mp.findroot(f, x)) - x) / x < 1e-13
+    if Gamma == 0 and Mp in table:
+        assert lam[0] == pytest.approx(table[Mp], abs=6e-6)
+
+
+def test_cables_along_the_link_add_no_stiffness():
+    rig = PAPER_RIG.replace(D=0.0)
+    np.testing.assert_allclose(natural_frequencies(rig, 5, cables=True),
+                               natural_frequencies(rig, 5, cables=False), rtol=1e-14)
+
+
+def test_buckling_loads():
+    rig = PAPER_RIG
+    ref = {r["case"]: float(r["value"]) for r in _rows("classical_beams.csv") if r["case"].startswith("buckling")}
+    assert critical_load(rig, 0.0) * rig.L**2 / rig.EI == pytest.approx(ref["buckling_clamped_free"], rel=1e-9)
+    assert critical_load(rig, 1e12) * rig.L**2 / rig.EI == pytest.approx(ref["buckling_clamped_pinned"], rel=1e-7)
+    T0, P = buckling_pretension(rig)
+    assert T0 == pytest.approx(5.005, abs=5e-4) and P == pytest.approx(9.874, abs=5e-4)
+    # just below, the fundamental falls towards zero; at and past, a clear error
+    f_low = natural_frequencies(rig.replace(T0=T0 * (1 - 1e-6)), 1)[0]
+    assert 0 < f_low < 0.01 * natural_frequencies(rig.replace(T0=1.0), 1)[0]
+    for T in (T0, 1.2 * T0, 100.0):
+        with pytest.raises(BucklingError, match="buckl"):
+            natural_frequencies(rig.replace(T0=T), 5)
+
+
+def test_hub_spring_buckling_is_lower_and_matches_fe():
+    rig = PAPER_RIG.replace(k_hub=2.0)
+    P = critical_load(rig, 0.0)
+    assert P < critical_load(PAPER_RIG, 0.0)
+    # the FE model's static stiffness changes sign at the same load
+    from solver.fem import assemble
+    for factor, sign in ((0.999, 1), (1.001, -1)):
+        K = assemble(rig, 80, cables=False, axial_load=factor * P).K
+        assert np.sign(np.linalg.eigvalsh(K)[0]) == sign
+
+
+# ---------------------------------------------------------------- effects vs FE
+
+
+def _random_rigs(seed, n):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        r = PAPER_RIG.replace(
+            EI=0.1775 * rng.uniform(0.3, 2.0), rho=0.164 * rng.uniform(0.5, 2.0), L=rng.uniform(0.3, 1.0),
+            mp=rng.uniform(0.0, 0.2), Jp=rng.uniform(0.0, 5e-3), D=rng.uniform(0.0, 0.2), k=rng.uniform(0, 8000))
+        yield r, rng
+
+
+EFFECTS = {
+    "paper": lambda r, rng: r,
+    "hub_compliance": lambda r, rng: r.replace(k_hub=rng.uniform(0.5, 50.0)),
+    "cable_pretension": lambda r, rng: r.replace(T0=rng.uniform(0.05, 0.8) * buckling_pretension(r)[0]),
+    "payload_offset": lambda r, rng: r.replace(e=rng.uniform(-0.05, 0.1)),
+    "all_three": lambda r, rng: EFFECTS["cable_pretension"](
+        EFFECTS["payload_offset"](EFFECTS["hub_compliance"](r, rng), rng), rng),
+}
+
+
+@pytest.mark.parametrize("effect", list(EFFECTS))
+@pytest.mark.parametrize("cables", [False, True])
+def test_exact_solver_agrees_with_fe_to_1e_7(effect, cables):
+    for rig, rng in _random_rigs(hash(effect) % 1000 + cables, 3):
+        rig = EFFECTS[effect](rig, rng).replace(cables=cables)
+        exact = natural_frequencies(rig, 5)
+        fe = fe_frequencies(rig, 5, n_elements=240)
+        np.testing.assert_allclose(exact, fe, rtol=1e-7, err_msg=str(rig))
+
+
+def test_fe_converges_at_h4():
+    rig = PAPER_RIG.replace(k_hub=20.0, T0=1.0, e=0.02)
+    exact = natural_frequencies(rig, 3)
+    ns = np.array([8, 16, 32])
+    err = np.array([np.abs(fe_frequencies(rig, 3, n) - exact) / exact for n in ns])   # (n, modes)
+    rates = np.log2(err[:-1] / err[1:])
+    # Hermite cubics: frequency error O(h^4)
+    assert np.all((rates > 3.8) & (rates < 4.2)), rates
+
+
+def test_each_effect_at_zero_is_the_papers_model():
+    base = natural_frequencies(PAPER_RIG, 5)
+    assert np.array_equal(natural_frequencies(PAPER_RIG.replace(e=0.0, T0=0.0), 5), base)
+    stiff = natural_frequencies(PAPER_RIG.replace(k_hub=1e13), 5)
+    np.testing.assert_allclose(stiff, base, rtol=1e-10)
+    tiny_offset = natural_frequencies(PAPER_RIG.replace(e=1e-9), 5)
+    np.testing.assert_allclose(tiny_offset, base, rtol=1e-7)
+
+
+# ---------------------------------------------------------------- counting
+
+
+def test_wittrick_williams_count_matches_fe_count():
+    """The count below any lam equals the number of FE frequencies below it."""
+    rng = np.random.default_rng(7)
+    for rig, _ in _random_rigs(11, 4):
+        rig = rig.replace(k_hub=rng.uniform(1, 30), T0=0.3 * buckling_pretension(rig)[0], e=0.03)
+        fe = fe_frequencies(rig, 12, n_elements=120)
+        G = groups_of(rig)
+        omega_scale = G.omega_scale[0]
+        lam_fe = np.sqrt(2 * np.pi * fe / omega_scale)
+        probes = np.sort(rng.uniform(0.2, lam_fe[-1] * 0.98, 40))
+        counts = eigen_count(probes, G.take((slice(None), None)))[0]
+        expected = np.searchsorted(lam_fe, probes)
+        assert np.array_equal(counts, expected)
+
+
+def test_twenty_modes_in_order_none_missed():
+    for rig in (PAPER_RIG, PAPER_RIG.replace(Jp=0.05, mp=0.5), PAPER_RIG.replace(k_hub=0.5, e=0.1)):
+        f = natural_frequencies(rig, 20)
+        assert np.all(np.diff(f) > 0)
+        np.testing.assert_allclose(f, fe_frequencies(rig, 20, n_elements=400), rtol=2e-6)
+
+
+def test_sweep_equals_single_configurations():
+    values = np.linspace(0, 10000, 7)
+    s = sweep(PAPER_RIG, "k", values)
+    for v, row in zip(values, s.with_cables_hz):
+        np.testing.assert_allclose(row, natural_frequencies(PAPER_RIG.replace(k=v), 5, cables=True), rtol=1e-13)
+    s = sweep(PAPER_RIG, "Gamma_p", [0.0, 0.5, 1.0], modes=3)
+    for v, row in zip([0.0, 0.5, 1.0], s.without_cables_hz):
+        rig = PAPER_RIG.replace(Jp=v * 0.164 * 0.6**3)
+        np.testing.assert_allclose(row, natural_frequencies(rig, 3, cables=False), rtol=1e-13)
+
+
+# ---------------------------------------------------------------- mode shapes
+
+
+def test_mode_shapes_match_fe_eigenvectors_and_are_mass_orthonormal():
+    from scipy.linalg import eigh
+
+    from solver.fem import assemble
+
+    rig = PAPER_RIG.replace(k_hub=15.0, e=0.02, T0=0.5)
+    shapes = mode_shapes(rig, 4)
+    model = assemble(rig, 120)
+    w2, vec = eigh(model.K, model.M, subset_by_index=[0, 3])
+    defl = model.dofs % 2 == 0
+    nodes = model.nodes[model.dofs[defl] // 2]
+    ours = shapes(nodes)
+    for i in range(4):
+        v = vec[defl, i] * np.sign(vec[model.tip_index, i]) * np.sign(ours[i, -1])
+        np.testing.assert_allclose(ours[i], v, atol=2e-5 * np.max(np.abs(v)))
+    # mass orthonormality with the payload's share, by independent quadrature
+    s = np.linspace(0, rig.L, 4001)
+    psi = shapes(s)
+    tip_v, tip_r = shapes.tip()
+    a = tip_v + rig.e * tip_r
+    Mmat = rig.rho * np.trapezoid(psi[:, None, :] * psi[None, :, :], s, axis=-1) \
+        + rig.mp * np.outer(a, a) + rig.Jp * np.outer(tip_r, tip_r)
+    np.testing.assert_allclose(Mmat, np.eye(4), atol=1e-6)
+
+
+# ---------------------------------------------------------------- parameters
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("EI", -1.0, "must be > 0"), ("rho", float("nan"), "NaN"), ("L", float("inf"), "finite"),
+    ("mp", -0.1, ">= 0"), ("k_hub", 0.0, "> 0"), ("T0", -1.0, ">= 0"), ("e", float("nan"), "NaN"),
+    ("cables", 1, "true or false"), ("EI", "abc", "number"),
+])
+def test_rig_validation_names_the_parameter(field, value, message):
+    with pytest.raises(ParameterError, match=message) as info:
+        PAPER_RIG.replace(**{field: value})
+    assert info.value.name == field
+
+
+def test_modes_out_of_range():
+    for modes in (0, -1, 201):
+        with pytest.raises(ParameterError) as info:
+            natural_frequencies(PAPER_RIG, modes)
+        assert info.value.name == "modes"

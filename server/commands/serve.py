@@ -1,12 +1,51 @@
-"""``cablelink serve``: placeholder until its issue lands."""
+"""``cablelink serve``: the REST API, the static pages and the 3D explorer in one process.
+
+uvicorn owns the main thread and Ctrl-C; the viser server runs in its own
+thread, started and stopped by the app's lifespan, so Ctrl-C stops both.
+"""
 from __future__ import annotations
+
+import socket
 
 
 def add_parser(sub):
-    p = sub.add_parser("serve", help="(not yet available)")
+    p = sub.add_parser("serve", help="REST API + static pages (--port) and the 3D explorer (--viser-port)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1; 0.0.0.0 in a container)")
+    p.add_argument("--port", type=int, default=8000, help="HTTP port of the API and pages (default 8000)")
+    p.add_argument("--viser-port", type=int, default=8080, help="port of the 3D explorer (default 8080)")
+    p.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     p.set_defaults(run=run)
+
+
+def port_free(host: str, port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((host, port))
+        except OSError:
+            return False
+    return True
 
 
 def run(args) -> int:
     from ..cli import UsageError
-    raise UsageError("serve is not available yet")
+
+    for flag, port in (("--port", args.port), ("--viser-port", args.viser_port)):
+        if not 1 <= port <= 65535:
+            raise UsageError(f"{flag}: must be from 1 to 65535, got {port}")
+    if args.port == args.viser_port:
+        raise UsageError("--port and --viser-port must differ")
+    for flag, port in (("--port", args.port), ("--viser-port", args.viser_port)):
+        if not port_free(args.host, port):
+            raise UsageError(f"{flag}: port {port} on {args.host} is already in use (choose another with {flag})")
+
+    import uvicorn
+
+    from ..app import create_app
+
+    app = create_app(viser_host=args.host, viser_port=args.viser_port)
+    shown = "127.0.0.1" if args.host == "0.0.0.0" else args.host
+    print(f"cablelink: API and pages on http://{shown}:{args.port}/ (OpenAPI at /docs), "
+          f"3D explorer on http://{shown}:{args.viser_port}/", flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+    return 0

@@ -1,0 +1,12 @@
+"""The REST API of CONVENTIONS.md, one router per resource, mounted under ``/api``."""
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from . import calibrate, frequencies, health, scenarios, simulate, sweep
+
+router = APIRouter(prefix="/api")
+for _module in (health, scenarios, frequencies, sweep, simulate, calibrate):
+    router.include_router(_module.router)
+
+__all__ = ["router"]

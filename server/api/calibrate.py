@@ -1,0 +1,116 @@
+"""POST /api/calibrate: upload a measurement manifest and its records, get the calibration (issue 4).
+
+The files are written into a fresh temporary directory that is always
+removed; a file name with a path separator (or ``..``) is refused, so the
+manifest's records can only be the uploaded files.
+"""
+from __future__ import annotations
+
+import inspect
+import re
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import APIRouter, File, Form, HTTPException, UploadFile
+from fastapi.responses import HTMLResponse
+
+from solver.parameters import ParameterError
+
+from .deps import clean, off_loop, optional_module
+from .limits import MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, heavy_job
+from .schemas import ERRORS, CalibrateAnswer
+
+router = APIRouter(tags=["calibrate"])
+
+_SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$")
+_EFFECTS = re.compile(r"^[A-Za-z0-9_,]{1,200}$")
+
+Manifest = Annotated[UploadFile, File(description="the measurement manifest (TOML, CONVENTIONS.md)")]
+Records = Annotated[list[UploadFile], File(description=f"the record files it names (CSV or UFF 58); at most {MAX_UPLOAD_FILES}, "
+                                                       f"{MAX_UPLOAD_BYTES} bytes in all")]
+Effects = Annotated[str, Form(description="auto, none, or effect names separated by commas", examples=["auto"])]
+
+
+def _check_name(name: str | None, field: str) -> str:
+    name = name or ""
+    if "/" in name or "\\" in name or name in (".", "..") or not _SAFE_NAME.match(name):
+        raise ParameterError(field, f"file name {name!r} is not a plain name (letters, digits, . _ -; no path separators)")
+    return name
+
+
+async def _save(tmp: Path, manifest: UploadFile, records: list[UploadFile]) -> Path:
+    if len(records) > MAX_UPLOAD_FILES:
+        raise ParameterError("records", f"{len(records)} files is over the limit {MAX_UPLOAD_FILES}")
+    total = 0
+    paths = []
+    for field, up in [("manifest", manifest)] + [("records", r) for r in records]:
+        name = _check_name(up.filename, field)
+        data = await up.read()
+        total += len(data)
+        if total > MAX_UPLOAD_BYTES:
+            raise HTTPException(status_code=413, detail=f"uploads larger than {MAX_UPLOAD_BYTES} bytes")
+        path = tmp / name
+        if path.exists():
+            raise ParameterError(field, f"file name {name!r} is uploaded twice")
+        path.write_bytes(data)
+        paths.append(path)
+    return paths[0]
+
+
+def _call(fn, manifest_path: Path, effects: str):
+    sig = inspect.signature(fn)
+    kwargs = {}
+    if "effects" in sig.parameters:
+        kwargs["effects"] = effects
+    return fn(str(manifest_path), **kwargs)
+
+
+def compute(manifest_path: Path, effects: str) -> dict:
+    calibration = optional_module("solver.calibration")
+    answer = _call(calibration.calibrate, manifest_path, effects)
+    if hasattr(answer, "to_json"):
+        answer = answer.to_json()
+    return clean(answer)
+
+
+def report_html(manifest_path: Path, effects: str) -> str:
+    answer = compute(manifest_path, effects)
+    reports = optional_module("server.reports.calibration")
+    for name in ("render", "report_html", "render_html", "html", "calibration_report"):
+        fn = getattr(reports, name, None) if reports else None
+        if callable(fn):
+            return fn(answer)
+    raise HTTPException(status_code=503, detail="the calibration report (server.reports.calibration) is not available yet")
+
+
+def _require():
+    if optional_module("solver.calibration") is None:
+        raise HTTPException(status_code=503, detail="calibration (solver.calibration) is not available yet")
+
+
+def _check_effects(effects: str):
+    if not _EFFECTS.match(effects):
+        raise ParameterError("effects", f"must be auto, none or effect names separated by commas, got {effects!r}")
+
+
+@router.post("/calibrate", response_model=CalibrateAnswer,
+             responses={**ERRORS, 413: {"description": "uploads too large"}, 503: {"description": "calibration not installed"}},
+             summary="Calibrate the model on measured frequencies (multipart upload)")
+async def calibrate(manifest: Manifest, records: Records = [], effects: Effects = "auto") -> dict:
+    """The `cablelink calibrate` JSON: the chosen effect, its parameters, errors before and after."""
+    _require()
+    _check_effects(effects)
+    with heavy_job(), tempfile.TemporaryDirectory(prefix="cablelink-upload-") as tmp:
+        path = await _save(Path(tmp), manifest, records)
+        return await off_loop(compute, path, effects)
+
+
+@router.post("/calibrate/report", response_class=HTMLResponse, responses={**ERRORS, 413: {}, 503: {}},
+             summary="The same calibration as an HTML before/after report")
+async def calibrate_report(manifest: Manifest, records: Records = [], effects: Effects = "auto") -> HTMLResponse:
+    _require()
+    _check_effects(effects)
+    with heavy_job(), tempfile.TemporaryDirectory(prefix="cablelink-upload-") as tmp:
+        path = await _save(Path(tmp), manifest, records)
+        return HTMLResponse(await off_loop(report_html, path, effects))

@@ -1,0 +1,29 @@
+"""GET /api/health: liveness, the explorer's real port, what is available."""
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+from fastapi import APIRouter
+
+from . import limits
+from .deps import State, optional_module
+from .schemas import HealthAnswer
+
+router = APIRouter(tags=["health"])
+
+
+def _version() -> str:
+    try:
+        return version("cablelink")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+@router.get("/health", response_model=HealthAnswer, summary="Liveness and the 3D explorer's port")
+def health(state: State) -> HealthAnswer:
+    return HealthAnswer(
+        version=_version(), viser_port=state.viser_port,
+        simulation=optional_module("solver.simulation") is not None,
+        calibration=optional_module("solver.calibration") is not None,
+        limits={n.lower(): float(getattr(limits, n)) for n in dir(limits) if n.startswith("MAX_") or n == "HEAVY_JOBS"},
+    )

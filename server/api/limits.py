@@ -1,0 +1,39 @@
+"""Limits of the REST API, documented in the OpenAPI schema and enforced there.
+
+They keep one request from holding a classroom server: every bound is a
+field constraint (answered by a 422 naming the field) except the body size,
+answered by 413, and the number of heavy jobs running at once, answered by
+429 with ``Retry-After``.
+"""
+from __future__ import annotations
+
+import threading
+from contextlib import contextmanager
+
+from fastapi import HTTPException
+
+MAX_MODES = 50                   #: modes of /api/frequencies and /api/sweep
+MAX_SWEEP_POINTS = 2000          #: values of one sweep
+MAX_SWEEP_CELLS = 20000          #: values x modes of one sweep
+MAX_SIM_DURATION_S = 60.0        #: simulated time of /api/simulate
+MAX_SIM_FS_HZ = 5000.0           #: output sample rate of /api/simulate
+MAX_SIM_SAMPLES = 200_000        #: duration x fs
+MAX_BODY_BYTES = 1_000_000       #: any JSON request body
+MAX_UPLOAD_BYTES = 20_000_000    #: the whole multipart body of /api/calibrate
+MAX_UPLOAD_FILES = 50            #: files of one calibration
+HEAVY_JOBS = 2                   #: sweeps, simulations, calibrations running at once
+RETRY_AFTER_S = 2
+
+_heavy = threading.BoundedSemaphore(HEAVY_JOBS)
+
+
+@contextmanager
+def heavy_job():
+    """Hold one of the HEAVY_JOBS slots, or answer 429 with Retry-After at once."""
+    if not _heavy.acquire(blocking=False):
+        raise HTTPException(status_code=429, detail=f"the server is busy with {HEAVY_JOBS} heavy jobs; retry shortly",
+                            headers={"Retry-After": str(RETRY_AFTER_S)})
+    try:
+        yield
+    finally:
+        _heavy.release()

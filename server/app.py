@@ -1,0 +1,82 @@
+"""The FastAPI application: REST API under /api, OpenAPI at /docs, static/ at /, and the viser scene.
+
+:func:`create_app` builds it; its lifespan starts the 3D explorer (a viser
+server, which runs in its own thread with its own event loop) and stops it on
+shutdown, so ``uvicorn`` owning the main thread and its signals stops both.
+"""
+from __future__ import annotations
+
+import logging
+import os
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI, HTTPException
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
+
+from . import api
+from .api import errors
+from .api.deps import ExplorerState
+
+log = logging.getLogger("cablelink.app")
+
+STATIC_DIR = Path(os.environ.get("CABLELINK_STATIC", Path(__file__).resolve().parent.parent / "static"))
+
+
+def plotly_js_path() -> Path:
+    """plotly.min.js of the installed plotly package (never a CDN)."""
+    import plotly
+
+    return Path(plotly.__file__).resolve().parent / "package_data" / "plotly.min.js"
+
+
+def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None = 8080) -> FastAPI:
+    """The app; ``viser_port=None`` runs without the 3D explorer (REST tests)."""
+    state = ExplorerState()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        scene = None
+        if viser_port is not None:
+            from .scene import ExplorerServer
+
+            scene = ExplorerServer(host=viser_host, port=viser_port)   # raises if the port is taken
+            state.scene, state.viser_port = scene, scene.port
+            log.info("3D explorer on http://%s:%d", viser_host, scene.port)
+        try:
+            yield
+        finally:
+            if scene is not None:
+                scene.stop()
+                state.scene, state.viser_port = None, None
+
+    app = FastAPI(
+        title="cablelink",
+        version="0.1.0",
+        summary="Single-link flexible manipulator with two cables (Tang et al. 2021): frequencies, sweeps, "
+                "time simulation, calibration",
+        description="REST API of CONVENTIONS.md. Invalid input answers 422 with the field and the reason; "
+                    "heavy jobs (sweep, simulate, calibrate) answer 429 with Retry-After when the server is busy.",
+        lifespan=lifespan,
+    )
+    app.state.explorer = state
+    errors.install(app)
+    app.add_middleware(errors.BodyLimit)
+    app.include_router(api.router)
+
+    @app.get("/vendor/plotly.min.js", include_in_schema=False)
+    def plotly_js():
+        path = plotly_js_path()
+        if not path.is_file():
+            raise HTTPException(status_code=404, detail="plotly.min.js is not in the installed plotly package")
+        return FileResponse(path, media_type="application/javascript",
+                            headers={"Cache-Control": "public, max-age=86400"})
+
+    @app.get("/api/{rest:path}", include_in_schema=False)
+    def api_not_found(rest: str):
+        raise HTTPException(status_code=404, detail=f"no endpoint /api/{rest}")
+
+    if STATIC_DIR.is_dir():
+        app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="static")
+    return app

@@ -211,10 +211,14 @@ def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
 def determinant(lam, G: Groups):
     """The frequency determinant (generalised Eq. 35) at ``lam`` (broadcast with G)."""
     lam = np.asarray(lam, float)
-    a, g = wavenumbers(lam, G.p)
-    c1, c2 = _hub_weights(G.kh)
-    safe = np.where(g > 0, g, 1.0)
-    S = np.where(g > 0, -np.expm1(-2.0 * g) / safe, 2.0)
+    if not G.p.any() and lam.all():             # the paper's model: a = g = lam > 0 (sweep fast path)
+        a = g = lam
+        S = -np.expm1(-2.0 * lam) / lam
+    else:
+        a, g = wavenumbers(lam, G.p)
+        safe = np.where(g > 0, g, 1.0)
+        S = np.where(g > 0, -np.expm1(-2.0 * g) / safe, 2.0)
+    c1, c2 = (0.0, 1.0) if np.isinf(G.kh).all() else _hub_weights(G.kh)
     return _tip_determinant(lam, a, g, G.p, G.Kt, c1, c2, G.Mp, G.Gamma, G.eps, S, np)
 
 
@@ -347,7 +351,10 @@ def _chandrupatla(f, x1, x2, f1, f2, maxiter=100):
     """
     x1, x2, f1, f2 = (np.array(v, float) for v in (x1, x2, f1, f2))
     x3, f3 = x2.copy(), f2.copy()
-    t = np.full(x1.shape, 0.5)
+    # first step by regula falsi (kept off the ends) instead of bisection: saves two iterations
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.clip(f1 / (f1 - f2), 0.05, 0.95)
+    t = np.where(np.isfinite(t), t, 0.5)
     active = np.ones(x1.shape, bool)
     for _ in range(maxiter):
         idx = np.flatnonzero(active)
@@ -396,7 +403,8 @@ def check_stable(G: Groups) -> np.ndarray:
     return stable
 
 
-_GRID_STEP = math.pi / 4
+# a step incommensurate with pi: asymptotic roots such as (n - 1/2) pi must not fall on the grid
+_GRID_STEP = 0.7707
 _GRID_FIRST = _GRID_STEP * 0.5 ** np.arange(6, 0, -1)
 
 
@@ -493,10 +501,14 @@ def _bracket_by_count(G: Groups, modes: int):
     n = np.tile(np.arange(1, modes + 1), n_cfg)
     cfg = np.repeat(np.arange(n_cfg), modes)
     Gp = G.take(cfg)
-    lo = np.zeros(n.size)
     hi = _upper_bound(n)
-    c_lo = np.zeros(n.size, int)
     c_hi = eigen_count(hi, Gp)
+    # the determinant vanishes at lam = 0 itself: start just above it, where the count is 0
+    lo = np.full(n.size, 1e-3)
+    c_lo = eigen_count(lo, Gp)
+    while np.any(c_lo > 0):
+        lo = np.where(c_lo > 0, lo * 1e-3, lo)
+        c_lo = eigen_count(lo, Gp)
     if np.any(c_hi < n):
         raise ArithmeticError("upper bound of a root does not hold")
     for _ in range(200):
@@ -510,5 +522,4 @@ def _bracket_by_count(G: Groups, modes: int):
         lo[todo[~upper]], c_lo[todo[~upper]] = mid[~upper], c[~upper]
     else:
         raise ArithmeticError("roots could not be isolated (repeated eigenvalue?)")
-    # a sign change needs lo > 0 where the determinant vanishes at 0
     return lo.reshape(n_cfg, modes), hi.reshape(n_cfg, modes)

@@ -337,3 +337,16 @@ def test_modes_out_of_range():
         with pytest.raises(ParameterError) as info:
             natural_frequencies(PAPER_RIG, modes)
         assert info.value.name == "modes"
+
+
+def test_bisection_on_the_count_alone_finds_the_same_roots(monkeypatch):
+    """Force every configuration through the fallback (a grid too coarse to bracket)."""
+    import solver.frequency_equation as feq
+
+    monkeypatch.setattr(feq, "_GRID_STEP", 40.0)
+    for rig, rng in _random_rigs(5, 3):
+        rig = rig.replace(k_hub=rng.uniform(1, 30), e=0.02)
+        G = groups_of(rig)
+        lam = feq.eigenvalues(G, 6)[0]
+        hz = lam**2 * G.omega_scale[0] / (2 * np.pi)
+        np.testing.assert_allclose(hz, fe_frequencies(rig, 6, n_elements=240), rtol=1e-7)

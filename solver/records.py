@@ -1,0 +1,451 @@
+"""Measurement manifests and record files (CONVENTIONS.md, "Measurement manifest").
+
+A manifest is TOML: an optional ``scenario``, an optional ``[params]`` table
+and ``[[record]]`` tables, each with a ``name``, ``cables`` and either a
+``file`` (CSV with ``time_s`` and ``tip_m`` columns, or Universal File
+Format dataset 58, ``.uff``/``.unv``) or ``frequencies_hz``. A parameter's
+value comes from ``[record.params]``, then ``[params]``, then the scenario;
+without a scenario a parameter given nowhere is an error.
+
+Extensions (optional, per record): ``frequencies_se_hz`` (standard errors of
+``frequencies_hz``; default :data:`DEFAULT_LIST_SE_PCT` % of each value, the
+accuracy of an FFT peak pick), ``damping_ratio`` (a list beside
+``frequencies_hz``), ``material`` (steel, copper, aluminium: used only by the
+``material_density`` effect; otherwise inferred from the paper's EI scaling).
+
+Every problem is a :class:`ParameterError` whose ``name`` is the file, the
+file and line (``steel.csv:17``) or the manifest key
+(``manifest.toml:record[2].params.Ei``), and whose reason says what is wrong.
+
+``load_manifest(path, confine=True)`` refuses record (and scenario) paths that
+leave the manifest's folder: absolute paths, ``..`` and symbolic links out.
+The REST API must call it that way on an upload unpacked into a temporary
+folder.
+"""
+from __future__ import annotations
+
+import csv
+import difflib
+import io
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .parameters import MATERIALS, PAPER_EI_STEEL, PARAMETER_NAMES, ParameterError, Rig
+from .scenario import _NAME as _SCENARIO_NAME
+from .scenario import load_scenario
+
+__all__ = [
+    "Record", "Manifest", "load_manifest", "parse_manifest", "read_csv_record", "read_uff_record",
+    "read_record_file", "DEFAULT_LIST_SE_PCT", "MAX_SAMPLES", "RECORD_SUFFIXES",
+]
+
+DEFAULT_LIST_SE_PCT = 0.5
+MAX_SAMPLES = 2_000_000
+MAX_FILE_BYTES = 200_000_000
+RECORD_SUFFIXES = (".csv", ".uff", ".unv")
+_UNEVEN_TOL = 1e-3        # relative deviation of a time step from the median step
+_MANIFEST_KEYS = {"title", "source", "scenario", "params", "record", "description"}
+_RECORD_KEYS = {"name", "file", "frequencies_hz", "frequencies_se_hz", "damping_ratio", "cables", "params",
+                "material", "description"}
+_RIG_PARAMS = tuple(n for n in PARAMETER_NAMES if n != "cables")
+
+
+@dataclass(frozen=True)
+class Record:
+    """One record of a manifest: its declared rig and either samples or frequencies."""
+
+    name: str
+    rig: Rig
+    source: str                       # file name as written, or "frequencies_hz"
+    time_s: np.ndarray | None = None
+    tip_m: np.ndarray | None = None
+    frequencies_hz: tuple | None = None
+    frequencies_se_hz: tuple | None = None
+    damping_ratio: tuple | None = None
+    material: str | None = None
+    index: int = 0
+
+    @property
+    def has_samples(self) -> bool:
+        return self.time_s is not None
+
+
+@dataclass(frozen=True)
+class Manifest:
+    path: Path | None
+    title: str
+    scenario: str | None
+    records: tuple
+    params: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------
+# helpers
+
+
+def _unknown(where: str, key: str, known) -> ParameterError:
+    near = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
+    hint = f"did you mean {near[0]}? " if near else ""
+    return ParameterError(where, f"unknown parameter {key!r} ({hint}known: {', '.join(known)})")
+
+
+def _confined(base: Path, rel: str, where: str, confine: bool) -> Path:
+    p = Path(rel)
+    if not confine:
+        return p if p.is_absolute() else base / p
+    if p.is_absolute() or p.drive or str(rel).startswith(("/", "\\", "~")):
+        raise ParameterError(where, f"{rel!r} is an absolute path; record files must lie in the manifest's folder")
+    full = (base / p)
+    try:
+        resolved = full.resolve()
+        root = base.resolve()
+    except (OSError, RuntimeError) as err:
+        raise ParameterError(where, f"{rel!r} cannot be resolved ({err})") from None
+    if ".." in p.parts or not resolved.is_relative_to(root):
+        raise ParameterError(where, f"{rel!r} leaves the manifest's folder")
+    return full
+
+
+def _number(where, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(where, f"must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(where, f"must be finite, got {value}")
+    return value
+
+
+def _check_params(table, where: str) -> dict:
+    if not isinstance(table, dict):
+        raise ParameterError(where, "must be a table of parameters")
+    out = {}
+    for key, value in table.items():
+        if key == "cables":
+            raise ParameterError(f"{where}.cables", "cables belongs to the record itself (cables = true/false)")
+        if key not in _RIG_PARAMS:
+            raise _unknown(f"{where}.{key}", key, _RIG_PARAMS)
+        if key == "k_hub" and (value is None or (isinstance(value, str) and value.lower() == "inf")):
+            out[key] = math.inf
+            continue
+        out[key] = _number(f"{where}.{key}", value)
+    return out
+
+
+def infer_material(rig: Rig) -> str | None:
+    """The material of the paper's EI scaling (EI = 0.1775 E/207 GPa), if the rig follows it."""
+    for name, m in MATERIALS.items():
+        if abs(rig.EI / (PAPER_EI_STEEL * m.E / MATERIALS["steel"].E) - 1.0) < 1e-6:
+            return name
+    return None
+
+
+# --------------------------------------------------------------------------
+# record files
+
+
+def _read_text(path: Path, label: str) -> str:
+    try:
+        if path.is_dir():
+            raise ParameterError(label, "is a folder, not a record file")
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ParameterError(label, f"is {size} bytes, more than the {MAX_FILE_BYTES} allowed")
+        return path.read_bytes().decode("utf-8-sig")
+    except FileNotFoundError:
+        raise ParameterError(label, "cannot be read: no such file") from None
+    except PermissionError:
+        raise ParameterError(label, "cannot be read: permission denied") from None
+    except UnicodeDecodeError:
+        raise ParameterError(label, "cannot be read: not a UTF-8 text file") from None
+    except OSError as err:
+        raise ParameterError(label, f"cannot be read: {err.strerror or err}") from None
+
+
+def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(time_s, tip_m)`` of a CSV record; problems name ``label:LINE``."""
+    path = Path(path)
+    label = label or path.name
+    text = _read_text(path, label)
+    rows = csv.reader(io.StringIO(text))
+    header = None
+    line = 0
+    for row in rows:
+        line = rows.line_num
+        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
+            header = [c.strip() for c in row]
+            break
+    if header is None:
+        raise ParameterError(label, "is empty (expected a header row with time_s and tip_m)")
+    for col in ("time_s", "tip_m"):
+        if col not in header:
+            raise ParameterError(f"{label}:{line}", f"missing column {col} (columns: {', '.join(header) or 'none'})")
+    it, iy = header.index("time_s"), header.index("tip_m")
+    t, y = [], []
+    for row in rows:
+        ln = rows.line_num
+        if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
+            continue
+        if len(row) <= max(it, iy):
+            raise ParameterError(f"{label}:{ln}", f"has {len(row)} columns, the header has {len(header)}")
+        for col, i, out in (("time_s", it, t), ("tip_m", iy, y)):
+            cell = row[i].strip()
+            try:
+                v = float(cell)
+            except ValueError:
+                raise ParameterError(f"{label}:{ln}", f"{col} is not a number: {cell!r}") from None
+            if not math.isfinite(v):
+                raise ParameterError(f"{label}:{ln}", f"{col} is {cell} (NaN or infinite)")
+            out.append(v)
+        if len(t) > MAX_SAMPLES:
+            raise ParameterError(label, f"has more than {MAX_SAMPLES} samples")
+    t, y = np.asarray(t), np.asarray(y)
+    _check_time(t, label, first_line=line + 1, data_lines=_data_lines(text))
+    return t, y
+
+
+def _data_lines(text: str):
+    """File line number of each data row (for messages about the time axis)."""
+    rows = csv.reader(io.StringIO(text))
+    seen_header = False
+    out = []
+    for row in rows:
+        if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
+            continue
+        if not seen_header:
+            seen_header = True
+            continue
+        out.append(rows.line_num)
+    return out
+
+
+def _check_time(t: np.ndarray, label: str, first_line: int = 0, data_lines=None):
+    def where(i):
+        if data_lines is not None and i < len(data_lines):
+            return f"{label}:{data_lines[i]}"
+        return f"{label}:sample {i}" if data_lines is None else label
+    if t.size < 8:
+        raise ParameterError(label, f"has {t.size} samples, too few for a record")
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        raise ParameterError(where(bad[0] + 1), "time_s is not increasing")
+    step = float(np.median(dt))
+    dev = np.abs(dt - step) > _UNEVEN_TOL * step
+    if dev.any():
+        i = int(np.flatnonzero(dev)[0])
+        raise ParameterError(where(i + 1), f"time_s is unevenly spaced (step {dt[i]:.6g} s, the record's is {step:.6g} s)")
+
+
+def read_uff_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``(time_s, tip_m)`` of the first time-response dataset 58 of a UFF file."""
+    import pyuff
+
+    path = Path(path)
+    label = label or path.name
+    try:
+        if path.is_dir():
+            raise ParameterError(label, "is a folder, not a record file")
+        with open(path, "rb"):
+            pass
+    except FileNotFoundError:
+        raise ParameterError(label, "cannot be read: no such file") from None
+    except PermissionError:
+        raise ParameterError(label, "cannot be read: permission denied") from None
+    except OSError as err:
+        raise ParameterError(label, f"cannot be read: {err.strerror or err}") from None
+    try:
+        uff = pyuff.UFF(str(path))
+        types = list(uff.get_set_types())
+        if 58 not in [int(x) for x in types]:
+            raise ParameterError(label, f"has no dataset 58 (time record); datasets: {sorted(set(int(x) for x in types)) or 'none'}")
+        sets = uff.read_sets([i for i, x in enumerate(types) if int(x) == 58])
+    except ParameterError:
+        raise
+    except Exception as err:  # pyuff raises anything on a malformed file
+        raise ParameterError(label, f"is not a readable Universal File ({type(err).__name__}: {err})") from None
+    if isinstance(sets, dict):
+        sets = [sets]
+    chosen = None
+    for s in sets:
+        if int(s.get("func_type", 1)) == 1:
+            chosen = s
+            break
+    if chosen is None:
+        raise ParameterError(label, "has no dataset 58 with a time response (func_type 1)")
+    y = np.asarray(chosen.get("data"), dtype=complex if np.iscomplexobj(chosen.get("data")) else float)
+    if np.iscomplexobj(y):
+        raise ParameterError(label, "dataset 58 holds complex data, not a time record")
+    x = chosen.get("x")
+    if x is None or len(x) != len(y):
+        x0 = float(chosen.get("abscissa_min", 0.0))
+        dx = float(chosen.get("abscissa_inc", 0.0))
+        x = x0 + dx * np.arange(len(y))
+    t = np.asarray(x, float)
+    nan = np.flatnonzero(~np.isfinite(y) | ~np.isfinite(t))
+    if nan.size:
+        raise ParameterError(f"{label}:sample {nan[0]}", "is NaN or infinite")
+    _check_time(t, label)
+    return t, y.astype(float)
+
+
+def read_record_file(path, label: str | None = None):
+    path = Path(path)
+    label = label or path.name
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return read_csv_record(path, label)
+    if suffix in (".uff", ".unv"):
+        return read_uff_record(path, label)
+    raise ParameterError(label, f"unknown record format {suffix or '(none)'!r} (known: {', '.join(RECORD_SUFFIXES)})")
+
+
+# --------------------------------------------------------------------------
+# manifest
+
+
+def load_manifest(path, *, confine: bool = True, check_length: bool = True) -> Manifest:
+    """The manifest at ``path`` with every record read and checked.
+
+    ``confine`` (default) refuses record and scenario paths outside the
+    manifest's folder; pass ``confine=False`` only for trusted local files.
+    """
+    path = Path(path)
+    label = path.name
+    text = _read_text(path, label)
+    return parse_manifest(text, path.parent, label=label, confine=confine, check_length=check_length, path=path)
+
+
+def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine: bool = True,
+                   check_length: bool = True, path=None) -> Manifest:
+    base = Path(base_dir)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(label, f"is not valid TOML ({err})") from None
+    for key in data:
+        if key not in _MANIFEST_KEYS:
+            raise ParameterError(f"{label}:{key}", f"unknown key (known: {', '.join(sorted(_MANIFEST_KEYS))})")
+    scenario = data.get("scenario")
+    base_rig = None
+    if scenario is not None:
+        if not isinstance(scenario, str) or not scenario:
+            raise ParameterError(f"{label}:scenario", "must be a scenario name or a path")
+        try:
+            if _SCENARIO_NAME.match(scenario):
+                try:
+                    base_rig = load_scenario(scenario, allow_path=False).rig
+                except ParameterError:
+                    if not (base / f"{scenario}").is_file():
+                        raise
+                    base_rig = load_scenario(str(_confined(base, scenario, f"{label}:scenario", confine))).rig
+            else:
+                sp = _confined(base, scenario, f"{label}:scenario", confine)
+                base_rig = load_scenario(str(sp)).rig
+        except ParameterError as err:
+            if err.name.startswith(label):
+                raise
+            raise ParameterError(f"{label}:scenario", f"{err.name}: {err.reason}") from None
+    common = _check_params(data.get("params", {}), f"{label}:params")
+    recs = data.get("record")
+    if not recs:
+        raise ParameterError(f"{label}:record", "no [[record]] tables")
+    if not isinstance(recs, list):
+        raise ParameterError(f"{label}:record", "must be an array of tables ([[record]])")
+    records = []
+    names = set()
+    for i, r in enumerate(recs, start=1):
+        where = f"{label}:record[{i}]"
+        if not isinstance(r, dict):
+            raise ParameterError(where, "must be a table")
+        for key in r:
+            if key not in _RECORD_KEYS:
+                if key in _RIG_PARAMS:
+                    raise ParameterError(f"{where}.{key}", "parameters go in [record.params]")
+                near = difflib.get_close_matches(key, list(_RECORD_KEYS), n=1, cutoff=0.6)
+                hint = f"did you mean {near[0]}? " if near else ""
+                raise ParameterError(f"{where}.{key}", f"unknown key ({hint}known: {', '.join(sorted(_RECORD_KEYS))})")
+        name = r.get("name", f"record-{i}")
+        if not isinstance(name, str) or not name.strip():
+            raise ParameterError(f"{where}.name", "must be a non-empty string")
+        if name in names:
+            raise ParameterError(f"{where}.name", f"duplicate record name {name!r}")
+        names.add(name)
+        if "cables" not in r:
+            raise ParameterError(f"{where}.cables", "missing (cables = true or false)")
+        if not isinstance(r["cables"], bool):
+            raise ParameterError(f"{where}.cables", f"must be true or false, got {r['cables']!r}")
+        own = _check_params(r.get("params", {}), f"{where}.params")
+        values = {**common, **own}
+        if base_rig is None:
+            missing = [n for n in ("EI", "rho", "L", "mp", "Jp", "D", "k") if n not in values]
+            if missing:
+                raise ParameterError(f"{where}.params.{missing[0]}",
+                                     f"missing: no scenario and not given in [params] or [record.params] "
+                                     f"(missing: {', '.join(missing)})")
+        try:
+            rig = Rig.from_dict({**values, "cables": r["cables"]}, base=base_rig or Rig())
+        except ParameterError as err:
+            raise ParameterError(f"{where}.params.{err.name}", err.reason) from None
+        material = r.get("material")
+        if material is not None and material not in MATERIALS:
+            raise ParameterError(f"{where}.material", f"unknown material {material!r} (known: {', '.join(MATERIALS)})")
+        has_file, has_list = "file" in r, "frequencies_hz" in r
+        if has_file == has_list:
+            raise ParameterError(where, "needs exactly one of file or frequencies_hz")
+        if has_list:
+            rec = _list_record(r, where, name, rig, material, i)
+        else:
+            rel = r["file"]
+            if not isinstance(rel, str) or not rel:
+                raise ParameterError(f"{where}.file", "must be a file name")
+            fp = _confined(base, rel, f"{where}.file", confine)
+            t, y = read_record_file(fp, rel)
+            if check_length:
+                _check_length(t, rig, rel)
+            rec = Record(name=name, rig=rig, source=rel, time_s=t, tip_m=y, material=material, index=i)
+        records.append(rec)
+    return Manifest(path=Path(path) if path else None, title=str(data.get("title", label)), scenario=scenario,
+                    records=tuple(records), params=common)
+
+
+def _list_record(r, where, name, rig, material, i) -> Record:
+    f = r["frequencies_hz"]
+    if not isinstance(f, list) or not f:
+        raise ParameterError(f"{where}.frequencies_hz", "must be a non-empty list of frequencies [Hz]")
+    f = [_number(f"{where}.frequencies_hz[{j}]", v) for j, v in enumerate(f)]
+    if any(v <= 0 for v in f):
+        raise ParameterError(f"{where}.frequencies_hz", "frequencies must be > 0")
+    if "frequencies_se_hz" in r:
+        se = r["frequencies_se_hz"]
+        if not isinstance(se, list) or len(se) != len(f):
+            raise ParameterError(f"{where}.frequencies_se_hz", f"must be a list of {len(f)} standard errors")
+        se = [_number(f"{where}.frequencies_se_hz[{j}]", v) for j, v in enumerate(se)]
+        if any(v <= 0 for v in se):
+            raise ParameterError(f"{where}.frequencies_se_hz", "standard errors must be > 0")
+    else:
+        se = [DEFAULT_LIST_SE_PCT / 100.0 * v for v in f]
+    zeta = None
+    if "damping_ratio" in r:
+        z = r["damping_ratio"]
+        if not isinstance(z, list) or len(z) != len(f):
+            raise ParameterError(f"{where}.damping_ratio", f"must be a list of {len(f)} damping ratios")
+        zeta = tuple(_number(f"{where}.damping_ratio[{j}]", v) for j, v in enumerate(z))
+    return Record(name=name, rig=rig, source="frequencies_hz", frequencies_hz=tuple(f), frequencies_se_hz=tuple(se),
+                  damping_ratio=zeta, material=material, index=i)
+
+
+def _check_length(t: np.ndarray, rig: Rig, label: str):
+    from .frequencies import natural_frequencies
+
+    try:
+        f1 = float(natural_frequencies(rig, 1)[0])
+    except ParameterError:
+        return
+    duration = float(t[-1] - t[0])
+    if duration < 2.0 / f1:
+        raise ParameterError(label, f"record is {duration:.3g} s long, shorter than two cycles of the lowest "
+                                    f"model frequency {f1:.4g} Hz ({2.0 / f1:.3g} s)")

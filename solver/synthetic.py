@@ -1,0 +1,165 @@
+"""Synthetic free-decay records of a rig with one hidden effect, from the FE model.
+
+The truth is :func:`solver.fem.assemble` (Hermite beam elements), never the
+exact frequency equation the calibration fits with. A record is the modal
+superposition of the FE eigenvectors after a tap (an impulse on the deflection
+of one node along the link), with modal damping, read at the tip by a laser
+with a constant offset and white noise at a given SNR, sampled at ``fs``.
+Modes above 0.4 fs are left out (the laser's anti-alias filter).
+
+:func:`generate_set` writes a manifest and its CSV (optionally UFF) files
+for steel and copper links with and without cables, declared parameters
+varied around Table 1, and returns the hidden effect and its value
+*separately*: nothing of them is in the manifest or the files.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.linalg import eigh
+
+from .buckling import buckling_pretension
+from .fem import assemble
+from .parameters import MATERIALS, PAPER_EI_STEEL, Rig
+
+__all__ = ["free_decay", "generate_set", "SyntheticSet", "HIDDEN_EFFECTS", "write_csv", "write_uff"]
+
+HIDDEN_EFFECTS = ("none", "hub_compliance", "cable_pretension", "payload_offset", "payload_inertia", "cable_stiffness")
+
+
+def free_decay(rig: Rig, *, duration: float = 12.0, fs: float = 200.0, tap_position: float = 0.6,
+               tip_amplitude: float = 1e-3, zeta=0.01, offset: float = 0.05, snr_db: float = 35.0,
+               n_elements: int = 60, rng=None, max_modes: int = 8):
+    """``(t, y, info)``: the laser's tip reading after a tap at ``tap_position * L``.
+
+    ``zeta`` is one damping ratio or one per mode. ``info`` has the FE natural
+    frequencies, damping ratios and modal amplitudes at the tip.
+    """
+    rng = np.random.default_rng(rng)
+    model = assemble(rig, n_elements)
+    mu, phi = eigh(model.M, model.K)
+    order = np.argsort(mu)[::-1]
+    mu, phi = mu[order], phi[:, order]
+    omega = 1.0 / np.sqrt(mu)
+    # mass-normalise
+    phi = phi / np.sqrt(np.einsum("ij,ij->j", phi, model.M @ phi))
+    keep = omega / (2 * math.pi) < 0.4 * fs
+    keep[max_modes:] = False
+    omega, phi = omega[keep], phi[:, keep]
+    node = int(round(tap_position * n_elements))
+    node = min(max(node, 1), n_elements)
+    dof = int(np.flatnonzero(model.dofs == 2 * node)[0])
+    tip = model.tip_index
+    z = np.broadcast_to(np.asarray(zeta, float), omega.shape) if np.ndim(zeta) == 0 else np.asarray(zeta, float)[: omega.size]
+    wd = omega * np.sqrt(1 - z**2)
+    t = np.arange(int(round(duration * fs))) / fs
+    # unit impulse: modal velocity phi_r[dof]
+    amp = phi[tip] * phi[dof] / wd
+    resp = (amp[None, :] * np.exp(-z * omega * t[:, None]) * np.sin(wd * t[:, None])).sum(axis=1)
+    scale = tip_amplitude / max(np.max(np.abs(resp)), 1e-300)
+    signal = resp * scale
+    power = float(np.mean((signal - signal.mean()) ** 2))
+    sigma = math.sqrt(power / 10 ** (snr_db / 10.0))
+    y = offset + signal + rng.normal(0.0, sigma, t.size)
+    info = {"frequencies_hz": omega / (2 * math.pi), "damping_ratio": z, "tip_amplitudes_m": amp * scale,
+            "noise_sigma_m": sigma}
+    return t, y, info
+
+
+def write_csv(path, t, y):
+    lines = ["time_s,tip_m,laser_status"]
+    lines += [f"{a:.6f},{b:.9e},ok" for a, b in zip(t, y)]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def write_uff(path, t, y, name="tip"):
+    """Dataset 58, even abscissa (pyuff 2.5.8 needs ``abscissa_spacing=1``)."""
+    import pyuff
+
+    path = Path(path)
+    if path.exists():
+        path.unlink()
+    data = {
+        "type": 58, "func_type": 1, "rsp_node": 1, "rsp_dir": 2, "ref_node": 1, "ref_dir": 2,
+        "abscissa_spacing": 1, "abscissa_min": float(t[0]), "abscissa_inc": float(t[1] - t[0]),
+        "x": np.asarray(t, float), "data": np.asarray(y, float), "id1": name, "rsp_ent_name": "tip",
+        "ref_ent_name": "tip", "abscissa_spec_data_type": 17, "ordinate_spec_data_type": 8,
+        "orddenom_spec_data_type": 0,
+    }
+    pyuff.UFF(str(path)).write_sets([data], mode="add")
+
+
+@dataclass
+class SyntheticSet:
+    manifest: Path
+    effect: str
+    parameters: dict
+    records: list          # (name, declared Rig, true Rig, info)
+
+
+def _declared(rng) -> dict:
+    u = lambda a, b: float(rng.uniform(a, b))
+    return {"EI": PAPER_EI_STEEL * u(0.9, 1.1), "rho": 0.164 * u(0.9, 1.1), "L": 0.6 * u(0.95, 1.05),
+            "mp": 0.01 * u(0.8, 1.2), "Jp": 3.537e-3 * u(0.8, 1.2), "D": 0.1 * u(0.9, 1.1), "k": 3700 * u(0.8, 1.2)}
+
+
+def _hidden(effect, rng, rigs) -> dict:
+    if effect == "none":
+        return {}
+    if effect == "hub_compliance":
+        EI, L = rigs[0].EI, rigs[0].L
+        return {"k_hub": float(EI / L * rng.uniform(4.0, 20.0))}
+    if effect == "cable_pretension":
+        cr = min(buckling_pretension(r)[0] for r in rigs if r.cables)
+        return {"T0": float(cr * rng.uniform(0.15, 0.6))}
+    if effect == "payload_offset":
+        return {"e": float(rng.choice([-1, 1]) * rng.uniform(0.03, 0.08))}
+    if effect == "payload_inertia":
+        return {"Jp": float(rigs[0].Jp * rng.uniform(0.3, 0.7))}
+    if effect == "cable_stiffness":
+        return {"k": float(rigs[0].k * rng.uniform(0.4, 0.8))}
+    raise ValueError(f"unknown hidden effect {effect!r} (known: {', '.join(HIDDEN_EFFECTS)})")
+
+
+def generate_set(folder, effect: str = "none", *, seed=None, materials=("steel", "copper"), cables=(False, True),
+                 duration: float = 12.0, fs: float = 200.0, snr_db: float = 35.0, uff: bool = False,
+                 value: dict | None = None) -> SyntheticSet:
+    """Write ``manifest.toml`` and one record per (material, cables) into ``folder``.
+
+    The declared parameters (shared by every record, EI per material as the
+    paper scales it) go in the manifest; the hidden effect's parameters
+    (``value`` or drawn at random) are applied to the truth only.
+    """
+    rng = np.random.default_rng(seed)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    common = _declared(rng)
+    EI_steel = common.pop("EI")
+    records = []
+    declared_rigs = []
+    for mat in materials:
+        EI = EI_steel * MATERIALS[mat].E / MATERIALS["steel"].E
+        for c in cables:
+            declared_rigs.append((mat, c, Rig(**common, EI=EI, cables=c)))
+    hidden = dict(value) if value is not None else _hidden(effect, rng, [r for *_, r in declared_rigs])
+    lines = ["# synthetic free-decay records (solver.synthetic, FE model)", f'title = "synthetic set, seed {seed}"',
+             "", "[params]"]
+    lines += [f"{k} = {v!r}" for k, v in common.items()]
+    for mat, c, rig in declared_rigs:
+        truth = rig.replace(**hidden)
+        name = f"{mat}-{'cable' if c else 'nocable'}"
+        zeta = rng.uniform(0.004, 0.02, 8) if not c else rng.uniform(0.008, 0.03, 8)
+        t, y, info = free_decay(truth, duration=duration, fs=fs, tap_position=rng.uniform(0.35, 0.95),
+                                tip_amplitude=rng.uniform(0.5e-3, 2e-3), zeta=np.sort(zeta)[::-1] * 0 + zeta,
+                                offset=rng.uniform(-0.08, 0.08), snr_db=snr_db, rng=rng)
+        fname = f"{name}.uff" if uff else f"{name}.csv"
+        (write_uff if uff else write_csv)(folder / fname, t, y)
+        lines += ["", "[[record]]", f'name = "{name}"', f'file = "{fname}"', f"cables = {'true' if c else 'false'}",
+                  "[record.params]", f"EI = {rig.EI!r}"]
+        records.append((name, rig, truth, info))
+    manifest = folder / "manifest.toml"
+    manifest.write_text("\n".join(lines) + "\n")
+    return SyntheticSet(manifest=manifest, effect=effect, parameters=hidden, records=records)

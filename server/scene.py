@@ -193,10 +193,11 @@ class ClientExplorer:
             self.w_consistent = gui.add_checkbox("scale rho with density", False,
                                                  hint="off: the paper's choice (only EI changes with the material)")
             self.w_cables = gui.add_checkbox("cables", True)
-            self.w_k = gui.add_slider("k [N/m]", min=0.0, max=20000.0, step=100.0, initial_value=3700.0)
-            self.w_D = gui.add_slider("D [m]", min=0.0, max=0.3, step=0.01, initial_value=0.1)
-            self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=0.01)
-            self.w_Jp = gui.add_slider("Jp [kg m^2]", min=0.0, max=0.01, step=0.0001, initial_value=0.0035)
+            r = self.rig
+            self.w_k = gui.add_slider("k [N/m]", min=0.0, max=20000.0, step=100.0, initial_value=r.k)
+            self.w_D = gui.add_slider("D [m]", min=0.0, max=0.3, step=0.01, initial_value=r.D)
+            self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=r.mp)
+            self.w_Jp = gui.add_slider("Jp [kg m^2]", min=0.0, max=0.01, step=1e-6, initial_value=r.Jp)
         with gui.add_folder("Effects", expand_by_default=False):
             self.w_T0 = gui.add_slider("T0 [N]", min=0.0, max=6.0, step=0.1, initial_value=0.0)
             self.w_clamped = gui.add_checkbox("clamped hub (k_hub = inf)", True)

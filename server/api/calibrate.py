@@ -6,7 +6,6 @@ manifest's records can only be the uploaded files.
 """
 from __future__ import annotations
 
-import inspect
 import re
 import tempfile
 from pathlib import Path
@@ -58,17 +57,24 @@ async def _save(tmp: Path, manifest: UploadFile, records: list[UploadFile]) -> P
     return paths[0]
 
 
-def _call(fn, manifest_path: Path, effects: str):
-    sig = inspect.signature(fn)
-    kwargs = {}
-    if "effects" in sig.parameters:
-        kwargs["effects"] = effects
-    return fn(str(manifest_path), **kwargs)
+def _effects_arg(effects: str):
+    names = [e.strip() for e in effects.split(",") if e.strip()]
+    if not names or names == ["auto"]:
+        return "auto"
+    return names[0] if len(names) == 1 else names
 
 
 def compute(manifest_path: Path, effects: str) -> dict:
     calibration = optional_module("solver.calibration")
-    answer = _call(calibration.calibrate, manifest_path, effects)
+    try:
+        if hasattr(calibration, "calibrate_manifest"):   # reads the manifest, its records confined to the upload folder
+            answer = calibration.calibrate_manifest(str(manifest_path), _effects_arg(effects), confine=True)
+        else:
+            answer = calibration.calibrate(str(manifest_path), _effects_arg(effects))
+    except ParameterError as err:
+        if err.name.lstrip("-") == "effects":
+            raise ParameterError("effects", err.reason) from None
+        raise
     if hasattr(answer, "to_json"):
         answer = answer.to_json()
     return clean(answer)

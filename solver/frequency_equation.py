@@ -123,27 +123,34 @@ def wavenumbers(lam, p):
     return a, g
 
 
-def _basis(x, a, g, h=1.0):
-    """Values and derivatives 0..3 of the four basis functions at ``x`` in [0, h].
+def _basis_table(x, a, g, h, xp):
+    """Values and derivatives 0..3 of the four basis functions, as ``[derivative][function]``.
 
-    Returns an array ``(4 derivatives, 4 functions) + shape``; functions are
-    ``sin(a x), cos(a x), exp(-g x), exp(-g (h-x)) (1 - exp(-2 g x))/g``.
+    Functions ``sin(a x), cos(a x), exp(-g x), exp(-g (h-x)) (1 - exp(-2 g x))/g`` on [0, h];
+    ``xp`` is ``math`` (floats) or ``numpy`` (arrays): one formula for both paths.
     """
-    x, a, g = np.broadcast_arrays(np.asarray(x, float), np.asarray(a, float), np.asarray(g, float))
-    s, c = np.sin(a * x), np.cos(a * x)
-    e_root = np.exp(-g * x)
-    e_tip = np.exp(-g * (h - x))
-    m = -np.expm1(-2.0 * g * x)          # 1 - exp(-2 g x), accurate for small g x
+    s, c = xp.sin(a * x), xp.cos(a * x)
+    e_root = xp.exp(-g * x)
+    e_tip = xp.exp(-g * (h - x))
+    m = -xp.expm1(-2.0 * g * x)          # 1 - exp(-2 g x), accurate for small g x
     pl = 2.0 - m                          # 1 + exp(-2 g x)
-    safe_g = np.where(g > 0, g, 1.0)
-    shape_fn = np.where(g > 0, m / safe_g, 2.0 * x)  # (1 - e^{-2gx})/g -> 2x
+    if xp is math:
+        shape_fn = m / g if g > 0 else 2.0 * x
+    else:
+        shape_fn = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0 * x)   # -> 2x as g -> 0
     a2, g2 = a * a, g * g
-    out = np.empty((4, 4) + x.shape)
-    out[:, 0] = s, a * c, -a2 * s, -a2 * a * c
-    out[:, 1] = c, -a * s, -a2 * c, a2 * a * s
-    out[:, 2] = e_root, -g * e_root, g2 * e_root, -g2 * g * e_root
-    out[:, 3] = e_tip * shape_fn, e_tip * pl, e_tip * g * m, e_tip * g2 * pl
-    return out
+    return [
+        [s, c, e_root, e_tip * shape_fn],
+        [a * c, -a * s, -g * e_root, e_tip * pl],
+        [-a2 * s, -a2 * c, g2 * e_root, e_tip * g * m],
+        [-a2 * a * c, a2 * a * s, -g2 * g * e_root, e_tip * g2 * pl],
+    ]
+
+
+def _basis(x, a, g, h=1.0):
+    """:func:`_basis_table` as an array ``(4 derivatives, 4 functions) + shape``."""
+    x, a, g = np.broadcast_arrays(np.asarray(x, float), np.asarray(a, float), np.asarray(g, float))
+    return np.array(_basis_table(x, a, g, h, np))
 
 
 def _root_coefficients(a, g, kh):
@@ -243,17 +250,50 @@ _LAM_H_MAX = 4.730040745 * 0.5**0.25 * 0.99
 _P_H2_MAX = 2.0 * math.pi**2 * 0.99
 
 
+def _element_rows(b0, bh, p):
+    """Displacement rows ``B`` (psi(0), psi'(0), psi(h), psi'(h)) and end-force rows ``F``
+    (shear and moment in the sign of the energy's variation) of the basis."""
+    B = [b0[0], b0[1], bh[0], bh[1]]
+    F = [[d3 + p * d1 for d1, d3 in zip(b0[1], b0[3])], [-d for d in b0[2]],
+         [-(d3 + p * d1) for d1, d3 in zip(bh[1], bh[3])], list(bh[2])]
+    return B, F
+
+
 def _element_stiffness(lam, p, h):
-    """Dynamic stiffness (4x4, DOFs psi(0), psi'(0), psi(h), psi'(h)) of a sub-element."""
+    """Dynamic stiffness (4x4, DOFs psi(0), psi'(0), psi(h), psi'(h)) of a sub-element: F B^-1."""
     a, g = wavenumbers(lam, p)
-    b0 = _basis(0.0, a, g, h)
-    bh = _basis(h, a, g, h)
-    B = np.stack([b0[0], b0[1], bh[0], bh[1]])                 # (4 rows, 4 fn, ...)
-    F = np.stack([b0[3] + p * b0[1], -b0[2], -(bh[3] + p * bh[1]), bh[2]])
-    B = np.moveaxis(B, (0, 1), (-2, -1))
-    F = np.moveaxis(F, (0, 1), (-2, -1))
+    B, F = _element_rows(_basis(0.0, a, g, h), _basis(h, a, g, h), p)
+    B = np.moveaxis(np.array(B), (0, 1), (-2, -1))
+    F = np.moveaxis(np.array(F), (0, 1), (-2, -1))
     K = np.linalg.solve(np.swapaxes(B, -1, -2), np.swapaxes(F, -1, -2))  # (F B^-1)^T
     return 0.5 * (K + np.swapaxes(K, -1, -2))
+
+
+def _element_stiffness_scalar(lam, p, h):
+    """:func:`_element_stiffness` of one point in plain floats (nested lists)."""
+    lam4 = lam**4
+    root = math.sqrt(p * p + 4.0 * lam4)
+    a = math.sqrt(0.5 * (root + p))
+    g = math.sqrt(2.0 * lam4 / (root + p)) if root + p > 0 else 0.0
+    B, F = _element_rows(_basis_table(0.0, a, g, h, math), _basis_table(h, a, g, h, math), p)
+    # solve B^T X = F^T by Gaussian elimination with partial pivoting; X = K (symmetric)
+    M = [[B[r][i] for r in range(4)] + [F[r][i] for r in range(4)] for i in range(4)]
+    for col in range(4):
+        piv = max(range(col, 4), key=lambda r: abs(M[r][col]))
+        M[col], M[piv] = M[piv], M[col]
+        pivot = M[col][col]
+        for r in range(col + 1, 4):
+            f = M[r][col] / pivot
+            if f:
+                row, prow = M[r], M[col]
+                for j in range(col, 8):
+                    row[j] -= f * prow[j]
+    X = [[0.0] * 4 for _ in range(4)]
+    for r in range(3, -1, -1):
+        for j in range(4):
+            acc = M[r][4 + j] - sum(M[r][q] * X[q][j] for q in range(r + 1, 4))
+            X[r][j] = acc / M[r][r]
+    return [[0.5 * (X[i][j] + X[j][i]) for j in range(4)] for i in range(4)]
 
 
 def _negatives_2x2(s11, s12, s22):
@@ -286,14 +326,14 @@ def eigen_count(lam, G: Groups) -> np.ndarray:
     lam = np.broadcast_to(lam, shape).ravel()
     Gb = Groups(*(np.broadcast_to(getattr(G, f), shape).ravel() for f in G.__dataclass_fields__))
     n_sub = int(max(1, np.ceil(np.max(lam) / _LAM_H_MAX), np.ceil(np.sqrt(np.max(Gb.p) / _P_H2_MAX))))
-    Ke = _element_stiffness(lam, Gb.p, 1.0 / n_sub)
-    lam4 = lam**4
-    tip = (Gb.Kt - lam4 * Gb.Mp, -lam4 * Gb.Mp * Gb.eps, -lam4 * (Gb.Mp * Gb.eps**2 + Gb.Gamma))
-    kh = Gb.kh
     if lam.size == 1:   # plain floats: the same elimination, ten times cheaper for one point
-        Ke = Ke[0].tolist()
-        tip = tuple(float(t[0]) for t in tip)
-        kh = float(kh[0])
+        x, p, Kt, Mp, eps, Gam, kh = (float(v[0]) for v in (lam, Gb.p, Gb.Kt, Gb.Mp, Gb.eps, Gb.Gamma, Gb.kh))
+        Ke = _element_stiffness_scalar(x, p, 1.0 / n_sub)
+    else:
+        x, p, Kt, Mp, eps, Gam, kh = lam, Gb.p, Gb.Kt, Gb.Mp, Gb.eps, Gb.Gamma, Gb.kh
+        Ke = _element_stiffness(lam, Gb.p, 1.0 / n_sub)
+    lam4 = x**4
+    tip = (Kt - lam4 * Mp, -lam4 * Mp * eps, -lam4 * (Mp * eps**2 + Gam))
     count = _eliminate(Ke, kh, tip, n_sub)
     return np.asarray(count).reshape(shape)
 
@@ -405,7 +445,7 @@ def check_stable(G: Groups) -> np.ndarray:
 
 # a step incommensurate with pi: asymptotic roots such as (n - 1/2) pi must not fall on the grid
 _GRID_STEP = 0.7707
-_GRID_FIRST = _GRID_STEP * 0.5 ** np.arange(6, 0, -1)
+_GRID_FIRST = _GRID_STEP * 0.5 ** np.arange(3, 0, -1)
 
 
 def _grid(modes: int) -> np.ndarray:

@@ -239,9 +239,19 @@ def _flag_harmonics(modes):
         for i, mi in enumerate(modes[:j]):
             if flagged[i].harmonic_of is not None or mi.amplitude <= mj.amplitude:
                 continue
+            si = mi.damping_ratio * mi.frequency_hz
+            sj = mj.damping_ratio * mj.frequency_hz
+            se_si = math.hypot(mi.damping_se * mi.frequency_hz, mi.damping_ratio * mi.frequency_se_hz)
+            se_sj = math.hypot(mj.damping_se * mj.frequency_hz, mj.damping_ratio * mj.frequency_se_hz)
             for n in (2, 3, 4):
-                tol = 4.0 * math.hypot(mj.frequency_se_hz, n * mi.frequency_se_hz) + 5e-4 * mj.frequency_hz
-                if abs(mj.frequency_hz - n * mi.frequency_hz) < tol:
+                tol = 4.0 * math.hypot(mj.frequency_se_hz, n * mi.frequency_se_hz) + 2e-4 * mj.frequency_hz
+                # a harmonic of a piecewise-linear (slack cable) spring decays with its mode (sigma_j = sigma_i);
+                # one of a smooth nonlinearity about n times faster
+                decay_ok = any(abs(sj - q * si) < 4.0 * math.hypot(se_sj, q * se_si) + 0.15 * q * si for q in (1, n))
+                # the harmonic locks to n times the *damped* frequency
+                fdi = mi.frequency_hz * math.sqrt(max(1 - mi.damping_ratio**2, 0.0))
+                fdj = mj.frequency_hz * math.sqrt(max(1 - mj.damping_ratio**2, 0.0))
+                if abs(fdj - n * fdi) < tol and decay_ok:
                     flagged[j] = Mode(**{**mj.__dict__, "harmonic_of": i, "harmonic_order": n})
                     break
             if flagged[j].harmonic_of is not None:

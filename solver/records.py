@@ -307,7 +307,8 @@ def read_record_file(path, label: str | None = None):
 # manifest
 
 
-def load_manifest(path, *, confine: bool = True, check_length: bool = True) -> Manifest:
+def load_manifest(path, *, confine: bool = True, check_length: bool = True,
+                  list_se_pct: float = DEFAULT_LIST_SE_PCT) -> Manifest:
     """The manifest at ``path`` with every record read and checked.
 
     ``confine`` (default) refuses record and scenario paths outside the
@@ -316,11 +317,14 @@ def load_manifest(path, *, confine: bool = True, check_length: bool = True) -> M
     path = Path(path)
     label = path.name
     text = _read_text(path, label)
-    return parse_manifest(text, path.parent, label=label, confine=confine, check_length=check_length, path=path)
+    return parse_manifest(text, path.parent, label=label, confine=confine, check_length=check_length, path=path,
+                          list_se_pct=list_se_pct)
 
 
 def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine: bool = True,
-                   check_length: bool = True, path=None) -> Manifest:
+                   check_length: bool = True, path=None, list_se_pct: float = DEFAULT_LIST_SE_PCT) -> Manifest:
+    if not (isinstance(list_se_pct, (int, float)) and 0 < list_se_pct < 100):
+        raise ParameterError("list_se_pct", f"must be between 0 and 100 %, got {list_se_pct!r}")
     base = Path(base_dir)
     try:
         data = tomllib.loads(text)
@@ -397,7 +401,7 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
         if has_file == has_list:
             raise ParameterError(where, "needs exactly one of file or frequencies_hz")
         if has_list:
-            rec = _list_record(r, where, name, rig, material, i)
+            rec = _list_record(r, where, name, rig, material, i, list_se_pct)
         else:
             rel = r["file"]
             if not isinstance(rel, str) or not rel:
@@ -412,7 +416,7 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
                     records=tuple(records), params=common)
 
 
-def _list_record(r, where, name, rig, material, i) -> Record:
+def _list_record(r, where, name, rig, material, i, list_se_pct=DEFAULT_LIST_SE_PCT) -> Record:
     f = r["frequencies_hz"]
     if not isinstance(f, list) or not f:
         raise ParameterError(f"{where}.frequencies_hz", "must be a non-empty list of frequencies [Hz]")
@@ -427,7 +431,7 @@ def _list_record(r, where, name, rig, material, i) -> Record:
         if any(v <= 0 for v in se):
             raise ParameterError(f"{where}.frequencies_se_hz", "standard errors must be > 0")
     else:
-        se = [DEFAULT_LIST_SE_PCT / 100.0 * v for v in f]
+        se = [list_se_pct / 100.0 * v for v in f]
     zeta = None
     if "damping_ratio" in r:
         z = r["damping_ratio"]

@@ -1,12 +1,96 @@
-"""``cablelink calibrate``: placeholder until its issue lands."""
+"""``cablelink calibrate``: identify measured records, trace the residual to an effect, report before/after."""
 from __future__ import annotations
+
+import math
+import sys
+
+from solver.calibration import EFFECT_NAMES, calibrate
+from solver.calibration import measured_records
+from solver.parameters import ParameterError
+from solver.records import load_manifest
+
+from .common import add_json_option, emit_json, table, write_atomic
 
 
 def add_parser(sub):
-    p = sub.add_parser("calibrate", help="(not yet available)")
+    p = sub.add_parser("calibrate", help="identify measured records and trace the residual to the missing effect")
+    p.add_argument("manifest", metavar="MANIFEST", help="measurement manifest (TOML)")
+    p.add_argument("--effects", default="auto", metavar="auto|NAME,...",
+                   help=f"candidate effects (default auto: {', '.join(EFFECT_NAMES)})")
+    p.add_argument("--allow-outside", action="store_true",
+                   help="let record files lie outside the manifest's folder (trusted local files only)")
+    p.add_argument("--list-se-pct", type=float, default=None, metavar="PCT",
+                   help="standard error of listed frequencies_hz without frequencies_se_hz, in %% (default 0.5)")
+    add_json_option(p)
+    p.add_argument("--html", metavar="PATH", help="write an HTML report (plotly, self-contained)")
     p.set_defaults(run=run)
 
 
+def parse_effects(text: str):
+    text = (text or "auto").strip()
+    if text in ("auto", "none"):
+        return text
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    if not names:
+        raise ParameterError("--effects", "empty list of effects")
+    for n in names:
+        if n not in EFFECT_NAMES:
+            raise ParameterError("--effects", f"unknown effect {n!r} (known: auto, {', '.join(EFFECT_NAMES)})")
+    return names
+
+
+def _fmt(x, spec="{:.5g}"):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return spec.format(x)
+
+
+def format_answer(answer: dict) -> str:
+    rows = []
+    for r in answer["records"]:
+        for i, f in enumerate(r["measured_hz"]):
+            z = r["damping_ratio"][i]
+            rows.append([r["name"], str(r["model_mode"][i]), _fmt(f, "{:.5f}"), _fmt(r["frequency_se_hz"][i], "{:.2g}"),
+                         _fmt(z, "{:.4f}"), _fmt(r["model_hz"][i], "{:.5f}"), _fmt(r["error_before_pct"][i], "{:+.3f}"),
+                         _fmt(r["calibrated_hz"][i], "{:.5f}"), _fmt(r["error_after_pct"][i], "{:+.4f}")])
+    out = [answer.get("manifest", ""), "",
+           table(["record", "mode", "measured [Hz]", "se [Hz]", "zeta", "model [Hz]", "error [%]",
+                  "calibrated [Hz]", "error after [%]"], rows)]
+    harm = [(r["name"], h) for r in answer["records"] for h in r.get("harmonics_hz", [])]
+    if harm:
+        out.append("")
+        out.append("harmonics left out (not structural modes): " + ", ".join(f"{n} {h:.4f} Hz" for n, h in harm))
+    eb, ea = answer["error_before"], answer["error_after"]
+    params = ", ".join(f"{k} = {v:.6g} +- {answer['uncertainty'].get(k, float('nan')):.2g}"
+                       for k, v in answer["parameters"].items())
+    out += ["", f"effect: {answer['effect']}" + (f"  ({params})" if params else ""),
+            f"error before: rms {eb['rms_pct']:.4g} %, max {eb['max_pct']:.4g} %",
+            f"error after:  rms {ea['rms_pct']:.4g} %, max {ea['max_pct']:.4g} %"]
+    if answer.get("physics"):
+        out.append(f"why: {answer['physics']}")
+    out += ["", "candidates (ranked by BIC = chi2 + p ln n, lower is better):"]
+    crow = []
+    for c in answer["candidates"]:
+        ps = ", ".join(f"{k}={v:.5g}" for k, v in c["parameters"].items())
+        crow.append([c["effect"], ps or "-", _fmt(c["rms_pct"], "{:.4g}"), _fmt(c["chi2"], "{:.4g}"),
+                     _fmt(c["score"], "{:.4g}"), "yes" if c["significant"] else "no", c.get("note", "")])
+    out.append(table(["effect", "parameters", "rms [%]", "chi2", "score", "significant", "note"], crow))
+    return "\n".join(out)
+
+
 def run(args) -> int:
-    from ..cli import UsageError
-    raise UsageError("calibrate is not available yet")
+    effects = parse_effects(args.effects)
+    kw = {} if args.list_se_pct is None else {"list_se_pct": args.list_se_pct}
+    manifest = load_manifest(args.manifest, confine=not args.allow_outside, **kw)
+    recs = measured_records(manifest)
+    answer = calibrate(recs, effects)
+    answer["manifest"] = manifest.title
+    if args.html:
+        from server.reports.calibration import calibration_html
+        write_atomic(args.html, calibration_html(answer, recs))
+    if emit_json(args, answer):
+        return 0
+    print(format_answer(answer))
+    if args.html:
+        print(f"\nHTML report: {args.html}", file=sys.stderr)
+    return 0

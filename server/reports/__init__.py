@@ -1,0 +1,1 @@
+"""HTML reports (plotly, self-contained)."""

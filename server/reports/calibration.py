@@ -1,0 +1,144 @@
+"""HTML report of a calibration: plotly figures with plotly.js inlined (no CDN, works offline).
+
+* measured vs model frequency, before and after, per record and mode (and the errors in %);
+* each record's spectrum (Hann-windowed, zero-padded DFT) with its identified modes and harmonics;
+* the candidates' scores (BIC) and rms errors.
+
+``calibration_html(answer, records=None)``: ``records`` are the
+:class:`solver.calibration.MeasuredRecord` of the answer (from
+``calibrate_manifest(..., return_records=True)``); without them the spectra
+are left out. ``render`` is the same function.
+"""
+from __future__ import annotations
+
+import html
+import json
+import math
+
+import numpy as np
+import plotly.graph_objects as go
+from plotly.offline import get_plotlyjs
+from plotly.subplots import make_subplots
+
+__all__ = ["calibration_html", "render"]
+
+
+def _frequency_figure(answer):
+    recs = answer["records"]
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("frequency [Hz]: measured, model before, calibrated",
+                                                      "error 100 (model - measured)/measured [%]"))
+    labels, meas, before, after, eb, ea, se = [], [], [], [], [], [], []
+    for r in recs:
+        for i, f in enumerate(r["measured_hz"]):
+            labels.append(f"{r['name']} m{r.get('model_mode', list(range(1, 99)))[i]}")
+            meas.append(f)
+            se.append(r.get("frequency_se_hz", [0] * 99)[i])
+            before.append(r["model_hz"][i])
+            after.append(r["calibrated_hz"][i])
+            eb.append(100 * (r["model_hz"][i] - f) / f)
+            ea.append(100 * (r["calibrated_hz"][i] - f) / f)
+    fig.add_trace(go.Bar(x=labels, y=meas, name="measured", error_y=dict(type="data", array=se)), 1, 1)
+    fig.add_trace(go.Bar(x=labels, y=before, name="model (declared)"), 1, 1)
+    fig.add_trace(go.Bar(x=labels, y=after, name=f"calibrated ({answer['effect']})"), 1, 1)
+    fig.add_trace(go.Bar(x=labels, y=eb, name="error before [%]"), 1, 2)
+    fig.add_trace(go.Bar(x=labels, y=ea, name="error after [%]"), 1, 2)
+    fig.update_yaxes(type="log", row=1, col=1)
+    fig.update_layout(barmode="group", height=460, template="plotly_white", margin=dict(t=50, b=120))
+    return fig
+
+
+def _spectrum_figures(answer, records):
+    figs = []
+    by_name = {r.name: r for r in records or []}
+    for r in answer["records"]:
+        rec = by_name.get(r["name"])
+        ident = getattr(rec, "identification", None) if rec is not None else None
+        if ident is None or ident.spectrum_hz is None:
+            continue
+        f, S = ident.spectrum_hz, ident.spectrum
+        top = max([m.frequency_hz for m in ident.modes] + [1.0]) * 1.3
+        keep = f <= min(top, f[-1])
+        # at most ~4000 points
+        step = max(1, int(np.count_nonzero(keep) // 4000))
+        fig = go.Figure()
+        fig.add_trace(go.Scatter(x=f[keep][::step], y=S[keep][::step], mode="lines", name="spectrum (Hann, zero-padded)"))
+        peak = float(np.max(S[keep])) if keep.any() else 1.0
+        for m in ident.modes:
+            kind = "harmonic" if m.harmonic_of is not None else "mode"
+            fig.add_trace(go.Scatter(x=[m.frequency_hz, m.frequency_hz], y=[peak * 1e-6, peak * 2], mode="lines",
+                                     line=dict(dash="dot" if kind == "harmonic" else "dash",
+                                               color="grey" if kind == "harmonic" else "crimson"),
+                                     name=f"{kind} {m.frequency_hz:.4f} Hz, zeta {m.damping_ratio:.4f}"))
+        for fm in r["model_hz"]:
+            fig.add_trace(go.Scatter(x=[fm], y=[peak * 1.5], mode="markers", marker=dict(symbol="triangle-down"),
+                                     name=f"model {fm:.4f} Hz", showlegend=False))
+        fig.update_yaxes(type="log", title="amplitude [m]")
+        fig.update_xaxes(title="frequency [Hz]")
+        fig.update_layout(title=f"{r['name']} ({r.get('source', '')}): spectrum and identified modes", height=380,
+                          template="plotly_white")
+        figs.append(fig)
+    return figs
+
+
+def _candidates_figure(answer):
+    c = [x for x in answer["candidates"] if x.get("score") is not None and math.isfinite(x["score"])]
+    names = [x["effect"] for x in c]
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("score (BIC, lower is better)", "rms error after fit [%]"))
+    fig.add_trace(go.Bar(x=names, y=[max(x["score"], 1e-3) for x in c], name="BIC",
+                         marker_color=["crimson" if n == answer["effect"] else "steelblue" for n in names]), 1, 1)
+    fig.add_trace(go.Bar(x=names, y=[x["rms_pct"] for x in c], name="rms [%]"), 1, 2)
+    fig.update_yaxes(type="log")
+    fig.update_layout(height=420, template="plotly_white", showlegend=False, margin=dict(b=160))
+    return fig
+
+
+def _table(answer):
+    rows = []
+    for r in answer["records"]:
+        for i, f in enumerate(r["measured_hz"]):
+            z = r["damping_ratio"][i]
+            rows.append("<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in (
+                r["name"], r.get("model_mode", [""] * 99)[i], f"{f:.5f}", "-" if z is None else f"{z:.4f}",
+                f"{r['model_hz'][i]:.5f}", f"{r['error_before_pct'][i]:+.3f}",
+                f"{r['calibrated_hz'][i]:.5f}", f"{r['error_after_pct'][i]:+.4f}")) + "</tr>")
+    head = "".join(f"<th>{h}</th>" for h in ("record", "mode", "measured [Hz]", "zeta", "model [Hz]", "error [%]",
+                                             "calibrated [Hz]", "error after [%]"))
+    return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
+
+
+def calibration_html(answer: dict, records=None) -> str:
+    figs = [_frequency_figure(answer)] + _spectrum_figures(answer, records) + [_candidates_figure(answer)]
+    divs = "\n".join(f.to_html(full_html=False, include_plotlyjs=False) for f in figs)
+    params = ", ".join(f"{k} = {v:.6g} &plusmn; {answer['uncertainty'].get(k, float('nan')):.2g}"
+                       for k, v in answer["parameters"].items()) or "-"
+    eb, ea = answer["error_before"], answer["error_after"]
+    physics = html.escape(answer.get("physics") or "")
+    title = html.escape(str(answer.get("manifest", "calibration")))
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>cablelink calibration: {title}</title>
+<script type="text/javascript">{get_plotlyjs()}</script>
+<style>body{{font-family:sans-serif;margin:1.5em;max-width:1300px}} table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:bold}}</style></head>
+<body><h1>cablelink calibration</h1><p>{title}</p>
+<p><span class="k">effect:</span> {html.escape(answer['effect'])} &nbsp; <span class="k">parameters:</span> {params}</p>
+<p><span class="k">error before:</span> rms {eb['rms_pct']:.4g} %, max {eb['max_pct']:.4g} % &nbsp;
+<span class="k">after:</span> rms {ea['rms_pct']:.4g} %, max {ea['max_pct']:.4g} %</p>
+<p>{physics}</p>
+{_table(answer)}
+{divs}
+<script type="application/json" id="answer">{html.escape(json.dumps(_jsonable(answer)))}</script>
+</body></html>
+"""
+
+
+def _jsonable(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    return obj
+
+
+render = calibration_html

@@ -13,7 +13,6 @@ from pathlib import Path
 
 from fastapi import FastAPI, HTTPException
 from fastapi.responses import FileResponse
-from fastapi.staticfiles import StaticFiles
 
 from . import api
 from .api import errors
@@ -73,10 +72,18 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
         return FileResponse(path, media_type="application/javascript",
                             headers={"Cache-Control": "public, max-age=86400"})
 
-    @app.get("/api/{rest:path}", include_in_schema=False)
-    def api_not_found(rest: str):
-        raise HTTPException(status_code=404, detail=f"no endpoint /api/{rest}")
+    root = STATIC_DIR.resolve()
 
-    if STATIC_DIR.is_dir():
-        app.mount("/", StaticFiles(directory=STATIC_DIR, html=True), name="static")
+    @app.get("/", include_in_schema=False)
+    def index():
+        return static_file("index.html")
+
+    @app.get("/{name}", include_in_schema=False)
+    def static_file(name: str):
+        """static/ at / (flat: a route per name, not a mount, so /api paths keep their own 405 and Allow)."""
+        target = (root / name).resolve()
+        if target.parent != root or not target.is_file():
+            raise HTTPException(status_code=404, detail="not found")
+        return FileResponse(target)
+
     return app

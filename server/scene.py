@@ -50,6 +50,11 @@ def _rot_z(angle: float) -> np.ndarray:
     return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
 
 
+def _default_zeta() -> float:
+    m = sim_adapter.module()
+    return float(getattr(m, "DEFAULT_ZETA", 0.02)) if m is not None else 0.02
+
+
 def payload_box(rig: Rig) -> tuple[float, float, float]:
     """Box (along the link, across it, height) [m] with mass mp and inertia Jp about z.
 
@@ -203,11 +208,11 @@ class ClientExplorer:
             self.w_clamped = gui.add_checkbox("clamped hub (k_hub = inf)", True)
             self.w_khub = gui.add_slider("log10 k_hub [N m/rad]", min=-1.0, max=4.0, step=0.1, initial_value=2.0, disabled=True)
             self.w_e = gui.add_slider("e [m]", min=-0.05, max=0.1, step=0.005, initial_value=0.0)
-            self.w_zeta = gui.add_slider("damping zeta", min=0.0, max=0.1, step=0.005, initial_value=0.01)
+            self.w_zeta = gui.add_slider("damping zeta", min=0.0, max=0.2, step=0.001, initial_value=_default_zeta())
         with gui.add_folder("Animation"):
             shows = [f"mode {i}" for i in range(1, N_MODES + 1)]
             if sim_adapter.available():
-                shows = ["manoeuvre"] + shows
+                shows = ["manoeuvre", "free vibration"] + shows
             self.w_show = gui.add_dropdown("show", shows, initial_value=shows[0])
             self.w_play = gui.add_button("pause", icon=viser.Icon.PLAYER_PAUSE)
             self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=1.0)
@@ -235,6 +240,7 @@ class ClientExplorer:
         self.w_play.on_click(lambda _e: self._toggle_play())
         self.w_scrub.on_update(lambda e: self._scrubbed(e))
         self.w_mag.on_update(lambda _e: self._redraw_still())
+        self.w_amp.on_update(lambda _e: self._amp_changed())
 
     def _material_changed(self):
         custom = self.w_material.value == "custom"
@@ -262,6 +268,10 @@ class ClientExplorer:
         self.w_material.value = "steel"
         self.recompute()
 
+    def _amp_changed(self):
+        if self.w_show.value == "free vibration":
+            self.recompute()
+
     def _show_changed(self):
         with self.lock:
             self.t = 0.0
@@ -282,6 +292,7 @@ class ClientExplorer:
             self._redraw_still()
 
     def _redraw_still(self):
+        self.anchor_labels()
         if not self.playing:
             self.draw(self.t)
 
@@ -338,23 +349,28 @@ class ClientExplorer:
 
     def _prepare_animation(self):
         show = self.w_show.value
-        if show == "manoeuvre" and sim_adapter.available():
-            key = (self.rig, self.scenario, float(self.w_zeta.value))
+        if show in ("manoeuvre", "free vibration") and sim_adapter.available():
+            zeta = float(self.w_zeta.value)
+            amp = 1e-3 * float(self.w_amp.value)
+            key = (self.rig, self.scenario, zeta, show, amp if show == "free vibration" else None)
             if key != self.run_key:
-                self.status.content = "simulating the manoeuvre..."
+                self.status.content = "simulating..."
+                opts = dict(profile="hold", initial_tip=amp) if show == "free vibration" else {}
                 try:
-                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=float(self.w_zeta.value), fs=FPS * 2, frames=True)
+                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=100.0, duration=6.0,
+                                               frame_fps=FPS, **opts)
                 except Exception as err:            # shown, never a crash of the page
                     self.status.content = f"**simulation**: {err}"
+                    with self.lock:
+                        self.run = None
                     return
                 with self.lock:
                     self.run, self.run_key, self.t = run, key, 0.0
-                self.w_scrub.max = float(run.time_s[-1]) if run.time_s.size else 1.0
-                step = max(run.time_s.size // 200, 1)
-                self.live.data = (run.time_s[::step].astype(float), 1e3 * run.tip_m[::step], run.tension1_N[::step], run.tension2_N[::step])
+                self.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
+                self.live.data = (run.time_s.copy(), 1e3 * run.tip_m, run.tension1_N.copy(), run.tension2_N.copy())
         else:
             with self.lock:
-                self.run = None
+                self.run, self.run_key = None, None
             self.w_scrub.max = 10.0
 
     # ------------------------------------------------------------------ scene
@@ -391,18 +407,17 @@ class ClientExplorer:
         """(theta, s, v(s), v'(L), tip_v, T1, T2) at animation time t: simulator frames or a mode shape."""
         rig, shapes, run = self.rig, self.shapes, self.run
         s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
-        if run is not None and run.time_s.size:
-            T = float(run.time_s[-1]) or 1.0
-            i = int(np.searchsorted(run.time_s, t % (T + 1e-9)))
-            i = min(max(i, 0), run.time_s.size - 1)
-            tip = float(run.tip_m[i])
-            if run.frames is not None and run.s is not None and run.frames.ndim == 2:
-                v = np.interp(s, run.s, run.frames[i])
+        if run is not None and run.frame_t.size:
+            i = int(np.searchsorted(run.frame_t, t))
+            i = min(max(i, 0), run.frame_t.size - 1)
+            if run.frame_s.size > 2:
+                v = np.interp(s, run.frame_s, run.frame_v[i])
             else:
                 psi = shapes(s)[0]
-                v = tip * psi / psi[-1]
-            slope = float(np.gradient(v, s)[-1])
-            return float(run.theta_rad[i]), s, v, slope, tip, float(run.tension1_N[i]), float(run.tension2_N[i])
+                v = float(run.frame_v[i, -1]) * psi / psi[-1]
+            tip = float(v[-1])
+            slope = float((v[-1] - v[-2]) / (s[-1] - s[-2]))
+            return float(run.frame_theta[i]), s, v, slope, tip, float(run.frame_T1[i]), float(run.frame_T2[i])
         mode = int(self.w_show.value.split()[-1]) - 1 if self.w_show.value.startswith("mode") else 0
         mode = min(mode, len(shapes.omega) - 1)
         psi = shapes(s)[mode]
@@ -427,7 +442,7 @@ class ClientExplorer:
     def tick(self, dt: float):
         with self.lock:
             self.t += dt * self.time_rate()
-            if self.run is not None and self.run.time_s.size and self.t > float(self.run.time_s[-1]):
+            if self.run is not None and self.run.frame_t.size and self.t > float(self.run.frame_t[-1]):
                 self.t = 0.0
             t = self.t
         self.draw(t)
@@ -458,7 +473,7 @@ class ClientExplorer:
                 cable.visible = bool(rig.cables)
                 cable.points = np.array([[anchor, tip_pt]], np.float32)
                 cable.colors = np.tile(TAUT_COLOR if taut else SLACK_COLOR, (1, 2, 1))
-                cable.thickness = float(0.003 + 0.005 * min(1.0, T / 20.0)) if taut else 0.0015
+                cable.thickness = float(0.003 + 0.005 * min(1.0, T / 5.0)) if taut else 0.0015
             if now >= self._next_status:
                 self._next_status = now + 1.0 / STATUS_HZ
                 for label, anchor, T, st in ((self.t1_label, a1, T1, states[0]), (self.t2_label, a2, T2, states[1])):

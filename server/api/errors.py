@@ -4,7 +4,9 @@ from __future__ import annotations
 import logging
 
 from fastapi import FastAPI, HTTPException, Request
+from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
 from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
@@ -47,6 +49,20 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(ValueError)
     async def _value_error(request: Request, err: ValueError):   # a solver domain error that is not a ParameterError
         return JSONResponse(status_code=422, content={"detail": [_item(["body"], str(err), "value_error", None, str(err))]})
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request: Request, err: StarletteHTTPException):
+        if err.status_code == 400:      # a body that is not even JSON/UTF-8/multipart: invalid input, a 422
+            reason = str(err.detail)
+            return JSONResponse(status_code=422, content={"detail": [_item(["body"], reason, "body_error", "body", reason)]})
+        return await http_exception_handler(request, err)
+
+    @app.exception_handler(ArithmeticError)
+    async def _arithmetic_error(request: Request, err: ArithmeticError):
+        # Extreme but schema-valid parameters (L = 5e-324, k_hub = 5e-324, ...) that the solver's
+        # root bracketing or float range cannot handle: the input's fault, so a 422, never a 500.
+        reason = f"the solver cannot handle these parameters ({type(err).__name__}: {err})"
+        return JSONResponse(status_code=422, content={"detail": [_item(["body", "params"], reason, "solver_range", "params", reason)]})
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, err: Exception):

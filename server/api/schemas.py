@@ -22,28 +22,29 @@ ScenarioName = Field(None, pattern=SCENARIO_PATTERN, description="a shipped scen
 
 
 class RigParams(BaseModel):
-    """Overrides of the scenario's (or Table 1's) parameters, SI units (CONVENTIONS.md)."""
+    """Overrides of the scenario's (or Table 1's) parameters, SI units (CONVENTIONS.md); null = not given,
+    except k_hub (null = clamped)."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"k": 3700, "material": "copper"}]})
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [{"k": 3700, "material": "copper"}]})
 
     material: Optional[Literal["steel", "copper", "aluminium"]] = Field(
         None, description="scales EI by E/E_steel as the paper's Tables 2 and 4 do (rho kept); applied first")
-    EI: Optional[float] = Field(None, description="bending stiffness [N m^2], > 0", examples=[0.1775])
-    rho: Optional[float] = Field(None, description="mass per unit length [kg/m], > 0", examples=[0.164])
-    L: Optional[float] = Field(None, description="link length [m], > 0", examples=[0.6])
-    mp: Optional[float] = Field(None, description="payload mass [kg], >= 0", examples=[0.01])
-    Jp: Optional[float] = Field(None, description="payload inertia about its centre [kg m^2], >= 0", examples=[3.537e-3])
-    D: Optional[float] = Field(None, description="half-length of the hub bar [m], >= 0", examples=[0.1])
-    k: Optional[float] = Field(None, description="axial stiffness of each cable [N/m], >= 0", examples=[3700])
-    Jm: Optional[float] = Field(None, description="motor inertia [kg m^2], >= 0", examples=[1e-4])
+    EI: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="bending stiffness [N m^2], > 0", examples=[0.1775])
+    rho: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="mass per unit length [kg/m], > 0", examples=[0.164])
+    L: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="link length [m], > 0", examples=[0.6])
+    mp: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="payload mass [kg], >= 0", examples=[0.01])
+    Jp: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="payload inertia about its centre [kg m^2], >= 0", examples=[3.537e-3])
+    D: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="half-length of the hub bar [m], >= 0", examples=[0.1])
+    k: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="axial stiffness of each cable [N/m], >= 0", examples=[3700])
+    Jm: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="motor inertia [kg m^2], >= 0", examples=[1e-4])
     cables: Optional[bool] = Field(None, description="cables attached")
-    k_hub: Optional[float] = Field(None, description="hub torsional stiffness [N m/rad], > 0; null = clamped (inf)")
-    T0: Optional[float] = Field(None, description="cable pretension [N], >= 0, below buckling", examples=[0.0])
-    e: Optional[float] = Field(None, description="payload centre offset beyond the tip [m]", examples=[0.0])
+    k_hub: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="hub torsional stiffness [N m/rad], > 0; null = clamped (inf)")
+    T0: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="cable pretension [N], >= 0, below buckling", examples=[0.0])
+    e: Optional[float] = Field(None, allow_inf_nan=False, description="payload centre offset beyond the tip [m]", examples=[0.0])
 
     def overrides(self) -> dict:
-        """Only the fields the client sent (an explicit ``k_hub: null`` means clamped)."""
-        return self.model_dump(exclude_unset=True)
+        """Only the fields the client sent; null means "not given", except ``k_hub: null``: clamped."""
+        return {k: v for k, v in self.model_dump(exclude_unset=True).items() if v is not None or k == "k_hub"}
 
 
 class Nondimensional(BaseModel):
@@ -93,7 +94,7 @@ class ScenariosAnswer(BaseModel):
 
 
 class FrequenciesRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [
         {"scenario": "tang2021-steel", "params": {}, "modes": 5},
         {"params": {"material": "aluminium", "k": 5000, "T0": 1.0}, "modes": 3}]})
 
@@ -127,7 +128,7 @@ class FrequenciesAnswer(BaseModel):
 
 
 class SweepRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [
         {"scenario": "tang2021-steel", "param": "Gamma_p", "start": 0.0, "stop": 1.0, "num": 101, "modes": 3},
         {"param": "k", "values": [0, 1000, 3700, 10000], "modes": 5}]})
 
@@ -156,7 +157,7 @@ class SweepAnswer(BaseModel):
 
 
 class SimulateRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [
         {"scenario": "tang2021-steel", "duration": 5.0, "fs": 200.0}]})
 
     scenario: Optional[str] = ScenarioName

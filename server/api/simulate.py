@@ -22,7 +22,7 @@ def compute(req: SimulateRequest) -> dict:
     run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **req.options)
     if run.time_s.size > MAX_SIM_SAMPLES:
         raise ParameterError("duration", f"{run.time_s.size} samples is over the limit {MAX_SIM_SAMPLES}")
-    return clean({"params": rig.to_dict(), **run.series()})
+    return clean({"params": rig.to_dict(), **run.series(), **run.extra})
 
 
 @router.post("/simulate", response_model=SimulateAnswer, responses={**ERRORS, 503: {"description": "simulator not installed"}},

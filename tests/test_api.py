@@ -1,0 +1,240 @@
+"""REST API (issue 5): Table 2 through /api/frequencies, the OpenAPI schema, 422s naming the field, limits."""
+from __future__ import annotations
+
+import json
+import threading
+
+import pytest
+from fastapi.testclient import TestClient
+
+from server.api import limits
+from server.app import create_app
+
+TABLE2_NOCABLE = ["1.045", "3.124", "13.11", "32.17", "60.13"]
+TABLE2_CABLE = ["2.724", "6.935", "14.38", "32.54", "60.29"]
+
+
+@pytest.fixture(scope="module")
+def client():
+    with TestClient(create_app(viser_port=None)) as c:
+        yield c
+
+
+def printed(x: float, like: str) -> str:
+    """x as the paper prints it in ``like``: rounded to its decimals, directly or (steel with cables,
+    mode 5: 60.284988 printed 60.29) via one more digit, half up, as tests/test_frequency_solver.py does."""
+    from decimal import ROUND_HALF_UP, Decimal
+    d = len(like.split(".")[1])
+    direct = f"{x:.{d}f}"
+    double = str(Decimal(f"{x:.{d + 1}f}").quantize(Decimal(like), rounding=ROUND_HALF_UP))
+    return like if like in (direct, double) else direct
+
+
+def fields(resp):
+    return {d["field"] for d in resp.json()["detail"]}
+
+
+def test_health(client):
+    h = client.get("/api/health").json()
+    assert h["status"] == "ok" and h["viser_port"] is None
+    assert h["limits"]["max_modes"] == limits.MAX_MODES
+
+
+def test_scenarios(client):
+    names = {s["name"] for s in client.get("/api/scenarios").json()["scenarios"]}
+    assert {"tang2021-steel", "tang2021-copper", "tang2021-aluminium"} <= names
+
+
+@pytest.mark.parametrize("body", [{"scenario": "tang2021-steel"}, {}, {"params": {"material": "steel"}, "modes": 5}])
+def test_table2_steel(client, body):
+    r = client.post("/api/frequencies", json=body)
+    assert r.status_code == 200, r.text
+    a = r.json()
+    assert [printed(x, p) for x, p in zip(a["without_cables_hz"], TABLE2_NOCABLE)] == TABLE2_NOCABLE
+    assert [printed(x, p) for x, p in zip(a["with_cables_hz"], TABLE2_CABLE)] == TABLE2_CABLE
+    assert a["params"]["k_hub"] is None                       # inf is serialised as null
+    assert set(a) >= {"params", "without_cables_hz", "with_cables_hz", "chi", "nondimensional", "buckling_load_N"}
+    assert a["chi"][0] == pytest.approx((2.724224 - 1.044648) / 1.044648, rel=1e-5)
+
+
+def test_table4_copper_and_aluminium(client):
+    cu = client.post("/api/frequencies", json={"scenario": "tang2021-copper"}).json()
+    al = client.post("/api/frequencies", json={"params": {"material": "aluminium"}}).json()
+    assert cu["with_cables_hz"][0] == pytest.approx(2.003453, rel=1e-5)
+    assert al["without_cables_hz"][0] == pytest.approx(0.603128, rel=1e-5)
+    assert al["with_cables_hz"][4] == pytest.approx(34.995079, rel=1e-5)
+
+
+def test_same_answer_as_cli(client, tmp_path):
+    from server.cli import main
+    out = tmp_path / "f.json"
+    assert main(["freq", "--scenario", "tang2021-steel", "--set", "T0=1", "--json", str(out)]) == 0
+    api = client.post("/api/frequencies", json={"scenario": "tang2021-steel", "params": {"T0": 1}}).json()
+    cli = json.loads(out.read_text())
+    assert api["with_cables_hz"] == pytest.approx(cli["with_cables_hz"], rel=1e-12)
+    assert api["buckling_T0_N"] == pytest.approx(cli["buckling_T0_N"])
+
+
+@pytest.mark.parametrize("body, field, words", [
+    ({"params": {"k": -1}}, "k", "greater than or equal to 0"),
+    ({"params": {"EI": 0}}, "EI", "greater than 0"),
+    ({"params": {"T0": 6.0}}, "T0", "buckl"),
+    ({"params": {"k_hub": -3}}, "k_hub", "greater than 0"),
+    ({"params": {"L": 1e308, "rho": 1e-300}}, "params", "solver"),
+    ({"params": {"material": "wood"}}, "material", ""),
+    ({"params": {"kk": 1}}, "kk", ""),
+    ({"params": {"k": "soft"}}, "k", ""),
+    ({"modes": 0}, "modes", ""),
+    ({"modes": limits.MAX_MODES + 1}, "modes", ""),
+    ({"scenario": "../../etc/passwd"}, "scenario", ""),
+    ({"scenario": "no-such-scenario"}, "scenario", "unknown"),
+    ({"unknown_top": 1}, "unknown_top", ""),
+])
+def test_422_names_the_field(client, body, field, words):
+    r = client.post("/api/frequencies", json=body)
+    assert r.status_code == 422, r.text
+    assert field in fields(r)
+    assert words in json.dumps(r.json())
+
+
+def test_bad_json_is_422_not_500(client):
+    r = client.post("/api/frequencies", content=b"{not json", headers={"content-type": "application/json"})
+    assert r.status_code == 422
+
+
+def test_modes_limit_ok(client):
+    a = client.post("/api/frequencies", json={"modes": limits.MAX_MODES}).json()
+    assert len(a["with_cables_hz"]) == limits.MAX_MODES
+
+
+def test_sweep_fig12(client):
+    r = client.post("/api/sweep", json={"param": "Gamma_p", "start": 0.0, "stop": 1.0, "num": 11, "modes": 3})
+    assert r.status_code == 200, r.text
+    a = r.json()
+    assert len(a["values"]) == 11 and len(a["with_cables_hz"][0]) == 3
+    f1 = [row[0] for row in a["with_cables_hz"]]
+    assert all(x > y for x, y in zip(f1, f1[1:]))          # Fig. 12: frequencies fall as Gamma_p grows
+    r = client.post("/api/sweep", json={"param": "K", "values": [1000, 4000, 10000], "modes": 2})
+    f = [row[0] for row in r.json()["with_cables_hz"]]
+    assert f[0] < f[1] < f[2]
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"param": "nope", "start": 0, "stop": 1}, "param"),
+    ({"param": "k"}, "values"),
+    ({"param": "k", "start": 0, "stop": 1, "num": limits.MAX_SWEEP_POINTS + 1}, "num"),
+    ({"param": "k", "start": 0, "stop": 1, "num": 1000, "modes": 50}, "num"),
+    ({"param": "k", "values": [1.0] * (limits.MAX_SWEEP_POINTS + 1)}, "values"),
+    ({"param": "EI", "start": -1, "stop": 1, "num": 3}, "EI"),
+    ({"param": "T0", "start": 0, "stop": 9, "num": 5}, "T0"),
+])
+def test_sweep_422(client, body, field):
+    r = client.post("/api/sweep", json=body)
+    assert r.status_code == 422, r.text
+    assert field in fields(r)
+
+
+def test_body_size_413(client):
+    r = client.post("/api/frequencies", content=b" " * (limits.MAX_BODY_BYTES + 10), headers={"content-type": "application/json"})
+    assert r.status_code == 413
+
+
+def test_busy_is_429_with_retry_after(client):
+    held = [limits._heavy.acquire(blocking=False) for _ in range(limits.HEAVY_JOBS)]
+    try:
+        r = client.post("/api/sweep", json={"param": "k", "values": [1, 2]})
+        assert r.status_code == 429 and r.headers["retry-after"] == str(limits.RETRY_AFTER_S)
+    finally:
+        for ok in held:
+            if ok:
+                limits._heavy.release()
+    assert client.post("/api/sweep", json={"param": "k", "values": [1, 2]}).status_code == 200
+
+
+def test_simulate_validates_or_is_unavailable(client):
+    from server import sim_adapter
+    r = client.post("/api/simulate", json={"duration": limits.MAX_SIM_DURATION_S + 1})
+    assert r.status_code in (422, 503)
+    if not sim_adapter.available():
+        assert client.post("/api/simulate", json={}).status_code == 503
+        return
+    r = client.post("/api/simulate", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
+    assert r.status_code == 200, r.text
+    a = r.json()
+    assert len(a["time_s"]) == len(a["tip_m"]) == len(a["tension1_N"]) and len(a["time_s"]) > 50
+    assert client.post("/api/simulate", json={"params": {"k": -1}}).status_code == 422
+
+
+def test_calibrate_upload(client):
+    from solver.scenario import scenario_dir
+    if client.get("/api/health").json()["calibration"] is False:
+        pytest.skip("solver.calibration not present")
+    manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
+    r = client.post("/api/calibrate", files=[("manifest", ("tang2021-experiment.toml", manifest))])
+    assert r.status_code == 200, r.text
+    a = r.json()
+    assert {"effect", "parameters", "uncertainty", "error_before", "error_after", "records", "candidates"} <= set(a)
+    assert a["error_before"]["rms_pct"] > 0 and len(a["records"]) == 4
+    # names with a path are refused, a record can't point outside the upload
+    r = client.post("/api/calibrate", files=[("manifest", ("../m.toml", manifest))])
+    assert r.status_code == 422 and "manifest" in fields(r)
+    evil = b'[[record]]\nname = "x"\nfile = "/etc/passwd"\ncables = false\n[params]\nEI = 0.1775\n'
+    r = client.post("/api/calibrate", files=[("manifest", ("m.toml", evil))])
+    assert r.status_code == 422
+    r = client.post("/api/calibrate", files=[("manifest", ("m.toml", b"x" * (limits.MAX_UPLOAD_BYTES + 1)))])
+    assert r.status_code == 413
+
+
+def test_openapi_schema_valid(client):
+    import schemathesis
+    spec = client.get("/openapi.json").json()
+    schemathesis.openapi.from_dict(spec).validate()     # the OpenAPI 3.1 meta-schema (jsonschema_rs)
+    assert spec["openapi"].startswith("3.")
+
+
+def test_openapi_has_examples_and_limits(client):
+    spec = client.get("/openapi.json").json()
+    paths = spec["paths"]
+    for p in ("/api/health", "/api/scenarios", "/api/frequencies", "/api/sweep", "/api/simulate", "/api/calibrate"):
+        assert p in paths
+    req = spec["components"]["schemas"]["FrequenciesRequest"]
+    assert req["properties"]["modes"]["maximum"] == limits.MAX_MODES
+    assert req.get("examples")
+
+
+def test_frequencies_off_the_event_loop(client):
+    """Many concurrent requests all succeed (solver work runs in the threadpool)."""
+    out = []
+
+    def one():
+        out.append(client.post("/api/frequencies", json={"params": {"k": 1000}}).status_code)
+    ts = [threading.Thread(target=one) for _ in range(16)]
+    [t.start() for t in ts]
+    [t.join() for t in ts]
+    assert out == [200] * 16
+
+
+def test_static_pages_and_plotly(client):
+    for page in ("/", "/sweep.html", "/calibrate.html"):
+        r = client.get(page)
+        assert r.status_code == 200 and "cdn" not in r.text.lower()
+    js = client.get("/vendor/plotly.min.js")
+    assert js.status_code == 200 and len(js.content) > 1_000_000
+    assert client.get("/docs").status_code == 200
+
+
+def _fuzz_schema():
+    import schemathesis
+    return schemathesis.openapi.from_asgi("/openapi.json", create_app(viser_port=None))
+
+
+schema = _fuzz_schema()
+
+
+@schema.include(path_regex="^/api/(frequencies|sweep|scenarios|health)$").parametrize()
+def test_fuzz_never_500(case):
+    """Schemathesis: generated requests (valid and not) never make a 500 and answers match the schema."""
+    from schemathesis.specs.openapi.checks import positive_data_acceptance
+    # positive_data_acceptance is left out: some schema-valid rigs are rightly refused by the physics
+    # (a pretension past buckling, a sweep past the limit of values x modes), with a 422 naming the field.
+    case.call_and_validate(excluded_checks=[positive_data_acceptance])

@@ -1,0 +1,816 @@
+"""Modal time simulator: the manoeuvre, free vibration, taut and slack cables (issue 3).
+
+Equations of motion
+-------------------
+From the paper's energies (Eqs. 3-11) with the hub angle theta(t) prescribed.
+A point of the link is at ``T(theta) (s, v)``, the payload centre at
+``T(theta) (L + e, w)`` with ``w = v(L) + e v'(L)``. The kinetic energy is
+
+    T = rho/2 int [theta'^2 v^2 + (v_t + theta' s)^2] ds
+        + mp/2 [theta'^2 w^2 + (w_t + theta' (L + e))^2] + Jp/2 (theta' + v'_t(L))^2,
+
+and the Euler-Lagrange equation of the link is
+
+    EI v'''' + rho (v_tt + s theta'' - v theta'^2) = 0.
+
+**Sign of the rotating-frame term.** ``d/dt dT/dv_t = rho (v_tt + s theta'')``
+and ``dT/dv = + rho theta'^2 v``, so the term enters as ``- rho v theta'^2``:
+the centrifugal acceleration ``theta'^2 r`` of a point pushes it *away* from
+the link's axis, a softening. Eq. 22 prints ``+ v theta'^2``; that is a sign
+slip (it would make the spin a stiffening of the transverse motion with no
+axial force to cause it). We use the Euler-Lagrange sign, ``- v theta'^2``.
+The *centrifugal stiffening* of a rotating beam is a different, second-order
+effect: the axial tension ``N(s) = theta'^2 [rho (L^2 - s^2)/2 + mp (L + e)]``
+acting through the foreshortening, potential ``1/2 int N v'^2``; it is
+offered as ``centrifugal=True`` (off by default, as in the paper).
+
+With ``v = sum Psi_i q_i`` in the mass-normalised modes of
+:func:`solver.mode_shapes.mode_shapes` (of the rig as given, so with cables
+the modes already carry the linearised cable spring and the pretension's
+compression and the linear frequencies are exact for any number of modes)::
+
+    q'' + C q' + K_b q + dVc/dq = - theta'' b + theta'^2 (S - c G_c) q
+
+* ``b_i = int rho s Psi_i + mp (L + e) W_i + Jp Psi_i'(L)`` (``W_i = Psi_i(L) + e Psi_i'(L)``),
+  the inertial forcing ``rho s theta''`` and the payload's share;
+* ``S = I - Jp Psi'(L) Psi'(L)^T`` (the payload's rotation has no ``theta'^2`` term);
+* ``K_b = diag(omega^2) - K_lin`` the bending (and hub spring) stiffness,
+  ``K_lin`` the cables' linearisation the modes carry;
+* ``G_c = int N(s)/theta'^2 Psi_i' Psi_j'``, ``c = 1`` with ``centrifugal``.
+
+Cables as they are
+------------------
+The tip is at ``(x, y)`` in the rotating frame, ``y = v(L)`` and, with the
+axial softening (default), ``x = L - 1/2 int v'^2 ds`` (the foreshortening);
+anchors at ``(0, +D)`` (cable 1) and ``(0, -D)`` (cable 2)::
+
+    l_i = sqrt(x^2 + (y -+ D)^2),   T_i = max(0, T0 + k (l_i - l0)),   Vc = sum T_i^2/(2 k).
+
+``-dVc/dq`` is the cables' pull at the tip: the transverse part and, through
+``x``, ``P G q`` with ``P = sum T_i x/l_i`` -- the compression of CONVENTIONS.md
+(``sum T_i L/l_i`` to relative order ``(v/L)^2``) acting as geometric
+softening, from a potential, so the energy is conserved exactly. With
+``axial_softening=False``, ``x = L`` (the paper's model); P is still reported.
+Cable 1 (anchor +D) is taut when the tip is on the -y side: during the
+acceleration (theta'' > 0 the link lags behind, v < 0) and cable 2 during the
+deceleration.
+
+Integration
+-----------
+Exponential time differencing of second order (Cox-Matthews ETD2RK) in the
+complex eigenbasis of a piecewise-linear part: for each set of taut cables
+(a *regime*) the linearisation about q = 0 with those cables taut. The linear
+part, including the damping, is propagated exactly; the inertial forcing
+theta''(t) is integrated exactly from its Taylor polynomial (exact for the
+quintic, whose theta'' is cubic); only the small remainder (cable geometry
+beyond linear, theta'^2 terms) is treated to second order. Steps never
+straddle the start or end of the hub motion, and each taut/slack switch is
+located in time (Illinois root finding on the step's dense output of
+``T0 + k (l_i - l0)``), the step is cut there and continues in the new
+regime, so the kink is never stepped over. Outputs at any rate are the
+step's dense output (exact propagator over the sub-interval).
+
+Damping
+-------
+Modal damping ratios ``zeta`` (one value, or one per mode, the last repeated)
+in the modes of the rig as given (with cables: the frequency solver's
+modes). ``C = diag(2 zeta_i omega_i)``. The scenario default 0.082 is chosen
+so that Fig. 8's decay is reproduced (0.297 mm crest-to-trough on the first
+free oscillation, 0.038 mm on the fifth: ``ln(0.297/0.038)/4 = 0.514`` per
+period, ``zeta = 0.514/sqrt(4 pi^2 + 0.514^2) = 0.0815``).
+
+Torque drive
+------------
+``drive="torque"`` makes theta a degree of freedom with the motor inertia Jm,
+driven by a feed-forward torque (rigid inertia times the profile's
+acceleration) plus a PD servo on the profile; it is integrated by
+``scipy.integrate.solve_ivp`` (DOP853) with the same cable events.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .manoeuvre import Manoeuvre
+from .mode_shapes import mode_shapes
+from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
+
+__all__ = ["simulate", "SimulationResult", "ModalModel", "backbone", "CSV_COLUMNS", "DEFAULT_ZETA",
+           "free_vibration_frequency"]
+
+CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
+#: Fig. 8's decay, see the module docstring.
+DEFAULT_ZETA = 0.082
+
+
+# ----------------------------------------------------------------------------------------------
+# phi functions of exponential integrators: phi_0 = exp, phi_{k+1}(x) = (phi_k(x) - 1/k!)/x
+_FACT = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0]
+
+
+def _phis(x):
+    """phi_0..phi_4 of complex ``x`` (any shape): array (5, *x.shape).
+
+    Large |x|: the forward recurrence; small |x|: phi_4 from its series (Horner)
+    and the stable backward recurrence phi_k = 1/k! + x phi_{k+1}.
+    """
+    x = np.asarray(x, dtype=complex)
+    out = np.empty((5,) + x.shape, dtype=complex)
+    small = np.abs(x) < 0.6
+    if np.all(small):
+        p = np.full(x.shape, 1.0 / math.factorial(18), dtype=complex)
+        for j in range(17, 3, -1):
+            p = 1.0 / math.factorial(j) + x * p
+        out[4] = p
+        for k in range(3, -1, -1):
+            out[k] = 1.0 / _FACT[k] + x * out[k + 1]
+        return out
+    out[0] = np.exp(x)
+    xs = np.where(small, 1.0, x)
+    p = out[0]
+    for k in range(1, 5):
+        p = (p - 1.0 / _FACT[k - 1]) / xs
+        out[k] = p
+    if np.any(small):
+        out[:, small] = _phis(x[small])
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+def _quadrature(L, n_panels):
+    x, w = np.polynomial.legendre.leggauss(16)
+    edges = np.linspace(0.0, L, n_panels + 1)
+    h = np.diff(edges)
+    s = (0.5 * h[:, None] * (x + 1) + edges[:-1, None]).ravel()
+    wt = (0.5 * h[:, None] * w).ravel()
+    return s, wt
+
+
+def _zeta_array(zeta, modes):
+    z = np.atleast_1d(np.asarray(zeta, dtype=float)).ravel()
+    if z.size == 0:
+        raise ParameterError("zeta", "needs at least one value")
+    if not np.all(np.isfinite(z)):
+        raise ParameterError("zeta", "must be finite")
+    if np.any(z < 0) or np.any(z >= 1):
+        raise ParameterError("zeta", f"must be in [0, 1), got {z.tolist()}")
+    if z.size < modes:
+        z = np.concatenate([z, np.full(modes - z.size, z[-1])])
+    return z[:modes]
+
+
+class ModalModel:
+    """Precomputed modal quantities of one rig (see the module docstring)."""
+
+    def __init__(self, rig: Rig, modes: int = 8, *, zeta=DEFAULT_ZETA, axial_softening: bool = True,
+                 centrifugal: bool = False, rotating_frame: bool = True):
+        if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)):
+            raise ParameterError("modes", f"must be an integer, got {modes!r}")
+        if not 1 <= int(modes) <= 60:
+            raise ParameterError("modes", f"must be from 1 to 60, got {modes}")
+        n = self.n = int(modes)
+        self.rig = rig
+        self.axial_softening = bool(axial_softening)
+        self.centrifugal = bool(centrifugal)
+        self.rotating_frame = bool(rotating_frame)
+        self.shapes = ms = mode_shapes(rig, n)
+        self.omega = ms.omega.copy()
+        self.zeta = _zeta_array(zeta, n)
+        L, e = rig.L, rig.e
+        s, wt = _quadrature(L, int(np.ceil(np.max(ms.lam) / np.pi)) + 4)
+        psi, dpsi = ms(s), ms(s, 1)
+        a, r = ms.tip()
+        self.a, self.r = a, r
+        W = a + e * r
+        self.b = psi @ (rig.rho * s * wt) + rig.mp * (L + e) * W + rig.Jp * r
+        self.G = (dpsi * wt) @ dpsi.T
+        Ns = rig.rho * (L**2 - s**2) / 2 + rig.mp * (L + e)
+        self.Gc = (dpsi * (Ns * wt)) @ dpsi.T
+        self.S = np.eye(n) - rig.Jp * np.outer(r, r)
+        # the cables' linearisation the modes carry (CONVENTIONS.md cable_pretension)
+        K_tip, P0 = rig_tip_spring_and_axial_load(rig)
+        self.K_lin = K_tip * np.outer(a, a) - P0 * self.G
+        self.K_b = np.diag(self.omega**2) - self.K_lin
+        self.C = np.diag(2 * self.zeta * self.omega)
+        self.cables = bool(rig.cables)
+        self.l0 = math.hypot(L, rig.D)
+        self._regimes = {}
+
+    # ---------------------------------------------------------------- cables
+    def cable_state(self, q):
+        """Tip (x, y), lengths, unclipped tensions g and tensions T for q (n,) or (N, n)."""
+        q = np.asarray(q, float)
+        rig = self.rig
+        y = q @ self.a
+        x = rig.L - 0.5 * np.sum((q @ self.G) * q, axis=-1) if self.axial_softening else np.full_like(y, rig.L)
+        l1 = np.hypot(x, y - rig.D)
+        l2 = np.hypot(x, y + rig.D)
+        g1 = rig.T0 + rig.k * (l1 - self.l0)
+        g2 = rig.T0 + rig.k * (l2 - self.l0)
+        if not self.cables:
+            g1 = g2 = np.full_like(y, -1.0)
+        return x, y, l1, l2, g1, g2, np.maximum(g1, 0.0), np.maximum(g2, 0.0)
+
+    def cable_energy(self, q):
+        x, y, l1, l2, g1, g2, T1, T2 = self.cable_state(q)
+        if not self.cables:
+            return np.zeros_like(y)
+        if self.rig.k > 0:
+            return (T1**2 + T2**2) / (2 * self.rig.k) - (2 * self.rig.T0**2 / (2 * self.rig.k))
+        return self.rig.T0 * (l1 + l2 - 2 * self.l0)
+
+    def energy(self, q, qd):
+        """Link + payload + cables energy [J] in the rotating frame (conserved with the hub held, zeta = 0)."""
+        q, qd = np.atleast_2d(q), np.atleast_2d(qd)
+        kin = 0.5 * np.sum(qd * qd, axis=1)
+        strain = 0.5 * np.sum((q @ self.K_b) * q, axis=1)
+        return kin + strain + self.cable_energy(q)
+
+    def _K_regime(self, count):
+        """Hessian of the cables' energy at q = 0 with ``count`` cables taut (each adds the same)."""
+        rig, a = self.rig, self.a
+        K = np.zeros((self.n, self.n))
+        if not self.cables or count == 0:
+            return K
+        l0 = self.l0
+        # H_i = k grad(l) grad(l)^T + T0 hess(l), grad l = -+ D/l0 a, hess l = L^2/l0^3 a a^T - L/l0 G
+        K += count * (rig.k * rig.D**2 / l0**2 + rig.T0 * rig.L**2 / l0**3) * np.outer(a, a)
+        if self.axial_softening:
+            K -= count * rig.T0 * rig.L / l0 * self.G
+        return K
+
+    def regime(self, count):
+        reg = self._regimes.get(count)
+        if reg is None:
+            reg = self._regimes[count] = _Regime(self, count)
+        return reg
+
+
+class _Regime:
+    def __init__(self, model: ModalModel, count):
+        n = model.n
+        self.count = count
+        self.K = model._K_regime(count)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -(model.K_b + self.K)
+        A[n:, n:] = -model.C
+        lam, V = np.linalg.eig(A)
+        self.lam = lam
+        self.V = V
+        self.Vinv = np.linalg.inv(V)
+        self.Wn = np.ascontiguousarray(self.Vinv[:, n:])
+        Sc = (model.S if model.rotating_frame else np.zeros((n, n))) - (model.Gc if model.centrifugal else 0.0)
+        Vq, Vv = V[:n], V[n:]
+        # rows: q, y, G q, K_r q, Sc q, y', q'  (all as linear maps of eta)
+        self.big = np.ascontiguousarray(np.vstack([Vq, model.a[None, :] @ Vq, model.G @ Vq, self.K @ Vq, Sc @ Vq,
+                                                   model.a[None, :] @ Vv, Vv]))
+        self.wb = self.Wn @ (-model.b)
+        self.wa = self.Wn @ model.a
+        self.h = None
+
+    def step_consts(self, tau):
+        ph = _phis(self.lam * tau)
+        F = np.stack([self.wb * tau**(j + 1) * ph[j + 1] for j in range(4)], axis=1)   # (2n, 4)
+        return ph[0], tau * ph[1], tau * ph[2], F
+
+    def set_step(self, h):
+        if self.h != h:
+            self.E, self.A1, self.A2, self.F = self.step_consts(h)
+            self.h = h
+
+
+# ----------------------------------------------------------------------------------------------
+@dataclass
+class SimulationResult:
+    """Outputs of :func:`simulate` (SI units; ``tip_m`` in the rotating frame)."""
+
+    rig: Rig
+    options: dict
+    time_s: np.ndarray
+    theta_rad: np.ndarray
+    tip_m: np.ndarray
+    d_rtp_m: np.ndarray
+    tension1_N: np.ndarray
+    tension2_N: np.ndarray
+    axial_load_N: np.ndarray
+    energy_J: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    frames: dict
+    modal_frequencies_hz: np.ndarray
+    events: list = field(default_factory=list)
+    steps: int = 0
+    model: ModalModel | None = None
+
+    def to_csv_rows(self):
+        """Header and rows of the CSV of CONVENTIONS.md."""
+        cols = [self.time_s, self.theta_rad, self.tip_m, self.d_rtp_m, self.tension1_N, self.tension2_N]
+        return list(CSV_COLUMNS), np.column_stack(cols)
+
+    def to_csv(self) -> str:
+        header, rows = self.to_csv_rows()
+        lines = [",".join(header)]
+        lines += [",".join(f"{v:.10g}" for v in row) for row in rows]
+        return "\n".join(lines) + "\n"
+
+    def summary(self) -> dict:
+        man_end = self.options.get("manoeuvre", {}).get("end", 0.0)
+        free = self.time_s >= man_end
+        f_free = free_vibration_frequency(self.time_s[free], self.tip_m[free])
+        return {
+            "peak_tip_m": float(np.max(np.abs(self.tip_m))) if self.tip_m.size else 0.0,
+            "peak_d_rtp_m": float(np.max(np.abs(self.d_rtp_m))) if self.d_rtp_m.size else 0.0,
+            "peak_tension1_N": float(np.max(self.tension1_N)) if self.tip_m.size else 0.0,
+            "peak_tension2_N": float(np.max(self.tension2_N)) if self.tip_m.size else 0.0,
+            "free_vibration_hz": f_free,
+            "modal_frequencies_hz": self.modal_frequencies_hz.tolist(),
+            "switch_events": len(self.events),
+            "steps": self.steps,
+        }
+
+    def to_json(self, *, frames: bool = True) -> dict:
+        out = {
+            "params": self.rig.to_dict(),
+            "options": self.options,
+            "summary": self.summary(),
+            "columns": list(CSV_COLUMNS),
+            "time_s": self.time_s.tolist(),
+            "theta_rad": self.theta_rad.tolist(),
+            "tip_m": self.tip_m.tolist(),
+            "d_rtp_m": self.d_rtp_m.tolist(),
+            "tension1_N": self.tension1_N.tolist(),
+            "tension2_N": self.tension2_N.tolist(),
+            "axial_load_N": self.axial_load_N.tolist(),
+        }
+        if frames:
+            out["frames"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.frames.items()}
+        return out
+
+    def to_json_text(self, **kw) -> str:
+        return json.dumps(self.to_json(**kw), allow_nan=False)
+
+
+def free_vibration_frequency(t, y) -> float | None:
+    """Frequency [Hz] of a ringing signal from its mean-level crossings (linear interpolation)."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    if t.size < 8:
+        return None
+    y = y - np.mean(y)
+    sgn = np.signbit(y)
+    idx = np.flatnonzero(sgn[1:] != sgn[:-1])
+    if idx.size < 3:
+        return None
+    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
+    return float((tc.size - 1) / 2 / (tc[-1] - tc[0]))
+
+
+# ----------------------------------------------------------------------------------------------
+def _check_positive(name, value, *, allow_zero=False):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ParameterError(name, f"must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(name, f"must be finite, got {value}")
+    if allow_zero and value < 0 or not allow_zero and value <= 0:
+        raise ParameterError(name, f"must be {'>=' if allow_zero else '>'} 0, got {value:g}")
+    return value
+
+
+def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int = 8,
+             manoeuvre: Manoeuvre | None = None, profile: str | None = None, zeta=DEFAULT_ZETA,
+             axial_softening: bool = True, centrifugal: bool = False, rotating_frame: bool = True,
+             drive: str = "angle", servo=(None, None), max_step: float | None = None,
+             initial_tip: float | None = None, q0=None, qd0=None,
+             frame_fps: float = 30.0, frame_points: int = 31, model: ModalModel | None = None) -> SimulationResult:
+    """Simulate the rig through a manoeuvre and the free vibration after it.
+
+    Parameters
+    ----------
+    rig : Rig
+    duration : float
+        Simulated time [s] from t = 0 (> 0).
+    fs : float
+        Output sample rate [Hz] (> 0); the integration step is independent.
+    modes : int
+        Number of modes (>= 1).
+    manoeuvre, profile : the hub motion (default: quintic 0 -> 90 deg in 1 s);
+        ``profile`` alone replaces the default's profile.
+    zeta : float or sequence
+        Modal damping ratios, in [0, 1).
+    axial_softening : bool
+        Geometric softening by the cables' compression (CONVENTIONS.md), default on.
+    centrifugal : bool
+        Centrifugal stiffening of the rotating beam (default off).
+    rotating_frame : bool
+        The ``- rho v theta'^2`` term (default on).
+    drive : {"angle", "torque"}
+        Prescribed hub angle, or a motor torque on Jm (feed-forward + PD servo
+        ``servo = (kp [N m/rad], kd [N m s/rad])``, default a 20 Hz servo on the rigid inertia).
+    max_step : float
+        Integration step [s] (default 5 ms; events cut steps).
+    initial_tip, q0, qd0 :
+        Initial deflection: mode 1 scaled to a tip deflection [m], or modal
+        coordinates and velocities.
+    frame_fps, frame_points : link-shape frames for the 3D scene.
+    """
+    duration = _check_positive("duration", duration)
+    fs = _check_positive("fs", fs)
+    frame_fps = _check_positive("frame_fps", frame_fps)
+    if isinstance(frame_points, bool) or not isinstance(frame_points, (int, np.integer)) or frame_points < 2:
+        raise ParameterError("frame_points", f"must be an integer >= 2, got {frame_points!r}")
+    if duration * fs > 5e7:
+        raise ParameterError("fs", f"{duration * fs:.3g} output samples is too many")
+    if manoeuvre is None:
+        manoeuvre = Manoeuvre() if profile is None else Manoeuvre(profile=profile)
+    elif profile is not None:
+        manoeuvre = Manoeuvre(**{**manoeuvre.to_dict(), "profile": profile})
+    h = 0.005 if max_step is None else _check_positive("max_step", max_step)
+    if drive not in ("angle", "torque"):
+        raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
+    if model is None:
+        model = ModalModel(rig, modes, zeta=zeta, axial_softening=axial_softening, centrifugal=centrifugal,
+                           rotating_frame=rotating_frame)
+    n = model.n
+    z0 = np.zeros(2 * n)
+    if q0 is not None:
+        z0[:n] = np.asarray(q0, float)[:n]
+    if qd0 is not None:
+        z0[n:] = np.asarray(qd0, float)[:n]
+    if initial_tip is not None:
+        it = float(initial_tip)
+        if not math.isfinite(it):
+            raise ParameterError("initial_tip", f"must be finite, got {it}")
+        z0[0] += it / model.a[0]
+    if not np.all(np.isfinite(z0)):
+        raise ParameterError("q0", "must be finite")
+
+    options = {"duration": duration, "fs": fs, "modes": n, "manoeuvre": {**manoeuvre.to_dict(), "end": manoeuvre.end},
+               "zeta": model.zeta.tolist(), "axial_softening": model.axial_softening,
+               "centrifugal": model.centrifugal, "rotating_frame": model.rotating_frame, "drive": drive,
+               "max_step": h}
+    t_out = np.arange(int(math.floor(duration * fs + 1e-9)) + 1) / fs
+    t_frames = np.arange(int(math.floor(duration * frame_fps + 1e-9)) + 1) / frame_fps
+    if drive == "angle":
+        steps, events = _integrate_etd(model, manoeuvre, z0, duration, h)
+        Z_out = _dense(model, manoeuvre, steps, t_out)
+        Z_fr = _dense(model, manoeuvre, steps, t_frames)
+        theta_out = manoeuvre(t_out)[0]
+        theta_fr = manoeuvre(t_frames)[0]
+        nsteps = len(steps[0]) - 1
+    else:
+        kp, kd = servo
+        sol, events, nsteps = _integrate_torque(model, manoeuvre, z0, duration, h, kp, kd)
+        Y = sol.sol(t_out)
+        Z_out, theta_out = Y[2:].T, Y[0]
+        Yf = sol.sol(t_frames)
+        Z_fr, theta_fr = Yf[2:].T, Yf[0]
+        options["servo"] = list(_servo_gains(model, kp, kd))
+    q, qd = Z_out[:, :n], Z_out[:, n:]
+    x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
+    P = (T1 * x / l1 + T2 * x / l2) if model.cables else np.zeros_like(y)
+    # payload centre and its ideal (rigid-link) location, rotating frame
+    rig = model.rig
+    psiL = q @ model.r
+    xf = rig.L - 0.5 * np.sum((q @ model.G) * q, axis=1)
+    w = y + rig.e * np.sin(psiL)
+    dx = (rig.L + rig.e) - (xf + rig.e * np.cos(psiL))
+    d_rtp = np.where(w < 0, -1.0, 1.0) * np.hypot(w, dx)
+    frames = _frames(model, Z_fr[:, :n], theta_fr, t_frames, frame_points)
+    return SimulationResult(rig=rig, options=options, time_s=t_out, theta_rad=np.asarray(theta_out, float),
+                            tip_m=y, d_rtp_m=d_rtp, tension1_N=T1, tension2_N=T2, axial_load_N=P,
+                            energy_J=model.energy(q, qd), q=q, qd=qd, frames=frames,
+                            modal_frequencies_hz=model.omega / (2 * np.pi), events=events, steps=nsteps,
+                            model=model)
+
+
+def _frames(model, q, theta, t, npts):
+    rig = model.rig
+    s = np.linspace(0.0, rig.L, npts)
+    cache = model.__dict__.setdefault("_frame_basis", {})
+    if npts not in cache:
+        cache[npts] = model.shapes(s)
+    psi = cache[npts]                            # (n, npts)
+    v = q @ psi                                  # (frames, npts)
+    c, sn = np.cos(theta)[:, None], np.sin(theta)[:, None]
+    X = s[None, :] * c - v * sn
+    Y = s[None, :] * sn + v * c
+    x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
+    anchor1 = np.column_stack([-rig.D * np.sin(theta), rig.D * np.cos(theta)])
+    return {"time_s": t, "s_m": s, "theta_rad": theta, "v_m": v, "x_m": X, "y_m": Y,
+            "tip_xy_m": np.column_stack([X[:, -1], Y[:, -1]]), "anchor1_xy_m": anchor1, "anchor2_xy_m": -anchor1,
+            "tension1_N": T1, "tension2_N": T2}
+
+
+# ----------------------------------------------------------------------------------------------
+def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
+    """ETD2RK with located taut/slack switches; returns the step records and the events.
+
+    The linear part of a regime depends only on how many cables are taut
+    (each taut cable adds the same Hessian at q = 0). With ``T0 = 0`` every
+    state uses the one-cable linearisation: going from one cable to the
+    other, the cables' force has a continuous slope (both give
+    ``k D^2/l0^2``), so the remainder is C^1 and no restart is needed. With
+    ``T0 > 0`` the stiffness jumps when a cable slackens: the switch is
+    located on the cubic Hermite interpolant of ``g_i = T0 + k (l_i - l0)``
+    (values and rates at both ends of the step, O(h^4)) refined by a secant
+    on the step's exact dense output, and the step is cut there.
+    """
+    n = model.n
+    rig = model.rig
+    L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
+    soft = model.axial_softening
+    cables = model.cables
+    spin = model.rotating_frame or model.centrifugal
+    boundaries = sorted({b for b in (man.start, man.end) if 0.0 < b < t_end} | {t_end})
+    track = cables and T0 > 0
+
+    def rates(t):   # theta'(t) scalar
+        if not man.moving or t <= man.start or t >= man.end:
+            return 0.0
+        tau = (t - man.start) / man.move_time
+        if man.profile == "quintic":
+            return man.angle / man.move_time * 30 * tau * tau * (1 - tau) ** 2
+        return man.angle / man.move_time * (1 - math.cos(2 * math.pi * tau))
+
+    def evaluate(reg, eta, t):
+        """(residual nu in eigen-coordinates, g1, g2, g1', g2') at state eta of regime reg."""
+        u = (reg.big @ eta).real
+        q = u[:n]
+        y = u[n]
+        Gq = u[n + 1:2 * n + 1]
+        N = u[2 * n + 1:3 * n + 1]                  # + K_r q
+        if spin:
+            w = rates(t)
+            if w != 0.0:
+                N = N + (w * w) * u[3 * n + 1:4 * n + 1]
+        if cables:
+            x = L - 0.5 * float(q @ Gq) if soft else L
+            d1, d2 = y - D, y + D
+            l1, l2 = math.sqrt(x * x + d1 * d1), math.sqrt(x * x + d2 * d2)
+            g1, g2 = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
+            T1, T2 = (g1 if g1 > 0 else 0.0), (g2 if g2 > 0 else 0.0)
+            cy = T1 * d1 / l1 + T2 * d2 / l2
+            if soft:
+                N = N + (T1 * x / l1 + T2 * x / l2) * Gq
+            nu = reg.Wn @ N - cy * reg.wa
+            if track:
+                yd = u[4 * n + 1]
+                xd = -float(Gq @ u[4 * n + 2:]) if soft else 0.0
+                return nu, g1, g2, k * (x * xd + d1 * yd) / l1, k * (x * xd + d2 * yd) / l2
+            return nu, g1, g2, 0.0, 0.0
+        return reg.Wn @ N, -1.0, -1.0, 0.0, 0.0
+
+    def step(reg, eta, nu0, t, tau, d):
+        if tau == h:
+            E, A1, A2, F = reg.E, reg.A1, reg.A2, reg.F
+        else:
+            E, A1, A2, F = reg.step_consts(tau)
+        eta_a = E * eta + A1 * nu0
+        if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0 or d[3] != 0.0:
+            eta_a = eta_a + F @ d
+        nu_a = evaluate(reg, eta_a, t + tau)[0]
+        return eta_a + A2 * (nu_a - nu0), nu_a
+
+    def n_taut(g1, g2):
+        return int(g1 > 0) + int(g2 > 0)
+
+    def lin_key(count):
+        return (1 if cables else 0) if not track else count
+
+    for c in (0, 1, 2):
+        if c in model._regimes:
+            model._regimes[c].set_step(h)
+    model_regime = model.regime
+
+    def regime(c):
+        r = model_regime(c)
+        r.set_step(h)
+        return r
+
+    reg = regime(lin_key(0))
+    reg = regime(lin_key(n_taut(*evaluate(reg, reg.Vinv @ z0, 0.0)[1:3])))
+    eta = reg.Vinv @ z0
+    nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, 0.0)
+    taut = [g1 > 0, g2 > 0]
+
+    cap = int(t_end / h) + 64
+    R_t, R_tau, R_key = np.empty(cap), np.empty(cap), np.empty(cap, dtype=int)
+    R_eta, R_nu0, R_nua = (np.empty((cap, 2 * n), dtype=complex) for _ in range(3))
+    R_d = np.zeros((cap, 4))
+    nrec = 0
+
+    def record(t, tau, reg, eta, nu0, nua, d):
+        nonlocal nrec, cap, R_t, R_tau, R_key, R_eta, R_nu0, R_nua, R_d
+        if nrec == cap:
+            cap *= 2
+            R_t, R_tau, R_key = (np.resize(a, cap) for a in (R_t, R_tau, R_key))
+            R_eta, R_nu0, R_nua = (np.resize(a, (cap, 2 * n)) for a in (R_eta, R_nu0, R_nua))
+            R_d = np.resize(R_d, (cap, 4))
+        R_t[nrec] = t; R_tau[nrec] = tau; R_key[nrec] = reg.count
+        R_eta[nrec] = eta; R_nu0[nrec] = nu0; R_nua[nrec] = nua; R_d[nrec] = d
+        nrec += 1
+
+    events = []
+    t = 0.0
+    bi = 0
+    guard = 0
+    while t < t_end - 1e-12:
+        while boundaries[bi] <= t + 1e-12:
+            bi += 1
+        tau = min(h, boundaries[bi] - t)
+        if boundaries[bi] - (t + tau) < 1e-9:
+            tau = boundaries[bi] - t
+        d = man.acceleration_derivatives(t)
+        if d[0] or d[1] or d[2] or d[3]:
+            d = np.array(d)
+        eta_n, nu_a = step(reg, eta, nu0, t, tau, d)
+        nu_n, g1n, g2n, gd1n, gd2n = evaluate(reg, eta_n, t + tau)
+        if track and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
+            best = None
+            for i, (ga, gb, va, vb) in enumerate(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n))):
+                if (gb > 0) == taut[i]:
+                    continue
+                root = _hermite_root(ga, gb, va, vb, tau) if (ga > 0) != (gb > 0) else 0.0
+                if best is None or root < best[0]:
+                    best = (root, i)
+            root, i = best
+            if root > 1e-10:
+                eta_e, nu_ae = step(reg, eta, nu0, t, root, d)
+                record(t, root, reg, eta, nu0, nu_ae, d)
+                t += root
+                z = (reg.V @ eta_e).real
+                guard = 0
+            else:
+                z = (reg.V @ eta).real
+                guard += 1
+                if guard > 100:
+                    raise RuntimeError("taut/slack switching does not settle")
+            taut[i] = not taut[i]
+            events.append((t, i + 1, taut[i]))
+            reg = regime(lin_key(taut[0] + taut[1]))
+            eta = reg.Vinv @ z
+            nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, t)
+            continue
+        record(t, tau, reg, eta, nu0, nu_a, d)
+        t += tau
+        eta, nu0, g1, g2, gd1, gd2 = eta_n, nu_n, g1n, g2n, gd1n, gd2n
+    record(t, 0.0, reg, eta, nu0, nu0, (0.0, 0.0, 0.0, 0.0))
+    k_ = nrec
+    return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_nu0[:k_], R_nua[:k_], R_d[:k_]), events
+
+
+def _hermite_root(ga, gb, va, vb, tau):
+    """First root in (0, tau] of the cubic Hermite interpolant of g (values ga, gb, slopes va, vb)."""
+    # g(s) on u = s/tau in [0, 1]
+    ma, mb = va * tau, vb * tau
+    c0, c1 = ga, ma
+    c2 = 3 * (gb - ga) - 2 * ma - mb
+    c3 = 2 * (ga - gb) + ma + mb
+    roots = np.roots([c3, c2, c1, c0]) if abs(c3) > 0 or abs(c2) > 0 else np.array([-c0 / c1])
+    cand = sorted(r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-9 and -1e-12 <= r.real <= 1 + 1e-12)
+    if not cand:   # fall back to the secant
+        u = ga / (ga - gb)
+    else:
+        u = cand[0]
+        # polish by Newton on the cubic
+        for _ in range(3):
+            f = ((c3 * u + c2) * u + c1) * u + c0
+            df = (3 * c3 * u + 2 * c2) * u + c1
+            if df == 0:
+                break
+            u -= f / df
+    return float(min(max(u, 0.0), 1.0) * tau)
+
+
+def _dense(model, man, steps, t_query):
+    """States z (len(t), 2n) at ``t_query`` from the step records (exact propagator over the sub-step).
+
+    Queries sharing a regime and an offset into their step (all of them on
+    the regular step grid) are done as one matrix product.
+    """
+    rt, rtau, keys, regs, ETA, NU0, NUA, Dm = steps
+    n = model.n
+    idx = np.clip(np.searchsorted(rt, t_query, side="right") - 1, 0, len(rt) - 1)
+    tau = rtau[idx]
+    s = np.minimum(t_query - rt[idx], tau)
+    inv_tau = np.where(tau > 0, 1.0 / np.where(tau > 0, tau, 1.0), 0.0)
+    X = np.concatenate([ETA, NU0, NUA - NU0, Dm.astype(complex)], axis=1)      # (records, 6n + 4)
+    out = np.empty((t_query.size, 2 * n))
+    kq = keys[idx]
+    for key, reg in regs.items():
+        sel = kq == key
+        if not np.any(sel):
+            continue
+        js = np.flatnonzero(sel)
+        s_u, inv = np.unique(np.round(s[js] * 1e12) / 1e12, return_inverse=True)
+        ph = _phis(reg.lam[None, :] * s_u[:, None])                          # (5, m, 2n)
+        VT = reg.V.T
+        m = len(s_u)
+        su = s_u[:, None]
+        coef = [ph[0], su * ph[1], su * su * ph[2]]
+        Mu = np.concatenate([c[:, :, None] * VT[None] for c in coef]
+                            + [((su ** (k + 1) * ph[k + 1] * reg.wb[None, :]) @ VT)[:, None, :] for k in range(4)],
+                            axis=1)                                             # (m, 6n + 4, 2n)
+        ii = idx[js]
+        rec_u, rec_inv = np.unique(ii, return_inverse=True)
+        Xr = X[rec_u]
+        rt_u = rtau[rec_u]
+        Xr[:, 4 * n:6 * n] *= np.where(rt_u > 0, 1.0 / np.where(rt_u > 0, rt_u, 1.0), 0.0)[:, None]
+        if Xr.shape[0] * m <= 4 * js.size:
+            # few distinct offsets (the regular grid): one product for every record and offset, then pick
+            full = (Xr @ Mu.transpose(1, 0, 2).reshape(6 * n + 4, m * 2 * n)).reshape(len(rec_u), m, 2 * n)
+            out[js] = full[rec_inv, inv].real
+        else:
+            out[js] = np.einsum("rc,rcj->rj", Xr[rec_inv], Mu[inv]).real
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+def _servo_gains(model, kp, kd):
+    rig = model.rig
+    J = rig.Jm + rig.rho * rig.L**3 / 3 + rig.mp * (rig.L + rig.e) ** 2 + rig.Jp
+    wn = 2 * math.pi * 20.0
+    kp = J * wn**2 if kp is None else float(kp)
+    kd = 2 * 0.7 * J * wn if kd is None else float(kd)
+    return kp, kd, J
+
+
+def _integrate_torque(model, man, z0, t_end, h, kp, kd):
+    """theta as a DOF driven by a motor torque on Jm (feed-forward + PD servo), solve_ivp DOP853."""
+    from scipy.integrate import solve_ivp
+
+    n = model.n
+    rig = model.rig
+    kp, kd, J_rigid = _servo_gains(model, kp, kd)
+    Sc = (model.S if model.rotating_frame else 0.0) - (model.Gc if model.centrifugal else 0.0)
+    J0 = J_rigid
+    b = model.b
+    soft = model.axial_softening
+
+    def grad_cables(q):
+        if not model.cables:
+            return np.zeros(n)
+        x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
+        x, y, l1, l2, T1, T2 = (float(v) for v in (x, y, l1, l2, T1, T2))
+        gr = (T1 * (y - rig.D) / l1 + T2 * (y + rig.D) / l2) * model.a
+        if soft:
+            gr = gr - (T1 * x / l1 + T2 * x / l2) * (model.G @ q)
+        return gr
+
+    def rhs(t, Y):
+        th, om = Y[0], Y[1]
+        q, qd = Y[2:2 + n], Y[2 + n:]
+        thr, omr, accr = (float(v) for v in man(t))
+        tau = J_rigid * accr + kp * (thr - th) + kd * (omr - om)
+        Scq = Sc @ q
+        Mtt = J0 + q @ Scq
+        f_q = -model.C @ qd - model.K_b @ q - grad_cables(q) + om * om * Scq
+        f_t = tau - 2 * om * (Scq @ qd)
+        # [[Mtt, b^T], [b, I]] [th'', q''] = [f_t, f_q]
+        acc = (f_t - b @ f_q) / (Mtt - b @ b)
+        qdd = f_q - b * acc
+        return np.concatenate([[om, acc], qd, qdd])
+
+    def ev(i):
+        def g(t, Y):
+            x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(Y[2:2 + n])
+            return float(g1 if i == 0 else g2) if model.cables else 1.0
+        return g
+    evs = [ev(0), ev(1)]
+    Y0 = np.concatenate([[man.start_angle, 0.0], z0])
+    sol = solve_ivp(rhs, (0.0, t_end), Y0, method="DOP853", rtol=1e-9, atol=1e-12, max_step=h,
+                    events=evs, dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"torque-driven integration failed: {sol.message}")
+    events = [(float(te), i + 1, None) for i in range(2) for te in sol.t_events[i]]
+    return sol, sorted(events), len(sol.t)
+
+
+# ----------------------------------------------------------------------------------------------
+def backbone(rig: Rig, amplitudes, *, modes: int = 8, periods: int = 20, axial_softening: bool = True,
+             max_step: float | None = None) -> dict:
+    """Frequency of the first mode's free vibration against its tip amplitude (hub held, no damping).
+
+    With ``T0 > 0`` both cables are taut for small motion (the solver's
+    pretensioned frequency) and one goes slack each half cycle once the
+    amplitude exceeds ``T0 l0/(k D)``; the frequency then falls towards the
+    one-cable value. Returns ``amplitude_m`` (peak |v(L)|), ``frequency_hz``.
+    """
+    amps = np.atleast_1d(np.asarray(amplitudes, float))
+    if amps.size == 0 or not np.all(np.isfinite(amps)) or np.any(amps <= 0):
+        raise ParameterError("amplitudes", "must be finite and > 0")
+    model = ModalModel(rig, modes, zeta=0.0, axial_softening=axial_softening)
+    f_lin = model.omega[0] / (2 * np.pi)
+    duration = periods / f_lin
+    out_a, out_f = [], []
+    for A in amps:
+        res = simulate(rig, duration=duration, fs=200 * f_lin, manoeuvre=Manoeuvre(profile="hold"),
+                       initial_tip=float(A), model=model, max_step=max_step, frame_fps=1.0, frame_points=2)
+        out_a.append(float(np.max(np.abs(res.tip_m))))
+        out_f.append(free_vibration_frequency(res.time_s, res.tip_m))
+    return {"amplitude_m": out_a, "frequency_hz": out_f, "linear_hz": float(f_lin),
+            "slack_threshold_m": float(rig.T0 * model.l0 / (rig.k * rig.D)) if rig.k * rig.D > 0 else None}

@@ -88,7 +88,9 @@ class Manifest:
 
 
 def _unknown(where: str, key: str, known) -> ParameterError:
-    near = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
+    lower = {k.lower(): k for k in known}
+    near = [lower[key.lower()]] if key.lower() in lower else \
+        [lower[m] for m in difflib.get_close_matches(key.lower(), list(lower), n=1, cutoff=0.6)]
     hint = f"did you mean {near[0]}? " if near else ""
     return ParameterError(where, f"unknown parameter {key!r} ({hint}known: {', '.join(known)})")
 

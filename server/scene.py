@@ -162,6 +162,7 @@ class ClientExplorer:
         self.client = client
         self.gui, self.scene = client.gui, client.scene
         self.closed = False
+        self.last_plot_ms = float("nan")
         self.playing = True
         self.t = 0.0                    # animation clock [s of simulated time]
         self.lock = threading.RLock()
@@ -314,6 +315,7 @@ class ClientExplorer:
 
     def recompute(self):
         """Called on every control change (from viser's threadpool): new rig, plots, shapes."""
+        t_start = time.perf_counter()
         with self.lock:
             self.generation += 1
             gen = self.generation
@@ -343,6 +345,7 @@ class ClientExplorer:
             self.payload.dimensions = payload_box(rig)
             self.bar.dimensions = (0.012, max(2 * rig.D, 0.012), 0.012)
             self.anchor_labels()
+        self.last_plot_ms = 1e3 * (time.perf_counter() - t_start)     # control change -> plots sent
         self._prepare_animation()
         if not self.playing:
             self.draw(self.t)

@@ -101,6 +101,8 @@ from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
 __all__ = ["simulate", "SimulationResult", "ModalModel", "backbone", "CSV_COLUMNS", "DEFAULT_ZETA",
            "free_vibration_frequency"]
 
+_MULTISTEP = False
+_PEC = True
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 #: Fig. 8's decay, see the module docstring.
 DEFAULT_ZETA = 0.082
@@ -166,14 +168,15 @@ class ModalModel:
     """Precomputed modal quantities of one rig (see the module docstring)."""
 
     def __init__(self, rig: Rig, modes: int = 8, *, zeta=DEFAULT_ZETA, axial_softening: bool = True,
-                 centrifugal: bool = False, rotating_frame: bool = True):
+                 centrifugal: bool = False, rotating_frame: bool = True, foreshortening: bool = False):
         if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)):
             raise ParameterError("modes", f"must be an integer, got {modes!r}")
         if not 1 <= int(modes) <= 60:
             raise ParameterError("modes", f"must be from 1 to 60, got {modes}")
         n = self.n = int(modes)
         self.rig = rig
-        self.axial_softening = bool(axial_softening)
+        self.foreshortening = bool(foreshortening)
+        self.axial_softening = bool(axial_softening) or self.foreshortening
         self.centrifugal = bool(centrifugal)
         self.rotating_frame = bool(rotating_frame)
         self.shapes = ms = mode_shapes(rig, n)
@@ -205,7 +208,7 @@ class ModalModel:
         q = np.asarray(q, float)
         rig = self.rig
         y = q @ self.a
-        x = rig.L - 0.5 * np.sum((q @ self.G) * q, axis=-1) if self.axial_softening else np.full_like(y, rig.L)
+        x = rig.L - 0.5 * np.sum((q @ self.G) * q, axis=-1) if self.foreshortening else np.full_like(y, rig.L)
         l1 = np.hypot(x, y - rig.D)
         l2 = np.hypot(x, y + rig.D)
         g1 = rig.T0 + rig.k * (l1 - self.l0)
@@ -272,14 +275,17 @@ class _Regime:
         self.wa = self.Wn @ model.a
         self.h = None
 
-    def step_consts(self, tau):
+    def consts(self, tau):
+        """exp(tau lam) and Q_j = tau^(j+1) phi_(j+1)(tau lam), j = 0..3."""
+        if tau == self.h:
+            return self.E, self.Q
         ph = _phis(self.lam * tau)
-        F = np.stack([self.wb * tau**(j + 1) * ph[j + 1] for j in range(4)], axis=1)   # (2n, 4)
-        return ph[0], tau * ph[1], tau * ph[2], F
+        return ph[0], np.stack([tau ** (j + 1) * ph[j + 1] for j in range(4)])
 
     def set_step(self, h):
         if self.h != h:
-            self.E, self.A1, self.A2, self.F = self.step_consts(h)
+            self.h = None
+            self.E, self.Q = self.consts(h)
             self.h = h
 
 
@@ -383,7 +389,7 @@ def _check_positive(name, value, *, allow_zero=False):
 def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int = 8,
              manoeuvre: Manoeuvre | None = None, profile: str | None = None, zeta=DEFAULT_ZETA,
              axial_softening: bool = True, centrifugal: bool = False, rotating_frame: bool = True,
-             drive: str = "angle", servo=(None, None), max_step: float | None = None,
+             foreshortening: bool = False, drive: str = "angle", servo=(None, None), max_step: float | None = None,
              initial_tip: float | None = None, q0=None, qd0=None,
              frame_fps: float = 30.0, frame_points: int = 31, model: ModalModel | None = None) -> SimulationResult:
     """Simulate the rig through a manoeuvre and the free vibration after it.
@@ -407,11 +413,15 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         Centrifugal stiffening of the rotating beam (default off).
     rotating_frame : bool
         The ``- rho v theta'^2`` term (default on).
+    foreshortening : bool
+        Cable lengths from the foreshortened tip ``x = L - 1/2 int v'^2``
+        (the potential form of the softening, exactly conservative; default
+        off: the tip at ``(L, v(L))`` as CONVENTIONS.md states).
     drive : {"angle", "torque"}
         Prescribed hub angle, or a motor torque on Jm (feed-forward + PD servo
         ``servo = (kp [N m/rad], kd [N m s/rad])``, default a 20 Hz servo on the rigid inertia).
     max_step : float
-        Integration step [s] (default 5 ms; events cut steps).
+        Integration step [s] (default 10 ms; switches cut steps).
     initial_tip, q0, qd0 :
         Initial deflection: mode 1 scaled to a tip deflection [m], or modal
         coordinates and velocities.
@@ -428,12 +438,12 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         manoeuvre = Manoeuvre() if profile is None else Manoeuvre(profile=profile)
     elif profile is not None:
         manoeuvre = Manoeuvre(**{**manoeuvre.to_dict(), "profile": profile})
-    h = 0.005 if max_step is None else _check_positive("max_step", max_step)
+    h = 0.01 if max_step is None else _check_positive("max_step", max_step)
     if drive not in ("angle", "torque"):
         raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
     if model is None:
         model = ModalModel(rig, modes, zeta=zeta, axial_softening=axial_softening, centrifugal=centrifugal,
-                           rotating_frame=rotating_frame)
+                           rotating_frame=rotating_frame, foreshortening=foreshortening)
     n = model.n
     z0 = np.zeros(2 * n)
     if q0 is not None:
@@ -450,6 +460,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
 
     options = {"duration": duration, "fs": fs, "modes": n, "manoeuvre": {**manoeuvre.to_dict(), "end": manoeuvre.end},
                "zeta": model.zeta.tolist(), "axial_softening": model.axial_softening,
+               "foreshortening": model.foreshortening,
                "centrifugal": model.centrifugal, "rotating_frame": model.rotating_frame, "drive": drive,
                "max_step": h}
     t_out = np.arange(int(math.floor(duration * fs + 1e-9)) + 1) / fs
@@ -507,26 +518,39 @@ def _frames(model, q, theta, t, npts):
 
 # ----------------------------------------------------------------------------------------------
 def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
-    """ETD2RK with located taut/slack switches; returns the step records and the events.
+    """Exponential integration with located taut/slack switches; returns the step records and the events.
+
+    Regular steps are exponential Adams-Bashforth of order 4 (the remainder
+    interpolated through its last four values, integrated exactly against
+    the linear propagator): one evaluation per step. The first steps, and
+    the steps after a switch or of irregular length, are ETD2RK (Cox-Matthews).
 
     The linear part of a regime depends only on how many cables are taut
     (each taut cable adds the same Hessian at q = 0). With ``T0 = 0`` every
     state uses the one-cable linearisation: going from one cable to the
-    other, the cables' force has a continuous slope (both give
-    ``k D^2/l0^2``), so the remainder is C^1 and no restart is needed. With
-    ``T0 > 0`` the stiffness jumps when a cable slackens: the switch is
-    located on the cubic Hermite interpolant of ``g_i = T0 + k (l_i - l0)``
-    (values and rates at both ends of the step, O(h^4)) refined by a secant
-    on the step's exact dense output, and the step is cut there.
+    other the cables' force keeps its slope (both give ``k D^2/l0^2``), so
+    the remainder is C^1 and no restart is needed. With ``T0 > 0`` the
+    stiffness jumps when a cable slackens: the switch is located on the
+    cubic Hermite interpolant of ``g_i = T0 + k (l_i - l0)`` (values and
+    rates at both ends of the step, O(h^4)) and the step is cut there.
+
+    Each record holds the step's start, length, regime, state eta and the
+    coefficients C_j of the remainder-plus-forcing polynomial, so that
+    ``eta(s) = phi_0(s L) eta + sum_j C_j s^(j+1) phi_(j+1)(s L)`` anywhere in the step.
     """
     n = model.n
     rig = model.rig
     L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
     soft = model.axial_softening
+    fsh = model.foreshortening
     cables = model.cables
     spin = model.rotating_frame or model.centrifugal
     boundaries = sorted({b for b in (man.start, man.end) if 0.0 < b < t_end} | {t_end})
-    track = cables and T0 > 0
+    track = cables and (T0 > 0 or fsh)
+    # exponential AB4 weights: C = AB @ [nu_n, nu_n-1, nu_n-2, nu_n-3]
+    nodes = -h * np.arange(4)
+    vand = nodes[:, None] ** np.arange(4)[None, :]
+    AB = np.diag([1.0, 1.0, 2.0, 6.0]) @ np.linalg.inv(vand)          # (4 coefficients, 4 history)
 
     def rates(t):   # theta'(t) scalar
         if not man.moving or t <= man.start or t >= man.end:
@@ -537,7 +561,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         return man.angle / man.move_time * (1 - math.cos(2 * math.pi * tau))
 
     def evaluate(reg, eta, t):
-        """(residual nu in eigen-coordinates, g1, g2, g1', g2') at state eta of regime reg."""
+        """(remainder nu in eigen-coordinates, g1, g2, g1', g2') at state eta of regime reg."""
         u = (reg.big @ eta).real
         q = u[:n]
         y = u[n]
@@ -548,7 +572,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             if w != 0.0:
                 N = N + (w * w) * u[3 * n + 1:4 * n + 1]
         if cables:
-            x = L - 0.5 * float(q @ Gq) if soft else L
+            x = L - 0.5 * float(q @ Gq) if fsh else L
             d1, d2 = y - D, y + D
             l1, l2 = math.sqrt(x * x + d1 * d1), math.sqrt(x * x + d2 * d2)
             g1, g2 = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
@@ -559,21 +583,44 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             nu = reg.Wn @ N - cy * reg.wa
             if track:
                 yd = u[4 * n + 1]
-                xd = -float(Gq @ u[4 * n + 2:]) if soft else 0.0
+                xd = -float(Gq @ u[4 * n + 2:]) if fsh else 0.0
                 return nu, g1, g2, k * (x * xd + d1 * yd) / l1, k * (x * xd + d2 * yd) / l2
-            return nu, g1, g2, 0.0, 0.0
+            # T0 = 0: the cables swap where v(L) crosses 0 (cable 1 taut for v(L) < 0)
+            yd = u[4 * n + 1]
+            return nu, -y, y, -yd, yd
         return reg.Wn @ N, -1.0, -1.0, 0.0, 0.0
 
-    def step(reg, eta, nu0, t, tau, d):
-        if tau == h:
-            E, A1, A2, F = reg.E, reg.A1, reg.A2, reg.F
-        else:
-            E, A1, A2, F = reg.step_consts(tau)
-        eta_a = E * eta + A1 * nu0
-        if d[0] != 0.0 or d[1] != 0.0 or d[2] != 0.0 or d[3] != 0.0:
-            eta_a = eta_a + F @ d
-        nu_a = evaluate(reg, eta_a, t + tau)[0]
-        return eta_a + A2 * (nu_a - nu0), nu_a
+    def rk2(reg, eta, nu0, t, tau, d):
+        """ETD2RK step: (eta at t + tau, C coefficients (4, 2n))."""
+        E, Q = reg.consts(tau)
+        C = np.empty((4, 2 * n), dtype=complex)
+        C[0] = nu0
+        C[2:] = 0.0
+        if d is not None:
+            C += d[:, None] * reg.wb[None, :]
+        C[1] = 0.0 if d is None else d[1] * reg.wb
+        eta_a = E * eta + (Q * C).sum(axis=0)
+        ev_a = evaluate(reg, eta_a, t + tau)
+        nu_a = ev_a[0]
+        C[1] += (nu_a - nu0) / tau
+        return eta_a + Q[1] * (nu_a - nu0) / tau, C, ev_a
+
+    cap = int(t_end / h) + 64
+    R_t, R_tau, R_key = np.empty(cap), np.empty(cap), np.empty(cap, dtype=int)
+    R_eta = np.empty((cap, 2 * n), dtype=complex)
+    R_C = np.empty((cap, 4, 2 * n), dtype=complex)
+    nrec = 0
+
+    def record(t, tau, reg, eta, C):
+        nonlocal nrec, cap, R_t, R_tau, R_key, R_eta, R_C
+        if nrec == cap:
+            cap *= 2
+            R_t, R_tau, R_key = (np.resize(a, cap) for a in (R_t, R_tau, R_key))
+            R_eta = np.resize(R_eta, (cap, 2 * n))
+            R_C = np.resize(R_C, (cap, 4, 2 * n))
+        R_t[nrec] = t; R_tau[nrec] = tau; R_key[nrec] = reg.count
+        R_eta[nrec] = eta; R_C[nrec] = C
+        nrec += 1
 
     def n_taut(g1, g2):
         return int(g1 > 0) + int(g2 > 0)
@@ -581,13 +628,8 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     def lin_key(count):
         return (1 if cables else 0) if not track else count
 
-    for c in (0, 1, 2):
-        if c in model._regimes:
-            model._regimes[c].set_step(h)
-    model_regime = model.regime
-
     def regime(c):
-        r = model_regime(c)
+        r = model.regime(c)
         r.set_step(h)
         return r
 
@@ -596,23 +638,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     eta = reg.Vinv @ z0
     nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, 0.0)
     taut = [g1 > 0, g2 > 0]
-
-    cap = int(t_end / h) + 64
-    R_t, R_tau, R_key = np.empty(cap), np.empty(cap), np.empty(cap, dtype=int)
-    R_eta, R_nu0, R_nua = (np.empty((cap, 2 * n), dtype=complex) for _ in range(3))
-    R_d = np.zeros((cap, 4))
-    nrec = 0
-
-    def record(t, tau, reg, eta, nu0, nua, d):
-        nonlocal nrec, cap, R_t, R_tau, R_key, R_eta, R_nu0, R_nua, R_d
-        if nrec == cap:
-            cap *= 2
-            R_t, R_tau, R_key = (np.resize(a, cap) for a in (R_t, R_tau, R_key))
-            R_eta, R_nu0, R_nua = (np.resize(a, (cap, 2 * n)) for a in (R_eta, R_nu0, R_nua))
-            R_d = np.resize(R_d, (cap, 4))
-        R_t[nrec] = t; R_tau[nrec] = tau; R_key[nrec] = reg.count
-        R_eta[nrec] = eta; R_nu0[nrec] = nu0; R_nua[nrec] = nua; R_d[nrec] = d
-        nrec += 1
+    hist = [nu0]                          # remainders at the last regular grid points, newest first
 
     events = []
     t = 0.0
@@ -621,15 +647,28 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     while t < t_end - 1e-12:
         while boundaries[bi] <= t + 1e-12:
             bi += 1
-        tau = min(h, boundaries[bi] - t)
+        # steps stay on the global grid j h (an event's remainder step ends on it)
+        grid_next = h * math.floor(t / h + 1e-7) + h
+        tau = min(h, boundaries[bi] - t, grid_next - t)
         if boundaries[bi] - (t + tau) < 1e-9:
             tau = boundaries[bi] - t
+        if abs(tau - h) < 1e-12:
+            tau = h
         d = man.acceleration_derivatives(t)
-        if d[0] or d[1] or d[2] or d[3]:
-            d = np.array(d)
-        eta_n, nu_a = step(reg, eta, nu0, t, tau, d)
-        nu_n, g1n, g2n, gd1n, gd2n = evaluate(reg, eta_n, t + tau)
-        if track and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
+        d = np.array(d) if (d[0] or d[1] or d[2] or d[3]) else None
+        if _MULTISTEP and tau == h and len(hist) >= 4:
+            C = AB @ np.array(hist[:4])
+            if d is not None:
+                C += d[:, None] * reg.wb[None, :]
+            eta_n = reg.E * eta + (reg.Q * C).sum(axis=0)
+        else:
+            eta_n, C, ev_a = rk2(reg, eta, nu0, t, tau, d)
+        if _PEC and tau == h:
+            # P(EC): the remainder at the predictor's end stands for the step's end (O(h^3) per step)
+            nu_n, g1n, g2n, gd1n, gd2n = ev_a
+        else:
+            nu_n, g1n, g2n, gd1n, gd2n = evaluate(reg, eta_n, t + tau)
+        if cables and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
             best = None
             for i, (ga, gb, va, vb) in enumerate(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n))):
                 if (gb > 0) == taut[i]:
@@ -639,8 +678,8 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                     best = (root, i)
             root, i = best
             if root > 1e-10:
-                eta_e, nu_ae = step(reg, eta, nu0, t, root, d)
-                record(t, root, reg, eta, nu0, nu_ae, d)
+                eta_e, C_e, _ = rk2(reg, eta, nu0, t, root, d)
+                record(t, root, reg, eta, C_e)
                 t += root
                 z = (reg.V @ eta_e).real
                 guard = 0
@@ -654,51 +693,62 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             reg = regime(lin_key(taut[0] + taut[1]))
             eta = reg.Vinv @ z
             nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, t)
+            hist = [nu0]
             continue
-        record(t, tau, reg, eta, nu0, nu_a, d)
+        record(t, tau, reg, eta, C)
         t += tau
         eta, nu0, g1, g2, gd1, gd2 = eta_n, nu_n, g1n, g2n, gd1n, gd2n
-    record(t, 0.0, reg, eta, nu0, nu0, (0.0, 0.0, 0.0, 0.0))
+        if tau == h:
+            hist.insert(0, nu0)
+            del hist[4:]
+        else:
+            hist = [nu0]
+    C = np.zeros((4, 2 * n), dtype=complex)
+    C[0] = nu0
+    record(t, 0.0, reg, eta, C)
     k_ = nrec
-    return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_nu0[:k_], R_nua[:k_], R_d[:k_]), events
+    return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_C[:k_]), events
 
 
 def _hermite_root(ga, gb, va, vb, tau):
-    """First root in (0, tau] of the cubic Hermite interpolant of g (values ga, gb, slopes va, vb)."""
-    # g(s) on u = s/tau in [0, 1]
+    """First root in [0, tau] of the cubic Hermite interpolant of g (values ga, gb, slopes va, vb)."""
     ma, mb = va * tau, vb * tau
     c0, c1 = ga, ma
     c2 = 3 * (gb - ga) - 2 * ma - mb
     c3 = 2 * (ga - gb) + ma + mb
-    roots = np.roots([c3, c2, c1, c0]) if abs(c3) > 0 or abs(c2) > 0 else np.array([-c0 / c1])
-    cand = sorted(r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-9 and -1e-12 <= r.real <= 1 + 1e-12)
-    if not cand:   # fall back to the secant
-        u = ga / (ga - gb)
-    else:
-        u = cand[0]
-        # polish by Newton on the cubic
-        for _ in range(3):
-            f = ((c3 * u + c2) * u + c1) * u + c0
-            df = (3 * c3 * u + 2 * c2) * u + c1
-            if df == 0:
-                break
-            u -= f / df
+    lo, hi = 0.0, 1.0                     # g(lo) on ga's side, g(hi) on gb's side
+    u = ga / (ga - gb) if ga != gb else 0.5
+    for _ in range(30):
+        f = ((c3 * u + c2) * u + c1) * u + c0
+        if f == 0.0:
+            break
+        if (f > 0) == (ga > 0):
+            lo = u
+        else:
+            hi = u
+        df = (3 * c3 * u + 2 * c2) * u + c1
+        un = u - f / df if df != 0 else 0.5 * (lo + hi)
+        if not lo < un < hi:
+            un = 0.5 * (lo + hi)
+        if abs(un - u) < 1e-14:
+            u = un
+            break
+        u = un
     return float(min(max(u, 0.0), 1.0) * tau)
 
 
 def _dense(model, man, steps, t_query):
     """States z (len(t), 2n) at ``t_query`` from the step records (exact propagator over the sub-step).
 
-    Queries sharing a regime and an offset into their step (all of them on
-    the regular step grid) are done as one matrix product.
+    ``eta(s) = phi_0(s lam) eta + sum_j C_j s^(j+1) phi_(j+1)(s lam)``. Queries
+    sharing a regime and an offset into their step (on the regular step grid
+    all of them do) are evaluated as one matrix product.
     """
-    rt, rtau, keys, regs, ETA, NU0, NUA, Dm = steps
+    rt, rtau, keys, regs, ETA, RC = steps
     n = model.n
     idx = np.clip(np.searchsorted(rt, t_query, side="right") - 1, 0, len(rt) - 1)
-    tau = rtau[idx]
-    s = np.minimum(t_query - rt[idx], tau)
-    inv_tau = np.where(tau > 0, 1.0 / np.where(tau > 0, tau, 1.0), 0.0)
-    X = np.concatenate([ETA, NU0, NUA - NU0, Dm.astype(complex)], axis=1)      # (records, 6n + 4)
+    s = np.minimum(t_query - rt[idx], rtau[idx])
+    X = np.concatenate([ETA, RC.reshape(len(rt), 8 * n)], axis=1)             # (records, 10 n)
     out = np.empty((t_query.size, 2 * n))
     kq = keys[idx]
     for key, reg in regs.items():
@@ -711,21 +761,21 @@ def _dense(model, man, steps, t_query):
         VT = reg.V.T
         m = len(s_u)
         su = s_u[:, None]
-        coef = [ph[0], su * ph[1], su * su * ph[2]]
-        Mu = np.concatenate([c[:, :, None] * VT[None] for c in coef]
-                            + [((su ** (k + 1) * ph[k + 1] * reg.wb[None, :]) @ VT)[:, None, :] for k in range(4)],
-                            axis=1)                                             # (m, 6n + 4, 2n)
+        Mu = np.concatenate([(su ** j * ph[j])[:, :, None] * VT[None] for j in range(5)], axis=1)   # (m, 10n, 2n)
         ii = idx[js]
-        rec_u, rec_inv = np.unique(ii, return_inverse=True)
-        Xr = X[rec_u]
-        rt_u = rtau[rec_u]
-        Xr[:, 4 * n:6 * n] *= np.where(rt_u > 0, 1.0 / np.where(rt_u > 0, rt_u, 1.0), 0.0)[:, None]
-        if Xr.shape[0] * m <= 4 * js.size:
-            # few distinct offsets (the regular grid): one product for every record and offset, then pick
-            full = (Xr @ Mu.transpose(1, 0, 2).reshape(6 * n + 4, m * 2 * n)).reshape(len(rec_u), m, 2 * n)
-            out[js] = full[rec_inv, inv].real
-        else:
-            out[js] = np.einsum("rc,rcj->rj", Xr[rec_inv], Mu[inv]).real
+        h_reg = np.median(rtau[ii]) if ii.size else 0.0
+        regular = rtau[ii] == h_reg
+        # the regular grid: one product for every regular record and every offset in use, then pick
+        jr = np.flatnonzero(regular)
+        if jr.size:
+            u_used, u_inv = np.unique(inv[jr], return_inverse=True)
+            rec_u, rec_inv = np.unique(ii[jr], return_inverse=True)
+            mu = len(u_used)
+            full = (X[rec_u] @ Mu[u_used].transpose(1, 0, 2).reshape(10 * n, mu * 2 * n)).reshape(len(rec_u), mu, 2 * n)
+            out[js[jr]] = full[rec_inv, u_inv].real
+        jo = np.flatnonzero(~regular)
+        if jo.size:
+            out[js[jo]] = np.einsum("rc,rcj->rj", X[ii[jo]], Mu[inv[jo]]).real
     return out
 
 
@@ -792,7 +842,7 @@ def _integrate_torque(model, man, z0, t_end, h, kp, kd):
 
 # ----------------------------------------------------------------------------------------------
 def backbone(rig: Rig, amplitudes, *, modes: int = 8, periods: int = 20, axial_softening: bool = True,
-             max_step: float | None = None) -> dict:
+             foreshortening: bool = False, max_step: float | None = None) -> dict:
     """Frequency of the first mode's free vibration against its tip amplitude (hub held, no damping).
 
     With ``T0 > 0`` both cables are taut for small motion (the solver's
@@ -803,7 +853,7 @@ def backbone(rig: Rig, amplitudes, *, modes: int = 8, periods: int = 20, axial_s
     amps = np.atleast_1d(np.asarray(amplitudes, float))
     if amps.size == 0 or not np.all(np.isfinite(amps)) or np.any(amps <= 0):
         raise ParameterError("amplitudes", "must be finite and > 0")
-    model = ModalModel(rig, modes, zeta=0.0, axial_softening=axial_softening)
+    model = ModalModel(rig, modes, zeta=0.0, axial_softening=axial_softening, foreshortening=foreshortening)
     f_lin = model.omega[0] / (2 * np.pi)
     duration = periods / f_lin
     out_a, out_f = [], []

@@ -34,7 +34,7 @@ __all__ = ["Mode", "Identification", "identify", "matrix_pencil", "fit_damped_si
            "fft_peak", "damped_sinusoids"]
 
 ORDER_FACTOR = 3.0
-MIN_AMPLITUDE_SNR = 6.0
+MIN_AMPLITUDE_SNR = 4.5
 MAX_ZETA = 0.3
 HANKEL_COLUMNS = 400
 
@@ -330,24 +330,32 @@ def _spectrum(y, fs):
 # references: plain FFT peak, Cramer-Rao bound
 
 
-def fft_peak(t, y, n_peaks: int, *, min_separation_hz: float = 0.3):
+def fft_peak(t, y, n_peaks: int, *, near=None, min_separation_hz: float = 0.3, window: float = 0.15):
     """The paper's method: peaks of the plain FFT magnitude, half-power damping.
 
-    Returns ``(freqs, zetas)`` of the ``n_peaks`` largest local maxima.
+    With ``near`` (approximate frequencies, as an operator reading the plot
+    knows them) the highest bin within ``+-window`` of each is taken;
+    otherwise the ``n_peaks`` largest local maxima. Returns ``(freqs, zetas)``.
     """
     y = np.asarray(y, float) - np.mean(y)
     fs = 1.0 / float(np.median(np.diff(t)))
     Y = np.abs(np.fft.rfft(y))
     f = np.fft.rfftfreq(y.size, 1.0 / fs)
-    loc = np.flatnonzero((Y[1:-1] > Y[:-2]) & (Y[1:-1] >= Y[2:])) + 1
-    loc = loc[np.argsort(-Y[loc])]
-    chosen = []
-    for i in loc:
-        if all(abs(f[i] - f[j]) > min_separation_hz for j in chosen):
-            chosen.append(i)
-        if len(chosen) == n_peaks:
-            break
-    chosen = sorted(chosen)
+    if near is not None:
+        chosen = []
+        for f0 in near:
+            idx = np.flatnonzero((f > f0 * (1 - window)) & (f < f0 * (1 + window)))
+            chosen.append(int(idx[np.argmax(Y[idx])]) if idx.size else int(np.argmin(np.abs(f - f0))))
+    else:
+        loc = np.flatnonzero((Y[1:-1] > Y[:-2]) & (Y[1:-1] >= Y[2:])) + 1
+        loc = loc[np.argsort(-Y[loc])]
+        chosen = []
+        for i in loc:
+            if all(abs(f[i] - f[j]) > min_separation_hz for j in chosen):
+                chosen.append(i)
+            if len(chosen) == n_peaks:
+                break
+        chosen = sorted(chosen)
     freqs, zetas = [], []
     for i in chosen:
         half = Y[i] / math.sqrt(2)
@@ -357,7 +365,7 @@ def fft_peak(t, y, n_peaks: int, *, min_separation_hz: float = 0.3):
         hi = i
         while hi < Y.size - 1 and Y[hi] > half:
             hi += 1
-        # linear interpolation of the half-power crossings
+
         def cross(a, b):
             if Y[a] == Y[b]:
                 return f[a]

@@ -108,7 +108,7 @@ def test_ours_beats_the_fft_peak():
     rng = np.random.default_rng(3)
     y, _, _ = _noisy(t, 35.0, rng)
     ours = np.array([m.frequency_hz for m in identify(t, y).structural])
-    fft, _ = fft_peak(t, y, 3)
+    fft, _ = fft_peak(t, y, 3, near=FREQS)
     assert np.max(np.abs(ours / FREQS - 1)) < 0.1 * np.max(np.abs(fft / FREQS - 1))
 
 

@@ -1,12 +1,92 @@
-"""``cablelink simulate``: placeholder until its issue lands."""
+"""``cablelink simulate``: the paper's manoeuvre and free vibration (Sect. 4, Figs. 8-11)."""
 from __future__ import annotations
+
+import math
+
+from solver.manoeuvre import PROFILES, manoeuvre_from_table
+from solver.parameters import ParameterError
+from solver.scenario import load_scenario
+from solver.simulation import DEFAULT_ZETA, simulate
+
+from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 
 
 def add_parser(sub):
-    p = sub.add_parser("simulate", help="(not yet available)")
+    p = sub.add_parser("simulate", help="time simulation: manoeuvre, free vibration, cable tensions (Figs. 8-11)")
+    add_rig_options(p)
+    p.add_argument("--duration", type=float, default=6.0, metavar="T", help="simulated time [s] (default 6)")
+    p.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="output sample rate [Hz] (default 1000)")
+    p.add_argument("--modes", type=int, default=8, metavar="N", help="number of modes (1-60, default 8)")
+    p.add_argument("--profile", choices=None, metavar="NAME", help=f"hub profile ({', '.join(PROFILES)}; default: the scenario's, else quintic)")
+    p.add_argument("--angle", type=float, metavar="DEG", help="hub rotation [deg] (default: the scenario's, else 90)")
+    p.add_argument("--move-time", type=float, metavar="S", help="duration of the hub motion [s] (default: the scenario's, else 1)")
+    p.add_argument("--zeta", type=str, metavar="Z[,Z...]", help=f"modal damping ratio(s) (default: the scenario's, else {DEFAULT_ZETA})")
+    p.add_argument("--no-axial-softening", action="store_true", help="leave out the cables' compression (the paper's model)")
+    p.add_argument("--centrifugal", action="store_true", help="add the centrifugal stiffening of the rotating link")
+    p.add_argument("--drive", choices=("angle", "torque"), default="angle", help="prescribed hub angle or motor torque on Jm")
+    p.add_argument("--max-step", type=float, metavar="S", help="integration step [s] (default 0.01)")
+    p.add_argument("--csv", metavar="PATH", help="write the time series (CONVENTIONS.md columns)")
+    p.add_argument("--html", metavar="PATH", help="write an HTML report (plotly, self-contained)")
+    add_json_option(p)
     p.set_defaults(run=run)
 
 
+def _zeta(text):
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ParameterError("zeta", f"must be numbers separated by commas, got {text!r}") from None
+    if not values:
+        raise ParameterError("zeta", "needs at least one value")
+    return values
+
+
+def _finite(name, value):
+    if value is not None and not math.isfinite(value):
+        raise ParameterError(name, f"must be finite, got {value}")
+    return value
+
+
 def run(args) -> int:
-    from ..cli import UsageError
-    raise UsageError("simulate is not available yet")
+    for name in ("duration", "fs", "angle", "move_time", "max_step"):
+        _finite(name.replace("_", "-") if name in ("move_time", "max_step") else name, getattr(args, name))
+    if not args.duration > 0:
+        raise ParameterError("duration", f"must be > 0, got {args.duration:g}")
+    if not args.fs > 0:
+        raise ParameterError("fs", f"must be > 0, got {args.fs:g}")
+    if not 1 <= args.modes <= 60:
+        raise ParameterError("modes", f"must be from 1 to 60, got {args.modes}")
+    if args.duration * args.fs > 2e7:
+        raise ParameterError("fs", f"duration x fs = {args.duration * args.fs:.3g} samples is too many (max 2e7)")
+    rig = rig_of(args)
+    tables = load_scenario(args.scenario).tables if args.scenario else {}
+    over = {"profile": args.profile, "move_time": args.move_time,
+            "angle": math.radians(args.angle) if args.angle is not None else None}
+    man = manoeuvre_from_table(tables.get("manoeuvre"), **over)
+    if args.zeta is not None:
+        zeta = _zeta(args.zeta)
+    else:
+        zeta = (tables.get("damping") or {}).get("zeta", DEFAULT_ZETA)
+    res = simulate(rig, duration=args.duration, fs=args.fs, modes=args.modes, manoeuvre=man, zeta=zeta,
+                   axial_softening=not args.no_axial_softening, centrifugal=args.centrifugal, drive=args.drive,
+                   max_step=args.max_step)
+    if args.csv:
+        write_atomic(args.csv, res.to_csv())
+    if args.html:
+        from ..reports.simulation import simulation_report
+        write_atomic(args.html, simulation_report(res, title=f"cablelink simulate: {args.scenario or 'Table 1 rig'}"))
+    if emit_json(args, res.to_json()):
+        return 0
+    s = res.summary()
+    rows = [["peak tip deflection [mm]", 1e3 * s["peak_tip_m"]],
+            ["peak d_rtp [mm]", 1e3 * s["peak_d_rtp_m"]],
+            ["peak tension, cable 1 [N]", s["peak_tension1_N"]],
+            ["peak tension, cable 2 [N]", s["peak_tension2_N"]],
+            ["free-vibration frequency [Hz]", s["free_vibration_hz"] if s["free_vibration_hz"] is not None else float("nan")],
+            ["modal frequencies [Hz]", ", ".join(f"{f:.4g}" for f in s["modal_frequencies_hz"][:5])],
+            ["integration steps", float(s["steps"])]]
+    print(table(["quantity", "value"], rows))
+    for what, path in (("CSV", args.csv), ("HTML", args.html), ("JSON", args.json)):
+        if path and path != "-":
+            print(f"{what}: {path}")
+    return 0

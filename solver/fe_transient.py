@@ -1,0 +1,141 @@
+"""Time integration of the Hermite FE model (:mod:`solver.fem`): the independent check of the simulator.
+
+Newmark's average acceleration (beta = 1/4, gamma = 1/2) on the FE matrices
+of the bare link and payload (``assemble(rig, n, cables=False)``), with the
+same physics as :mod:`solver.simulation` written again from the FE side:
+
+    M u'' + C u' + K_b u = - theta'' M r + theta'^2 S u + F_cables(u)
+
+* ``r`` interpolates the rigid field ``s`` (node deflection s_j, slope 1), so
+  ``M r`` is the inertial forcing of the link and the payload;
+* ``S = M`` minus the payload's rotational inertia ``Jp`` (rotating-frame term);
+* the cables as they are: tip at ``(L, u_tip)`` (or, with ``foreshortening``,
+  ``x = L - 1/2 u^T Kg u``), anchors at ``(0, +-D)``,
+  ``T_i = max(0, T0 + k (l_i - l0))``, transverse pull at the tip and, with
+  the axial softening, ``P Kg u``, ``P = sum T_i x/l_i``;
+* ``C = M Phi diag(2 zeta omega) Phi^T M`` in the FE's own modes of the
+  linearised rig (cables as the rig says).
+
+Each step is solved by a modified Newton iteration (effective matrix of
+the linearised system, factorised once). It shares nothing with the modal
+simulator except :class:`~solver.parameters.Rig` and the manoeuvre.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import eigh, lu_factor, lu_solve
+
+from .fem import assemble
+from .manoeuvre import Manoeuvre
+from .parameters import Rig, rig_tip_spring_and_axial_load
+
+__all__ = ["FETransient", "fe_simulate"]
+
+
+@dataclass
+class FETransient:
+    time_s: np.ndarray
+    theta_rad: np.ndarray
+    tip_m: np.ndarray
+    tension1_N: np.ndarray
+    tension2_N: np.ndarray
+    u: np.ndarray | None
+    n_elements: int
+    iterations: int
+
+
+def fe_simulate(rig: Rig, *, duration: float, dt: float = 5e-4, n_elements: int = 40,
+                manoeuvre: Manoeuvre | None = None, zeta=0.0, axial_softening: bool = True,
+                foreshortening: bool = False, rotating_frame: bool = True, u0=None,
+                keep_states: bool = False, tol: float = 1e-11) -> FETransient:
+    """Integrate the FE model through the manoeuvre; outputs at every step (``dt``)."""
+    man = manoeuvre or Manoeuvre()
+    model = assemble(rig, n_elements, cables=False)
+    M, Kb, Kg = model.M, model.K_bending, model.K_geometric_unit
+    dofs = model.dofs
+    nd = len(dofs)
+    tip = model.tip_index
+    slope_tip = int(np.flatnonzero(dofs == 2 * model.n_elements + 1)[0])
+    full_r = np.zeros(2 * (model.n_elements + 1))
+    full_r[0::2] = model.nodes
+    full_r[1::2] = 1.0
+    b = M @ full_r[dofs]
+    S = M.copy()
+    S[slope_tip, slope_tip] -= rig.Jp
+    if not rotating_frame:
+        S[:] = 0.0
+    L, D, k, T0 = rig.L, rig.D, rig.k, rig.T0
+    l0 = math.hypot(L, D)
+    cables = rig.cables
+    soft = axial_softening or foreshortening
+    # linearised system (the rig's own): damping modes and the Newton matrix
+    K_tip, P0 = rig_tip_spring_and_axial_load(rig)
+    K_lin = Kb.copy()
+    K_lin[tip, tip] += K_tip
+    if soft:
+        K_lin -= P0 * Kg
+    w2, Phi = eigh(K_lin, M)
+    omega = np.sqrt(np.maximum(w2, 0.0))
+    z = np.atleast_1d(np.asarray(zeta, float))
+    z = np.concatenate([z, np.full(max(0, nd - z.size), z[-1])])[:nd]
+    MP = M @ Phi
+    C = (MP * (2 * z * omega)) @ MP.T
+
+    def cable_force(u):
+        """(force vector, T1, T2)."""
+        f = np.zeros(nd)
+        if not cables:
+            return f, 0.0, 0.0
+        y = u[tip]
+        Kgu = Kg @ u if soft else None
+        x = L - 0.5 * float(u @ Kgu) if foreshortening else L
+        l1, l2 = math.hypot(x, y - D), math.hypot(x, y + D)
+        T1 = max(0.0, T0 + k * (l1 - l0))
+        T2 = max(0.0, T0 + k * (l2 - l0))
+        f[tip] -= T1 * (y - D) / l1 + T2 * (y + D) / l2
+        if soft:
+            f += (T1 * x / l1 + T2 * x / l2) * Kgu
+        return f, T1, T2
+
+    nsteps = int(round(duration / dt))
+    t = np.arange(nsteps + 1) * dt
+    th, dth, ddth = man(t)
+    u = np.zeros(nd) if u0 is None else np.asarray(u0, float).copy()
+    v = np.zeros(nd)
+    fc, T1, T2 = cable_force(u)
+    a = np.linalg.solve(M, -ddth[0] * b + dth[0] ** 2 * (S @ u) + fc - C @ v - Kb @ u)
+    c0, c1 = 4.0 / dt**2, 2.0 / dt
+    Keff = K_lin + c0 * M + c1 * C
+    lu = lu_factor(Keff)
+    tips = np.empty(nsteps + 1)
+    ten1, ten2 = np.empty(nsteps + 1), np.empty(nsteps + 1)
+    tips[0], ten1[0], ten2[0] = u[tip], T1, T2
+    states = [u.copy()] if keep_states else None
+    iters = 0
+    for i in range(1, nsteps + 1):
+        f_ext = -ddth[i] * b
+        w2i = dth[i] ** 2
+        # predictor: u_{n+1} = u_n + dt v + dt^2/4 (a + a_{n+1})
+        un = u + dt * v + 0.25 * dt * dt * a
+        for it in range(50):
+            an = c0 * (un - u - dt * v) - a      # Newmark: a_{n+1} = 4/dt^2 (u_{n+1} - u_n - dt v_n) - a_n
+            vn = v + 0.5 * dt * (a + an)
+            fc, T1, T2 = cable_force(un)
+            R = M @ an + C @ vn + Kb @ un - f_ext - w2i * (S @ un) - fc
+            du = lu_solve(lu, -R)
+            un = un + du
+            iters += 1
+            if np.max(np.abs(du)) <= tol * max(1e-12, np.max(np.abs(un))):
+                break
+        an = c0 * (un - u - dt * v) - a
+        vn = v + 0.5 * dt * (a + an)
+        u, v, a = un, vn, an
+        fc, T1, T2 = cable_force(u)
+        tips[i], ten1[i], ten2[i] = u[tip], T1, T2
+        if keep_states:
+            states.append(u.copy())
+    return FETransient(time_s=t, theta_rad=th, tip_m=tips, tension1_N=ten1, tension2_N=ten2,
+                       u=np.array(states) if keep_states else None, n_elements=n_elements, iterations=iters)

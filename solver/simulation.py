@@ -74,10 +74,11 @@ Damping
 -------
 Modal damping ratios ``zeta`` (one value, or one per mode, the last repeated)
 in the modes of the rig as given (with cables: the frequency solver's
-modes). ``C = diag(2 zeta_i omega_i)``. The scenario default 0.082 is chosen
-so that Fig. 8's decay is reproduced (0.297 mm crest-to-trough on the first
-free oscillation, 0.038 mm on the fifth: ``ln(0.297/0.038)/4 = 0.514`` per
-period, ``zeta = 0.514/sqrt(4 pi^2 + 0.514^2) = 0.0815``).
+modes), ``C = diag(2 zeta_i omega_i)``. The default 0.052 reproduces Fig. 8's
+decay: crest-to-trough of d_rtp over windows of one period (1/2.724 s) from
+t = 1 s, the fifth is 0.128 of the first (paper: 0.038/0.297 mm). A single-mode
+log decrement would say 0.0815; the second mode, which decays faster, makes
+the early windows fall faster, so the fit on the simulated record is lower.
 
 Torque drive
 ------------
@@ -105,7 +106,7 @@ _MULTISTEP = False
 _PEC = True
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 #: Fig. 8's decay, see the module docstring.
-DEFAULT_ZETA = 0.082
+DEFAULT_ZETA = 0.052
 
 
 # ----------------------------------------------------------------------------------------------
@@ -361,17 +362,21 @@ class SimulationResult:
 
 
 def free_vibration_frequency(t, y) -> float | None:
-    """Frequency [Hz] of a ringing signal from its mean-level crossings (linear interpolation)."""
+    """Dominant frequency [Hz] of a record: Hann-windowed, zero-padded FFT peak, parabolic interpolation."""
     t, y = np.asarray(t, float), np.asarray(y, float)
-    if t.size < 8:
+    if t.size < 16:
         return None
     y = y - np.mean(y)
-    sgn = np.signbit(y)
-    idx = np.flatnonzero(sgn[1:] != sgn[:-1])
-    if idx.size < 3:
+    if not np.any(y):
         return None
-    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
-    return float((tc.size - 1) / 2 / (tc[-1] - tc[0]))
+    w = np.hanning(y.size)
+    nfft = 1 << int(np.ceil(np.log2(16 * y.size)))
+    A = np.abs(np.fft.rfft(y * w, nfft))
+    i = int(np.argmax(A[1:-1])) + 1
+    a, b, c = np.log(A[i - 1:i + 2] + 1e-300)
+    shift = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    return float((i + shift) / (nfft * dt))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -188,8 +188,8 @@ _register(Effect(
     physics="the payload's centre of mass sits a distance e beyond the tip along the tip tangent: its "
             "rotary inertia about the tip grows by mp e^2 and couples tip rotation to translation",
     applies=lambda recs: any(r.rig.mp > 0 for r in recs),
-    bounds=lambda recs: (np.array([-0.5 * min(r.rig.L for r in recs)]), np.array([min(r.rig.L for r in recs)])),
-    grid=lambda recs: [np.array([v * min(r.rig.L for r in recs)]) for v in (-0.4, -0.2, -0.1, -0.04, 0.04, 0.1, 0.2, 0.4, 0.7)],
+    bounds=lambda recs: (np.array([-0.15 * min(r.rig.L for r in recs)]), np.array([0.5 * min(r.rig.L for r in recs)])),
+    grid=lambda recs: [np.array([v * min(r.rig.L for r in recs)]) for v in (-0.12, -0.08, -0.04, -0.01, 0.01, 0.04, 0.08, 0.15, 0.3, 0.45)],
     to_phys=lambda x, recs: {"e": float(x[0])},
     from_phys=lambda d, recs: np.array([d["e"]]),
     apply=lambda rig, ph, rec: rig.replace(e=ph["e"])))
@@ -442,10 +442,12 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         fits.append(_fit(recs, eff, n_modes))
     ok = [f for f in fits if f.ok and f.p < n]
     ok.sort(key=lambda f: f.bic)
+    # a fit pinned at a bound of its physical range does not explain the data: listed, never chosen
+    eligible = [f for f in ok if not f.note]
     m = max(len(ok), 1)
     chosen = none
-    if ok:
-        best = ok[0]
+    if eligible:
+        best = eligible[0]
         s2 = max(1.0, best.chi2 / max(n - best.p, 1))
         if _significant(none.chi2, best, best.p, s2, m):
             chosen = best
@@ -455,12 +457,12 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         if first.chi2 > chi2_dist.ppf(0.99, max(n - first.p, 1)):
             # one effect is not enough: every pair of applicable effects
             combos = [_Combined(c) for c in combinations([EFFECTS[f.name] for f in ok], 2)]
-            combos = [c for c in combos if c.applies(recs) and len(c.params) < n - 1]
+            combos = [c for c in combos if c.applies(recs) and len(c.params) < n]
             for j, c in enumerate(combos):
                 if progress:
                     progress(f"fitting {c.name}", 0.8 + 0.15 * j / max(len(combos), 1))
                 pair_fits.append(_fit(recs, c, n_modes))
-            good = sorted([f for f in pair_fits if f.ok and f.p < n], key=lambda f: f.bic)
+            good = sorted([f for f in pair_fits if f.ok and f.p < n and not f.note], key=lambda f: f.bic)
             if good:
                 bp = good[0]
                 s2p = max(1.0, bp.chi2 / max(n - bp.p, 1))

@@ -85,7 +85,7 @@ Torque drive
 ``drive="torque"`` makes theta a degree of freedom with the motor inertia Jm,
 driven by a feed-forward torque (rigid inertia times the profile's
 acceleration) plus a PD servo on the profile; it is integrated by
-``scipy.integrate.solve_ivp`` (DOP853) with the same cable events.
+``scipy.integrate.solve_ivp`` (LSODA) with the same cable events.
 """
 from __future__ import annotations
 
@@ -795,7 +795,7 @@ def _servo_gains(model, kp, kd):
 
 
 def _integrate_torque(model, man, z0, t_end, h, kp, kd):
-    """theta as a DOF driven by a motor torque on Jm (feed-forward + PD servo), solve_ivp DOP853."""
+    """theta as a DOF driven by a motor torque on Jm (feed-forward + PD servo), solve_ivp LSODA."""
     from scipy.integrate import solve_ivp
 
     n = model.n
@@ -837,7 +837,7 @@ def _integrate_torque(model, man, z0, t_end, h, kp, kd):
         return g
     evs = [ev(0), ev(1)]
     Y0 = np.concatenate([[man.start_angle, 0.0], z0])
-    sol = solve_ivp(rhs, (0.0, t_end), Y0, method="DOP853", rtol=1e-9, atol=1e-12, max_step=h,
+    sol = solve_ivp(rhs, (0.0, t_end), Y0, method="LSODA", rtol=1e-8, atol=1e-12, max_step=h,
                     events=evs, dense_output=True)
     if not sol.success:
         raise RuntimeError(f"torque-driven integration failed: {sol.message}")

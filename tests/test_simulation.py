@@ -1,0 +1,241 @@
+"""Issue 3: the modal time simulator, checked against independent things.
+
+* the Hermite FE model integrated by Newmark (solver.fe_transient), same manoeuvre, same nonlinear cables;
+* the exact frequency solver (solver.frequencies, the determinant of Eq. 35);
+* energy conservation with the hub held and no damping;
+* the geometry of the cables (which one is taut when);
+* the number of modes (convergence);
+* the command line (exit status 2 and one line on bad input).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from server.cli import main
+from solver.fe_transient import fe_simulate
+from solver.fem import fe_frequencies
+from solver.frequencies import natural_frequencies
+from solver.manoeuvre import Manoeuvre
+from solver.parameters import ParameterError, Rig, with_material
+from solver.simulation import CSV_COLUMNS, ModalModel, backbone, simulate
+
+STEEL = Rig()
+
+
+def peak_frequency(t, y, fmax):
+    """Independent identification: Hann window, x32 zero padding, parabolic peak on log|Y| below fmax."""
+    y = np.asarray(y, float) - np.mean(y)
+    w = np.hanning(y.size)
+    nfft = 1 << int(np.ceil(np.log2(32 * y.size)))
+    A = np.abs(np.fft.rfft(y * w, nfft))
+    f = np.fft.rfftfreq(nfft, t[1] - t[0])
+    A[f > fmax] = 0.0
+    i = int(np.argmax(A[1:])) + 1
+    a, b, c = np.log(A[i - 1:i + 2])
+    return (i + 0.5 * (a - c) / (a - 2 * b + c)) / (nfft * (t[1] - t[0]))
+
+
+# ------------------------------------------------------------------------------------------- FE
+@pytest.mark.parametrize("softening", [True, False])
+def test_modal_agrees_with_fe_newmark(softening):
+    """40-element FE + Newmark (dt 0.5 ms) vs 8 modes: manoeuvre + 5 s of free vibration."""
+    zeta = 0.02
+    fe = fe_simulate(STEEL, duration=6.0, dt=5e-4, n_elements=40, zeta=zeta, axial_softening=softening)
+    mo = simulate(STEEL, duration=6.0, fs=2000.0, zeta=zeta, axial_softening=softening)
+    assert np.allclose(mo.time_s, fe.time_s)
+    peak_tip = np.max(np.abs(fe.tip_m))
+    peak_T = max(fe.tension1_N.max(), fe.tension2_N.max())
+    assert peak_tip > 1e-3 and peak_T > 1.0            # a real manoeuvre, not a trivial one
+    assert np.max(np.abs(mo.tip_m - fe.tip_m)) < 0.01 * peak_tip
+    assert np.max(np.abs(mo.tension1_N - fe.tension1_N)) < 0.02 * peak_T
+    assert np.max(np.abs(mo.tension2_N - fe.tension2_N)) < 0.02 * peak_T
+
+
+def test_axial_softening_changes_peak_by_about_three_percent():
+    """CONVENTIONS.md: on the paper's manoeuvre the compression changes the peak tip deflection by ~3 %."""
+    on = simulate(STEEL, duration=2.0, zeta=0.052)
+    off = simulate(STEEL, duration=2.0, zeta=0.052, axial_softening=False)
+    change = np.max(np.abs(on.tip_m)) / np.max(np.abs(off.tip_m)) - 1
+    assert 0.01 < change < 0.05
+
+
+# ------------------------------------------------------------------------------------ frequencies
+def test_free_vibration_rings_at_solver_frequency_with_cables():
+    """Paper's model (no compression), no damping: the first mode of the free vibration is 2.724 Hz."""
+    res = simulate(STEEL, duration=11.0, fs=500.0, zeta=0.0, axial_softening=False)
+    free = res.time_s >= 1.0
+    f_solver = natural_frequencies(STEEL, modes=2)
+    f = peak_frequency(res.time_s[free], res.d_rtp_m[free], fmax=0.5 * (f_solver[0] + f_solver[1]))
+    assert abs(f - 2.724224) / 2.724224 < 1e-3
+    assert abs(f - f_solver[0]) / f_solver[0] < 1e-3
+
+
+@pytest.mark.parametrize("material", ["steel", "copper", "aluminium"])
+def test_free_vibration_without_cables(material):
+    rig = with_material(Rig(cables=False), material)
+    res = simulate(rig, duration=11.0, fs=400.0, zeta=0.0)
+    free = res.time_s >= 1.0
+    f_solver = natural_frequencies(rig, modes=2)
+    f = peak_frequency(res.time_s[free], res.d_rtp_m[free], fmax=0.5 * (f_solver[0] + f_solver[1]))
+    assert abs(f - f_solver[0]) / f_solver[0] < 1e-3
+
+
+def test_small_amplitude_with_softening_rings_at_solver_frequency():
+    """With the compression on, the frequency depends on the amplitude; its small-amplitude limit is the solver's."""
+    bb = backbone(STEEL, [1e-7, 2e-4, 1e-3], periods=12)
+    f = np.array(bb["frequency_hz"])
+    assert abs(f[0] - 2.724224) / 2.724224 < 1e-3
+    assert f[2] < f[1] < f[0]                # compression grows with amplitude: softening
+
+
+def test_backbone_with_pretension():
+    """T0 > 0: both taut at small amplitude (the solver's pretensioned frequency); one slack at large: lower."""
+    rig = STEEL.replace(T0=0.5)
+    # with the compression: small amplitude = the solver's pretensioned frequency (P = 2 T0 L / l)
+    f_lin = natural_frequencies(rig, modes=1)[0]
+    assert abs(backbone(rig, [1e-6], periods=10)["frequency_hz"][0] - f_lin) / f_lin < 1e-3
+    # the paper's model (no compression): the FE model with the pretensioned tip spring and no axial load;
+    # past the slack threshold one cable goes slack every half cycle and the frequency falls
+    bb = backbone(rig, [1e-6, 3e-3], axial_softening=False, periods=10)
+    f_paper = fe_frequencies(rig, modes=1, axial_load=0.0)[0]
+    f_small, f_large = bb["frequency_hz"]
+    assert abs(f_small - f_paper) / f_paper < 1e-3
+    assert bb["amplitude_m"][1] > 2 * bb["slack_threshold_m"]
+    assert f_large < 0.998 * f_small
+    assert bb["slack_threshold_m"] == pytest.approx(0.5 * math.hypot(0.6, 0.1) / (3700 * 0.1))
+
+
+# ----------------------------------------------------------------------------------- the cables
+def test_one_cable_taut_at_a_time_and_which():
+    res = simulate(STEEL, duration=6.0, fs=2000.0)
+    t, T1, T2 = res.time_s, res.tension1_N, res.tension2_N
+    both = (T1 > 0) & (T2 > 0)
+    assert not np.any(both)
+    deflected = np.abs(res.tip_m) > 1e-9
+    assert np.all(((T1 > 0) ^ (T2 > 0))[deflected])
+    # acceleration: the link lags (v(L) < 0), cable 1 (anchor +D) pulls; deceleration: cable 2
+    acc = (t > 0.05) & (t < 0.45)
+    dec = (t > 0.55) & (t < 0.95)
+    assert np.mean(T1[acc] > 0) > 0.9
+    assert np.mean(T2[dec] > 0) > 0.9
+    assert T1[t < 0.5].max() == pytest.approx(T1.max())
+    assert T2[(t > 0.5) & (t < 1.0)].max() == pytest.approx(T2.max())
+    # free vibration: they alternate, about twice per period of the ringing
+    free = t > 1.0
+    swaps = np.count_nonzero(np.diff((T1[free] > 0).astype(int)) != 0)
+    assert swaps > 10
+
+
+# ------------------------------------------------------------------------------------- energy
+@pytest.mark.parametrize("T0,amp,h", [(0.0, 1e-3, 1e-3), (0.5, 2e-3, 5e-4)])
+def test_energy_conserved_over_100_periods(T0, amp, h):
+    """Hub held, no damping, initial deflection: link + payload + cables energy, across the switches."""
+    rig = STEEL.replace(T0=T0)
+    model = ModalModel(rig, 6, zeta=0.0, axial_softening=False)
+    periods = 100
+    res = simulate(rig, duration=periods / (model.omega[0] / (2 * np.pi)), fs=100.0, model=model,
+                   manoeuvre=Manoeuvre(profile="hold"), initial_tip=amp, max_step=h, frame_fps=1.0)
+    E = res.energy_J
+    assert len(res.events) >= 2 * periods
+    if T0 > 0:                              # slack episodes really happen
+        both = np.mean((res.tension1_N > 0) & (res.tension2_N > 0))
+        assert 0.02 < both < 0.98
+    else:
+        swaps = np.count_nonzero(np.diff((res.tension1_N > 0).astype(int)) != 0)
+        assert swaps > 150
+    assert np.max(np.abs(E - E[0])) / E[0] < 1e-6
+
+
+# -------------------------------------------------------------------------------- convergence
+def test_modal_convergence():
+    ref = simulate(STEEL, duration=3.0, modes=14, max_step=2e-3)
+    peak = np.max(np.abs(ref.tip_m))
+    err = {m: np.max(np.abs(simulate(STEEL, duration=3.0, modes=m, max_step=2e-3).tip_m - ref.tip_m)) / peak
+           for m in (2, 4, 8)}
+    assert err[8] < err[4] < err[2]
+    assert err[8] < 1e-3
+
+
+def test_step_convergence():
+    ref = simulate(STEEL, duration=3.0, max_step=5e-4)
+    peak = np.max(np.abs(ref.tip_m))
+    e1 = np.max(np.abs(simulate(STEEL, duration=3.0, max_step=0.01).tip_m - ref.tip_m)) / peak
+    e2 = np.max(np.abs(simulate(STEEL, duration=3.0, max_step=0.005).tip_m - ref.tip_m)) / peak
+    assert e2 < e1 < 3e-3
+
+
+# ------------------------------------------------------------------------------- outputs, options
+def test_outputs_and_frames():
+    res = simulate(STEEL, duration=2.0, fs=100.0, frame_fps=30.0)
+    assert res.time_s.size == 201
+    assert res.theta_rad[-1] == pytest.approx(math.pi / 2)
+    fr = res.frames
+    assert len(fr["time_s"]) >= 60
+    assert np.asarray(fr["v_m"]).shape == (len(fr["time_s"]), len(fr["s_m"]))
+    # inertial positions: the root at the hub, the tip at the rotated (L, v(L))
+    X, Y = np.asarray(fr["x_m"]), np.asarray(fr["y_m"])
+    assert np.allclose(X[:, 0], 0) and np.allclose(Y[:, 0], 0)
+    th = np.asarray(fr["theta_rad"])
+    vL = np.asarray(fr["v_m"])[:, -1]
+    assert np.allclose(X[:, -1], 0.6 * np.cos(th) - vL * np.sin(th))
+    header, rows = res.to_csv_rows()
+    assert tuple(header) == CSV_COLUMNS
+    js = res.to_json()
+    json.dumps(js, allow_nan=False)
+    assert js["columns"] == list(CSV_COLUMNS)
+
+
+def test_torque_drive_tracks_the_profile():
+    res = simulate(STEEL, duration=2.0, drive="torque", fs=200.0, modes=6)
+    assert res.theta_rad[-1] == pytest.approx(math.pi / 2, rel=1e-2)
+    ang = simulate(STEEL, duration=2.0, fs=200.0)
+    peak = np.max(np.abs(ang.tip_m))
+    assert np.max(np.abs(res.tip_m)) == pytest.approx(peak, rel=0.2)
+
+
+def test_centrifugal_option_is_small_for_this_manoeuvre():
+    a = simulate(STEEL, duration=2.0)
+    b = simulate(STEEL, duration=2.0, centrifugal=True)
+    change = np.max(np.abs(b.tip_m - a.tip_m)) / np.max(np.abs(a.tip_m))
+    assert 0 < change < 0.05
+
+
+@pytest.mark.parametrize("kw,name", [
+    (dict(duration=-1.0), "duration"), (dict(modes=0), "modes"), (dict(profile="bogus"), "profile"),
+    (dict(zeta=1.0), "zeta"), (dict(fs=float("nan")), "fs"), (dict(duration=float("inf")), "duration"),
+])
+def test_bad_input_raises_parameter_error(kw, name):
+    with pytest.raises(ParameterError) as err:
+        simulate(STEEL, **kw)
+    assert err.value.name == name
+
+
+# -------------------------------------------------------------------------------------------- CLI
+@pytest.mark.parametrize("argv", [
+    ["--duration", "-1"], ["--modes", "0"], ["--profile", "bogus"], ["--set", "EI=nan"], ["--set", "k=inf"],
+    ["--fs", "0"], ["--zeta", "x"], ["--scenario", "no-such-scenario"],
+])
+def test_cli_bad_input_exit_2_one_line(argv, capsys):
+    assert main(["simulate", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("cablelink: error:")
+
+
+def test_cli_writes_csv_json_html(tmp_path, capsys):
+    csv_p, js_p, html_p = tmp_path / "a.csv", tmp_path / "a.json", tmp_path / "a.html"
+    rc = main(["simulate", "--scenario", "tang2021-steel", "--duration", "1.5", "--fs", "200",
+               "--csv", str(csv_p), "--json", str(js_p), "--html", str(html_p)])
+    assert rc == 0
+    with open(csv_p) as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == list(CSV_COLUMNS)
+    assert len(rows) == 1 + 301
+    data = json.loads(js_p.read_text())
+    assert data["params"]["EI"] == 0.1775 and len(data["tip_m"]) == 301
+    text = html_p.read_text()
+    assert "<script src=" not in text and "Plotly" in text and "Fig. 9" in text

@@ -1,24 +1,77 @@
 """POST /api/frequencies: the ``cablelink freq`` answer of any rig (Tables 2 and 4, Eq. 37, Eq. 39)."""
 from __future__ import annotations
 
+import json
+import threading
+from collections import OrderedDict
+
 from fastapi import APIRouter
+from fastapi.responses import Response
 
 from solver.frequencies import analyse
+from solver.parameters import Rig
 
 from .deps import clean, off_loop, rig_of
 from .schemas import ERRORS, FrequenciesAnswer, FrequenciesRequest
 
 router = APIRouter(tags=["frequencies"])
 
+CACHE_SIZE = 4096
 
-def compute(req: FrequenciesRequest) -> dict:
+
+class AnswerCache:
+    """The encoded answers of the last CACHE_SIZE rigs: a class asks the same rigs again and again,
+    and a Rig is frozen and hashable. Hits are answered on the event loop, misses in the threadpool."""
+
+    def __init__(self, size: int = CACHE_SIZE):
+        self.size, self._data, self._lock = size, OrderedDict(), threading.Lock()
+
+    def get(self, key):
+        with self._lock:
+            body = self._data.get(key)
+            if body is not None:
+                self._data.move_to_end(key)
+            return body
+
+    def put(self, key, body: bytes):
+        with self._lock:
+            self._data[key] = body
+            self._data.move_to_end(key)
+            while len(self._data) > self.size:
+                self._data.popitem(last=False)
+
+
+cache = AnswerCache()
+
+
+def encode(rig: Rig, modes: int) -> bytes:
+    answer = clean(analyse(rig, modes).to_json())
+    FrequenciesAnswer.model_validate(answer)          # the answer keeps its documented shape
+    return json.dumps(answer, allow_nan=False, separators=(",", ":")).encode()
+
+
+def compute(req: FrequenciesRequest) -> bytes:
     rig = rig_of(req.scenario, req.params.overrides())
-    return clean(analyse(rig, req.modes).to_json())
+    key = (rig, req.modes)
+    body = cache.get(key)
+    if body is None:
+        body = encode(rig, req.modes)
+        cache.put(key, body)
+    return body
 
 
 @router.post("/frequencies", response_model=FrequenciesAnswer, responses=ERRORS,
              summary="Natural frequencies with and without cables, chi, buckling")
-async def frequencies(req: FrequenciesRequest) -> dict:
+async def frequencies(req: FrequenciesRequest) -> Response:
     """Frequencies [Hz] of the first `modes` modes with and without cables (Eq. 35 and the effects),
     chi (Eq. 37), Mp, Gamma_p, K (Eq. 39) and the buckling pretension. Past buckling: 422 on `T0`."""
-    return await off_loop(compute, req)
+    key_rig = None
+    if req.scenario is None or req.scenario:
+        try:                                  # building the rig is microseconds: look the cache up on the loop
+            key_rig = rig_of(req.scenario, req.params.overrides())
+        except Exception:
+            key_rig = None                    # let the threadpool path raise the 422
+    body = cache.get((key_rig, req.modes)) if key_rig is not None else None
+    if body is None:
+        body = await off_loop(compute, req)
+    return Response(content=body, media_type="application/json")

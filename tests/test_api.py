@@ -238,3 +238,35 @@ def test_fuzz_never_500(case):
     # positive_data_acceptance is left out: some schema-valid rigs are rightly refused by the physics
     # (a pretension past buckling, a sweep past the limit of values x modes), with a 422 naming the field.
     case.call_and_validate(excluded_checks=[positive_data_acceptance])
+
+
+def test_taken_viser_port_fails_loudly(capsys):
+    import socket
+
+    from server.cli import main
+    from server.scene import ExplorerServer
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(RuntimeError, match="taken"):
+            ExplorerServer(host="127.0.0.1", port=port)
+        assert main(["serve", "--port", "0", "--viser-port", str(port)]) == 2       # port 0 is refused too
+        assert main(["serve", "--port", str(port), "--viser-port", str(port + 1)]) == 2
+        err = capsys.readouterr().err
+        assert "already in use" in err
+
+
+def test_share_url_refused():
+    import socket
+
+    from server.scene import ExplorerServer
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    ex = ExplorerServer(host="127.0.0.1", port=port)
+    try:
+        assert ex.port == ex.server.get_port() == port
+        assert ex.server.request_share_url() is None
+    finally:
+        ex.stop()

@@ -274,6 +274,14 @@ class _Regime:
                                                    model.a[None, :] @ Vv, Vv]))
         self.wb = self.Wn @ (-model.b)
         self.wa = self.Wn @ model.a
+        # for the fast remainder: K_r = kappa a a^T - mu G
+        rig = model.rig
+        self.kappa = count * (rig.k * rig.D**2 / model.l0**2 + rig.T0 * rig.L**2 / model.l0**3) if model.cables else 0.0
+        self.mu = count * rig.T0 * rig.L / model.l0 if (model.cables and model.axial_softening) else 0.0
+        self.ca = model.a @ Vq
+        self.cv = model.a @ Vv
+        self.MG = self.Wn @ (model.G @ Vq)
+        self.MS = self.Wn @ (Sc @ Vq)
         self.h = None
 
     def consts(self, tau):
@@ -426,7 +434,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         Prescribed hub angle, or a motor torque on Jm (feed-forward + PD servo
         ``servo = (kp [N m/rad], kd [N m s/rad])``, default a 20 Hz servo on the rigid inertia).
     max_step : float
-        Integration step [s] (default 10 ms; switches cut steps).
+        Integration step [s] (default 20 ms; switches cut steps).
     initial_tip, q0, qd0 :
         Initial deflection: mode 1 scaled to a tip deflection [m], or modal
         coordinates and velocities.
@@ -443,7 +451,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         manoeuvre = Manoeuvre() if profile is None else Manoeuvre(profile=profile)
     elif profile is not None:
         manoeuvre = Manoeuvre(**{**manoeuvre.to_dict(), "profile": profile})
-    h = 0.01 if max_step is None else _check_positive("max_step", max_step)
+    h = 0.02 if max_step is None else _check_positive("max_step", max_step)
     if drive not in ("angle", "torque"):
         raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
     if model is None:
@@ -595,6 +603,31 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             return nu, -y, y, -yd, yd
         return reg.Wn @ N, -1.0, -1.0, 0.0, 0.0
 
+    def evaluate_fast(reg, eta, t):
+        """As ``evaluate`` for the tip at (L, v(L)): everything through y = v(L) and eta-space matrices."""
+        y = (reg.ca @ eta).real
+        if spin:
+            w = rates(t)
+        else:
+            w = 0.0
+        if cables:
+            d1, d2 = y - D, y + D
+            l1, l2 = math.sqrt(L * L + d1 * d1), math.sqrt(L * L + d2 * d2)
+            g1, g2 = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
+            T1, T2 = (g1 if g1 > 0 else 0.0), (g2 if g2 > 0 else 0.0)
+            cy = T1 * d1 / l1 + T2 * d2 / l2
+            nu = (reg.kappa * y - cy) * reg.wa
+            if soft:
+                nu = nu + ((T1 * L / l1 + T2 * L / l2) - reg.mu) * (reg.MG @ eta)
+            if w != 0.0:
+                nu = nu + (w * w) * (reg.MS @ eta)
+            yd = (reg.cv @ eta).real
+            if track:
+                return nu, g1, g2, k * d1 * yd / l1, k * d2 * yd / l2
+            return nu, -y, y, -yd, yd
+        nu = (reg.MS @ eta) * (w * w)
+        return nu, -1.0, -1.0, 0.0, 0.0
+
     def rk2(reg, eta, nu0, t, tau, d):
         """ETD2RK step: (eta at t + tau, C coefficients (4, 2n))."""
         E, Q = reg.consts(tau)
@@ -610,6 +643,8 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         C[1] += (nu_a - nu0) / tau
         return eta_a + Q[1] * (nu_a - nu0) / tau, C, ev_a
 
+    if not fsh:
+        evaluate = evaluate_fast      # noqa: F811  (same results, fewer operations)
     cap = int(t_end / h) + 64
     R_t, R_tau, R_key = np.empty(cap), np.empty(cap), np.empty(cap, dtype=int)
     R_eta = np.empty((cap, 2 * n), dtype=complex)
@@ -745,42 +780,43 @@ def _hermite_root(ga, gb, va, vb, tau):
 def _dense(model, man, steps, t_query):
     """States z (len(t), 2n) at ``t_query`` from the step records (exact propagator over the sub-step).
 
-    ``eta(s) = phi_0(s lam) eta + sum_j C_j s^(j+1) phi_(j+1)(s lam)``. Queries
-    sharing a regime and an offset into their step (on the regular step grid
-    all of them do) are evaluated as one matrix product.
+    ``eta(s) = phi_0(s lam) eta + sum_j C_j s^(j+1) phi_(j+1)(s lam)``. Queries in
+    regular steps share a few offsets into their step: one matrix product per
+    regime; the others (in steps cut by a switch) are evaluated one by one.
     """
     rt, rtau, keys, regs, ETA, RC = steps
     n = model.n
     idx = np.clip(np.searchsorted(rt, t_query, side="right") - 1, 0, len(rt) - 1)
-    s = np.minimum(t_query - rt[idx], rtau[idx])
-    X = np.concatenate([ETA, RC.reshape(len(rt), 8 * n)], axis=1)             # (records, 10 n)
+    tau = rtau[idx]
+    s = np.minimum(t_query - rt[idx], tau)
     out = np.empty((t_query.size, 2 * n))
     kq = keys[idx]
+    h_reg = np.max(rtau) if rtau.size else 0.0
     for key, reg in regs.items():
         sel = kq == key
         if not np.any(sel):
             continue
-        js = np.flatnonzero(sel)
-        s_u, inv = np.unique(np.round(s[js] * 1e12) / 1e12, return_inverse=True)
-        ph = _phis(reg.lam[None, :] * s_u[:, None])                          # (5, m, 2n)
         VT = reg.V.T
-        m = len(s_u)
-        su = s_u[:, None]
-        Mu = np.concatenate([(su ** j * ph[j])[:, :, None] * VT[None] for j in range(5)], axis=1)   # (m, 10n, 2n)
-        ii = idx[js]
-        h_reg = np.median(rtau[ii]) if ii.size else 0.0
-        regular = rtau[ii] == h_reg
-        # the regular grid: one product for every regular record and every offset in use, then pick
-        jr = np.flatnonzero(regular)
+        jr = np.flatnonzero(sel & (tau == h_reg))
         if jr.size:
-            u_used, u_inv = np.unique(inv[jr], return_inverse=True)
-            rec_u, rec_inv = np.unique(ii[jr], return_inverse=True)
-            mu = len(u_used)
-            full = (X[rec_u] @ Mu[u_used].transpose(1, 0, 2).reshape(10 * n, mu * 2 * n)).reshape(len(rec_u), mu, 2 * n)
-            out[js[jr]] = full[rec_inv, u_inv].real
-        jo = np.flatnonzero(~regular)
+            s_u, inv = np.unique(np.round(s[jr] * 1e12) / 1e12, return_inverse=True)
+            ph = _phis(reg.lam[None, :] * s_u[:, None])                       # (5, m, 2n)
+            su = s_u[:, None]
+            m = len(s_u)
+            Mu = np.concatenate([(su ** j * ph[j])[:, :, None] * VT[None] for j in range(5)], axis=1)  # (m, 10n, 2n)
+            rec_u, rec_inv = np.unique(idx[jr], return_inverse=True)
+            X = np.concatenate([ETA[rec_u], RC[rec_u].reshape(len(rec_u), 8 * n)], axis=1)
+            full = (X @ Mu.transpose(1, 0, 2).reshape(10 * n, m * 2 * n)).reshape(len(rec_u), m, 2 * n)
+            out[jr] = full[rec_inv, inv].real
+        jo = np.flatnonzero(sel & (tau != h_reg))
         if jo.size:
-            out[js[jo]] = np.einsum("rc,rcj->rj", X[ii[jo]], Mu[inv[jo]]).real
+            so = s[jo][:, None]
+            ph = _phis(reg.lam[None, :] * so)
+            ii = idx[jo]
+            e = ph[0] * ETA[ii]
+            for j in range(4):
+                e = e + RC[ii, j] * (so ** (j + 1) * ph[j + 1])
+            out[jo] = (e @ VT).real
     return out
 
 

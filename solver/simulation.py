@@ -114,31 +114,40 @@ DEFAULT_ZETA = 0.052
 _FACT = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0]
 
 
+_SERIES = [1.0 / math.factorial(j) for j in range(24)]
+
+
 def _phis(x):
     """phi_0..phi_4 of complex ``x`` (any shape): array (5, *x.shape).
 
-    Large |x|: the forward recurrence; small |x|: phi_4 from its series (Horner)
-    and the stable backward recurrence phi_k = 1/k! + x phi_{k+1}.
+    |x| >= 0.6: the forward recurrence phi_(k+1) = (phi_k - 1/k!)/x; smaller:
+    phi_4 from its series (Horner) and the stable backward recurrence
+    phi_k = 1/k! + x phi_(k+1). Both are computed on the whole array and
+    picked, which is cheaper than masking for the small arrays of a step.
     """
     x = np.asarray(x, dtype=complex)
     out = np.empty((5,) + x.shape, dtype=complex)
     small = np.abs(x) < 0.6
-    if np.all(small):
-        p = np.full(x.shape, 1.0 / math.factorial(18), dtype=complex)
+    any_small = bool(small.any())
+    all_small = any_small and bool(small.all())
+    if not all_small:
+        xs = np.where(small, 1.0, x) if any_small else x
+        p = np.exp(x)
+        out[0] = p
+        for k in range(1, 5):
+            p = (p - _SERIES[k - 1]) / xs
+            out[k] = p
+    if any_small:
+        p = np.full(x.shape, _SERIES[18], dtype=complex)
         for j in range(17, 3, -1):
-            p = 1.0 / math.factorial(j) + x * p
-        out[4] = p
+            p = _SERIES[j] + x * p
+        ser = np.empty_like(out)
+        ser[4] = p
         for k in range(3, -1, -1):
-            out[k] = 1.0 / _FACT[k] + x * out[k + 1]
-        return out
-    out[0] = np.exp(x)
-    xs = np.where(small, 1.0, x)
-    p = out[0]
-    for k in range(1, 5):
-        p = (p - 1.0 / _FACT[k - 1]) / xs
-        out[k] = p
-    if np.any(small):
-        out[:, small] = _phis(x[small])
+            ser[k] = _SERIES[k] + x * ser[k + 1]
+        if all_small:
+            return ser
+        out = np.where(small[None], ser, out)
     return out
 
 
@@ -631,17 +640,16 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     def rk2(reg, eta, nu0, t, tau, d):
         """ETD2RK step: (eta at t + tau, C coefficients (4, 2n))."""
         E, Q = reg.consts(tau)
-        C = np.empty((4, 2 * n), dtype=complex)
+        C = np.zeros((4, 2 * n), dtype=complex)
         C[0] = nu0
-        C[2:] = 0.0
+        eta_a = E * eta + Q[0] * nu0
         if d is not None:
-            C += d[:, None] * reg.wb[None, :]
-        C[1] = 0.0 if d is None else d[1] * reg.wb
-        eta_a = E * eta + (Q * C).sum(axis=0)
+            C += np.outer(d, reg.wb)
+            eta_a = eta_a + (d @ Q) * reg.wb
         ev_a = evaluate(reg, eta_a, t + tau)
-        nu_a = ev_a[0]
-        C[1] += (nu_a - nu0) / tau
-        return eta_a + Q[1] * (nu_a - nu0) / tau, C, ev_a
+        slope = (ev_a[0] - nu0) / tau
+        C[1] += slope
+        return eta_a + Q[1] * slope, C, ev_a
 
     if not fsh:
         evaluate = evaluate_fast      # noqa: F811  (same results, fewer operations)

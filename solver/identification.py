@@ -37,6 +37,8 @@ ORDER_FACTOR = 3.0
 MIN_AMPLITUDE_SNR = 4.5
 MAX_ZETA = 0.3
 HANKEL_COLUMNS = 400
+#: longer records are decimated (zero-phase FIR) to at most this many samples before identification
+MAX_IDENT_SAMPLES = 20000
 
 
 @dataclass(frozen=True)
@@ -269,6 +271,14 @@ def identify(t, y, *, max_modes: int = 12, fmin: float = 0.0, fmax: float | None
     if not (np.isfinite(t).all() and np.isfinite(y).all()):
         raise ParameterError(label, "has NaN or infinite samples")
     dt = float(np.median(np.diff(t)))
+    if y.size > MAX_IDENT_SAMPLES:
+        from scipy.signal import decimate
+
+        q = int(math.ceil(y.size / MAX_IDENT_SAMPLES))
+        offset0 = float(np.mean(y))
+        y = decimate(y - offset0, q, ftype="fir", zero_phase=True) + offset0
+        t = t[0] + dt * q * np.arange(y.size)
+        dt *= q
     fs = 1.0 / dt
     tt = t - t[0]
     fmax = 0.45 * fs if fmax is None else fmax

@@ -736,8 +736,21 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                 guard += 1
                 if guard > 100:
                     raise RuntimeError("taut/slack switching does not settle")
-            taut[i] = not taut[i]
-            events.append((t, i + 1, taut[i]))
+            if track:
+                taut[i] = not taut[i]
+                events.append((t, i + 1, taut[i]))
+            else:
+                # T0 = 0 and the tip at (L, v(L)): the cables swap where v(L) = 0, both at once,
+                # to the side v(L) is heading (cable 1 taut for v(L) < 0)
+                if root <= 1e-10:
+                    new = [g1n > 0, g2n > 0]
+                else:
+                    yd = (reg.cv @ eta_e).real
+                    new = [yd < 0, yd > 0]
+                for j in (0, 1):
+                    if new[j] != taut[j]:
+                        events.append((t, j + 1, new[j]))
+                taut = new
             reg = regime(lin_key(taut[0] + taut[1]))
             eta = reg.Vinv @ z
             nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, t)

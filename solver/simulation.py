@@ -40,35 +40,44 @@ compression and the linear frequencies are exact for any number of modes)::
 
 Cables as they are
 ------------------
-The tip is at ``(x, y)`` in the rotating frame, ``y = v(L)`` and, with the
-axial softening (default), ``x = L - 1/2 int v'^2 ds`` (the foreshortening);
-anchors at ``(0, +D)`` (cable 1) and ``(0, -D)`` (cable 2)::
+The tip is at ``(L, y)`` in the rotating frame, ``y = v(L)``, as CONVENTIONS.md
+states; anchors at ``(0, +D)`` (cable 1) and ``(0, -D)`` (cable 2)::
 
-    l_i = sqrt(x^2 + (y -+ D)^2),   T_i = max(0, T0 + k (l_i - l0)),   Vc = sum T_i^2/(2 k).
+    l_i = sqrt(L^2 + (y -+ D)^2),   T_i = max(0, T0 + k (l_i - l0)),
 
-``-dVc/dq`` is the cables' pull at the tip: the transverse part and, through
-``x``, ``P G q`` with ``P = sum T_i x/l_i`` -- the compression of CONVENTIONS.md
-(``sum T_i L/l_i`` to relative order ``(v/L)^2``) acting as geometric
-softening, from a potential, so the energy is conserved exactly. With
-``axial_softening=False``, ``x = L`` (the paper's model); P is still reported.
+the transverse pull ``-(T1 (y - D)/l1 + T2 (y + D)/l2)`` acts at the tip and,
+with ``axial_softening`` (default), the taut cables' pull along the link
+``P = sum T_i L/l_i`` compresses it: generalised force ``P G q`` with
+``G_ij = int Psi_i' Psi_j' ds``. On the paper's manoeuvre this changes the peak
+tip deflection by +3.0 % (CONVENTIONS.md: about 3 %). ``P G q`` with a P that
+depends on the state is not a potential force: the CONVENTIONS model does not
+conserve energy exactly (see notes/issue-3-simulation.md). Its potential form,
+``foreshortening=True``, puts the foreshortened tip ``x = L - 1/2 q^T G q`` in the
+cable lengths (then ``P = sum T_i x/l_i``, from ``Vc = sum T_i^2/(2k)``); it
+changes the peak by +9 % and makes both cables slack in a band around v(L) = 0
+(experimental, see the notes). With ``axial_softening=False`` the model is the
+paper's (exactly conservative); P is still reported.
 Cable 1 (anchor +D) is taut when the tip is on the -y side: during the
-acceleration (theta'' > 0 the link lags behind, v < 0) and cable 2 during the
+acceleration (theta'' > 0 the link lags behind, v < 0), cable 2 during the
 deceleration.
 
 Integration
 -----------
-Exponential time differencing of second order (Cox-Matthews ETD2RK) in the
-complex eigenbasis of a piecewise-linear part: for each set of taut cables
-(a *regime*) the linearisation about q = 0 with those cables taut. The linear
-part, including the damping, is propagated exactly; the inertial forcing
-theta''(t) is integrated exactly from its Taylor polynomial (exact for the
-quintic, whose theta'' is cubic); only the small remainder (cable geometry
-beyond linear, theta'^2 terms) is treated to second order. Steps never
-straddle the start or end of the hub motion, and each taut/slack switch is
-located in time (Illinois root finding on the step's dense output of
-``T0 + k (l_i - l0)``), the step is cut there and continues in the new
-regime, so the kink is never stepped over. Outputs at any rate are the
-step's dense output (exact propagator over the sub-interval).
+Exponential time differencing of second order (Cox-Matthews ETD2RK, in
+P(EC) mode on regular steps: one evaluation of the remainder per step) in the
+complex eigenbasis of a piecewise-linear part: for each number of taut cables
+(a *regime*) the linearisation about q = 0. The linear part, damping
+included, is propagated exactly; the inertial forcing theta''(t) is
+integrated exactly from its Taylor polynomial (exact for the quintic, whose
+theta'' is cubic); only the remainder (cable geometry beyond linear, the
+compression, theta'^2 terms) is treated to second order. Steps stay on a
+fixed grid (default 20 ms) and never straddle the start or end of the hub
+motion. Every taut/slack switch is located in time on the cubic Hermite
+interpolant of its switching function (values and rates at both ends of the
+step) and the step is cut there (with T0 = 0 the cables swap where v(L)
+crosses 0; with T0 > 0 a cable slackens where T0 + k (l_i - l0) = 0 and the
+regime, so the linear part, changes). Outputs at any rate are the step's
+dense output (exact propagator over the sub-interval).
 
 Damping
 -------
@@ -321,7 +330,6 @@ class SimulationResult:
     tension1_N: np.ndarray
     tension2_N: np.ndarray
     axial_load_N: np.ndarray
-    energy_J: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     frames: dict
@@ -329,6 +337,14 @@ class SimulationResult:
     events: list = field(default_factory=list)
     steps: int = 0
     model: ModalModel | None = None
+
+    @property
+    def energy_J(self) -> np.ndarray:
+        """Link + payload + cables energy [J] at the output samples (rotating frame)."""
+        e = self.__dict__.get("_energy")
+        if e is None:
+            e = self.__dict__["_energy"] = self.model.energy(self.q, self.qd)
+        return e
 
     def to_csv_rows(self):
         """Header and rows of the CSV of CONVENTIONS.md."""
@@ -515,7 +531,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     frames = _frames(model, Z_fr[:, :n], theta_fr, t_frames, frame_points)
     return SimulationResult(rig=rig, options=options, time_s=t_out, theta_rad=np.asarray(theta_out, float),
                             tip_m=y, d_rtp_m=d_rtp, tension1_N=T1, tension2_N=T2, axial_load_N=P,
-                            energy_J=model.energy(q, qd), q=q, qd=qd, frames=frames,
+                            q=q, qd=qd, frames=frames,
                             modal_frequencies_hz=model.omega / (2 * np.pi), events=events, steps=nsteps,
                             model=model)
 
@@ -540,21 +556,15 @@ def _frames(model, q, theta, t, npts):
 
 # ----------------------------------------------------------------------------------------------
 def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
-    """Exponential integration with located taut/slack switches; returns the step records and the events.
-
-    Regular steps are exponential Adams-Bashforth of order 4 (the remainder
-    interpolated through its last four values, integrated exactly against
-    the linear propagator): one evaluation per step. The first steps, and
-    the steps after a switch or of irregular length, are ETD2RK (Cox-Matthews).
+    """ETD2RK (P(EC) on regular steps) with located taut/slack switches; step records and events.
 
     The linear part of a regime depends only on how many cables are taut
     (each taut cable adds the same Hessian at q = 0). With ``T0 = 0`` every
-    state uses the one-cable linearisation: going from one cable to the
-    other the cables' force keeps its slope (both give ``k D^2/l0^2``), so
-    the remainder is C^1 and no restart is needed. With ``T0 > 0`` the
-    stiffness jumps when a cable slackens: the switch is located on the
-    cubic Hermite interpolant of ``g_i = T0 + k (l_i - l0)`` (values and
-    rates at both ends of the step, O(h^4)) and the step is cut there.
+    state uses the one-cable linearisation (both give ``k D^2/l0^2``) and the
+    cables swap where v(L) crosses 0: the step is cut there, no new regime.
+    With ``T0 > 0`` the stiffness jumps when a cable slackens: the switch is
+    located on the cubic Hermite interpolant of ``g_i = T0 + k (l_i - l0)``,
+    the step is cut there and continues in the new regime.
 
     Each record holds the step's start, length, regime, state eta and the
     coefficients C_j of the remainder-plus-forcing polynomial, so that

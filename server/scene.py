@@ -50,9 +50,14 @@ def _rot_z(angle: float) -> np.ndarray:
     return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
 
 
-def _default_zeta() -> float:
-    m = sim_adapter.module()
-    return float(getattr(m, "DEFAULT_ZETA", 0.02)) if m is not None else 0.02
+def _default_zeta(scenario: str = DEFAULT_SCENARIO) -> float:
+    """The scenario's damping ([damping] zeta, the first if one per mode), else the simulator's default."""
+    try:
+        z = sim_adapter.scenario_zeta(scenario)
+    except ParameterError:
+        z = 0.02
+    z = z[0] if isinstance(z, (list, tuple)) else z
+    return float(min(max(z, 0.0), 0.2))
 
 
 def payload_box(rig: Rig) -> tuple[float, float, float]:
@@ -266,6 +271,7 @@ class ClientExplorer:
         self.w_clamped.value = math.isinf(r.k_hub)
         if not math.isinf(r.k_hub):
             self.w_khub.value = float(min(max(math.log10(r.k_hub), self.w_khub.min), self.w_khub.max))
+        self.w_zeta.value = _default_zeta(sc.name)
         self.w_material.value = "steel"
         self.recompute()
 

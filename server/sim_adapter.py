@@ -43,6 +43,7 @@ class Run:
     frame_T1: np.ndarray
     frame_T2: np.ndarray
     extra: dict
+    raw: object = None           # the simulator's own result (for its HTML report)
 
     def series(self) -> dict:
         return {n: getattr(self, n).tolist() for n in COLUMNS}
@@ -70,6 +71,15 @@ def _scenario_zeta(scenario: str | None):
         if key in damping:
             return damping[key]
     return None
+
+
+def scenario_zeta(scenario: str | None):
+    """The scenario's [damping] zeta, or the simulator's default."""
+    z = _scenario_zeta(scenario)
+    if z is None:
+        m = module()
+        z = getattr(m, "DEFAULT_ZETA", 0.02) if m is not None else 0.02
+    return z
 
 
 def simulate(rig: Rig, *, scenario=None, duration=None, fs=None, zeta=None, frame_fps=30.0, **options) -> Run:
@@ -115,4 +125,4 @@ def simulate(rig: Rig, *, scenario=None, duration=None, fs=None, zeta=None, fram
     return Run(time_s=t, theta_rad=np.asarray(res.theta_rad, float), tip_m=np.asarray(res.tip_m, float),
                d_rtp_m=np.asarray(res.d_rtp_m, float), tension1_N=np.asarray(res.tension1_N, float),
                tension2_N=np.asarray(res.tension2_N, float), frame_t=ft, frame_theta=fth, frame_s=fs_, frame_v=fv,
-               frame_T1=f1, frame_T2=f2, extra=extra)
+               frame_T1=f1, frame_T2=f2, extra=extra, raw=res)

@@ -270,3 +270,32 @@ def test_share_url_refused():
         assert ex.server.request_share_url() is None
     finally:
         ex.stop()
+
+
+def test_reports_html(client):
+    from server import sim_adapter
+    if sim_adapter.available():
+        r = client.post("/api/simulate/report", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
+        if r.status_code != 503:
+            assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+            assert "<html" in r.text.lower() and "<script src=\"http" not in r.text
+    if client.get("/api/health").json()["calibration"]:
+        from solver.scenario import scenario_dir
+        manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
+        r = client.post("/api/calibrate/report", files=[("manifest", ("tang2021-experiment.toml", manifest))])
+        if r.status_code != 503:
+            assert r.status_code == 200 and "error before" in r.text
+
+
+def test_simulate_option_limits(client):
+    from server import sim_adapter
+    if not sim_adapter.available():
+        pytest.skip("no simulator")
+    for options, field in (({"modes": 500}, "modes"), ({"max_step": 1e-9}, "max_step"), ({"bogus": 1}, "bogus"),
+                           ({"frame_fps": 1e6}, "frame_fps")):
+        r = client.post("/api/simulate", json={"duration": 1.0, "options": options})
+        assert r.status_code == 422 and field in fields(r), r.text
+    r = client.post("/api/simulate", json={"duration": 60.0, "fs": 5000.0})
+    assert r.status_code == 422 and "fs" in fields(r)
+    r = client.post("/api/simulate", json={"duration": 2.0, "fs": 50, "options": {"profile": "hold", "initial_tip": 0.002}})
+    assert r.status_code == 200 and abs(r.json()["tip_m"][0] - 0.002) < 1e-4

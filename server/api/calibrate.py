@@ -64,30 +64,35 @@ def _effects_arg(effects: str):
     return names[0] if len(names) == 1 else names
 
 
-def compute(manifest_path: Path, effects: str) -> dict:
+def _calibrate(manifest_path: Path, effects: str, return_records: bool = False):
     calibration = optional_module("solver.calibration")
     try:
         if hasattr(calibration, "calibrate_manifest"):   # reads the manifest, its records confined to the upload folder
-            answer = calibration.calibrate_manifest(str(manifest_path), _effects_arg(effects), confine=True)
+            out = calibration.calibrate_manifest(str(manifest_path), _effects_arg(effects), confine=True,
+                                                 return_records=return_records)
         else:
-            answer = calibration.calibrate(str(manifest_path), _effects_arg(effects))
+            out = (calibration.calibrate(str(manifest_path), _effects_arg(effects)), None)
+            out = out if return_records else out[0]
     except ParameterError as err:
         if err.name.lstrip("-") == "effects":
             raise ParameterError("effects", err.reason) from None
         raise
+    return out
+
+
+def compute(manifest_path: Path, effects: str) -> dict:
+    answer = _calibrate(manifest_path, effects)
     if hasattr(answer, "to_json"):
         answer = answer.to_json()
     return clean(answer)
 
 
 def report_html(manifest_path: Path, effects: str) -> str:
-    answer = compute(manifest_path, effects)
     reports = optional_module("server.reports.calibration")
-    for name in ("render", "report_html", "render_html", "html", "calibration_report"):
-        fn = getattr(reports, name, None) if reports else None
-        if callable(fn):
-            return fn(answer)
-    raise HTTPException(status_code=503, detail="the calibration report (server.reports.calibration) is not available yet")
+    if reports is None or not hasattr(reports, "calibration_html"):
+        raise HTTPException(status_code=503, detail="the calibration report (server.reports.calibration) is not available yet")
+    answer, records = _calibrate(manifest_path, effects, return_records=True)
+    return reports.calibration_html(answer, records)
 
 
 def _require():

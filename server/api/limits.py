@@ -18,6 +18,7 @@ MAX_SWEEP_CELLS = 20000          #: values x modes of one sweep
 MAX_SIM_DURATION_S = 60.0        #: simulated time of /api/simulate
 MAX_SIM_FS_HZ = 5000.0           #: output sample rate of /api/simulate
 MAX_SIM_SAMPLES = 200_000        #: duration x fs
+MIN_SIM_STEP_S = 1e-4            #: the smallest integration step a request may ask for (options.max_step)
 MAX_BODY_BYTES = 1_000_000       #: any JSON request body
 MAX_UPLOAD_BYTES = 20_000_000    #: the whole multipart body of /api/calibrate
 MAX_UPLOAD_FILES = 50            #: files of one calibration

@@ -2,27 +2,48 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
+from fastapi.responses import HTMLResponse
 
 from .. import sim_adapter
-from .deps import clean, off_loop, rig_of
-from .limits import MAX_SIM_SAMPLES, heavy_job
+from .deps import clean, off_loop, optional_module, rig_of
+from .limits import MAX_MODES, MAX_SIM_SAMPLES, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, SimulateAnswer, SimulateRequest
 from solver.parameters import ParameterError
 
 router = APIRouter(tags=["simulate"])
 
 
-def compute(req: SimulateRequest) -> dict:
+def _run(req: SimulateRequest):
     rig = rig_of(req.scenario, req.params.overrides())
     if req.duration is not None and req.duration * req.fs > MAX_SIM_SAMPLES:
         raise ParameterError("fs", f"duration x fs = {req.duration * req.fs:.0f} samples is over the limit {MAX_SIM_SAMPLES}")
     for key, value in req.options.items():
         if not isinstance(value, (int, float, str, bool)) or value is None:
             raise ParameterError(key, "options must be numbers, strings or booleans")
+    if "modes" in req.options and not (isinstance(req.options["modes"], int) and 1 <= req.options["modes"] <= MAX_MODES):
+        raise ParameterError("modes", f"must be an integer from 1 to {MAX_MODES}")
+    if "max_step" in req.options and not (isinstance(req.options["max_step"], (int, float)) and req.options["max_step"] >= MIN_SIM_STEP_S):
+        raise ParameterError("max_step", f"must be >= {MIN_SIM_STEP_S:g} s")
+    if "frame_fps" in req.options and not (isinstance(req.options["frame_fps"], (int, float)) and 0 < req.options["frame_fps"] <= 120):
+        raise ParameterError("frame_fps", "must be from 0 to 120")
     run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **req.options)
     if run.time_s.size > MAX_SIM_SAMPLES:
         raise ParameterError("duration", f"{run.time_s.size} samples is over the limit {MAX_SIM_SAMPLES}")
+    return run
+
+
+def compute(req: SimulateRequest) -> dict:
+    run = _run(req)
+    rig = run.raw.rig if hasattr(run.raw, "rig") else rig_of(req.scenario, req.params.overrides())
     return clean({"params": rig.to_dict(), **run.series(), **run.extra})
+
+
+def report(req: SimulateRequest) -> str:
+    run = _run(req)
+    reports = optional_module("server.reports.simulation")
+    if reports is None or not hasattr(reports, "simulation_report"):
+        raise HTTPException(status_code=503, detail="the simulation report (server.reports.simulation) is not available yet")
+    return reports.simulation_report(run.raw, title=f"cablelink simulate: {req.scenario or 'Table 1 rig'}")
 
 
 @router.post("/simulate", response_model=SimulateAnswer, responses={**ERRORS, 503: {"description": "simulator not installed"}},
@@ -33,3 +54,13 @@ async def simulate(req: SimulateRequest) -> dict:
         raise HTTPException(status_code=503, detail="the time simulator (solver.simulation) is not available yet")
     with heavy_job():
         return await off_loop(compute, req)
+
+
+@router.post("/simulate/report", response_class=HTMLResponse,
+             responses={**ERRORS, 503: {"description": "simulator or its report not installed"}},
+             summary="The same simulation as a self-contained HTML report (tip response, tensions, spectrum)")
+async def simulate_report(req: SimulateRequest) -> HTMLResponse:
+    if not sim_adapter.available():
+        raise HTTPException(status_code=503, detail="the time simulator (solver.simulation) is not available yet")
+    with heavy_job():
+        return HTMLResponse(await off_loop(report, req))

@@ -381,9 +381,13 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
             raise ParameterError(f"{where}.name", f"duplicate record name {name!r}")
         names.add(name)
         if "cables" not in r:
-            raise ParameterError(f"{where}.cables", "missing (cables = true or false)")
-        if not isinstance(r["cables"], bool):
-            raise ParameterError(f"{where}.cables", f"must be true or false, got {r['cables']!r}")
+            if base_rig is None:
+                raise ParameterError(f"{where}.cables", "missing (cables = true or false) and no scenario to take it from")
+            cables = base_rig.cables
+        else:
+            cables = r["cables"]
+        if not isinstance(cables, bool):
+            raise ParameterError(f"{where}.cables", f"must be true or false, got {cables!r}")
         own = _check_params(r.get("params", {}), f"{where}.params")
         values = {**common, **own}
         if base_rig is None:
@@ -393,7 +397,7 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
                                      f"missing: no scenario and not given in [params] or [record.params] "
                                      f"(missing: {', '.join(missing)})")
         try:
-            rig = Rig.from_dict({**values, "cables": r["cables"]}, base=base_rig or Rig())
+            rig = Rig.from_dict({**values, "cables": cables}, base=base_rig or Rig())
         except ParameterError as err:
             raise ParameterError(f"{where}.params.{err.name}", err.reason) from None
         material = r.get("material")

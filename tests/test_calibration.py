@@ -97,9 +97,11 @@ def test_parameter_precedence(tmp_path):
     (tmp_path / "m.toml").write_text(
         'scenario = "tang2021-steel"\n[params]\nk = 1000\nmp = 0.02\n'
         '[[record]]\nname = "a"\nfrequencies_hz = [2.0]\ncables = true\n[record.params]\nk = 2000\n'
-        '[[record]]\nname = "b"\nfrequencies_hz = [1.0]\ncables = false\n')
+        '[[record]]\nname = "b"\nfrequencies_hz = [1.0]\ncables = false\n'
+        '[[record]]\nname = "c"\nfrequencies_hz = [1.0]\n')
     m = load_manifest(tmp_path / "m.toml")
-    a, b = m.records
+    a, b, c = m.records
+    assert c.rig.cables      # from the scenario
     assert a.rig.k == 2000 and a.rig.mp == 0.02 and a.rig.EI == 0.1775
     assert b.rig.k == 1000 and b.rig.mp == 0.02 and not b.rig.cables
 

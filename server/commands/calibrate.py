@@ -61,7 +61,7 @@ def format_answer(answer: dict) -> str:
         out.append("")
         out.append("harmonics left out (not structural modes): " + ", ".join(f"{n} {h:.4f} Hz" for n, h in harm))
     eb, ea = answer["error_before"], answer["error_after"]
-    params = ", ".join(f"{k} = {v:.6g} +- {answer['uncertainty'].get(k, float('nan')):.2g}"
+    params = ", ".join(f"{k} = {v:.6g} +- {_fmt(answer['uncertainty'].get(k), '{:.2g}')}"
                        for k, v in answer["parameters"].items())
     out += ["", f"effect: {answer['effect']}" + (f"  ({params})" if params else ""),
             f"error before: rms {eb['rms_pct']:.4g} %, max {eb['max_pct']:.4g} %",

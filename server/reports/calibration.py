@@ -81,7 +81,7 @@ def _spectrum_figures(answer, records):
 
 
 def _candidates_figure(answer):
-    c = [x for x in answer["candidates"] if x.get("score") is not None and math.isfinite(x["score"])]
+    c = [x for x in answer["candidates"] if isinstance(x.get("score"), (int, float)) and math.isfinite(x["score"])]
     names = [x["effect"] for x in c]
     fig = make_subplots(rows=1, cols=2, subplot_titles=("score (BIC, lower is better)", "rms error after fit [%]"))
     fig.add_trace(go.Bar(x=names, y=[max(x["score"], 1e-3) for x in c], name="BIC",
@@ -99,8 +99,8 @@ def _table(answer):
             z = r["damping_ratio"][i]
             rows.append("<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in (
                 r["name"], r.get("model_mode", [""] * 99)[i], f"{f:.5f}", "-" if z is None else f"{z:.4f}",
-                f"{r['model_hz'][i]:.5f}", f"{r['error_before_pct'][i]:+.3f}",
-                f"{r['calibrated_hz'][i]:.5f}", f"{r['error_after_pct'][i]:+.4f}")) + "</tr>")
+                f"{r['model_hz'][i]:.5f}", f"{100 * (r['model_hz'][i] - f) / f:+.3f}",
+                f"{r['calibrated_hz'][i]:.5f}", f"{100 * (r['calibrated_hz'][i] - f) / f:+.4f}")) + "</tr>")
     head = "".join(f"<th>{h}</th>" for h in ("record", "mode", "measured [Hz]", "zeta", "model [Hz]", "error [%]",
                                              "calibrated [Hz]", "error after [%]"))
     return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
@@ -109,7 +109,9 @@ def _table(answer):
 def calibration_html(answer: dict, records=None) -> str:
     figs = [_frequency_figure(answer)] + _spectrum_figures(answer, records) + [_candidates_figure(answer)]
     divs = "\n".join(f.to_html(full_html=False, include_plotlyjs=False) for f in figs)
-    params = ", ".join(f"{k} = {v:.6g} &plusmn; {answer['uncertainty'].get(k, float('nan')):.2g}"
+    def num(x, spec):
+        return spec.format(x) if isinstance(x, (int, float)) and x is not None else "-"
+    params = ", ".join(f"{k} = {num(v, '{:.6g}')} &plusmn; {num(answer.get('uncertainty', {}).get(k), '{:.2g}')}"
                        for k, v in answer["parameters"].items()) or "-"
     eb, ea = answer["error_before"], answer["error_after"]
     physics = html.escape(answer.get("physics") or "")

@@ -147,8 +147,8 @@ def _phis(x):
             p = (p - _SERIES[k - 1]) / xs
             out[k] = p
     if any_small:
-        p = np.full(x.shape, _SERIES[18], dtype=complex)
-        for j in range(17, 3, -1):
+        p = np.full(x.shape, _SERIES[16], dtype=complex)
+        for j in range(15, 3, -1):
             p = _SERIES[j] + x * p
         ser = np.empty_like(out)
         ser[4] = p
@@ -477,6 +477,8 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     elif profile is not None:
         manoeuvre = Manoeuvre(**{**manoeuvre.to_dict(), "profile": profile})
     h = 0.02 if max_step is None else _check_positive("max_step", max_step)
+    if h < 1e-6 or duration / h > 5e7:
+        raise ParameterError("max_step", f"must be >= 1e-06 s and leave at most 5e7 steps, got {h:g}")
     if drive not in ("angle", "torque"):
         raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
     if model is None:
@@ -834,10 +836,16 @@ def _dense(model, man, steps, t_query):
             ph = _phis(reg.lam[None, :] * s_u[:, None])                       # (5, m, 2n)
             su = s_u[:, None]
             m = len(s_u)
-            Mu = np.concatenate([(su ** j * ph[j])[:, :, None] * VT[None] for j in range(5)], axis=1)  # (m, 10n, 2n)
             rec_u, rec_inv = np.unique(idx[jr], return_inverse=True)
-            X = np.concatenate([ETA[rec_u], RC[rec_u].reshape(len(rec_u), 8 * n)], axis=1)
-            full = (X @ Mu.transpose(1, 0, 2).reshape(10 * n, m * 2 * n)).reshape(len(rec_u), m, 2 * n)
+            # eta, C0, C1 for every record; C2, C3 (the forcing's higher terms) only where they are not 0
+            Mu = np.concatenate([(su ** j * ph[j])[:, :, None] * VT[None] for j in range(3)], axis=1)  # (m, 6n, 2n)
+            X = np.concatenate([ETA[rec_u], RC[rec_u, 0], RC[rec_u, 1]], axis=1)
+            full = (X @ Mu.transpose(1, 0, 2).reshape(6 * n, m * 2 * n)).reshape(len(rec_u), m, 2 * n)
+            hi = np.flatnonzero(np.any(RC[rec_u, 2:] != 0, axis=(1, 2)))
+            if hi.size:
+                Mh = np.concatenate([(su ** j * ph[j])[:, :, None] * VT[None] for j in (3, 4)], axis=1)
+                Xh = RC[rec_u[hi], 2:].reshape(hi.size, 4 * n)
+                full[hi] += (Xh @ Mh.transpose(1, 0, 2).reshape(4 * n, m * 2 * n)).reshape(hi.size, m, 2 * n)
             out[jr] = full[rec_inv, inv].real
         jo = np.flatnonzero(sel & (tau != h_reg))
         if jo.size:

@@ -825,12 +825,15 @@ def _dense(model, man, steps, t_query):
     out = np.empty((t_query.size, 2 * n))
     kq = keys[idx]
     h_reg = np.max(rtau) if rtau.size else 0.0
+    # records that start on the step grid share the offsets of the queries into them
+    on_grid = np.abs(rt / h_reg - np.round(rt / h_reg)) < 1e-7 if h_reg > 0 else np.ones(rt.size, bool)
+    grid_q = on_grid[idx]
     for key, reg in regs.items():
         sel = kq == key
         if not np.any(sel):
             continue
         VT = reg.V.T
-        jr = np.flatnonzero(sel & (tau == h_reg))
+        jr = np.flatnonzero(sel & grid_q)
         if jr.size:
             s_u, inv = np.unique(np.round(s[jr] * 1e12) / 1e12, return_inverse=True)
             ph = _phis(reg.lam[None, :] * s_u[:, None])                       # (5, m, 2n)
@@ -847,7 +850,7 @@ def _dense(model, man, steps, t_query):
                 Xh = RC[rec_u[hi], 2:].reshape(hi.size, 4 * n)
                 full[hi] += (Xh @ Mh.transpose(1, 0, 2).reshape(4 * n, m * 2 * n)).reshape(hi.size, m, 2 * n)
             out[jr] = full[rec_inv, inv].real
-        jo = np.flatnonzero(sel & (tau != h_reg))
+        jo = np.flatnonzero(sel & ~grid_q)
         if jo.size:
             so = s[jo][:, None]
             ph = _phis(reg.lam[None, :] * so)

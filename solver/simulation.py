@@ -300,14 +300,25 @@ class _Regime:
         self.cv = model.a @ Vv
         self.MG = self.Wn @ (model.G @ Vq)
         self.MS = self.Wn @ (Sc @ Vq)
+        self._prepared = {}
         self.h = None
 
     def consts(self, tau):
         """exp(tau lam) and Q_j = tau^(j+1) phi_(j+1)(tau lam), j = 0..3."""
         if tau == self.h:
             return self.E, self.Q
+        c = self._prepared.get(tau)
+        if c is not None:
+            return c
         ph = _phis(self.lam * tau)
         return ph[0], np.stack([tau ** (j + 1) * ph[j + 1] for j in range(4)])
+
+    def prepare(self, *taus):
+        """Compute and keep the constants of a few step lengths with one call (the steps of a switch)."""
+        taus = [t for t in taus if t > 0]
+        ph = _phis(self.lam[None, :] * np.asarray(taus)[:, None])            # (5, len, 2n)
+        pw = np.asarray(taus)[:, None] ** np.arange(1, 5)[None, :]          # (len, 4)
+        self._prepared = {t: (ph[0, i], (pw[i][:, None] * ph[1:, i])) for i, t in enumerate(taus)}
 
     def set_step(self, h):
         if self.h != h:
@@ -738,13 +749,17 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                     best = (root, i)
             root, i = best
             if root > 1e-10:
+                # the constants of the cut step and of the remainder to the grid, in one go
+                t_e = t + root
+                rem = h * math.floor(t_e / h + 1e-7) + h - t_e
+                reg.prepare(root, rem)
                 eta_e, C_e, _ = rk2(reg, eta, nu0, t, root, d)
                 record(t, root, reg, eta, C_e)
                 t += root
-                z = (reg.V @ eta_e).real
+                eta_here = eta_e
                 guard = 0
             else:
-                z = (reg.V @ eta).real
+                eta_here = eta
                 guard += 1
                 if guard > 100:
                     raise RuntimeError("taut/slack switching does not settle")
@@ -763,8 +778,11 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                     if new[j] != taut[j]:
                         events.append((t, j + 1, new[j]))
                 taut = new
-            reg = regime(lin_key(taut[0] + taut[1]))
-            eta = reg.Vinv @ z
+            new_reg = regime(lin_key(taut[0] + taut[1]))
+            if new_reg is not reg:
+                eta_here = new_reg.Vinv @ (reg.V @ eta_here).real
+                reg = new_reg
+            eta = eta_here
             nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, t)
             hist = [nu0]
             continue

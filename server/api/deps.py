@@ -47,6 +47,15 @@ def clean(obj: Any) -> Any:
     return obj
 
 
+def require_finite(what: str, *arrays) -> None:
+    """A solver answer with inf/NaN is the input's fault (a rig outside what the model can compute): a 422."""
+    import numpy as np
+    from solver.parameters import ParameterError
+    for a in arrays:
+        if not np.all(np.isfinite(np.asarray(a, float))):
+            raise ParameterError("params", f"the {what} is not finite for these parameters (outside what the model can compute)")
+
+
 async def off_loop(fn: Callable, *args, **kwargs):
     """Solver work in the threadpool, so one long request never stalls the event loop."""
     return await run_in_threadpool(fn, *args, **kwargs)

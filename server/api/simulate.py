@@ -5,7 +5,7 @@ from fastapi import APIRouter, HTTPException
 from fastapi.responses import HTMLResponse
 
 from .. import sim_adapter
-from .deps import clean, off_loop, optional_module, rig_of
+from .deps import clean, off_loop, optional_module, require_finite, rig_of
 from .limits import MAX_MODES, MAX_SIM_SAMPLES, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, SimulateAnswer, SimulateRequest
 from solver.parameters import ParameterError
@@ -29,6 +29,7 @@ def _run(req: SimulateRequest):
     run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **req.options)
     if run.time_s.size > MAX_SIM_SAMPLES:
         raise ParameterError("duration", f"{run.time_s.size} samples is over the limit {MAX_SIM_SAMPLES}")
+    require_finite("simulation", run.time_s, run.theta_rad, run.tip_m, run.d_rtp_m, run.tension1_N, run.tension2_N)
     return run
 
 

@@ -7,7 +7,7 @@ from fastapi import APIRouter
 from solver.frequencies import sweep as solver_sweep
 from solver.parameters import ParameterError
 
-from .deps import clean, off_loop, rig_of
+from .deps import clean, off_loop, require_finite, rig_of
 from .limits import MAX_SWEEP_CELLS, heavy_job
 from .schemas import ERRORS, SweepAnswer, SweepRequest
 
@@ -30,7 +30,9 @@ def values_of(req: SweepRequest) -> np.ndarray:
 
 def compute(req: SweepRequest) -> dict:
     rig = rig_of(req.scenario, req.params.overrides())
-    return clean(solver_sweep(rig, req.param, values_of(req), req.modes).to_json())
+    answer = solver_sweep(rig, req.param, values_of(req), req.modes)
+    require_finite("sweep", answer.without_cables_hz, answer.with_cables_hz)
+    return clean(answer.to_json())
 
 
 @router.post("/sweep", response_model=SweepAnswer, responses=ERRORS, summary="Frequencies against one parameter")

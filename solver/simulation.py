@@ -712,6 +712,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     hist = [nu0]                          # remainders at the last regular grid points, newest first
 
     events = []
+    lim_g = (T0 + k * L + 1.0) if track else L        # |switching function| beyond this: |v(L)| > L
     t = 0.0
     bi = 0
     guard = 0
@@ -739,6 +740,10 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             nu_n, g1n, g2n, gd1n, gd2n = ev_a
         else:
             nu_n, g1n, g2n, gd1n, gd2n = evaluate(reg, eta_n, t + tau)
+        if cables and not (abs(g1n) < lim_g and abs(g2n) < lim_g):
+            raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): "
+                                 "the cables' compression buckles the link in this small-deflection model; "
+                                 "lower k or T0, or leave the compression out (axial_softening off)")
         if cables and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
             best = None
             for i, (ga, gb, va, vb) in enumerate(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n))):

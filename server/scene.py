@@ -19,6 +19,7 @@ import logging
 import math
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import plotly.graph_objects as go
@@ -115,6 +116,8 @@ class ExplorerServer:
         self.server.request_share_url = self._no_share          # type: ignore[method-assign]
         self.server.gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
         self.clients: dict[int, ClientExplorer] = {}
+        self.teacher: ClientExplorer | None = None
+        self._share_pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="cablelink-follow")
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self.server.on_client_connect(self._connect)
@@ -128,15 +131,38 @@ class ExplorerServer:
         return None
 
     def _connect(self, client: viser.ClientHandle):
-        explorer = ClientExplorer(client)
+        explorer = ClientExplorer(client, self)
         with self._lock:
             self.clients[client.client_id] = explorer
 
     def _disconnect(self, client: viser.ClientHandle):
         with self._lock:
             explorer = self.clients.pop(client.client_id, None)
+            if explorer is not None and self.teacher is explorer:
+                self.teacher = None
         if explorer is not None:
             explorer.closed = True
+
+    # -- teacher's shared mode: a browser that ticks "teacher" drives every browser that ticks "follow"
+
+    def set_teacher(self, explorer: "ClientExplorer", on: bool):
+        with self._lock:
+            previous = self.teacher
+            self.teacher = explorer if on else (None if previous is explorer else previous)
+        if on and previous is not None and previous is not explorer:
+            previous.w_teacher.value = False          # one teacher at a time
+        if on:
+            self.share(explorer)
+
+    def share(self, teacher: "ClientExplorer"):
+        """Copy the teacher's controls to the followers (in a small pool: the teacher's callback returns at once)."""
+        with self._lock:
+            if self.teacher is not teacher:
+                return
+            followers = [e for e in self.clients.values() if e is not teacher and e.following and not e.closed]
+        values = teacher.control_values()
+        for f in followers:
+            self._share_pool.submit(f.apply_controls, values)
 
     def _animate(self):
         period = 1.0 / FPS
@@ -157,14 +183,18 @@ class ExplorerServer:
     def stop(self):
         self._stop.set()
         self._thread.join(timeout=2)
+        self._share_pool.shutdown(wait=False, cancel_futures=True)
         self.server.stop()
 
 
 class ClientExplorer:
     """One browser's controls, scene, plots and animation."""
 
-    def __init__(self, client: viser.ClientHandle):
+    def __init__(self, client: viser.ClientHandle, hub: "ExplorerServer | None" = None):
         self.client = client
+        self.hub = hub
+        self.following = False
+        self._applying = False
         self.gui, self.scene = client.gui, client.scene
         self.closed = False
         self.last_plot_ms = float("nan")
@@ -195,6 +225,9 @@ class ClientExplorer:
         gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
         gui.add_markdown("**cablelink**: flexible link with two cables (Tang et al. 2021). "
                          "Each browser has its own settings.")
+        with gui.add_folder("Classroom", expand_by_default=False):
+            self.w_teacher = gui.add_checkbox("teacher (others may follow me)", False)
+            self.w_follow = gui.add_checkbox("follow the teacher", False)
         with gui.add_folder("Rig"):
             names = scenario_names() or [DEFAULT_SCENARIO]
             self.w_scenario = gui.add_dropdown("scenario", names, initial_value=DEFAULT_SCENARIO if DEFAULT_SCENARIO in names else names[0])
@@ -241,12 +274,51 @@ class ClientExplorer:
                   self.w_cables, self.w_clamped, self.w_E, self.w_density, self.w_consistent):
             w.on_update(lambda _e: self.recompute())
         self.w_material.on_update(lambda _e: self._material_changed())
+        self.w_teacher.on_update(lambda _e: self.hub and self.hub.set_teacher(self, bool(self.w_teacher.value)))
+        self.w_follow.on_update(lambda _e: self._follow_changed())
         self.w_scenario.on_update(lambda _e: self._scenario_changed())
         self.w_show.on_update(lambda _e: self._show_changed())
         self.w_play.on_click(lambda _e: self._toggle_play())
         self.w_scrub.on_update(lambda e: self._scrubbed(e))
         self.w_mag.on_update(lambda _e: self._redraw_still())
         self.w_amp.on_update(lambda _e: self._amp_changed())
+
+    SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
+              "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_show", "w_speed", "w_amp", "w_mag")
+
+    def control_values(self) -> dict:
+        return {name: getattr(self, name).value for name in self.SHARED}
+
+    def apply_controls(self, values: dict):
+        """Take the teacher's settings: set every control, then recompute once."""
+        if not self.following or self.closed:
+            return
+        with self.lock:
+            self._applying = True
+        try:
+            if values.get("w_scenario") != self.w_scenario.value:
+                self.w_scenario.value = values["w_scenario"]
+                self._load_scenario_base()
+            for name, value in values.items():
+                if name != "w_scenario":
+                    getattr(self, name).value = value
+            self.w_E.visible = self.w_density.visible = self.w_material.value == "custom"
+        finally:
+            with self.lock:
+                self._applying = False
+        self.recompute()
+
+    def _follow_changed(self):
+        self.following = bool(self.w_follow.value)
+        hub = self.hub
+        if self.following and hub is not None and hub.teacher is not None and hub.teacher is not self:
+            self.apply_controls(hub.teacher.control_values())
+
+    def _load_scenario_base(self):
+        sc = load_scenario(self.w_scenario.value, allow_path=False)
+        with self.lock:
+            self.base, self.scenario = sc.rig, sc.name
+        return sc
 
     def _material_changed(self):
         custom = self.w_material.value == "custom"
@@ -257,6 +329,8 @@ class ClientExplorer:
         self.recompute()
 
     def _scenario_changed(self):
+        if self._applying:
+            return
         try:
             sc = load_scenario(self.w_scenario.value, allow_path=False)
         except ParameterError as err:
@@ -321,6 +395,8 @@ class ClientExplorer:
 
     def recompute(self):
         """Called on every control change (from viser's threadpool): new rig, plots, shapes."""
+        if self._applying:          # a bulk copy of the teacher's settings: one recompute at its end
+            return
         t_start = time.perf_counter()
         with self.lock:
             self.generation += 1
@@ -352,6 +428,8 @@ class ClientExplorer:
             self.bar.dimensions = (0.012, max(2 * rig.D, 0.012), 0.012)
             self.anchor_labels()
         self.last_plot_ms = 1e3 * (time.perf_counter() - t_start)     # control change -> plots sent
+        if self.hub is not None and self.hub.teacher is self:
+            self.hub.share(self)
         self._prepare_animation()
         if not self.playing:
             self.draw(self.t)

@@ -230,6 +230,31 @@ def test_two_pages_keep_separate_settings(servers, browser, explorer_page):
         b.page.close()
 
 
+def test_teacher_shared_mode(servers, browser, explorer_page):
+    a = explorers(servers)[0]
+    b_page = Page(browser, servers["viser"])
+    try:
+        b_page.wait_plots()
+        b = next(e for e in explorers(servers) if e is not a)
+        a.w_teacher.value = True            # as if ticked in the page (the same callbacks run)
+        b.w_follow.value = True
+        a.w_k.value = 5500.0
+        end = time.time() + 10
+        target = list(solver_freqs(k=5500.0))
+        while time.time() < end and b_page.plots()[0] != target:
+            time.sleep(0.05)
+        assert b.rig.k == 5500.0 and b_page.plots()[0] == target     # the follower's page shows the teacher's rig
+        b.w_follow.value = False
+        a.w_k.value = 6000.0
+        time.sleep(1.0)
+        assert b.rig.k == 5500.0 and a.rig.k == 6000.0               # unfollowed: on its own again
+        a.w_teacher.value = False
+        assert servers["app"].state.explorer.scene.teacher is None
+        assert b_page.errors == [], b_page.errors
+    finally:
+        b_page.page.close()
+
+
 def test_index_page(servers, browser):
     pg = Page(browser, servers["http"] + "/")
     pg.page.wait_for_function("document.getElementById('explorer-port').textContent.includes('http')")

@@ -409,6 +409,9 @@ class ClientExplorer:
         except ParameterError as err:
             self.status.content = f"**{err.name}**: {err.reason}"
             return
+        except (ArithmeticError, ValueError) as err:     # a rig the solver cannot compute: said, never a dead page
+            self.status.content = f"**cannot compute this rig**: {err}"
+            return
         fig4, fig5 = frequency_figures(answer)
         rows = "\n".join(f"| {i + 1} | {wo:.4g} | {w:.4g} | {c:.3f} |" for i, (wo, w, c) in
                          enumerate(zip(answer["without_cables_hz"], answer["with_cables_hz"], answer["chi"])))

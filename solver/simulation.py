@@ -531,6 +531,9 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         Yf = sol.sol(t_frames)
         Z_fr, theta_fr = Yf[2:].T, Yf[0]
         options["servo"] = list(_servo_gains(model, kp, kd))
+    if not (np.all(np.isfinite(Z_out)) and np.all(np.isfinite(Z_fr))):
+        raise ParameterError("rig", "the simulation diverges (non-finite state): a mode of this rig is unstable "
+                             "or too soft for the small-deflection model")
     q, qd = Z_out[:, :n], Z_out[:, n:]
     x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
     P = (T1 * x / l1 + T2 * x / l2) if model.cables else np.zeros_like(y)

@@ -75,6 +75,9 @@ def write_atomic(path: str | os.PathLike, text: str):
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)     # mkstemp makes 0600; an output file is the user's usual mode
         os.replace(tmp, path)
     except BaseException:
         try:

@@ -275,3 +275,14 @@ def test_calibrate_function_on_lists():
     assert [c["effect"] for c in a["candidates"]][:2] == ["none", "cable_pretension"]
     with pytest.raises(ParameterError):
         calibrate(recs, ["nonsense"])
+
+
+def test_two_hidden_effects_need_a_pair(tmp_path):
+    """One effect is not enough (chi2 far above the noise), so a pair is tried and kept."""
+    truth = {"k_hub": 1.5, "T0": 1.0}
+    s = generate_set(tmp_path, "pair", seed=61, value=truth)
+    answer = calibrate_manifest(s.manifest)
+    assert set(answer["effect"].split("+")) == {"hub_compliance", "cable_pretension"}
+    for name, value in truth.items():
+        assert abs(answer["parameters"][name] / value - 1) < 0.05
+    assert answer["error_after"]["rms_pct"] < 0.2

@@ -77,10 +77,10 @@ def test_same_answer_as_cli(client, tmp_path):
 
 @pytest.mark.parametrize("body, field, words", [
     ({"params": {"k": -1}}, "k", "greater than or equal to 0"),
-    ({"params": {"EI": 0}}, "EI", "greater than 0"),
+    ({"params": {"EI": 0}}, "EI", "greater than"),
     ({"params": {"T0": 6.0}}, "T0", "buckl"),
-    ({"params": {"k_hub": -3}}, "k_hub", "greater than 0"),
-    ({"params": {"L": 1e308, "rho": 1e-300}}, "params", "solver"),
+    ({"params": {"k_hub": -3}}, "k_hub", "greater than"),
+    ({"params": {"L": 1e308, "rho": 1e-300}}, "L", "less than"),
     ({"params": {"material": "wood"}}, "material", ""),
     ({"params": {"kk": 1}}, "kk", ""),
     ({"params": {"k": "soft"}}, "k", ""),

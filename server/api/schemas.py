@@ -23,24 +23,25 @@ ScenarioName = Field(None, pattern=SCENARIO_PATTERN, description="a shipped scen
 
 class RigParams(BaseModel):
     """Overrides of the scenario's (or Table 1's) parameters, SI units (CONVENTIONS.md); null = not given,
-    except k_hub (null = clamped)."""
+    except k_hub (null = clamped). The API bounds (wider than any rig) keep denormals and absurd
+    magnitudes out of the solver; the physics (a pretension past buckling) can still refuse a rig, with a 422."""
 
     model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [{"k": 3700, "material": "copper"}]})
 
     material: Optional[Literal["steel", "copper", "aluminium"]] = Field(
         None, description="scales EI by E/E_steel as the paper's Tables 2 and 4 do (rho kept); applied first")
-    EI: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="bending stiffness [N m^2], > 0", examples=[0.1775])
-    rho: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="mass per unit length [kg/m], > 0", examples=[0.164])
-    L: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="link length [m], > 0", examples=[0.6])
-    mp: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="payload mass [kg], >= 0", examples=[0.01])
-    Jp: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="payload inertia about its centre [kg m^2], >= 0", examples=[3.537e-3])
-    D: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="half-length of the hub bar [m], >= 0", examples=[0.1])
-    k: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="axial stiffness of each cable [N/m], >= 0", examples=[3700])
-    Jm: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="motor inertia [kg m^2], >= 0", examples=[1e-4])
+    EI: Optional[float] = Field(None, ge=1e-9, le=1e9, allow_inf_nan=False, description="bending stiffness [N m^2], > 0", examples=[0.1775])
+    rho: Optional[float] = Field(None, ge=1e-9, le=1e6, allow_inf_nan=False, description="mass per unit length [kg/m], > 0", examples=[0.164])
+    L: Optional[float] = Field(None, ge=1e-3, le=100.0, allow_inf_nan=False, description="link length [m], > 0", examples=[0.6])
+    mp: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="payload mass [kg], >= 0", examples=[0.01])
+    Jp: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="payload inertia about its centre [kg m^2], >= 0", examples=[3.537e-3])
+    D: Optional[float] = Field(None, ge=0, le=100.0, allow_inf_nan=False, description="half-length of the hub bar [m], >= 0", examples=[0.1])
+    k: Optional[float] = Field(None, ge=0, le=1e10, allow_inf_nan=False, description="axial stiffness of each cable [N/m], >= 0", examples=[3700])
+    Jm: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="motor inertia [kg m^2], >= 0", examples=[1e-4])
     cables: Optional[bool] = Field(None, description="cables attached")
-    k_hub: Optional[float] = Field(None, gt=0, allow_inf_nan=False, description="hub torsional stiffness [N m/rad], > 0; null = clamped (inf)")
-    T0: Optional[float] = Field(None, ge=0, allow_inf_nan=False, description="cable pretension [N], >= 0, below buckling", examples=[0.0])
-    e: Optional[float] = Field(None, allow_inf_nan=False, description="payload centre offset beyond the tip [m]", examples=[0.0])
+    k_hub: Optional[float] = Field(None, ge=1e-6, le=1e12, allow_inf_nan=False, description="hub torsional stiffness [N m/rad], > 0; null = clamped (inf)")
+    T0: Optional[float] = Field(None, ge=0, le=1e6, allow_inf_nan=False, description="cable pretension [N], >= 0, below buckling", examples=[0.0])
+    e: Optional[float] = Field(None, ge=-100.0, le=100.0, allow_inf_nan=False, description="payload centre offset beyond the tip [m]", examples=[0.0])
 
     def overrides(self) -> dict:
         """Only the fields the client sent; null means "not given", except ``k_hub: null``: clamped."""

@@ -18,7 +18,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
-from .frequency_equation import Groups, determinant, eigen_count
+from .frequency_equation import Groups, SolverError, determinant, eigen_count
 from .parameters import Rig
 
 __all__ = ["critical_load", "buckling_pretension"]
@@ -36,14 +36,23 @@ def _first_root(groups_at, upper):
     """Smallest t in (0, upper] where the static stiffness of ``groups_at(t)`` loses definiteness."""
     lo, hi = 0.0, upper
     if eigen_count(0.0, groups_at(hi))[0] == 0 and determinant(0.0, groups_at(hi))[0] != 0:
-        raise ArithmeticError("no buckling below the clamped-pinned bound")
+        raise SolverError("params", "no buckling load below the clamped-pinned bound: inconsistent stiffness data")
     for _ in range(20):                        # isolate to 1e-6 of the range, then refine
         mid = 0.5 * (lo + hi)
         if eigen_count(0.0, groups_at(mid))[0] == 0:
             lo = mid
         else:
             hi = mid
-    return brentq(lambda t: determinant(0.0, groups_at(t))[0], lo, hi, xtol=1e-300, rtol=8.9e-16)
+    try:
+        return brentq(lambda t: determinant(0.0, groups_at(t))[0], lo, hi, xtol=1e-300, rtol=8.9e-16)
+    except ValueError:          # the determinant lost its sign (extreme values): the count alone decides
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if eigen_count(0.0, groups_at(mid))[0] == 0:
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
 
 
 @lru_cache(maxsize=4096)

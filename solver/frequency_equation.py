@@ -56,6 +56,10 @@ class BucklingError(ParameterError):
     """The cables' compression is at or past the link's buckling load."""
 
 
+class SolverError(ParameterError):
+    """Valid parameters whose frequencies cannot be computed to full precision (never a wrong number)."""
+
+
 @dataclass(frozen=True)
 class Groups:
     """Non-dimensional boundary data of one or many configurations (arrays).
@@ -500,8 +504,10 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
 
     every = np.arange(x1.size)
     f1, f2 = f(x1, every), f(x2, every)
-    if np.any(np.signbit(f1) == np.signbit(f2)):  # impossible for simple roots with a verified count
-        raise ArithmeticError("frequency bracket without a sign change")
+    if np.any(np.signbit(f1) == np.signbit(f2)):  # the determinant lost its digits (extreme values)
+        i = int(np.flatnonzero(np.signbit(f1) == np.signbit(f2))[0]) // modes
+        raise SolverError("params", f"the frequency equation cannot be solved to full precision for "
+                                    f"configuration {i} (a root below lam = 1e-4 or an extreme ratio of parameters)")
     return _chandrupatla(f, x1, x2, f1, f2).reshape(n_cfg, modes)
 
 
@@ -526,8 +532,12 @@ def eigenvalues_single(G: Groups, modes: int, *, verify: bool = True) -> np.ndar
     if len(brackets) < modes or (verify and int(eigen_count(brackets[-1][1], G)[0]) != modes):
         lo, hi = _bracket_by_count(G, modes)
         brackets = list(zip(lo[0], hi[0]))
-    return np.array([[brentq(determinant_scalar, lo, hi, args=args, xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
-                      for lo, hi in brackets]])
+    try:
+        return np.array([[brentq(determinant_scalar, lo, hi, args=args, xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
+                          for lo, hi in brackets]])
+    except ValueError:   # a bracket without a sign change: the determinant lost its digits there
+        raise SolverError("params", "the frequency equation cannot be solved to full precision for these values "
+                                    "(a root below lam = 1e-4 or an extreme ratio of parameters)") from None
 
 
 def _check_modes(modes):
@@ -550,7 +560,7 @@ def _bracket_by_count(G: Groups, modes: int):
         lo = np.where(c_lo > 0, lo * 1e-3, lo)
         c_lo = eigen_count(lo, Gp)
     if np.any(c_hi < n):
-        raise ArithmeticError("upper bound of a root does not hold")
+        raise SolverError("params", "the frequencies of these values cannot be bracketed (extreme ratio of parameters)")
     for _ in range(200):
         todo = np.flatnonzero((c_lo != n - 1) | (c_hi != n))
         if todo.size == 0:
@@ -561,5 +571,5 @@ def _bracket_by_count(G: Groups, modes: int):
         hi[todo[upper]], c_hi[todo[upper]] = mid[upper], c[upper]
         lo[todo[~upper]], c_lo[todo[~upper]] = mid[~upper], c[~upper]
     else:
-        raise ArithmeticError("roots could not be isolated (repeated eigenvalue?)")
+        raise SolverError("params", "two frequencies of these values coincide to machine precision")
     return lo.reshape(n_cfg, modes), hi.reshape(n_cfg, modes)

@@ -121,6 +121,10 @@ class Rig:
                 continue
             rule = _RULES[f.name]
             object.__setattr__(self, f.name, _check(f.name, value, **rule))
+        if self.k_hub * self.L / self.EI < HUB_STIFFNESS_MIN:
+            raise ParameterError("k_hub", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
+                                          f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hub is free "
+                                          f"(its rigid-body frequency is below what the solver resolves)")
 
     def replace(self, **changes) -> "Rig":
         """A copy with ``changes`` applied; unknown names raise ParameterError."""
@@ -144,6 +148,10 @@ class Rig:
             values["k_hub"] = math.inf
         return (base or cls()).replace(**values)
 
+
+#: smallest hub stiffness, as k_hub L/EI: the rigid-body mode of a softer hub has lam below 1e-4,
+#: where the frequency determinant loses its digits
+HUB_STIFFNESS_MIN = 1e-15
 
 _RULES = {
     "EI": dict(positive=True), "rho": dict(positive=True), "L": dict(positive=True),

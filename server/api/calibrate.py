@@ -117,7 +117,9 @@ async def calibrate(manifest: Manifest, records: Records = [], effects: Effects 
         return await off_loop(compute, path, effects)
 
 
-@router.post("/calibrate/report", response_class=HTMLResponse, responses={**ERRORS, 413: {}, 503: {}},
+@router.post("/calibrate/report", response_model=None,
+             responses={200: {"content": {"text/html": {}}, "description": "a self-contained HTML page"},
+                        **ERRORS, 413: {"description": "uploads too large"}, 503: {"description": "calibration not installed"}},
              summary="The same calibration as an HTML before/after report")
 async def calibrate_report(manifest: Manifest, records: Records = [], effects: Effects = "auto") -> HTMLResponse:
     _require()

@@ -57,8 +57,9 @@ async def simulate(req: SimulateRequest) -> dict:
         return await off_loop(compute, req)
 
 
-@router.post("/simulate/report", response_class=HTMLResponse,
-             responses={**ERRORS, 503: {"description": "simulator or its report not installed"}},
+@router.post("/simulate/report", response_model=None,
+             responses={200: {"content": {"text/html": {}}, "description": "a self-contained HTML page"},
+                        **ERRORS, 503: {"description": "simulator or its report not installed"}},
              summary="The same simulation as a self-contained HTML report (tip response, tensions, spectrum)")
 async def simulate_report(req: SimulateRequest) -> HTMLResponse:
     if not sim_adapter.available():

@@ -43,6 +43,8 @@ def main(argv=None) -> int:
     except OSError as err:
         where = f"{err.filename}: " if getattr(err, "filename", None) else ""
         print(f"cablelink: error: {where}{err.strerror or err}", file=sys.stderr)
+    except ArithmeticError as err:      # extreme numbers that slipped past validation
+        print(f"cablelink: error: values out of range ({err})", file=sys.stderr)
     except KeyboardInterrupt:
         print("cablelink: interrupted", file=sys.stderr)
         return 130

@@ -18,8 +18,8 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
-from .frequency_equation import Groups, SolverError, determinant, eigen_count
-from .parameters import Rig
+from .frequency_equation import Groups, SolverError, _hub_weights, determinant_scalar, eigen_count
+from .parameters import Rig, tip_spring_and_axial_load
 
 __all__ = ["critical_load", "buckling_pretension"]
 
@@ -32,32 +32,52 @@ def _static(p, Kt, kh):
                   Gamma=np.zeros(1), eps=np.zeros(1), omega_scale=np.ones(1))
 
 
-def _first_root(groups_at, upper):
-    """Smallest t in (0, upper] where the static stiffness of ``groups_at(t)`` loses definiteness."""
-    lo, hi = 0.0, upper
-    if eigen_count(0.0, groups_at(hi))[0] == 0 and determinant(0.0, groups_at(hi))[0] != 0:
+def _static_determinant(p, Kt, kh):
+    c1, c2 = _hub_weights(kh)
+    return determinant_scalar(0.0, p, Kt, c1, c2, 0.0, 0.0, 0.0)
+
+
+def _unstable(pkh):
+    return eigen_count(0.0, _static(*pkh))[0] > 0
+
+
+def _first_root(data_at, upper, grid=24):
+    """Smallest t in (0, upper] where the static stiffness of ``data_at(t) = (p, Kt, kh)`` loses
+    definiteness: the first sign change of the static determinant on a grid, accepted when the
+    count is 0 at its lower end and positive at its upper end, refined by brentq."""
+    ts = upper * np.arange(1, grid + 1) / grid
+    prev_t, prev_f = 0.0, None
+    for t in ts:
+        f = _static_determinant(*data_at(t))
+        if prev_f is not None and f != 0 and (f < 0) != (prev_f < 0):
+            if not _unstable(data_at(prev_t)) and _unstable(data_at(t)):
+                try:
+                    return brentq(lambda x: _static_determinant(*data_at(x)), prev_t, t, xtol=1e-300, rtol=8.9e-16)
+                except ValueError:
+                    return _bisect_count(data_at, prev_t, t)
+            break
+        prev_t, prev_f = t, f
+    if not _unstable(data_at(upper)) and _static_determinant(*data_at(upper)) != 0:
         raise SolverError("params", "no buckling load below the clamped-pinned bound: inconsistent stiffness data")
-    for _ in range(20):                        # isolate to 1e-6 of the range, then refine
+    return _bisect_count(data_at, 0.0, upper)
+
+
+def _bisect_count(data_at, lo, hi, steps=60):
+    """The loss of definiteness located by the count alone (robust, linear convergence)."""
+    for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        if eigen_count(0.0, groups_at(mid))[0] == 0:
-            lo = mid
-        else:
+        if _unstable(data_at(mid)):
             hi = mid
-    try:
-        return brentq(lambda t: determinant(0.0, groups_at(t))[0], lo, hi, xtol=1e-300, rtol=8.9e-16)
-    except ValueError:          # the determinant lost its sign (extreme values): the count alone decides
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            if eigen_count(0.0, groups_at(mid))[0] == 0:
-                lo = mid
-            else:
-                hi = mid
-        return 0.5 * (lo + hi)
+        else:
+            lo = mid
+        if hi - lo <= 4e-16 * hi:
+            break
+    return 0.5 * (lo + hi)
 
 
 @lru_cache(maxsize=4096)
 def _critical_p(Kt, kh):
-    return _first_root(lambda p: _static(p, Kt, kh), _P_UPPER)
+    return _first_root(lambda p: (p, Kt, kh), _P_UPPER)
 
 
 def critical_load(rig: Rig, tip_spring: float = 0.0) -> float:
@@ -72,12 +92,12 @@ def _critical_pretension(EI, L, k, D, k_hub):
     l = math.sqrt(l2)
     kh = k_hub * L / EI
 
-    def groups_at(T0):
-        Kt = 2.0 * (k * D * D / l2 + T0 * L * L / (l2 * l)) * L**3 / EI
-        return _static(2.0 * T0 * L / l * L * L / EI, Kt, kh)
+    def data_at(T0):
+        K_tip, P = tip_spring_and_axial_load(1.0, k, D, L, T0)
+        return float(P) * L * L / EI, float(K_tip) * L**3 / EI, kh
 
     T_upper = _P_UPPER * EI / L**2 * l / (2.0 * L)
-    T0 = _first_root(groups_at, T_upper)
+    T0 = _first_root(data_at, T_upper)
     return T0, 2.0 * T0 * L / l
 
 

@@ -121,6 +121,19 @@ class Rig:
                 continue
             rule = _RULES[f.name]
             object.__setattr__(self, f.name, _check(f.name, value, **rule))
+        scaled = {
+            "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: self.mp / (self.rho * self.L),
+            "Jp": lambda: self.Jp / (self.rho * self.L**3), "k": lambda: self.k * self.L**3 / self.EI,
+            "e": lambda: self.e / self.L,
+        }
+        for name, group in scaled.items():    # e.g. L = 5e-324: finite, but the scaled problem is not
+            try:
+                value = group()
+            except (ZeroDivisionError, OverflowError):
+                value = math.inf
+            if not (math.isfinite(value) and (value > 0 or name != "L")):
+                raise ParameterError(name, f"{getattr(self, name):g} is out of range with EI = {self.EI:g}, "
+                                           f"rho = {self.rho:g}, L = {self.L:g} (the scaled problem overflows)")
         if self.k_hub * self.L / self.EI < HUB_STIFFNESS_MIN:
             raise ParameterError("k_hub", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
                                           f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hub is free "

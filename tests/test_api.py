@@ -223,21 +223,7 @@ def test_static_pages_and_plotly(client):
     assert client.get("/docs").status_code == 200
 
 
-def _fuzz_schema():
-    import schemathesis
-    return schemathesis.openapi.from_asgi("/openapi.json", create_app(viser_port=None))
-
-
-schema = _fuzz_schema()
-
-
-@schema.include(path_regex="^/api/(frequencies|sweep|scenarios|health)$").parametrize()
-def test_fuzz_never_500(case):
-    """Schemathesis: generated requests (valid and not) never make a 500 and answers match the schema."""
-    from schemathesis.specs.openapi.checks import positive_data_acceptance
-    # positive_data_acceptance is left out: some schema-valid rigs are rightly refused by the physics
-    # (a pretension past buckling, a sweep past the limit of values x modes), with a 422 naming the field.
-    case.call_and_validate(excluded_checks=[positive_data_acceptance])
+# Schemathesis fuzzing of every operation (>= 1000 cases) lives in tests/test_api_fuzz.py.
 
 
 def test_taken_viser_port_fails_loudly(capsys):
@@ -299,15 +285,3 @@ def test_simulate_option_limits(client):
     assert r.status_code == 422 and "fs" in fields(r)
     r = client.post("/api/simulate", json={"duration": 2.0, "fs": 50, "options": {"profile": "hold", "initial_tip": 0.002}})
     assert r.status_code == 200 and abs(r.json()["tip_m"][0] - 0.002) < 1e-4
-
-
-@schema.include(path_regex="^/api/simulate$").parametrize()
-@__import__("hypothesis").settings(max_examples=15, deadline=None)
-def test_fuzz_simulate_never_500(case):
-    """Schemathesis on /api/simulate (a diverging rig, e.g. k_hub = 5e-324, is a 422, not a 500)."""
-    from hypothesis import HealthCheck, settings  # noqa: F401
-    from schemathesis.specs.openapi.checks import positive_data_acceptance
-    from server import sim_adapter
-    if not sim_adapter.available():
-        pytest.skip("no simulator")
-    case.call_and_validate(excluded_checks=[positive_data_acceptance])

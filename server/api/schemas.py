@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 from solver.frequencies import SWEEP_PARAMETERS
 
@@ -38,7 +38,7 @@ class RigParams(BaseModel):
     D: Optional[float] = Field(None, ge=0, le=100.0, allow_inf_nan=False, description="half-length of the hub bar [m], >= 0", examples=[0.1])
     k: Optional[float] = Field(None, ge=0, le=1e10, allow_inf_nan=False, description="axial stiffness of each cable [N/m], >= 0", examples=[3700])
     Jm: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="motor inertia [kg m^2], >= 0", examples=[1e-4])
-    cables: Optional[bool] = Field(None, description="cables attached")
+    cables: Optional[StrictBool] = Field(None, description="cables attached (true or false; 0 and 1 are refused)")
     k_hub: Optional[float] = Field(None, ge=1e-6, le=1e12, allow_inf_nan=False, description="hub torsional stiffness [N m/rad], > 0; null = clamped (inf)")
     T0: Optional[float] = Field(None, ge=0, le=1e6, allow_inf_nan=False, description="cable pretension [N], >= 0, below buckling", examples=[0.0])
     e: Optional[float] = Field(None, ge=-100.0, le=100.0, allow_inf_nan=False, description="payload centre offset beyond the tip [m]", examples=[0.0])

@@ -1,0 +1,167 @@
+"""Issue 6: named bad input over the API, malformed files over the API, faults that must lose nothing."""
+from __future__ import annotations
+
+import glob
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from fastapi.testclient import TestClient
+
+from server.app import create_app
+from test_calibration import MALFORMED, _break
+
+ROOT = Path(__file__).resolve().parent.parent
+JSON = {"content-type": "application/json"}
+
+
+@pytest.fixture(scope="module")
+def client():
+    with TestClient(create_app(viser_port=None)) as c:
+        yield c
+
+
+def _fields(response):
+    return [item.get("field") for item in response.json()["detail"]]
+
+
+# ------------------------------------------------------------------ named bad input
+
+NAMED = [
+    # (label, method path, body (bytes = raw), expected status, field at fault or None)
+    ("malformed JSON", "/api/frequencies", b'{"modes": 5,', 422, None),
+    ("NaN token", "/api/frequencies", b'{"params": {"EI": NaN}}', 422, "EI"),
+    ("Infinity token", "/api/frequencies", b'{"params": {"k": Infinity}}', 422, "k"),
+    ("1e400", "/api/frequencies", b'{"params": {"rho": 1e400}}', 422, "rho"),
+    ("negative", "/api/frequencies", {"params": {"EI": -1}}, 422, "EI"),
+    ("zero length", "/api/frequencies", {"params": {"L": 0}}, 422, "L"),
+    ("zero hub stiffness", "/api/frequencies", {"params": {"k_hub": 0}}, 422, "k_hub"),
+    ("wrong type", "/api/frequencies", {"params": {"k": "abc"}}, 422, "k"),
+    ("boolean as number", "/api/frequencies", {"params": {"cables": 1}}, 422, "cables"),
+    ("unknown field", "/api/frequencies", {"params": {"kk": 1}}, 422, "kk"),
+    ("unknown top-level field", "/api/frequencies", {"mode": 5}, 422, "mode"),
+    ("scenario path", "/api/frequencies", {"scenario": "../../etc/passwd"}, 422, "scenario"),
+    ("unknown scenario", "/api/frequencies", {"scenario": "nope"}, 422, "scenario"),
+    ("huge modes", "/api/frequencies", {"modes": 10**9}, 422, "modes"),
+    ("zero modes", "/api/frequencies", {"modes": 0}, 422, "modes"),
+    ("past buckling", "/api/frequencies", {"params": {"T0": 6.0}}, 422, "T0"),
+    ("huge num", "/api/sweep", {"param": "k", "start": 0, "stop": 1, "num": 10**9}, 422, "num"),
+    ("sweep NaN value", "/api/sweep", b'{"param": "k", "values": [1, NaN]}', 422, "values"),
+    ("unknown sweep parameter", "/api/sweep", {"param": "zz", "start": 0, "stop": 1}, 422, "param"),
+    ("negative duration", "/api/simulate", {"duration": -1}, 422, "duration"),
+    ("huge duration", "/api/simulate", {"duration": 1e9}, 422, "duration"),
+    ("unknown profile", "/api/simulate", {"duration": 1, "options": {"profile": "sine"}}, 422, "profile"),
+    ("array body", "/api/frequencies", [1, 2], 422, None),
+    ("text body", "/api/frequencies", b"hello", 422, None),
+]
+
+
+@pytest.mark.parametrize("label, path, body, status, field", NAMED, ids=[n[0] for n in NAMED])
+def test_named_bad_input(client, label, path, body, status, field):
+    if isinstance(body, bytes):
+        r = client.post(path, content=body, headers=JSON)
+    else:
+        r = client.post(path, json=body)
+    assert r.status_code == status, r.text
+    detail = r.json()["detail"]
+    assert all(item["reason"] for item in detail)
+    if field is not None:
+        assert field in _fields(r), r.text
+
+
+def test_upload_over_the_limit_is_413(client):
+    r = client.post("/api/calibrate", files={"manifest": ("m.toml", b"#" * 21_000_000)})
+    assert r.status_code == 413
+
+
+def test_record_file_leaving_the_upload_folder(client):
+    manifest = b'scenario = "tang2021-steel"\n[[record]]\nname = "a"\nfile = "../../etc/passwd"\ncables = false\n'
+    r = client.post("/api/calibrate", files={"manifest": ("m.toml", manifest)})
+    assert r.status_code == 422 and "leaves the manifest's folder" in r.text
+    r = client.post("/api/calibrate", files=[("manifest", ("m.toml", manifest)),
+                                             ("records", ("../x.csv", b"time_s,tip_m\n0,0\n"))])
+    assert r.status_code == 422 and "not a plain name" in r.text
+
+
+# ------------------------------------------------------------------ malformed files over the API
+
+
+@pytest.mark.parametrize("case, message", MALFORMED, ids=[c for c, _ in MALFORMED])
+def test_malformed_files_over_the_api(client, tmp_path, case, message):
+    manifest, extra = _break(tmp_path, case)
+    effects = extra[1] if extra else "auto"
+    records = [("records", (p.name, p.read_bytes())) for p in sorted(manifest.parent.iterdir())
+               if p.is_file() and p != manifest]
+    r = client.post("/api/calibrate", files=[("manifest", (manifest.name, manifest.read_bytes())), *records],
+                    data={"effects": effects})
+    assert r.status_code == 422, r.text
+    assert message.replace("--effects", "effects") in json.dumps(r.json()["detail"]), r.text
+
+
+# ------------------------------------------------------------------ faults
+
+
+def _upload_dirs():
+    return set(glob.glob(os.path.join(tempfile.gettempdir(), "cablelink-upload-*")))
+
+
+def test_client_leaving_mid_upload_leaves_nothing():
+    """A multipart upload cut off half-way: no temp dir, no thread left, the server still answers."""
+    import uvicorn
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(create_app(viser_port=None), host="127.0.0.1", port=port, log_level="error"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+    try:
+        import httpx
+        # warm up first: the thread pool keeps an idle worker, which is not a leak
+        assert httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=10).status_code == 200
+        before_dirs, before_threads = _upload_dirs(), threading.active_count()
+        for _ in range(5):
+            with socket.create_connection(("127.0.0.1", port)) as sock:
+                body_len = 5_000_000
+                sock.sendall((f"POST /api/calibrate HTTP/1.1\r\nHost: x\r\nContent-Length: {body_len}\r\n"
+                              "Content-Type: multipart/form-data; boundary=XX\r\n\r\n"
+                              "--XX\r\nContent-Disposition: form-data; name=\"manifest\"; filename=\"m.toml\"\r\n\r\n"
+                              ).encode() + b"#" * 200_000)
+            # closed with 4.8 MB of the body missing
+        assert httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=10).status_code == 200
+        time.sleep(0.5)
+        assert _upload_dirs() <= before_dirs
+        assert threading.active_count() <= before_threads
+    finally:
+        server.should_exit = True
+        thread.join(timeout=10)
+
+
+def test_sigterm_during_calibration_leaves_no_partial_output(tmp_path):
+    from solver.synthetic import generate_set
+
+    synthetic = generate_set(tmp_path / "set", "payload_offset", seed=3)
+    out = tmp_path / "answer.json"
+    for delay in (0.3, 1.0, 2.0):
+        proc = subprocess.Popen([sys.executable, "-m", "server.cli", "calibrate", str(synthetic.manifest),
+                                 "--json", str(out), "--html", str(tmp_path / "report.html")],
+                                cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+        # either nothing, or a whole answer; never a partial file or a temp file beside it
+        if out.exists():
+            json.loads(out.read_text())
+            out.unlink()
+        leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".") and p.name.endswith(".tmp")]
+        assert not leftovers, leftovers

@@ -16,7 +16,7 @@ from fastapi.responses import FileResponse
 
 from . import api
 from .api import errors
-from .api.deps import ExplorerState
+from .api.deps import ExplorerState, shutdown_workers
 
 log = logging.getLogger("cablelink.app")
 
@@ -46,6 +46,7 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
         try:
             yield
         finally:
+            shutdown_workers()
             if scene is not None:
                 scene.stop()
                 state.scene, state.viser_port = None, None

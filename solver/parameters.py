@@ -33,6 +33,9 @@ class ParameterError(ValueError):
         self.reason = reason
         super().__init__(f"{name}: {reason}")
 
+    def __reduce__(self):   # keep name and reason across processes (the API's worker pool)
+        return (self.__class__, (self.name, self.reason))
+
 
 @dataclass(frozen=True)
 class Material:
@@ -238,6 +241,14 @@ def tip_spring_and_axial_load(cables, k, D, L, T0):
 
     Works element-wise on numpy arrays as well as on floats.
     """
+    if all(isinstance(x, (bool, int, float)) for x in (cables, k, D, L, T0)):   # one rig: plain floats
+        if not cables:
+            return 0.0, 0.0
+        l2 = D * D + L * L
+        one = k * D * D / l2
+        if T0 == 0:
+            return one, 0.0
+        return 2.0 * (one + T0 * L * L / (l2 * math.sqrt(l2))), 2.0 * T0 * L / math.sqrt(l2)
     cables, k, D, L, T0 = (np.asarray(x, dtype=float) for x in (cables, k, D, L, T0))
     l2 = D**2 + L**2
     l = np.sqrt(l2)

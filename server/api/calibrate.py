@@ -16,7 +16,7 @@ from fastapi.responses import HTMLResponse
 
 from solver.parameters import ParameterError
 
-from .deps import clean, off_loop, optional_module
+from .deps import clean, off_process, optional_module
 from .limits import MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, heavy_job
 from .schemas import ERRORS, CalibrateAnswer
 
@@ -114,7 +114,7 @@ async def calibrate(manifest: Manifest, records: Records = [], effects: Effects 
     _check_effects(effects)
     with heavy_job(), tempfile.TemporaryDirectory(prefix="cablelink-upload-") as tmp:
         path = await _save(Path(tmp), manifest, records)
-        return await off_loop(compute, path, effects)
+        return await off_process(compute, path, effects)
 
 
 @router.post("/calibrate/report", response_model=None,
@@ -126,4 +126,4 @@ async def calibrate_report(manifest: Manifest, records: Records = [], effects: E
     _check_effects(effects)
     with heavy_job(), tempfile.TemporaryDirectory(prefix="cablelink-upload-") as tmp:
         path = await _save(Path(tmp), manifest, records)
-        return HTMLResponse(await off_loop(report_html, path, effects))
+        return HTMLResponse(await off_process(report_html, path, effects))

@@ -1,12 +1,20 @@
 """Typed dependency aliases and helpers shared by the routers."""
 from __future__ import annotations
 
+import asyncio
+import functools
 import importlib
 import importlib.util
 import math
+import multiprocessing
+import os
+import signal
+import threading
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Annotated, Any, Callable
 
-from fastapi import Depends, Request
+from fastapi import Depends, HTTPException, Request
 from starlette.concurrency import run_in_threadpool
 
 from solver.parameters import Rig
@@ -57,8 +65,57 @@ def require_finite(what: str, *arrays) -> None:
 
 
 async def off_loop(fn: Callable, *args, **kwargs):
-    """Solver work in the threadpool, so one long request never stalls the event loop."""
+    """Short solver work in the threadpool, so it never stalls the event loop."""
     return await run_in_threadpool(fn, *args, **kwargs)
+
+
+# Heavy jobs (sweeps, simulations, calibrations) run in worker processes: in a thread they would
+# hold the GIL and the frequency queries of a class would wait behind them (p99 of 300+ ms under
+# mixed load, measured by benchmarks/soak.py). The workers run at a lower priority, so the
+# interactive path keeps its core, and ignore SIGINT: Ctrl-C reaches uvicorn, which shuts them down.
+_pool = None
+_pool_lock = threading.Lock()
+
+
+def _worker_init():
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        os.nice(10)
+    except OSError:
+        pass
+
+
+def _process_pool() -> ProcessPoolExecutor:
+    global _pool
+    with _pool_lock:
+        if _pool is None:
+            from .limits import HEAVY_JOBS
+            _pool = ProcessPoolExecutor(max_workers=HEAVY_JOBS, mp_context=multiprocessing.get_context("spawn"),
+                                        initializer=_worker_init)
+        return _pool
+
+
+def shutdown_workers() -> None:
+    """Stop the worker processes (app shutdown)."""
+    global _pool
+    with _pool_lock:
+        pool, _pool = _pool, None
+    if pool is not None:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+async def off_process(fn: Callable, *args):
+    """A heavy job in a worker process; ``fn`` and its arguments must pickle (module-level functions,
+    pydantic requests, paths). Its ParameterError comes back as itself (a 422)."""
+    global _pool
+    loop = asyncio.get_running_loop()
+    try:
+        return await loop.run_in_executor(_process_pool(), functools.partial(fn, *args))
+    except BrokenProcessPool:
+        with _pool_lock:
+            _pool = None                       # a worker died (killed, out of memory): start afresh
+        raise HTTPException(status_code=503, detail="a worker process failed; retry the request",
+                            headers={"Retry-After": "1"}) from None
 
 
 def optional_module(name: str):

@@ -5,7 +5,7 @@ from fastapi import APIRouter, HTTPException
 from fastapi.responses import HTMLResponse
 
 from .. import sim_adapter
-from .deps import clean, off_loop, optional_module, require_finite, rig_of
+from .deps import clean, off_process, optional_module, require_finite, rig_of
 from .limits import MAX_MODES, MAX_SIM_SAMPLES, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, SimulateAnswer, SimulateRequest
 from solver.parameters import ParameterError
@@ -54,7 +54,7 @@ async def simulate(req: SimulateRequest) -> dict:
     if not sim_adapter.available():
         raise HTTPException(status_code=503, detail="the time simulator (solver.simulation) is not available yet")
     with heavy_job():
-        return await off_loop(compute, req)
+        return await off_process(compute, req)
 
 
 @router.post("/simulate/report", response_model=None,
@@ -65,4 +65,4 @@ async def simulate_report(req: SimulateRequest) -> HTMLResponse:
     if not sim_adapter.available():
         raise HTTPException(status_code=503, detail="the time simulator (solver.simulation) is not available yet")
     with heavy_job():
-        return HTMLResponse(await off_loop(report, req))
+        return HTMLResponse(await off_process(report, req))

@@ -7,7 +7,7 @@ from fastapi import APIRouter
 from solver.frequencies import sweep as solver_sweep
 from solver.parameters import ParameterError
 
-from .deps import clean, off_loop, require_finite, rig_of
+from .deps import clean, off_process, require_finite, rig_of
 from .limits import MAX_SWEEP_CELLS, heavy_job
 from .schemas import ERRORS, SweepAnswer, SweepRequest
 
@@ -40,4 +40,4 @@ async def sweep(req: SweepRequest) -> dict:
     """Rows of frequencies with and without cables and chi, one per value of `param`.
     `param` may be a Rig parameter or Mp, Gamma_p, K (the others held), as in Fig. 12."""
     with heavy_job():
-        return await off_loop(compute, req)
+        return await off_process(compute, req)

@@ -1,0 +1,179 @@
+"""Soak test of a running explorer (issue 6): mixed REST traffic and viser clients coming and going.
+
+    .venv/bin/python benchmarks/soak.py [--minutes 10] [--viser-clients 10] [--json PATH]
+
+Starts ``cablelink serve`` on free 127.0.0.1 ports and, for the given time:
+
+* four closed-loop REST workers: frequencies (most), sweeps, simulations and
+  calibrations (the paper's experiment manifest uploaded), in a fixed mix;
+* ``--viser-clients`` raw websocket clients, each connecting, animating for a
+  few seconds and leaving, over and over;
+* every ``--window`` seconds: the server's resident memory, threads, open
+  files and upload temp dirs, and the p99 latency of /api/frequencies.
+
+It passes when there was no error (any status other than 200, or 429 for the
+heavy endpoints), resident memory grew less than 10 % from the end of the
+first window (warm-up) to the end, p99 of /api/frequencies stayed under 50 ms
+in every window, and threads, file descriptors and temp dirs came back to
+their level after the last client left. All traffic stays on 127.0.0.1.
+"""
+from __future__ import annotations
+
+import argparse
+import asyncio
+import glob
+import importlib.util
+import json
+import os
+import random
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("bench_load", ROOT / "benchmarks" / "bench_load.py")
+bench_load = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bench_load)
+
+
+def process_state(pid: int) -> dict:
+    status = Path(f"/proc/{pid}/status").read_text()
+    fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+    return {
+        "rss_MB": int(fields["VmRSS"].split()[0]) / 1024,
+        "threads": int(fields["Threads"]),
+        "fds": len(os.listdir(f"/proc/{pid}/fd")),
+        "upload_dirs": len(glob.glob(os.path.join(tempfile.gettempdir(), "cablelink-upload-*"))),
+    }
+
+
+EXPERIMENT = (ROOT / "scenarios" / "tang2021-experiment.toml").read_bytes()
+
+
+async def rest_worker(kind: str, client: httpx.AsyncClient, base: str, stop: float, log: dict):
+    rng = random.Random(hash(kind))
+    while time.perf_counter() < stop:
+        t0 = time.perf_counter()
+        if kind == "frequencies":
+            r = await client.post(f"{base}/api/frequencies", json={
+                "scenario": rng.choice(["tang2021-steel", "tang2021-copper", "tang2021-aluminium"]),
+                "params": {"k": rng.uniform(100, 9000), "T0": rng.choice([0.0, 0.5, 1.5]),
+                           "k_hub": rng.choice([None, 30.0])}, "modes": 5})
+        elif kind == "sweep":
+            r = await client.post(f"{base}/api/sweep", json={
+                "scenario": "tang2021-steel", "param": rng.choice(["k", "mp", "K", "Gamma_p"]),
+                "start": 0.0, "stop": rng.uniform(1, 2), "num": 200, "modes": 3})
+        elif kind == "simulate":
+            r = await client.post(f"{base}/api/simulate", json={
+                "scenario": "tang2021-steel", "duration": rng.uniform(2, 4), "fs": 200})
+        else:
+            r = await client.post(f"{base}/api/calibrate", files={"manifest": ("experiment.toml", EXPERIMENT)},
+                                  data={"effects": "auto"})
+        dt = time.perf_counter() - t0
+        ok = r.status_code == 200 or (kind != "frequencies" and r.status_code == 429)
+        log["latency"][kind].append((time.perf_counter(), dt))
+        if not ok:
+            log["errors"].append(f"{kind}: {r.status_code} {r.text[:200]}")
+        if r.status_code == 429:
+            await asyncio.sleep(float(r.headers.get("Retry-After", "1")))
+        elif kind != "frequencies":
+            await asyncio.sleep(0.2)
+
+
+async def viser_churn(vport: int, stop: float, log: dict, rng: random.Random):
+    while time.perf_counter() < stop:
+        stats = {"frames": 0, "bytes": 0, "setup_bytes": 0}
+        done, setup = asyncio.Event(), asyncio.Event()
+        setup.set()
+        task = asyncio.create_task(bench_load.ws_client(vport, stats, done, setup))
+        await asyncio.sleep(rng.uniform(2, 6))
+        done.set()
+        try:
+            await asyncio.wait_for(task, timeout=10)
+        except Exception as err:  # a client that cannot connect or is cut off is an error
+            log["errors"].append(f"viser client: {err!r}")
+        log["viser_sessions"] += 1
+        await asyncio.sleep(rng.uniform(0.1, 1.0))
+
+
+async def monitor(pid: int, stop: float, window: float, log: dict):
+    while time.perf_counter() < stop:
+        await asyncio.sleep(window)
+        now = time.perf_counter()
+        lat = [dt for t, dt in log["latency"]["frequencies"] if t > now - window]
+        state = process_state(pid)
+        state["p99_frequencies_ms"] = float(np.percentile(lat, 99) * 1e3) if lat else None
+        state["requests"] = {k: len(v) for k, v in log["latency"].items()}
+        log["windows"].append(state)
+        print(f"[{len(log['windows']) * window:6.0f} s] rss {state['rss_MB']:.1f} MB, threads {state['threads']}, "
+              f"fds {state['fds']}, upload dirs {state['upload_dirs']}, p99 freq {state['p99_frequencies_ms']:.1f} ms, "
+              f"requests {state['requests']}, errors {len(log['errors'])}", flush=True)
+
+
+async def soak(port: int, vport: int, pid: int, args) -> dict:
+    base = f"http://127.0.0.1:{port}"
+    stop = time.perf_counter() + args.minutes * 60
+    log = {"latency": {k: [] for k in ("frequencies", "sweep", "simulate", "calibrate")}, "errors": [],
+           "windows": [], "viser_sessions": 0}
+    rng = random.Random(1)
+    async with httpx.AsyncClient(timeout=60) as client:
+        await asyncio.gather(
+            *(rest_worker(k, client, base, stop, log) for k in ("frequencies", "frequencies", "sweep", "simulate", "calibrate")),
+            *(viser_churn(vport, stop, log, rng) for _ in range(args.viser_clients)),
+            monitor(pid, stop, args.window, log),
+        )
+    await asyncio.sleep(3)            # let the last clients' sessions be torn down
+    log["final"] = process_state(pid)
+    return log
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--viser-clients", type=int, default=10)
+    ap.add_argument("--window", type=float, default=30.0)
+    ap.add_argument("--json", metavar="PATH")
+    args = ap.parse_args(argv)
+    port, vport = bench_load.free_port(), bench_load.free_port()
+    proc = bench_load.start_server(port, vport)
+    try:
+        before = process_state(proc.pid)
+        log = asyncio.run(soak(port, vport, proc.pid, args))
+    finally:
+        proc.terminate()
+        proc.wait(timeout=15)
+    windows = log["windows"]
+    warm = windows[0] if windows else before
+    growth = (log["final"]["rss_MB"] - warm["rss_MB"]) / warm["rss_MB"]
+    p99s = [w["p99_frequencies_ms"] for w in windows if w["p99_frequencies_ms"] is not None]
+    checks = {
+        "no errors": not log["errors"],
+        "memory growth < 10 %": growth < 0.10,
+        "p99 /api/frequencies < 50 ms in every window": bool(p99s) and max(p99s) < 50,
+        # thread and fd counts after the first window (pools warmed up) must not creep upwards
+        "no thread or file descriptor creep": log["final"]["threads"] <= warm["threads"] and log["final"]["fds"] <= warm["fds"],
+        "no upload temp dirs left": log["final"]["upload_dirs"] <= before["upload_dirs"],
+    }
+    counts = {k: len(v) for k, v in log["latency"].items()}
+    print(f"\nsoak {args.minutes:g} min: requests {counts}, viser sessions {log['viser_sessions']}, "
+          f"errors {len(log['errors'])}")
+    print(f"memory {warm['rss_MB']:.1f} -> {log['final']['rss_MB']:.1f} MB ({growth * 100:+.1f} %), "
+          f"worst window p99 of /api/frequencies {max(p99s) if p99s else float('nan'):.1f} ms, "
+          f"threads {before['threads']} -> {log['final']['threads']}, fds {before['fds']} -> {log['final']['fds']}")
+    for name, ok in checks.items():
+        print(f"  {'PASS' if ok else 'FAIL'}  {name}")
+    for err in log["errors"][:10]:
+        print("  error:", err)
+    if args.json:
+        Path(args.json).write_text(json.dumps({"checks": checks, "counts": counts, "growth": growth,
+                                               "windows": windows, "final": log["final"],
+                                               "errors": log["errors"][:100]}, indent=2) + "\n")
+    return 0 if all(checks.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -6,14 +6,14 @@ Starts ``cablelink serve`` on free 127.0.0.1 ports and, for the given time:
 
 * four closed-loop REST workers: frequencies (most), sweeps, simulations and
   calibrations (the paper's experiment manifest uploaded), in a fixed mix;
-* ``--viser-clients`` raw websocket clients, each connecting, animating for a
-  few seconds and leaving, over and over;
+* ``--viser-clients`` raw websocket clients, each connecting, animating for
+  15-45 s (a student's visit) and leaving, over and over;
 * every ``--window`` seconds: the server's resident memory, threads, open
   files and upload temp dirs, and the p99 latency of /api/frequencies.
 
 It passes when there was no error (any status other than 200, or 429 for the
 heavy endpoints), resident memory grew less than 10 % from the end of the
-first window (warm-up) to the end, p99 of /api/frequencies stayed under 50 ms
+warm-up (``--warmup``, 2 min: caches filled, a round of viser visits seen) to the end, p99 of /api/frequencies stayed under 50 ms
 in every window, and threads, file descriptors and temp dirs came back to
 their level after the last client left. All traffic stays on 127.0.0.1.
 """
@@ -24,6 +24,7 @@ import asyncio
 import glob
 import importlib.util
 import json
+import math
 import os
 import random
 import sys
@@ -84,13 +85,13 @@ async def rest_worker(kind: str, client: httpx.AsyncClient, base: str, stop: flo
             await asyncio.sleep(0.2)
 
 
-async def viser_churn(vport: int, stop: float, log: dict, rng: random.Random):
+async def viser_churn(vport: int, stop: float, log: dict, rng: random.Random, args_session=(15.0, 45.0)):
     while time.perf_counter() < stop:
         stats = {"frames": 0, "bytes": 0, "setup_bytes": 0}
         done, setup = asyncio.Event(), asyncio.Event()
         setup.set()
         task = asyncio.create_task(bench_load.ws_client(vport, stats, done, setup))
-        await asyncio.sleep(rng.uniform(2, 6))
+        await asyncio.sleep(rng.uniform(*args_session))        # a student's visit, then the next one
         done.set()
         try:
             await asyncio.wait_for(task, timeout=10)
@@ -123,7 +124,7 @@ async def soak(port: int, vport: int, pid: int, args) -> dict:
     async with httpx.AsyncClient(timeout=60) as client:
         await asyncio.gather(
             *(rest_worker(k, client, base, stop, log) for k in ("frequencies", "frequencies", "sweep", "simulate", "calibrate")),
-            *(viser_churn(vport, stop, log, rng) for _ in range(args.viser_clients)),
+            *(viser_churn(vport, stop, log, rng, (args.session_min, args.session_max)) for _ in range(args.viser_clients)),
             monitor(pid, stop, args.window, log),
         )
     await asyncio.sleep(3)            # let the last clients' sessions be torn down
@@ -136,6 +137,9 @@ def main(argv=None) -> int:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--viser-clients", type=int, default=10)
     ap.add_argument("--window", type=float, default=30.0)
+    ap.add_argument("--warmup", type=float, default=120.0, help="seconds before the memory baseline")
+    ap.add_argument("--session-min", type=float, default=15.0, help="shortest viser client visit [s]")
+    ap.add_argument("--session-max", type=float, default=45.0, help="longest viser client visit [s]")
     ap.add_argument("--json", metavar="PATH")
     args = ap.parse_args(argv)
     port, vport = bench_load.free_port(), bench_load.free_port()
@@ -147,7 +151,9 @@ def main(argv=None) -> int:
         proc.terminate()
         proc.wait(timeout=15)
     windows = log["windows"]
-    warm = windows[0] if windows else before
+    # the baseline is the end of the warm-up: every kind of request and a full round of viser visits seen
+    warm_index = min(len(windows) - 1, max(0, int(math.ceil(args.warmup / args.window)) - 1))
+    warm = windows[warm_index] if windows else before
     growth = (log["final"]["rss_MB"] - warm["rss_MB"]) / warm["rss_MB"]
     p99s = [w["p99_frequencies_ms"] for w in windows if w["p99_frequencies_ms"] is not None]
     checks = {

@@ -5,6 +5,8 @@ thread, started and stopped by the app's lifespan, so Ctrl-C stops both.
 """
 from __future__ import annotations
 
+import sys
+
 import socket
 
 
@@ -27,6 +29,9 @@ def port_free(host: str, port: int) -> bool:
     return True
 
 
+SWITCH_INTERVAL_S = 0.0005
+
+
 def run(args) -> int:
     from ..cli import UsageError
 
@@ -43,6 +48,9 @@ def run(args) -> int:
 
     from ..app import create_app
 
+    # The interpreter lock passes between threads every 5 ms by default: a 1 ms frequency query then
+    # waits whole intervals behind the scene's animation threads. A shorter interval keeps its p99 low.
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     app = create_app(viser_host=args.host, viser_port=args.viser_port)
     shown = "127.0.0.1" if args.host == "0.0.0.0" else args.host
     print(f"cablelink: API and pages on http://{shown}:{args.port}/ (OpenAPI at /docs), "

@@ -46,10 +46,10 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
         try:
             yield
         finally:
-            shutdown_workers()
             if scene is not None:
                 scene.stop()
                 state.scene, state.viser_port = None, None
+            shutdown_workers()          # after the scene: its callbacks may still wait on a worker
 
     app = FastAPI(
         title="cablelink",

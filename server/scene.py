@@ -31,6 +31,7 @@ from solver.parameters import MATERIALS, PAPER_EI_STEEL, ParameterError, Rig
 from solver.scenario import load_scenario, scenario_names
 
 from . import sim_adapter
+from .api.deps import in_worker
 
 log = logging.getLogger("cablelink.scene")
 
@@ -249,9 +250,7 @@ class ClientExplorer:
             self.w_e = gui.add_slider("e [m]", min=-0.05, max=0.1, step=0.005, initial_value=0.0)
             self.w_zeta = gui.add_slider("damping zeta", min=0.0, max=0.2, step=0.001, initial_value=_default_zeta())
         with gui.add_folder("Animation"):
-            shows = [f"mode {i}" for i in range(1, N_MODES + 1)]
-            if sim_adapter.available():
-                shows = ["manoeuvre", "free vibration"] + shows
+            shows = ["manoeuvre", "free vibration"] + [f"mode {i}" for i in range(1, N_MODES + 1)]
             self.w_show = gui.add_dropdown("show", shows, initial_value=shows[0])
             self.w_play = gui.add_button("pause", icon=viser.Icon.PLAYER_PAUSE)
             self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=1.0)
@@ -439,7 +438,7 @@ class ClientExplorer:
 
     def _prepare_animation(self):
         show = self.w_show.value
-        if show in ("manoeuvre", "free vibration") and sim_adapter.available():
+        if show in ("manoeuvre", "free vibration"):
             zeta = float(self.w_zeta.value)
             amp = 1e-3 * float(self.w_amp.value)
             key = (self.rig, self.scenario, zeta, show, amp if show == "free vibration" else None)
@@ -447,8 +446,9 @@ class ClientExplorer:
                 self.status.content = "simulating..."
                 opts = dict(profile="hold", initial_tip=amp) if show == "free vibration" else {}
                 try:
-                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=100.0, duration=6.0,
-                                               frame_fps=FPS, **opts)
+                    # in a worker process: a class's simulations must not hold this process's GIL
+                    run = in_worker(sim_adapter.simulate, self.rig, scenario=self.scenario, zeta=zeta, fs=100.0,
+                                    duration=6.0, frame_fps=FPS, **opts)
                 except Exception as err:            # shown, never a crash of the page
                     self.status.content = f"**simulation**: {err}"
                     with self.lock:

@@ -1,8 +1,4 @@
-"""The one place that calls the time simulator (``solver.simulation``, issue 3) for the API and the 3D scene.
-
-If the simulator is missing, :func:`available` is False, the API answers 503
-and the scene animates mode shapes only.
-"""
+"""The one place that calls the time simulator (``solver.simulation``) for the API and the 3D scene."""
 from __future__ import annotations
 
 import inspect
@@ -11,19 +7,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from solver.parameters import ParameterError, Rig
-
-from .api.deps import optional_module
+from solver.scenario import load_scenario
+from solver.simulation import scenario_settings
+from solver.simulation import simulate as _simulate
 
 COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
-
-
-def module():
-    return optional_module("solver.simulation")
-
-
-def available() -> bool:
-    m = module()
-    return m is not None and hasattr(m, "simulate")
+#: simulate()'s keywords a request may set as options (the rest are the adapter's own or internal)
+OPTIONS = tuple(p for p in inspect.signature(_simulate).parameters
+                if p not in ("rig", "model", "manoeuvre", "q0", "qd0", "duration", "fs", "zeta"))
 
 
 @dataclass
@@ -49,80 +40,31 @@ class Run:
         return {n: getattr(self, n).tolist() for n in COLUMNS}
 
 
-def _scenario_manoeuvre(scenario: str | None):
-    """The scenario's [manoeuvre] table as a Manoeuvre (None: the simulator's default)."""
-    if not scenario:
-        return None
-    from solver.scenario import load_scenario
-    table = load_scenario(scenario, allow_path=False).tables.get("manoeuvre")
-    if not table:
-        return None
-    from solver.manoeuvre import manoeuvre_from_table
-    return manoeuvre_from_table(table)
-
-
-def _scenario_zeta(scenario: str | None):
-    if not scenario:
-        return None
-    from solver.scenario import load_scenario
-    tables = load_scenario(scenario, allow_path=False).tables
-    damping = tables.get("damping") or {}
-    for key in ("zeta", "zeta_modes", "ratios"):
-        if key in damping:
-            return damping[key]
-    return None
-
-
 def scenario_zeta(scenario: str | None):
     """The scenario's [damping] zeta, or the simulator's default."""
-    z = _scenario_zeta(scenario)
-    if z is None:
-        m = module()
-        z = getattr(m, "DEFAULT_ZETA", 0.02) if m is not None else 0.02
-    return z
+    tables = load_scenario(scenario, allow_path=False).tables if scenario else {}
+    return scenario_settings(tables)[1]
 
 
 def simulate(rig: Rig, *, scenario=None, duration=None, fs=None, zeta=None, frame_fps=30.0, **options) -> Run:
-    fn = module().simulate
-    sig = inspect.signature(fn)
-    kwargs = {k: v for k, v in options.items()}
-    for k in kwargs:
-        if k not in sig.parameters or k in ("rig", "model", "manoeuvre", "q0", "qd0"):
-            raise ParameterError(k, f"unknown simulation option (known: {', '.join(p for p in sig.parameters if p not in ('rig', 'model', 'manoeuvre', 'q0', 'qd0'))})")
+    for k in options:
+        if k not in OPTIONS:
+            raise ParameterError(k, f"unknown simulation option (known: {', '.join(OPTIONS)})")
+    tables = load_scenario(scenario, allow_path=False).tables if scenario else {}
+    manoeuvre, scenario_zeta_ = scenario_settings(tables)
+    kwargs = dict(options, manoeuvre=manoeuvre, zeta=scenario_zeta_ if zeta is None else zeta)
+    kwargs.setdefault("frame_fps", frame_fps)
     if duration is not None:
         kwargs["duration"] = duration
     if fs is not None:
         kwargs["fs"] = fs
-    z = zeta if zeta is not None else _scenario_zeta(scenario)
-    if z is not None:
-        kwargs["zeta"] = z
-    man = _scenario_manoeuvre(scenario)
-    if man is not None:
-        kwargs["manoeuvre"] = man
-    if "frame_fps" in sig.parameters:
-        kwargs.setdefault("frame_fps", frame_fps)
-    res = fn(rig, **kwargs)
-    fr = getattr(res, "frames", None) or {}
-    t = np.asarray(res.time_s, float)
-    if "v_m" in fr and "s_m" in fr:
-        ft, fs_, fv = np.asarray(fr["time_s"], float), np.asarray(fr["s_m"], float), np.asarray(fr["v_m"], float)
-        fth = np.asarray(fr.get("theta_rad", np.interp(ft, t, res.theta_rad)), float)
-        f1 = np.asarray(fr.get("tension1_N", np.interp(ft, t, res.tension1_N)), float)
-        f2 = np.asarray(fr.get("tension2_N", np.interp(ft, t, res.tension2_N)), float)
-    else:   # no frames: the tip only, the link drawn in the first mode's shape by the caller
-        ft, fs_, fv = t, np.array([0.0, rig.L]), np.column_stack([np.zeros_like(t), res.tip_m])
-        fth, f1, f2 = np.asarray(res.theta_rad, float), np.asarray(res.tension1_N, float), np.asarray(res.tension2_N, float)
-    extra = {}
-    if hasattr(res, "summary"):
-        try:
-            extra["summary"] = res.summary()
-        except Exception:
-            pass
-    if hasattr(res, "axial_load_N"):
-        extra["axial_load_N"] = np.asarray(res.axial_load_N, float).tolist()
-    if hasattr(res, "options"):
-        extra["options"] = res.options
-    return Run(time_s=t, theta_rad=np.asarray(res.theta_rad, float), tip_m=np.asarray(res.tip_m, float),
-               d_rtp_m=np.asarray(res.d_rtp_m, float), tension1_N=np.asarray(res.tension1_N, float),
-               tension2_N=np.asarray(res.tension2_N, float), frame_t=ft, frame_theta=fth, frame_s=fs_, frame_v=fv,
-               frame_T1=f1, frame_T2=f2, extra=extra, raw=res)
+    res = _simulate(rig, **kwargs)
+    fr = res.frames
+    return Run(time_s=res.time_s, theta_rad=res.theta_rad, tip_m=res.tip_m, d_rtp_m=res.d_rtp_m,
+               tension1_N=res.tension1_N, tension2_N=res.tension2_N,
+               frame_t=np.asarray(fr["time_s"], float), frame_theta=np.asarray(fr["theta_rad"], float),
+               frame_s=np.asarray(fr["s_m"], float), frame_v=np.asarray(fr["v_m"], float),
+               frame_T1=np.asarray(fr["tension1_N"], float), frame_T2=np.asarray(fr["tension2_N"], float),
+               extra={"summary": res.summary(), "axial_load_N": np.asarray(res.axial_load_N, float).tolist(),
+                      "options": res.options},
+               raw=res)

@@ -109,13 +109,26 @@ from .mode_shapes import mode_shapes
 from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
 
 __all__ = ["simulate", "SimulationResult", "ModalModel", "backbone", "CSV_COLUMNS", "DEFAULT_ZETA",
-           "free_vibration_frequency"]
+           "free_vibration_frequency", "scenario_settings"]
 
 _MULTISTEP = False
 _PEC = True
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 #: Fig. 8's decay, see the module docstring.
 DEFAULT_ZETA = 0.052
+
+
+def scenario_settings(tables: dict | None, **manoeuvre_overrides):
+    """``(manoeuvre, zeta)`` from a scenario's ``[manoeuvre]`` and ``[damping]`` tables
+    (``Scenario.tables``); overrides that are not None win; defaults: the paper's manoeuvre, DEFAULT_ZETA."""
+    from .manoeuvre import manoeuvre_from_table
+
+    tables = tables or {}
+    damping = tables.get("damping") or {}
+    unknown = set(damping) - {"zeta"}
+    if unknown:
+        raise ParameterError(f"damping.{sorted(unknown)[0]}", "unknown key (known: zeta)")
+    return manoeuvre_from_table(tables.get("manoeuvre"), **manoeuvre_overrides), damping.get("zeta", DEFAULT_ZETA)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -151,13 +151,9 @@ def test_busy_is_429_with_retry_after(client):
     assert client.post("/api/sweep", json={"param": "k", "values": [1, 2]}).status_code == 200
 
 
-def test_simulate_validates_or_is_unavailable(client):
-    from server import sim_adapter
+def test_simulate_validates(client):
     r = client.post("/api/simulate", json={"duration": limits.MAX_SIM_DURATION_S + 1})
-    assert r.status_code in (422, 503)
-    if not sim_adapter.available():
-        assert client.post("/api/simulate", json={}).status_code == 503
-        return
+    assert r.status_code == 422
     r = client.post("/api/simulate", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
     assert r.status_code == 200, r.text
     a = r.json()
@@ -167,8 +163,6 @@ def test_simulate_validates_or_is_unavailable(client):
 
 def test_calibrate_upload(client):
     from solver.scenario import scenario_dir
-    if client.get("/api/health").json()["calibration"] is False:
-        pytest.skip("solver.calibration not present")
     manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
     r = client.post("/api/calibrate", files=[("manifest", ("tang2021-experiment.toml", manifest))])
     assert r.status_code == 200, r.text
@@ -259,24 +253,16 @@ def test_share_url_refused():
 
 
 def test_reports_html(client):
-    from server import sim_adapter
-    if sim_adapter.available():
-        r = client.post("/api/simulate/report", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
-        if r.status_code != 503:
-            assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
-            assert "<html" in r.text.lower() and "<script src=\"http" not in r.text
-    if client.get("/api/health").json()["calibration"]:
-        from solver.scenario import scenario_dir
-        manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
-        r = client.post("/api/calibrate/report", files=[("manifest", ("tang2021-experiment.toml", manifest))])
-        if r.status_code != 503:
-            assert r.status_code == 200 and "error before" in r.text
+    r = client.post("/api/simulate/report", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+    assert "<html" in r.text.lower() and "<script src=\"http" not in r.text
+    from solver.scenario import scenario_dir
+    manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
+    r = client.post("/api/calibrate/report", files=[("manifest", ("tang2021-experiment.toml", manifest))])
+    assert r.status_code == 200 and "error before" in r.text
 
 
 def test_simulate_option_limits(client):
-    from server import sim_adapter
-    if not sim_adapter.available():
-        pytest.skip("no simulator")
     for options, field in (({"modes": 500}, "modes"), ({"max_step": 1e-9}, "max_step"), ({"bogus": 1}, "bogus"),
                            ({"frame_fps": 1e6}, "frame_fps")):
         r = client.post("/api/simulate", json={"duration": 1.0, "options": options})

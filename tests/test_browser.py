@@ -166,8 +166,7 @@ def test_manoeuvre_runs_and_cables_switch(servers, explorer_page):
     from server import sim_adapter
     pg = explorer_page
     e = explorers(servers)[0]
-    if sim_adapter.available():
-        assert e.w_show.value == "manoeuvre" and e.run is not None
+    assert e.w_show.value == "manoeuvre" and e.run is not None
     seen1, seen2, thetas, colors1 = set(), set(), [], set()
     shot = False
     end = time.time() + 9
@@ -182,8 +181,7 @@ def test_manoeuvre_runs_and_cables_switch(servers, explorer_page):
         time.sleep(0.01)
     assert {"taut", "slack"} <= seen1 and {"taut", "slack"} <= seen2
     assert len(colors1) == 2                                  # the cable's colour switches
-    if sim_adapter.available():
-        assert max(thetas) - min(thetas) > 0.5               # the hub turned (quaternion z of a 90 deg turn: 0.707)
+    assert max(thetas) - min(thetas) > 0.5               # the hub turned (quaternion z of a 90 deg turn: 0.707)
     text = pg.text()
     assert "taut" in text and "slack" in text
     if not shot:
@@ -288,9 +286,6 @@ def test_sweep_page_fig12(servers, browser):
 def test_calibration_page(servers, browser):
     import httpx
     from solver.scenario import scenario_dir
-    health = httpx.get(servers["http"] + "/api/health").json()
-    if not health["calibration"]:
-        pytest.skip("solver.calibration not present")
     pg = Page(browser, servers["http"] + "/calibrate.html")
     manifest = scenario_dir() / "tang2021-experiment.toml"
     pg.page.set_input_files("#manifest", str(manifest))

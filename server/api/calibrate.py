@@ -14,9 +14,12 @@ from typing import Annotated
 from fastapi import APIRouter, File, Form, HTTPException, UploadFile
 from fastapi.responses import HTMLResponse
 
+from solver.calibration import calibrate_manifest
 from solver.parameters import ParameterError
 
-from .deps import clean, off_process, optional_module
+from ..reports.calibration import calibration_html
+
+from .deps import clean, off_process
 from .limits import MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, heavy_job
 from .schemas import ERRORS, CalibrateAnswer
 
@@ -65,39 +68,22 @@ def _effects_arg(effects: str):
 
 
 def _calibrate(manifest_path: Path, effects: str, return_records: bool = False):
-    calibration = optional_module("solver.calibration")
+    """The manifest's records are confined to the upload folder."""
     try:
-        if hasattr(calibration, "calibrate_manifest"):   # reads the manifest, its records confined to the upload folder
-            out = calibration.calibrate_manifest(str(manifest_path), _effects_arg(effects), confine=True,
-                                                 return_records=return_records)
-        else:
-            out = (calibration.calibrate(str(manifest_path), _effects_arg(effects)), None)
-            out = out if return_records else out[0]
+        return calibrate_manifest(str(manifest_path), _effects_arg(effects), confine=True, return_records=return_records)
     except ParameterError as err:
         if err.name.lstrip("-") == "effects":
             raise ParameterError("effects", err.reason) from None
         raise
-    return out
 
 
 def compute(manifest_path: Path, effects: str) -> dict:
-    answer = _calibrate(manifest_path, effects)
-    if hasattr(answer, "to_json"):
-        answer = answer.to_json()
-    return clean(answer)
+    return clean(_calibrate(manifest_path, effects))
 
 
 def report_html(manifest_path: Path, effects: str) -> str:
-    reports = optional_module("server.reports.calibration")
-    if reports is None or not hasattr(reports, "calibration_html"):
-        raise HTTPException(status_code=503, detail="the calibration report (server.reports.calibration) is not available yet")
     answer, records = _calibrate(manifest_path, effects, return_records=True)
-    return reports.calibration_html(answer, records)
-
-
-def _require():
-    if optional_module("solver.calibration") is None:
-        raise HTTPException(status_code=503, detail="calibration (solver.calibration) is not available yet")
+    return calibration_html(answer, records)
 
 
 def _check_effects(effects: str):
@@ -106,11 +92,10 @@ def _check_effects(effects: str):
 
 
 @router.post("/calibrate", response_model=CalibrateAnswer,
-             responses={**ERRORS, 413: {"description": "uploads too large"}, 503: {"description": "calibration not installed"}},
+             responses={**ERRORS, 413: {"description": "uploads too large"}},
              summary="Calibrate the model on measured frequencies (multipart upload)")
 async def calibrate(manifest: Manifest, records: Records = [], effects: Effects = "auto") -> dict:
     """The `cablelink calibrate` JSON: the chosen effect, its parameters, errors before and after."""
-    _require()
     _check_effects(effects)
     with heavy_job(), tempfile.TemporaryDirectory(prefix="cablelink-upload-") as tmp:
         path = await _save(Path(tmp), manifest, records)
@@ -119,10 +104,9 @@ async def calibrate(manifest: Manifest, records: Records = [], effects: Effects 
 
 @router.post("/calibrate/report", response_model=None,
              responses={200: {"content": {"text/html": {}}, "description": "a self-contained HTML page"},
-                        **ERRORS, 413: {"description": "uploads too large"}, 503: {"description": "calibration not installed"}},
+                        **ERRORS, 413: {"description": "uploads too large"}},
              summary="The same calibration as an HTML before/after report")
 async def calibrate_report(manifest: Manifest, records: Records = [], effects: Effects = "auto") -> HTMLResponse:
-    _require()
     _check_effects(effects)
     with heavy_job(), tempfile.TemporaryDirectory(prefix="cablelink-upload-") as tmp:
         path = await _save(Path(tmp), manifest, records)

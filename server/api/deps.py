@@ -3,8 +3,6 @@ from __future__ import annotations
 
 import asyncio
 import functools
-import importlib
-import importlib.util
 import math
 import multiprocessing
 import os
@@ -104,6 +102,17 @@ def shutdown_workers() -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+def in_worker(fn: Callable, *args, **kwargs):
+    """:func:`off_process` for a plain thread (the 3D scene's callbacks): waits for the worker."""
+    global _pool
+    try:
+        return _process_pool().submit(functools.partial(fn, *args, **kwargs)).result()
+    except BrokenProcessPool:
+        with _pool_lock:
+            _pool = None
+        raise RuntimeError("a worker process failed; change a control to retry") from None
+
+
 async def off_process(fn: Callable, *args):
     """A heavy job in a worker process; ``fn`` and its arguments must pickle (module-level functions,
     pydantic requests, paths). Its ParameterError comes back as itself (a 422)."""
@@ -116,13 +125,3 @@ async def off_process(fn: Callable, *args):
             _pool = None                       # a worker died (killed, out of memory): start afresh
         raise HTTPException(status_code=503, detail="a worker process failed; retry the request",
                             headers={"Retry-After": "1"}) from None
-
-
-def optional_module(name: str):
-    """A module built by another issue (solver.simulation, solver.calibration), or None until it lands."""
-    try:
-        if importlib.util.find_spec(name) is None:
-            return None
-        return importlib.import_module(name)
-    except ImportError:
-        return None

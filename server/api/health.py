@@ -1,4 +1,4 @@
-"""GET /api/health: liveness, the explorer's real port, what is available."""
+"""GET /api/health: liveness, the explorer's real port, the limits."""
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
@@ -6,7 +6,7 @@ from importlib.metadata import PackageNotFoundError, version
 from fastapi import APIRouter
 
 from . import limits
-from .deps import State, optional_module
+from .deps import State
 from .schemas import HealthAnswer
 
 router = APIRouter(tags=["health"])
@@ -23,7 +23,5 @@ def _version() -> str:
 def health(state: State) -> HealthAnswer:
     return HealthAnswer(
         version=_version(), viser_port=state.viser_port,
-        simulation=optional_module("solver.simulation") is not None,
-        calibration=optional_module("solver.calibration") is not None,
         limits={n.lower(): float(getattr(limits, n)) for n in dir(limits) if n.startswith("MAX_") or n == "HEAVY_JOBS"},
     )

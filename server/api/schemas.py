@@ -76,8 +76,6 @@ class HealthAnswer(BaseModel):
     status: Literal["ok"] = "ok"
     version: str
     viser_port: Optional[int] = Field(None, description="the port the 3D explorer really listens on (null: not running)")
-    simulation: bool = Field(description="POST /api/simulate is available")
-    calibration: bool = Field(description="POST /api/calibrate is available")
     limits: dict[str, float]
 
 

@@ -1,11 +1,12 @@
 """POST /api/simulate: the time simulation (issue 3's solver.simulation) as JSON time series."""
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter
 from fastapi.responses import HTMLResponse
 
 from .. import sim_adapter
-from .deps import clean, off_process, optional_module, require_finite, rig_of
+from ..reports.simulation import simulation_report
+from .deps import clean, off_process, require_finite, rig_of
 from .limits import MAX_MODES, MAX_SIM_SAMPLES, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, SimulateAnswer, SimulateRequest
 from solver.parameters import ParameterError
@@ -41,28 +42,21 @@ def compute(req: SimulateRequest) -> dict:
 
 def report(req: SimulateRequest) -> str:
     run = _run(req)
-    reports = optional_module("server.reports.simulation")
-    if reports is None or not hasattr(reports, "simulation_report"):
-        raise HTTPException(status_code=503, detail="the simulation report (server.reports.simulation) is not available yet")
-    return reports.simulation_report(run.raw, title=f"cablelink simulate: {req.scenario or 'Table 1 rig'}")
+    return simulation_report(run.raw, title=f"cablelink simulate: {req.scenario or 'Table 1 rig'}")
 
 
-@router.post("/simulate", response_model=SimulateAnswer, responses={**ERRORS, 503: {"description": "simulator not installed"}},
+@router.post("/simulate", response_model=SimulateAnswer, responses=ERRORS,
              summary="Time simulation: theta, tip deflection, d_rtp, cable tensions")
 async def simulate(req: SimulateRequest) -> dict:
     """The columns of `cablelink simulate --csv`, as lists. Limits: duration, fs and duration x fs."""
-    if not sim_adapter.available():
-        raise HTTPException(status_code=503, detail="the time simulator (solver.simulation) is not available yet")
     with heavy_job():
         return await off_process(compute, req)
 
 
 @router.post("/simulate/report", response_model=None,
              responses={200: {"content": {"text/html": {}}, "description": "a self-contained HTML page"},
-                        **ERRORS, 503: {"description": "simulator or its report not installed"}},
+                        **ERRORS},
              summary="The same simulation as a self-contained HTML report (tip response, tensions, spectrum)")
 async def simulate_report(req: SimulateRequest) -> HTMLResponse:
-    if not sim_adapter.available():
-        raise HTTPException(status_code=503, detail="the time simulator (solver.simulation) is not available yet")
     with heavy_job():
         return HTMLResponse(await off_process(report, req))

@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import math
 
-from solver.manoeuvre import PROFILES, manoeuvre_from_table
+from solver.manoeuvre import PROFILES
 from solver.parameters import ParameterError
 from solver.scenario import load_scenario
-from solver.simulation import DEFAULT_ZETA, simulate
+from solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 
@@ -62,11 +62,9 @@ def run(args) -> int:
     tables = load_scenario(args.scenario).tables if args.scenario else {}
     over = {"profile": args.profile, "move_time": args.move_time,
             "angle": math.radians(args.angle) if args.angle is not None else None}
-    man = manoeuvre_from_table(tables.get("manoeuvre"), **over)
+    man, zeta = scenario_settings(tables, **over)
     if args.zeta is not None:
         zeta = _zeta(args.zeta)
-    else:
-        zeta = (tables.get("damping") or {}).get("zeta", DEFAULT_ZETA)
     res = simulate(rig, duration=args.duration, fs=args.fs, modes=args.modes, manoeuvre=man, zeta=zeta,
                    axial_softening=not args.no_axial_softening, centrifugal=args.centrifugal, drive=args.drive,
                    max_step=args.max_step)

@@ -31,7 +31,6 @@ from solver.parameters import MATERIALS, PAPER_EI_STEEL, ParameterError, Rig
 from solver.scenario import load_scenario, scenario_names
 
 from . import sim_adapter
-from .api.deps import in_worker
 
 log = logging.getLogger("cablelink.scene")
 
@@ -446,9 +445,8 @@ class ClientExplorer:
                 self.status.content = "simulating..."
                 opts = dict(profile="hold", initial_tip=amp) if show == "free vibration" else {}
                 try:
-                    # in a worker process: a class's simulations must not hold this process's GIL
-                    run = in_worker(sim_adapter.simulate, self.rig, scenario=self.scenario, zeta=zeta, fs=100.0,
-                                    duration=6.0, frame_fps=FPS, **opts)
+                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=100.0, duration=6.0,
+                                               frame_fps=FPS, **opts)
                 except Exception as err:            # shown, never a crash of the page
                     self.status.content = f"**simulation**: {err}"
                     with self.lock:

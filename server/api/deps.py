@@ -102,17 +102,6 @@ def shutdown_workers() -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def in_worker(fn: Callable, *args, **kwargs):
-    """:func:`off_process` for a plain thread (the 3D scene's callbacks): waits for the worker."""
-    global _pool
-    try:
-        return _process_pool().submit(functools.partial(fn, *args, **kwargs)).result()
-    except BrokenProcessPool:
-        with _pool_lock:
-            _pool = None
-        raise RuntimeError("a worker process failed; change a control to retry") from None
-
-
 async def off_process(fn: Callable, *args):
     """A heavy job in a worker process; ``fn`` and its arguments must pickle (module-level functions,
     pydantic requests, paths). Its ParameterError comes back as itself (a 422)."""

@@ -417,16 +417,13 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         raise ParameterError("records", "no records")
     if effects in (None, "auto"):
         names = list(EFFECT_NAMES)
-        explicit = False
     elif effects == "none" or effects == ["none"]:
         names = []
-        explicit = True
     else:
         names = [effects] if isinstance(effects, str) else list(effects)
         for nm in names:
             if nm not in EFFECTS:
                 raise ParameterError("--effects", f"unknown effect {nm!r} (known: auto, {', '.join(EFFECT_NAMES)})")
-        explicit = True
     n_modes = _n_modes(recs)
     model0 = _model(recs, None, {}, n_modes)
     matches0 = _match_all(recs, model0)

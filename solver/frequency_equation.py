@@ -45,7 +45,7 @@ from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load, tip_
 
 __all__ = [
     "Groups", "BucklingError", "groups_of", "wavenumbers", "determinant", "eigen_count",
-    "eigenvalues", "critical_load", "EIGEN_MODES_MAX",
+    "eigenvalues", "eigenvalues_single", "SolverError", "EIGEN_MODES_MAX",
 ]
 
 EIGEN_MODES_MAX = 200

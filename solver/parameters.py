@@ -11,7 +11,7 @@ import dataclasses
 import math
 
 import numpy as np
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",

@@ -19,7 +19,8 @@ from solver.parameters import ParameterError
 
 from ..reports.calibration import calibration_html
 
-from .deps import clean, off_process
+from ..json_safe import json_safe
+from .deps import off_process
 from .limits import MAX_UPLOAD_BYTES, MAX_UPLOAD_FILES, heavy_job
 from .schemas import ERRORS, CalibrateAnswer
 
@@ -78,7 +79,7 @@ def _calibrate(manifest_path: Path, effects: str, return_records: bool = False):
 
 
 def compute(manifest_path: Path, effects: str) -> dict:
-    return clean(_calibrate(manifest_path, effects))
+    return json_safe(_calibrate(manifest_path, effects))
 
 
 def report_html(manifest_path: Path, effects: str) -> str:

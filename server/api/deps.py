@@ -3,20 +3,20 @@ from __future__ import annotations
 
 import asyncio
 import functools
-import math
 import multiprocessing
 import os
 import signal
 import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from typing import Annotated, Any, Callable
+from typing import Annotated, Callable
 
 from fastapi import Depends, HTTPException, Request
 from starlette.concurrency import run_in_threadpool
 
 from solver.parameters import Rig
 from solver.scenario import rig_from
+
 
 
 class ExplorerState:
@@ -38,19 +38,6 @@ State = Annotated[ExplorerState, Depends(explorer_state)]
 def rig_of(scenario: str | None, overrides: dict) -> Rig:
     """The request's rig: never a path (API scenarios are names only)."""
     return rig_from(scenario, overrides, allow_path=False)
-
-
-def clean(obj: Any) -> Any:
-    """JSON cannot hold inf/NaN: both become null (k_hub = inf is 'clamped')."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [clean(v) for v in obj]
-    if hasattr(obj, "tolist"):
-        return clean(obj.tolist())
-    return obj
 
 
 def require_finite(what: str, *arrays) -> None:

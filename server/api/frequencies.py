@@ -11,7 +11,8 @@ from fastapi.responses import Response
 from solver.frequencies import analyse
 from solver.parameters import Rig
 
-from .deps import clean, off_loop, require_finite, rig_of
+from ..json_safe import json_safe
+from .deps import off_loop, require_finite, rig_of
 from .schemas import ERRORS, FrequenciesAnswer, FrequenciesRequest
 
 router = APIRouter(tags=["frequencies"])
@@ -47,7 +48,7 @@ cache = AnswerCache()
 def encode(rig: Rig, modes: int) -> bytes:
     raw = analyse(rig, modes)
     require_finite("frequency answer", raw.without_cables_hz, raw.with_cables_hz)
-    answer = clean(raw.to_json())
+    answer = json_safe(raw.to_json())
     FrequenciesAnswer.model_validate(answer)          # the answer keeps its documented shape
     return json.dumps(answer, allow_nan=False, separators=(",", ":")).encode()
 

@@ -6,7 +6,7 @@ from fastapi import APIRouter
 from solver.parameters import ParameterError
 from solver.scenario import load_scenario, scenario_names
 
-from .deps import clean
+from ..json_safe import json_safe
 from .schemas import ScenarioInfo, ScenariosAnswer
 
 router = APIRouter(tags=["scenarios"])
@@ -19,7 +19,7 @@ def list_scenarios() -> list[ScenarioInfo]:
             s = load_scenario(name, allow_path=False)
         except ParameterError:
             continue
-        out.append(ScenarioInfo(name=s.name, title=s.title, source=s.source, params=clean(s.rig.to_dict())))
+        out.append(ScenarioInfo(name=s.name, title=s.title, source=s.source, params=json_safe(s.rig.to_dict())))
     return out
 
 

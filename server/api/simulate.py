@@ -6,7 +6,8 @@ from fastapi.responses import HTMLResponse
 
 from .. import sim_adapter
 from ..reports.simulation import simulation_report
-from .deps import clean, off_process, require_finite, rig_of
+from ..json_safe import json_safe
+from .deps import off_process, require_finite, rig_of
 from .limits import MAX_MODES, MAX_SIM_SAMPLES, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, SimulateAnswer, SimulateRequest
 from solver.parameters import ParameterError
@@ -37,7 +38,7 @@ def _run(req: SimulateRequest):
 def compute(req: SimulateRequest) -> dict:
     run = _run(req)
     rig = run.raw.rig if hasattr(run.raw, "rig") else rig_of(req.scenario, req.params.overrides())
-    return clean({"params": rig.to_dict(), **run.series(), **run.extra})
+    return json_safe({"params": rig.to_dict(), **run.series(), **run.extra})
 
 
 def report(req: SimulateRequest) -> str:

@@ -7,7 +7,8 @@ from fastapi import APIRouter
 from solver.frequencies import sweep as solver_sweep
 from solver.parameters import ParameterError
 
-from .deps import clean, off_process, require_finite, rig_of
+from ..json_safe import json_safe
+from .deps import off_process, require_finite, rig_of
 from .limits import MAX_SWEEP_CELLS, heavy_job
 from .schemas import ERRORS, SweepAnswer, SweepRequest
 
@@ -32,7 +33,7 @@ def compute(req: SweepRequest) -> dict:
     rig = rig_of(req.scenario, req.params.overrides())
     answer = solver_sweep(rig, req.param, values_of(req), req.modes)
     require_finite("sweep", answer.without_cables_hz, answer.with_cables_hz)
-    return clean(answer.to_json())
+    return json_safe(answer.to_json())
 
 
 @router.post("/sweep", response_model=SweepAnswer, responses=ERRORS, summary="Frequencies against one parameter")

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import tempfile
@@ -10,6 +9,8 @@ from pathlib import Path
 
 from solver.parameters import PARAMETER_NAMES, ParameterError, Rig
 from solver.scenario import rig_from
+
+from ..json_safe import json_safe
 
 _EXTRA = ("material",)
 
@@ -57,17 +58,6 @@ def rig_of(args) -> Rig:
     return rig_from(args.scenario, parse_sets(args.sets))
 
 
-def _clean(obj):
-    """JSON cannot hold inf/NaN: inf becomes null (k_hub), NaN never reaches here."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def write_atomic(path: str | os.PathLike, text: str):
     """Write ``text`` to a temporary file beside ``path`` and rename it: no partial file on a crash."""
     path = Path(path)
@@ -91,7 +81,7 @@ def emit_json(args, answer: dict) -> bool:
     """Write the answer where --json says; True if it went to standard output."""
     if not args.json:
         return False
-    text = json.dumps(_clean(answer), indent=2, allow_nan=False)
+    text = json.dumps(json_safe(answer), indent=2, allow_nan=False)
     if args.json == "-":
         sys.stdout.write(text + "\n")
         return True

@@ -20,6 +20,8 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
+from ..json_safe import json_safe
+
 __all__ = ["calibration_html", "render"]
 
 
@@ -128,19 +130,9 @@ td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:
 <p>{physics}</p>
 {_table(answer)}
 {divs}
-<script type="application/json" id="answer">{html.escape(json.dumps(_jsonable(answer)))}</script>
+<script type="application/json" id="answer">{html.escape(json.dumps(json_safe(answer)))}</script>
 </body></html>
 """
-
-
-def _jsonable(obj):
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    return obj
 
 
 render = calibration_html

@@ -452,9 +452,31 @@ _GRID_STEP = 0.7707
 _GRID_FIRST = _GRID_STEP * 0.5 ** np.arange(3, 0, -1)
 
 
-def _grid(modes: int) -> np.ndarray:
+def _grid(modes: int, refine: int = 1) -> np.ndarray:
     top = float(_upper_bound(modes))
-    return np.concatenate([_GRID_FIRST, np.arange(1, int(np.ceil(top / _GRID_STEP)) + 1) * _GRID_STEP])
+    step = _GRID_STEP / refine
+    return np.concatenate([_GRID_FIRST / refine, np.arange(1, int(np.ceil(top / step)) + 1) * step])
+
+
+def _grid_brackets(G: Groups, modes: int, grid: np.ndarray, verify: bool):
+    """The first ``modes`` sign changes of the determinant on ``grid``; ``found`` where they are
+    proven to isolate every root (the count at the top of the last one is ``modes``)."""
+    n_cfg = G.size
+    values = determinant(grid[None, :], G.take((slice(None), None)))   # (n_cfg, n_grid)
+    change = np.signbit(values[:, :-1]) != np.signbit(values[:, 1:])
+    change &= (values[:, :-1] != 0) & (values[:, 1:] != 0)
+    csum = np.cumsum(change, axis=1)
+    found = csum[:, -1] >= modes
+    rows, cols = np.nonzero(change & (csum <= modes))
+    lo = np.zeros((n_cfg, modes))
+    hi = np.zeros((n_cfg, modes))
+    lo[rows, csum[rows, cols] - 1] = grid[cols]
+    hi[rows, csum[rows, cols] - 1] = grid[cols + 1]
+    if verify:
+        idx = np.flatnonzero(found)
+        if idx.size:
+            found[idx] = eigen_count(hi[idx, -1], G.take(idx)) == modes
+    return found, lo, hi
 
 
 def _raise_if_buckled(G: Groups):
@@ -478,24 +500,17 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
     _check_modes(modes)
     _raise_if_buckled(G)
     n_cfg = G.size
-    grid = _grid(modes)
-    values = determinant(grid[None, :], G.take((slice(None), None)))   # (n_cfg, n_grid)
-    change = np.signbit(values[:, :-1]) != np.signbit(values[:, 1:])
-    change &= (values[:, :-1] != 0) & (values[:, 1:] != 0)
-    csum = np.cumsum(change, axis=1)
-    ok = csum[:, -1] >= modes
-    rows, cols = np.nonzero(change & (csum <= modes))
     lo = np.zeros((n_cfg, modes))
     hi = np.zeros((n_cfg, modes))
-    lo[rows, csum[rows, cols] - 1] = grid[cols]
-    hi[rows, csum[rows, cols] - 1] = grid[cols + 1]
-    if verify:
-        idx = np.flatnonzero(ok)
-        if idx.size:
-            ok[idx] = eigen_count(hi[idx, -1], G.take(idx)) == modes
-    bad = np.flatnonzero(~ok)
-    if bad.size:
-        lo[bad], hi[bad] = _bracket_by_count(G.take(bad), modes)
+    todo = np.arange(n_cfg)
+    for refine in (1, 4):       # close roots (a heavy payload's pair): a 4x finer grid, then the count alone
+        found, lo_t, hi_t = _grid_brackets(G.take(todo), modes, _grid(modes, refine), verify)
+        lo[todo[found]], hi[todo[found]] = lo_t[found], hi_t[found]
+        todo = todo[~found]
+        if todo.size == 0:
+            break
+    if todo.size:
+        lo[todo], hi[todo] = _bracket_by_count(G.take(todo), modes)
     pair = G.take(np.repeat(np.arange(n_cfg), modes))
     x1, x2 = lo.ravel(), hi.ravel()
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from fastapi import FastAPI, HTTPException
 from fastapi.responses import FileResponse
+from fastapi_offline import FastAPIOffline
 
 from . import api
 from .api import errors
@@ -51,7 +52,9 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
                 state.scene, state.viser_port = None, None
             shutdown_workers()          # after the scene: its callbacks may still wait on a worker
 
-    app = FastAPI(
+    # FastAPI's own /docs and /redoc load Swagger UI and ReDoc from a CDN: a classroom may be offline.
+    app = FastAPIOffline(
+        static_url="/vendor/docs",
         title="cablelink",
         version="0.1.0",
         summary="Single-link flexible manipulator with two cables (Tang et al. 2021): frequencies, sweeps, "

@@ -271,3 +271,15 @@ def test_simulate_option_limits(client):
     assert r.status_code == 422 and "fs" in fields(r)
     r = client.post("/api/simulate", json={"duration": 2.0, "fs": 50, "options": {"profile": "hold", "initial_tip": 0.002}})
     assert r.status_code == 200 and abs(r.json()["tip_m"][0] - 0.002) < 1e-4
+
+
+def test_docs_pages_are_offline(client):
+    """/docs and /redoc load Swagger UI and ReDoc from the installed fastapi-offline package, no CDN."""
+    import re
+    for page in ("/docs", "/redoc"):
+        r = client.get(page)
+        assert r.status_code == 200
+        urls = re.findall(r'(?:src|href)="([^"]+)"', r.text)
+        assert urls and not [u for u in urls if "//" in u], urls
+        for u in urls:
+            assert client.get(u).status_code == 200, u

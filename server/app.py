@@ -55,6 +55,7 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
     # FastAPI's own /docs and /redoc load Swagger UI and ReDoc from a CDN: a classroom may be offline.
     app = FastAPIOffline(
         static_url="/vendor/docs",
+        redoc_url=None,             # ReDoc fetches its logo from its CDN even when bundled; /docs is the contract
         title="cablelink",
         version="0.1.0",
         summary="Single-link flexible manipulator with two cables (Tang et al. 2021): frequencies, sweeps, "

@@ -274,9 +274,10 @@ def test_simulate_option_limits(client):
 
 
 def test_docs_pages_are_offline(client):
-    """/docs and /redoc load Swagger UI and ReDoc from the installed fastapi-offline package, no CDN."""
+    """/docs loads Swagger UI from the installed fastapi-offline package, no CDN (no /redoc: ReDoc fetches its logo)."""
     import re
-    for page in ("/docs", "/redoc"):
+    assert client.get("/redoc").status_code == 404
+    for page in ("/docs",):
         r = client.get(page)
         assert r.status_code == 200
         urls = re.findall(r'(?:src|href)="([^"]+)"', r.text)

@@ -69,6 +69,9 @@ class Page:
         self.errors = []
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.outside = []          # every request that would leave this machine (offline classroom)
+        self.page.on("request", lambda r: self.outside.append(r.url)
+                     if not r.url.startswith(("http://127.0.0.1", "ws://127.0.0.1", "data:", "blob:")) else None)
         self.page.goto(url)
 
     def plots(self):
@@ -301,3 +304,14 @@ def test_calibration_page(servers, browser):
     assert "steel-cable" in pg.page.inner_text("#records-table")
     pg.page.screenshot(path=str(SHOTS / "calibration.png"), full_page=True)
     assert pg.errors == [], pg.errors
+
+
+def test_every_page_works_offline(servers, browser):
+    """Nothing is fetched from outside: the pages, /docs and the 3D explorer load only from 127.0.0.1."""
+    for url in (servers["http"] + "/", servers["http"] + "/sweep.html", servers["http"] + "/calibrate.html",
+                servers["http"] + "/docs", servers["viser"] + "/"):
+        pg = Page(browser, url)
+        pg.page.wait_for_load_state("networkidle")
+        time.sleep(1.0)
+        assert pg.outside == [], (url, pg.outside)
+        pg.page.close()

@@ -12,6 +12,7 @@ import os
 import re
 import tomllib
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 from .parameters import ParameterError, Rig
@@ -68,6 +69,17 @@ def load_scenario(name_or_path: str, *, allow_path: bool = True) -> Scenario:
     if not isinstance(name_or_path, str) or not name_or_path:
         raise ParameterError("scenario", "must be a non-empty name")
     path = _resolve(name_or_path, allow_path)
+    try:
+        stamp = path.stat().st_mtime_ns
+    except OSError as err:
+        raise ParameterError("scenario", f"{path}: cannot be read ({err.strerror})") from None
+    return _parse(path, stamp)
+
+
+@lru_cache(maxsize=256)
+def _parse(path: Path, stamp: int) -> Scenario:
+    """A scenario file parsed once per modification (the API reads one on every request).
+    The answer is shared: treat its ``tables`` as read-only."""
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:

@@ -455,7 +455,8 @@ class ClientExplorer:
                 with self.lock:
                     self.run, self.run_key, self.t = run, key, 0.0
                 self.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
-                self.live.data = (run.time_s.copy(), 1e3 * run.tip_m, run.tension1_N.copy(), run.tension2_N.copy())
+                r = run.result
+                self.live.data = (r.time_s.copy(), 1e3 * r.tip_m, r.tension1_N.copy(), r.tension2_N.copy())
         else:
             with self.lock:
                 self.run, self.run_key = None, None

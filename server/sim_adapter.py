@@ -8,7 +8,7 @@ import numpy as np
 
 from solver.parameters import ParameterError, Rig
 from solver.scenario import load_scenario
-from solver.simulation import scenario_settings
+from solver.simulation import SimulationResult, scenario_settings
 from solver.simulation import simulate as _simulate
 
 COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
@@ -17,27 +17,23 @@ OPTIONS = tuple(p for p in inspect.signature(_simulate).parameters
                 if p not in ("rig", "model", "manoeuvre", "q0", "qd0", "duration", "fs", "zeta"))
 
 
-@dataclass
+@dataclass(frozen=True)
 class Run:
-    """A simulation as the explorer uses it: output samples, and link-shape frames for the scene."""
+    """A simulation as the explorer uses it: the simulator's result, its link-shape frames as arrays."""
 
-    time_s: np.ndarray
-    theta_rad: np.ndarray
-    tip_m: np.ndarray
-    d_rtp_m: np.ndarray
-    tension1_N: np.ndarray
-    tension2_N: np.ndarray
+    result: SimulationResult
     frame_t: np.ndarray
     frame_theta: np.ndarray
     frame_s: np.ndarray
     frame_v: np.ndarray          # (frames, len(frame_s)) deflection v(s, t) in the rotating frame [m]
     frame_T1: np.ndarray
     frame_T2: np.ndarray
-    extra: dict
-    raw: object = None           # the simulator's own result (for its HTML report)
 
     def series(self) -> dict:
-        return {n: getattr(self, n).tolist() for n in COLUMNS}
+        """The CSV columns as lists, the summary, the compression and the options (the API answer)."""
+        r = self.result
+        return {**{n: getattr(r, n).tolist() for n in COLUMNS}, "summary": r.summary(),
+                "axial_load_N": np.asarray(r.axial_load_N, float).tolist(), "options": r.options}
 
 
 def scenario_zeta(scenario: str | None):
@@ -60,11 +56,6 @@ def simulate(rig: Rig, *, scenario=None, duration=None, fs=None, zeta=None, fram
         kwargs["fs"] = fs
     res = _simulate(rig, **kwargs)
     fr = res.frames
-    return Run(time_s=res.time_s, theta_rad=res.theta_rad, tip_m=res.tip_m, d_rtp_m=res.d_rtp_m,
-               tension1_N=res.tension1_N, tension2_N=res.tension2_N,
-               frame_t=np.asarray(fr["time_s"], float), frame_theta=np.asarray(fr["theta_rad"], float),
+    return Run(result=res, frame_t=np.asarray(fr["time_s"], float), frame_theta=np.asarray(fr["theta_rad"], float),
                frame_s=np.asarray(fr["s_m"], float), frame_v=np.asarray(fr["v_m"], float),
-               frame_T1=np.asarray(fr["tension1_N"], float), frame_T2=np.asarray(fr["tension2_N"], float),
-               extra={"summary": res.summary(), "axial_load_N": np.asarray(res.axial_load_N, float).tolist(),
-                      "options": res.options},
-               raw=res)
+               frame_T1=np.asarray(fr["tension1_N"], float), frame_T2=np.asarray(fr["tension2_N"], float))

@@ -24,6 +24,8 @@ folder.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import csv
 import difflib
 import io
@@ -149,14 +151,11 @@ def infer_material(rig: Rig) -> str | None:
 # record files
 
 
-def _read_text(path: Path, label: str) -> str:
+@contextmanager
+def _readable(label: str):
+    """Errors of opening a record file, as one line naming it."""
     try:
-        if path.is_dir():
-            raise ParameterError(label, "is a folder, not a record file")
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise ParameterError(label, f"is {size} bytes, more than the {MAX_FILE_BYTES} allowed")
-        return path.read_bytes().decode("utf-8-sig")
+        yield
     except FileNotFoundError:
         raise ParameterError(label, "cannot be read: no such file") from None
     except PermissionError:
@@ -165,6 +164,20 @@ def _read_text(path: Path, label: str) -> str:
         raise ParameterError(label, "cannot be read: not a UTF-8 text file") from None
     except OSError as err:
         raise ParameterError(label, f"cannot be read: {err.strerror or err}") from None
+
+
+def _check_file(path: Path, label: str) -> None:
+    if path.is_dir():
+        raise ParameterError(label, "is a folder, not a record file")
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ParameterError(label, f"is {size} bytes, more than the {MAX_FILE_BYTES} allowed")
+
+
+def _read_text(path: Path, label: str) -> str:
+    with _readable(label):
+        _check_file(path, label)
+        return path.read_bytes().decode("utf-8-sig")
 
 
 def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -248,17 +261,10 @@ def read_uff_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
 
     path = Path(path)
     label = label or path.name
-    try:
-        if path.is_dir():
-            raise ParameterError(label, "is a folder, not a record file")
+    with _readable(label):
+        _check_file(path, label)
         with open(path, "rb"):
             pass
-    except FileNotFoundError:
-        raise ParameterError(label, "cannot be read: no such file") from None
-    except PermissionError:
-        raise ParameterError(label, "cannot be read: permission denied") from None
-    except OSError as err:
-        raise ParameterError(label, f"cannot be read: {err.strerror or err}") from None
     try:
         uff = pyuff.UFF(str(path))
         types = list(uff.get_set_types())

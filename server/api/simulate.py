@@ -29,21 +29,21 @@ def _run(req: SimulateRequest):
     if "frame_fps" in req.options and not (isinstance(req.options["frame_fps"], (int, float)) and 0 < req.options["frame_fps"] <= 120):
         raise ParameterError("frame_fps", "must be from 0 to 120")
     run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **req.options)
-    if run.time_s.size > MAX_SIM_SAMPLES:
-        raise ParameterError("duration", f"{run.time_s.size} samples is over the limit {MAX_SIM_SAMPLES}")
-    require_finite("simulation", run.time_s, run.theta_rad, run.tip_m, run.d_rtp_m, run.tension1_N, run.tension2_N)
+    r = run.result
+    if r.time_s.size > MAX_SIM_SAMPLES:
+        raise ParameterError("duration", f"{r.time_s.size} samples is over the limit {MAX_SIM_SAMPLES}")
+    require_finite("simulation", r.time_s, r.theta_rad, r.tip_m, r.d_rtp_m, r.tension1_N, r.tension2_N)
     return run
 
 
 def compute(req: SimulateRequest) -> dict:
     run = _run(req)
-    rig = run.raw.rig if hasattr(run.raw, "rig") else rig_of(req.scenario, req.params.overrides())
-    return json_safe({"params": rig.to_dict(), **run.series(), **run.extra})
+    return json_safe({"params": run.result.rig.to_dict(), **run.series()})
 
 
 def report(req: SimulateRequest) -> str:
     run = _run(req)
-    return simulation_report(run.raw, title=f"cablelink simulate: {req.scenario or 'Table 1 rig'}")
+    return simulation_report(run.result, title=f"cablelink simulate: {req.scenario or 'Table 1 rig'}")
 
 
 @router.post("/simulate", response_model=SimulateAnswer, responses=ERRORS,

@@ -325,21 +325,36 @@ def eigen_count(lam, G: Groups) -> np.ndarray:
     root to the tip (block LDL^T, Sylvester's law of inertia), with the hub
     spring at the root and the payload and cable terms at the tip.
     """
+    if np.ndim(lam) == 0 and G.size == 1:   # one point: plain floats, several times cheaper
+        return np.array([_count_point(float(lam), *(float(getattr(G, f)[0]) for f in _COUNT_FIELDS))])
     lam = np.asarray(lam, float)
     shape = np.broadcast_shapes(lam.shape, G.p.shape)
     lam = np.broadcast_to(lam, shape).ravel()
     Gb = Groups(*(np.broadcast_to(getattr(G, f), shape).ravel() for f in G.__dataclass_fields__))
-    n_sub = int(max(1, np.ceil(np.max(lam) / _LAM_H_MAX), np.ceil(np.sqrt(np.max(Gb.p) / _P_H2_MAX))))
-    if lam.size == 1:   # plain floats: the same elimination, ten times cheaper for one point
-        x, p, Kt, Mp, eps, Gam, kh = (float(v[0]) for v in (lam, Gb.p, Gb.Kt, Gb.Mp, Gb.eps, Gb.Gamma, Gb.kh))
-        Ke = _element_stiffness_scalar(x, p, 1.0 / n_sub)
-    else:
-        x, p, Kt, Mp, eps, Gam, kh = lam, Gb.p, Gb.Kt, Gb.Mp, Gb.eps, Gb.Gamma, Gb.kh
-        Ke = _element_stiffness(lam, Gb.p, 1.0 / n_sub)
-    lam4 = x**4
-    tip = (Kt - lam4 * Mp, -lam4 * Mp * eps, -lam4 * (Mp * eps**2 + Gam))
-    count = _eliminate(Ke, kh, tip, n_sub)
+    n_sub = _sub_elements(float(np.max(lam)), float(np.max(Gb.p)))
+    Ke = _element_stiffness(lam, Gb.p, 1.0 / n_sub)
+    count = _eliminate(Ke, Gb.kh, _tip_block(lam, Gb.Kt, Gb.Mp, Gb.Gamma, Gb.eps), n_sub)
     return np.asarray(count).reshape(shape)
+
+
+_COUNT_FIELDS = ("p", "Kt", "kh", "Mp", "Gamma", "eps")
+
+
+def _sub_elements(lam_max: float, p_max: float) -> int:
+    return int(max(1, math.ceil(lam_max / _LAM_H_MAX), math.ceil(math.sqrt(p_max / _P_H2_MAX))))
+
+
+def _tip_block(lam, Kt, Mp, Gamma, eps):
+    """The payload and cable terms on (psi(1), psi'(1)) of the dynamic stiffness."""
+    lam4 = lam**4
+    return Kt - lam4 * Mp, -lam4 * Mp * eps, -lam4 * (Mp * eps * eps + Gamma)
+
+
+def _count_point(lam: float, p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float) -> int:
+    """:func:`eigen_count` of one configuration at one point, in plain floats."""
+    n_sub = _sub_elements(lam, p)
+    Ke = _element_stiffness_scalar(lam, p, 1.0 / n_sub)
+    return _eliminate(Ke, kh, _tip_block(lam, Kt, Mp, Gamma, eps), n_sub)
 
 
 def _eliminate(Ke, kh, tip, n_sub):
@@ -544,7 +559,7 @@ def eigenvalues_single(G: Groups, modes: int, *, verify: bool = True) -> np.ndar
             if len(brackets) == modes:
                 break
         x_prev, f_prev = x, fx
-    if len(brackets) < modes or (verify and int(eigen_count(brackets[-1][1], G)[0]) != modes):
+    if len(brackets) < modes or (verify and _count_point(brackets[-1][1], *(float(getattr(G, f)[0]) for f in _COUNT_FIELDS)) != modes):
         lo, hi = _bracket_by_count(G, modes)
         brackets = list(zip(lo[0], hi[0]))
     try:

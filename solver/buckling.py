@@ -18,13 +18,13 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import brentq
 
-from .frequency_equation import Groups, SolverError, _hub_weights, determinant_scalar, eigen_count
+from .frequency_equation import P_CLAMPED_PINNED, Groups, SolverError, _hub_weights, determinant_scalar, eigen_count
 from .parameters import Rig, tip_spring_and_axial_load
 
 __all__ = ["critical_load", "buckling_pretension"]
 
-# clamped-pinned p_cr = 20.1907 bounds every case: the tip rotation is never restrained statically
-_P_UPPER = 20.25
+# the clamped-pinned p_cr bounds every case: the tip rotation is never restrained statically
+_P_UPPER = P_CLAMPED_PINNED * 1.003
 
 
 def _static(p, Kt, kh):

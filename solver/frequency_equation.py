@@ -251,6 +251,10 @@ def determinant_scalar(lam, p, Kt, c1, c2, Mp, Gamma, eps):
 # least (1 - p h^2/(4 pi^2)) (4.7300/h)^4 >= (4.7300/h)^4 / 2. Then J_m = 0 and
 # the count is the number of negative eigenvalues of the assembled matrix.
 _LAM_H_MAX = 4.730040745 * 0.5**0.25 * 0.99
+#: p_cr of the clamped-pinned link, 20.1907: no tip spring or hub spring can raise the static
+#: buckling load above it (the tip rotation is never restrained), so any larger p is buckled without
+#: a count (whose cost grows as sqrt(p): a fuzzer's p = 1e12 took minutes)
+P_CLAMPED_PINNED = 20.190728556
 _P_H2_MAX = 2.0 * math.pi**2 * 0.99
 
 
@@ -453,8 +457,8 @@ def _upper_bound(n):
 
 def check_stable(G: Groups) -> np.ndarray:
     """True where the static stiffness is positive definite (below buckling)."""
-    stable = np.ones(G.size, bool)
-    loaded = np.flatnonzero(G.p > 0)
+    stable = G.p < P_CLAMPED_PINNED
+    loaded = np.flatnonzero((G.p > 0) & stable)
     if loaded.size:
         stable[loaded] = eigen_count(np.zeros(loaded.size), G.take(loaded)) == 0
         # exactly singular (at buckling) is unstable too

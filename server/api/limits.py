@@ -19,6 +19,7 @@ MAX_SIM_DURATION_S = 60.0        #: simulated time of /api/simulate
 MAX_SIM_FS_HZ = 5000.0           #: output sample rate of /api/simulate
 MAX_SIM_SAMPLES = 200_000        #: duration x fs
 MIN_SIM_STEP_S = 1e-4            #: the smallest integration step a request may ask for (options.max_step)
+MAX_SIM_STEPS = 20_000           #: duration / max_step: one request's integration steps
 MAX_BODY_BYTES = 1_000_000       #: any JSON request body
 MAX_UPLOAD_BYTES = 20_000_000    #: the whole multipart body of /api/calibrate
 MAX_UPLOAD_FILES = 50            #: files of one calibration

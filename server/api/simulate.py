@@ -8,7 +8,7 @@ from .. import sim_adapter
 from ..reports.simulation import simulation_report
 from ..json_safe import json_safe
 from .deps import off_process, require_finite, rig_of
-from .limits import MAX_MODES, MAX_SIM_SAMPLES, MIN_SIM_STEP_S, heavy_job
+from .limits import MAX_MODES, MAX_SIM_SAMPLES, MAX_SIM_STEPS, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, SimulateAnswer, SimulateRequest
 from solver.parameters import ParameterError
 
@@ -26,6 +26,8 @@ def _run(req: SimulateRequest):
         raise ParameterError("modes", f"must be an integer from 1 to {MAX_MODES}")
     if "max_step" in req.options and not (isinstance(req.options["max_step"], (int, float)) and req.options["max_step"] >= MIN_SIM_STEP_S):
         raise ParameterError("max_step", f"must be >= {MIN_SIM_STEP_S:g} s")
+    if "max_step" in req.options and (req.duration or 6.0) / req.options["max_step"] > MAX_SIM_STEPS:
+        raise ParameterError("max_step", f"duration / max_step is over the limit of {MAX_SIM_STEPS} steps")
     if "frame_fps" in req.options and not (isinstance(req.options["frame_fps"], (int, float)) and 0 < req.options["frame_fps"] <= 120):
         raise ParameterError("frame_fps", "must be from 0 to 120")
     run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **req.options)

@@ -23,22 +23,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import ParameterError
+from .parameters import ParameterError, check_number
 
 __all__ = ["Manoeuvre", "PROFILES", "manoeuvre_from_table"]
 
 PROFILES = ("quintic", "cycloidal", "hold")
 
 
-def _finite(name, value, *, positive=False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(name, f"must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(name, f"must be finite, got {value}")
-    if positive and not value > 0:
-        raise ParameterError(name, f"must be > 0, got {value:g}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -67,10 +58,10 @@ class Manoeuvre:
     def __post_init__(self):
         if self.profile not in PROFILES:
             raise ParameterError("profile", f"unknown profile {self.profile!r} (known: {', '.join(PROFILES)})")
-        object.__setattr__(self, "angle", _finite("angle", self.angle))
-        object.__setattr__(self, "move_time", _finite("move_time", self.move_time, positive=True))
-        object.__setattr__(self, "start", _finite("start", self.start))
-        object.__setattr__(self, "start_angle", _finite("start_angle", self.start_angle))
+        object.__setattr__(self, "angle", check_number("angle", self.angle))
+        object.__setattr__(self, "move_time", check_number("move_time", self.move_time, positive=True))
+        object.__setattr__(self, "start", check_number("start", self.start))
+        object.__setattr__(self, "start_angle", check_number("start_angle", self.start_angle))
 
     @property
     def end(self) -> float:
@@ -143,11 +134,11 @@ def manoeuvre_from_table(table: dict | None, **overrides) -> Manoeuvre:
     if "profile" in table:
         kw["profile"] = str(table["profile"])
     if "angle_deg" in table:
-        kw["angle"] = math.radians(_finite("angle_deg", table["angle_deg"]))
+        kw["angle"] = math.radians(check_number("angle_deg", table["angle_deg"]))
     elif "angle" in table:
         kw["angle"] = table["angle"]
     if "start_angle_deg" in table:
-        kw["start_angle"] = math.radians(_finite("start_angle_deg", table["start_angle_deg"]))
+        kw["start_angle"] = math.radians(check_number("start_angle_deg", table["start_angle_deg"]))
     elif "start_angle" in table:
         kw["start_angle"] = table["start_angle"]
     for key in ("move_time", "start"):

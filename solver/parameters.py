@@ -55,7 +55,8 @@ MATERIALS: dict[str, Material] = {
 PAPER_EI_STEEL = 0.1775
 
 
-def _check(name, value, *, positive=False, nonnegative=False, allow_inf=False):
+def check_number(name, value, *, positive=False, nonnegative=False, allow_inf=False) -> float:
+    """``value`` as a float, or a ParameterError naming ``name`` (not a number, NaN, infinite, sign)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(name, f"must be a number, got {value!r}")
     value = float(value)
@@ -123,7 +124,7 @@ class Rig:
                     raise ParameterError("cables", f"must be true or false, got {value!r}")
                 continue
             rule = _RULES[f.name]
-            object.__setattr__(self, f.name, _check(f.name, value, **rule))
+            object.__setattr__(self, f.name, check_number(f.name, value, **rule))
         scaled = {
             "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: self.mp / (self.rho * self.L),
             "Jp": lambda: self.Jp / (self.rho * self.L**3), "k": lambda: self.k * self.L**3 / self.EI,
@@ -200,15 +201,15 @@ def with_material(rig: Rig, material: str, *, paper_scaling: bool = True) -> Rig
 def rectangular_section(material: Material | str, width: float, thickness: float) -> dict:
     """EI [N m^2] and rho [kg/m] of a rectangular strip bending about its thin axis."""
     m = MATERIALS[material] if isinstance(material, str) else material
-    width = _check("width", width, positive=True)
-    thickness = _check("thickness", thickness, positive=True)
+    width = check_number("width", width, positive=True)
+    thickness = check_number("thickness", thickness, positive=True)
     return {"EI": m.E * width * thickness**3 / 12.0, "rho": m.density * width * thickness}
 
 
 def circular_section(material: Material | str, diameter: float) -> dict:
     """EI [N m^2] and rho [kg/m] of a round rod."""
     m = MATERIALS[material] if isinstance(material, str) else material
-    d = _check("diameter", diameter, positive=True)
+    d = check_number("diameter", diameter, positive=True)
     return {"EI": m.E * math.pi * d**4 / 64.0, "rho": m.density * math.pi * d**2 / 4.0}
 
 

@@ -7,7 +7,7 @@
    (goal: under one core), the frames and bytes each client receives.
 
 The server is ``cablelink serve`` in a subprocess on free 127.0.0.1 ports; its
-CPU is read from /proc. Usage: ``python benchmarks/bench_load.py [--clients 20] [--seconds 10]``.
+CPU (the REST process, the explorer's scene process and the job workers) is read from /proc. Usage: ``python benchmarks/bench_load.py [--clients 20] [--seconds 10]``.
 """
 from __future__ import annotations
 
@@ -37,10 +37,34 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def process_tree(pid: int) -> list[int]:
+    """The process and all its descendants (the explorer's scene process, the heavy-job workers)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                ppid = int(Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue                        # ended while we read
+            children.setdefault(ppid, []).append(int(entry))
+    tree, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        tree.append(p)
+        todo.extend(children.get(p, []))
+    return tree
+
+
 def cpu_seconds(pid: int) -> float:
-    """User + system CPU of the process and its threads [s]."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICK
+    """User + system CPU of the server: the process, its threads and its child processes [s]."""
+    total = 0.0
+    for p in process_tree(pid):
+        try:
+            fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / TICK
+    return total
 
 
 def start_server(port: int, vport: int) -> subprocess.Popen:

@@ -9,7 +9,8 @@ Starts ``cablelink serve`` on free 127.0.0.1 ports and, for the given time:
 * ``--viser-clients`` raw websocket clients, each connecting, animating for
   15-45 s (a student's visit) and leaving, over and over;
 * every ``--window`` seconds: the server's resident memory, threads, open
-  files and upload temp dirs, and the p99 latency of /api/frequencies.
+  files (summed over its processes: REST, the explorer's scene, the job
+  workers) and upload temp dirs, and the p99 latency of /api/frequencies.
 
 It passes when there was no error (any status other than 200, or 429 for the
 heavy endpoints), resident memory grew less than 10 % from the end of the
@@ -42,14 +43,23 @@ _spec.loader.exec_module(bench_load)
 
 
 def process_state(pid: int) -> dict:
-    status = Path(f"/proc/{pid}/status").read_text()
-    fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
-    return {
-        "rss_MB": int(fields["VmRSS"].split()[0]) / 1024,
-        "threads": int(fields["Threads"]),
-        "fds": len(os.listdir(f"/proc/{pid}/fd")),
-        "upload_dirs": len(glob.glob(os.path.join(tempfile.gettempdir(), "cablelink-upload-*"))),
-    }
+    """Memory, threads and open files of the whole server: the REST process, the scene process, the workers."""
+    state = {"rss_MB": 0.0, "threads": 0, "fds": 0, "processes": 0, "rss_MB_each": []}
+    for p in bench_load.process_tree(pid):
+        try:
+            status = Path(f"/proc/{p}/status").read_text()
+            fds = len(os.listdir(f"/proc/{p}/fd"))
+        except OSError:
+            continue                                    # ended while we looked
+        fields = dict(line.split(":", 1) for line in status.splitlines() if ":" in line)
+        rss = int(fields["VmRSS"].split()[0]) / 1024
+        state["rss_MB"] += rss
+        state["rss_MB_each"].append(round(rss, 1))
+        state["threads"] += int(fields["Threads"])
+        state["fds"] += fds
+        state["processes"] += 1
+    state["upload_dirs"] = len(glob.glob(os.path.join(tempfile.gettempdir(), "cablelink-upload-*")))
+    return state
 
 
 EXPERIMENT = (ROOT / "scenarios" / "tang2021-experiment.toml").read_bytes()
@@ -110,7 +120,7 @@ async def monitor(pid: int, stop: float, window: float, log: dict):
         state["p99_frequencies_ms"] = float(np.percentile(lat, 99) * 1e3) if lat else None
         state["requests"] = {k: len(v) for k, v in log["latency"].items()}
         log["windows"].append(state)
-        print(f"[{len(log['windows']) * window:6.0f} s] rss {state['rss_MB']:.1f} MB, threads {state['threads']}, "
+        print(f"[{len(log['windows']) * window:6.0f} s] rss {state['rss_MB']:.1f} MB {state['rss_MB_each']}, threads {state['threads']}, "
               f"fds {state['fds']}, upload dirs {state['upload_dirs']}, p99 freq {state['p99_frequencies_ms']:.1f} ms, "
               f"requests {state['requests']}, errors {len(log['errors'])}", flush=True)
 

@@ -1,8 +1,9 @@
 """The FastAPI application: REST API under /api, OpenAPI at /docs, static/ at /, and the viser scene.
 
 :func:`create_app` builds it; its lifespan starts the 3D explorer (a viser
-server, which runs in its own thread with its own event loop) and stops it on
-shutdown, so ``uvicorn`` owning the main thread and its signals stops both.
+server in a child process, :mod:`server.scene_process`, so its animation never
+holds this process's interpreter lock) and stops it on shutdown, so ``uvicorn``
+owning the main thread and its signals stops both.
 """
 from __future__ import annotations
 
@@ -39,18 +40,18 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
     async def lifespan(app: FastAPI):
         scene = None
         if viser_port is not None:
-            from .scene import ExplorerServer
+            from .scene_process import SceneProcess
 
-            scene = ExplorerServer(host=viser_host, port=viser_port)   # raises if the port is taken
-            state.scene, state.viser_port = scene, scene.port
-            log.info("3D explorer on http://%s:%d", viser_host, scene.port)
+            scene = SceneProcess(host=viser_host, port=viser_port)     # raises if the port is taken
+            state.scene = scene
+            log.info("3D explorer on http://%s:%d (process %d)", viser_host, scene.port, scene.pid)
         try:
             yield
         finally:
             if scene is not None:
+                state.scene = None
                 scene.stop()
-                state.scene, state.viser_port = None, None
-            shutdown_workers()          # after the scene: its callbacks may still wait on a worker
+            shutdown_workers()
 
     # FastAPI's own /docs and /redoc load Swagger UI and ReDoc from a CDN: a classroom may be offline.
     app = FastAPIOffline(

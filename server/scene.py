@@ -180,6 +180,11 @@ class ExplorerServer:
                         log.debug("animation tick failed", exc_info=True)
             self._stop.wait(max(0.0, period - (time.perf_counter() - now)))
 
+    @property
+    def alive(self) -> bool:
+        """Serving (the same handle interface as server.scene_process.SceneProcess: port, alive, stop)."""
+        return not self._stop.is_set()
+
     def stop(self):
         self._stop.set()
         self._thread.join(timeout=2)

@@ -1,7 +1,9 @@
 """The explorer in headless Chromium (Debian's package, driven by playwright; never `playwright install`).
 
-One process as `cablelink serve` runs it (uvicorn + the viser scene) on free
-127.0.0.1 ports. Screenshots go to docs/screenshots/.
+The REST app under uvicorn and the viser scene on free 127.0.0.1 ports, both in
+this process so the tests can read the scene's per-browser state (``cablelink
+serve`` runs the scene in a child process: tests/test_reliability.py and
+tests/test_dockerfile.py cover that). Screenshots go to docs/screenshots/.
 """
 from __future__ import annotations
 
@@ -36,8 +38,12 @@ def servers():
 
     if not Path(CHROMIUM).exists():
         pytest.skip("no Debian chromium")
+    from server.scene import ExplorerServer
+
     port, vport = free_port(), free_port()
-    app = create_app(viser_host="127.0.0.1", viser_port=vport)
+    app = create_app(viser_port=None)
+    scene = ExplorerServer(host="127.0.0.1", port=vport)
+    app.state.explorer.scene = scene                 # /api/health reports it, as under `cablelink serve`
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
@@ -46,9 +52,11 @@ def servers():
             break
         time.sleep(0.05)
     assert server.started
-    yield {"http": f"http://127.0.0.1:{port}", "viser": f"http://127.0.0.1:{vport}", "app": app, "vport": vport}
+    yield {"http": f"http://127.0.0.1:{port}", "viser": f"http://127.0.0.1:{vport}", "app": app, "vport": vport,
+           "scene": scene}
     server.should_exit = True
     thread.join(timeout=10)
+    scene.stop()
 
 
 @pytest.fixture(scope="module")
@@ -92,7 +100,7 @@ class Page:
 
 
 def explorers(servers):
-    return list(servers["app"].state.explorer.scene.clients.values())
+    return list(servers["scene"].clients.values())
 
 
 def solver_freqs(**changes):
@@ -112,7 +120,7 @@ def explorer_page(servers, browser):
 
 def test_explorer_loads_with_link_payload_two_cables(servers, explorer_page):
     pg = explorer_page
-    assert servers["app"].state.explorer.viser_port == servers["vport"]
+    assert servers["scene"].port == servers["vport"]
     without, with_ = solver_freqs()
     assert pg.plots()[0] == [without, with_]                 # Fig. 4: the solver's Table 2
     ex = explorers(servers)
@@ -129,7 +137,7 @@ def test_explorer_loads_with_link_payload_two_cables(servers, explorer_page):
     pg.page.screenshot(path=str(SHOTS / "explorer.png"))
     assert pg.errors == [], pg.errors
     # the share button is hidden and the tunnel refused
-    assert servers["app"].state.explorer.scene.server.request_share_url() is None
+    assert servers["scene"].server.request_share_url() is None
 
 
 def _k_thumb(page, value):
@@ -250,7 +258,7 @@ def test_teacher_shared_mode(servers, browser, explorer_page):
         time.sleep(1.0)
         assert b.rig.k == 5500.0 and a.rig.k == 6000.0               # unfollowed: on its own again
         a.w_teacher.value = False
-        assert servers["app"].state.explorer.scene.teacher is None
+        assert servers["scene"].teacher is None
         assert b_page.errors == [], b_page.errors
     finally:
         b_page.page.close()

@@ -165,3 +165,94 @@ def test_sigterm_during_calibration_leaves_no_partial_output(tmp_path):
             out.unlink()
         leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".") and p.name.endswith(".tmp")]
         assert not leftovers, leftovers
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _wait_gone(pid: int, seconds: float = 15.0) -> bool:
+    end = time.time() + seconds
+    while time.time() < end and _alive(pid):
+        time.sleep(0.1)
+    return not _alive(pid)
+
+
+def test_explorer_process_reports_its_port_and_its_death():
+    """The scene's child process: its real port in /api/health while it runs, null once it died; gone at shutdown."""
+    import httpx
+
+    vport = _free_port()
+    app = create_app(viser_host="127.0.0.1", viser_port=vport)
+    with TestClient(app) as c:
+        scene = app.state.explorer.scene
+        assert c.get("/api/health").json()["viser_port"] == vport
+        assert b"<html" in httpx.get(f"http://127.0.0.1:{vport}/", timeout=10).content.lower()
+        os.kill(scene.pid, signal.SIGKILL)          # a crash of the scene: the API keeps serving and says so
+        end = time.time() + 15
+        while time.time() < end and c.get("/api/health").json()["viser_port"] is not None:
+            time.sleep(0.1)             # SIGKILL of a process with threads takes a moment to complete
+        h = c.get("/api/health")
+        assert h.status_code == 200 and h.json()["viser_port"] is None
+        assert c.post("/api/frequencies", json={"scenario": "tang2021-steel"}).status_code == 200
+    # a normal start and stop leaves no process and frees the port
+    app = create_app(viser_host="127.0.0.1", viser_port=vport)
+    with TestClient(app) as c:
+        pid = app.state.explorer.scene.pid
+        assert c.get("/api/health").json()["viser_port"] == vport
+    assert _wait_gone(pid, 1.0)
+    with socket.socket() as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        s.bind(("127.0.0.1", vport))
+
+
+def test_explorer_process_taken_port_fails_loudly():
+    from server.scene_process import SceneProcess, SceneStartError
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        with pytest.raises(SceneStartError, match=f"viser port {port} is taken"):
+            SceneProcess(host="127.0.0.1", port=port)
+
+
+def test_explorer_process_ends_with_its_parent():
+    """SIGKILL of `cablelink serve` (no shutdown at all): the scene's process sees its pipe close and ends."""
+    import httpx
+
+    port, vport = _free_port(), _free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--viser-port", str(vport),
+                             "--log-level", "warning"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        end = time.time() + 60
+        while time.time() < end:
+            try:
+                if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).json()["viser_port"] == vport:
+                    break
+            except httpx.HTTPError:
+                time.sleep(0.2)
+        children = [int(p) for p in os.listdir("/proc") if p.isdigit() and _parent(int(p)) == proc.pid]
+        assert children
+    finally:
+        proc.kill()
+        proc.wait(timeout=10)
+    for pid in children:
+        assert _wait_gone(pid), f"child {pid} of the killed server is still running"
+
+
+def _parent(pid: int) -> int | None:
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, IndexError, ValueError):
+        return None

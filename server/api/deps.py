@@ -23,8 +23,13 @@ class ExplorerState:
     """What the routers may know of the running process (the app's ``state.explorer``)."""
 
     def __init__(self):
-        self.viser_port: int | None = None
-        self.scene = None
+        self.scene = None           # a server.scene_process.SceneProcess while the explorer runs
+
+    @property
+    def viser_port(self) -> int | None:
+        """The explorer's real port, None if it is not running (not started, or its process died)."""
+        scene = self.scene
+        return scene.port if scene is not None and scene.alive else None
 
 
 def explorer_state(request: Request) -> ExplorerState:

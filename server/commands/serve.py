@@ -1,7 +1,8 @@
-"""``cablelink serve``: the REST API, the static pages and the 3D explorer in one process.
+"""``cablelink serve``: the REST API, the static pages and the 3D explorer in one command.
 
-uvicorn owns the main thread and Ctrl-C; the viser server runs in its own
-thread, started and stopped by the app's lifespan, so Ctrl-C stops both.
+uvicorn owns the main thread and Ctrl-C; the viser scene runs in a child
+process (server/scene_process.py) started and stopped by the app's lifespan,
+so Ctrl-C (or SIGTERM, as ``docker stop`` sends) stops both.
 """
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ def run(args) -> int:
     from ..app import create_app
 
     # The interpreter lock passes between threads every 5 ms by default: a 1 ms frequency query then
-    # waits whole intervals behind the scene's animation threads. A shorter interval keeps its p99 low.
+    # waits whole intervals behind other requests' threads. A shorter interval keeps its p99 low.
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     app = create_app(viser_host=args.host, viser_port=args.viser_port)
     shown = "127.0.0.1" if args.host == "0.0.0.0" else args.host

@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 EIGEN_MODES_MAX = 200
-_EPS = np.finfo(float).eps
+_EPS = float(np.finfo(float).eps)     # a Python float: numpy scalars would slow the scalar paths down
 
 
 class BucklingError(ParameterError):
@@ -547,31 +547,162 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
 
 def eigenvalues_single(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
     """:func:`eigenvalues` of one configuration, in plain floats (about 10x faster)."""
-    from scipy.optimize import brentq
+    values = (float(getattr(G, f)[0]) for f in _COUNT_FIELDS)
+    return np.array([eigenvalues_scalar(*values, modes, verify=verify)])
 
+
+def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float, modes: int, *,
+                       verify: bool = True) -> list:
+    """The first ``modes`` roots of one configuration given by its groups (floats), as a list.
+
+    The same guarantee as :func:`eigenvalues`: sign changes of the determinant on the grid, the
+    Wittrick-Williams count at the top of the last bracket equal to ``modes`` (else bracketing by
+    the count alone), each root refined inside its bracket until the bracket is ``4 eps lam`` wide.
+    """
     _check_modes(modes)
-    _raise_if_buckled(G)
-    c1, c2 = _hub_weights(float(G.kh[0]))
-    args = (float(G.p[0]), float(G.Kt[0]), c1, c2, float(G.Mp[0]), float(G.Gamma[0]), float(G.eps[0]))
-    grid = _grid(modes).tolist()
+    c1, c2 = _hub_weights(kh)
+    if not _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps):
+        raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
+    det = _scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps)
+    grid = _grid_list(modes)
     brackets = []
-    x_prev, f_prev = grid[0], determinant_scalar(grid[0], *args)
+    x_prev, f_prev = grid[0], det(grid[0])
     for x in grid[1:]:
-        fx = determinant_scalar(x, *args)
+        fx = det(x)
         if fx != 0 and f_prev != 0 and (fx < 0) != (f_prev < 0):
-            brackets.append((x_prev, x))
+            brackets.append((x_prev, f_prev, x, fx))
             if len(brackets) == modes:
                 break
         x_prev, f_prev = x, fx
-    if len(brackets) < modes or (verify and _count_point(brackets[-1][1], *(float(getattr(G, f)[0]) for f in _COUNT_FIELDS)) != modes):
+    if len(brackets) < modes or (verify and _count_point(brackets[-1][2], p, Kt, kh, Mp, Gamma, eps) != modes):
+        G = Groups(*(np.array([v], dtype=float) for v in (p, Kt, kh, Mp, Gamma, eps, 1.0)))
         lo, hi = _bracket_by_count(G, modes)
-        brackets = list(zip(lo[0], hi[0]))
+        brackets = [(a, det(a), b, det(b)) for a, b in zip(lo[0].tolist(), hi[0].tolist())]
+    return [_refine_scalar(det, *bracket) for bracket in brackets]
+
+
+def _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps) -> bool:
+    """:func:`check_stable` of one configuration in plain floats."""
+    if not p < P_CLAMPED_PINNED:
+        return False
+    if p > 0:
+        return _count_point(0.0, p, Kt, kh, Mp, Gamma, eps) == 0 and determinant_scalar(0.0, p, Kt, c1, c2, Mp, Gamma, eps) != 0
+    return True
+
+
+_GRID_LISTS: dict = {}
+
+
+def _grid_list(modes: int) -> list:
+    grid = _GRID_LISTS.get(modes)
+    if grid is None:
+        grid = _GRID_LISTS[modes] = _grid(modes).tolist()
+    return grid
+
+
+def _scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps):
+    """``lam -> D``: the determinant of one configuration at ``lam > 0`` in plain floats.
+
+    :func:`_tip_determinant` written out with the configuration's constants bound once (about
+    30 % cheaper than :func:`determinant_scalar`); at ``p = 0`` the wavenumbers are ``lam`` itself,
+    as in :func:`determinant`, so the value is the sweep's to the last bit.
+    """
+    exp, expm1, sin, cos, sqrt = math.exp, math.expm1, math.sin, math.cos, math.sqrt
+    pp = p * p
+    Mpe = Mp * eps
+    Gm = Mp * eps * eps + Gamma
+    paper = p == 0
+
+    def det(lam):
+        if paper:
+            a = g = lam
+        else:
+            lam4 = lam**4
+            root = sqrt(pp + 4.0 * lam4)
+            a = sqrt(0.5 * (root + p))
+            g = sqrt(2.0 * lam4 / (root + p))
+        s, c = sin(a), cos(a)
+        E = exp(-g)
+        m = -expm1(-2.0 * g)
+        S = m / g if g > 0 else 2.0
+        pl = 2.0 - m
+        a2, g2 = a * a, g * g
+        q = -(c1 * (a2 + g2) + c2 * g)
+        ca = c2 * a
+        E2 = 2.0 * E
+        f0 = E2 * s - a * S
+        f1 = E2 * a * c - a * pl
+        f2 = -E2 * a2 * s - a * g * m
+        f3 = -E2 * a2 * a * c - a * g2 * pl
+        h0 = q * s + ca * (c - E)
+        h1 = q * a * c + ca * (-a * s + g * E)
+        h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
+        h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
+        lam4 = lam * lam * lam * lam
+        lam4Mp = lam4 * Mp
+        # tip_conditions of (f) and (h)
+        T1f = f3 + p * f1 + lam4Mp * (f0 + eps * f1) - Kt * f0
+        T2f = f2 - lam4 * (Mpe * f0 + Gm * f1)
+        T1h = h3 + p * h1 + lam4Mp * (h0 + eps * h1) - Kt * h0
+        T2h = h2 - lam4 * (Mpe * h0 + Gm * h1)
+        return T1f * T2h - T1h * T2f
+
+    return det
+
+
+_NO_DIGITS = ("the frequency equation cannot be solved to full precision for these values "
+              "(a root below lam = 1e-4 or an extreme ratio of parameters)")
+
+
+def _refine_scalar(det, lo, f_lo, hi, f_hi, maxiter=100):
+    """The root of ``det`` in the bracket ``lo < hi`` (``f_lo f_hi < 0``), to a bracket ``4 eps lam`` wide.
+
+    Anderson-Bjorck (regula falsi, the retained end's value scaled down when the same end is
+    kept twice: superlinear, and a bracket at every step) on ``det(lam)/lam^6``: the same zeros
+    and signs, but the polynomial growth of the determinant (its tip terms, up to ``lam^10``)
+    is mostly divided out, which leaves a nearly sinusoidal function (6.4 steps per root instead
+    of 8.0 on random rigs). Each point is kept ``2 eps lam`` inside the bracket, so the bracket
+    closes on the root: the same stopping rule as brentq (``rtol = 4 eps``).
+    """
+    if f_lo == 0 or f_hi == 0:
+        return lo if f_lo == 0 else hi
+    if not (f_lo < 0) != (f_hi < 0):     # no sign change (also NaN): the determinant lost its digits there
+        raise SolverError("params", _NO_DIGITS)
+    a, fa = lo, f_lo / (lo * lo * lo) ** 2
+    b, fb = hi, f_hi / (hi * hi * hi) ** 2
+    for _ in range(maxiter):
+        c = b - fb * (b - a) / (fb - fa)
+        tol = 2.0 * _EPS * abs(c)
+        if a < b:
+            if not c >= a + tol:          # (also a NaN)
+                c = a + tol if c == c else 0.5 * (a + b)
+            elif c > b - tol:
+                c = b - tol
+        elif not c >= b + tol:
+            c = b + tol if c == c else 0.5 * (a + b)
+        elif c > a - tol:
+            c = a - tol
+        fc = det(c)
+        if fc == 0.0:
+            return c
+        if fc != fc:
+            raise SolverError("params", _NO_DIGITS)
+        fc /= (c * c * c) ** 2
+        if (fc < 0) == (fb < 0):
+            m = 1.0 - fc / fb
+            fa *= m if m > 0 else 0.5
+        else:
+            a, fa = b, fb
+        b, fb = c, fc
+        if abs(b - a) <= 2.0 * tol:
+            return b if abs(fb) <= abs(fa) else a
+    # not converged (values near overflow): brentq on what is left of the bracket
+    from scipy.optimize import brentq
+
     try:
-        return np.array([[brentq(determinant_scalar, lo, hi, args=args, xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
-                          for lo, hi in brackets]])
-    except ValueError:   # a bracket without a sign change: the determinant lost its digits there
-        raise SolverError("params", "the frequency equation cannot be solved to full precision for these values "
-                                    "(a root below lam = 1e-4 or an extreme ratio of parameters)") from None
+        return brentq(det, min(a, b), max(a, b), xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
+    except (ValueError, RuntimeError):
+        raise SolverError("params", _NO_DIGITS) from None
 
 
 def _check_modes(modes):

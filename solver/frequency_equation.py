@@ -284,37 +284,48 @@ def _element_stiffness_scalar(lam, p, h):
     a = math.sqrt(0.5 * (root + p))
     g = math.sqrt(2.0 * lam4 / (root + p)) if root + p > 0 else 0.0
     B, F = _element_rows(_basis_table(0.0, a, g, h, math), _basis_table(h, a, g, h, math), p)
-    # solve B^T X = F^T by Gaussian elimination with partial pivoting; X = K (symmetric)
-    M = [[B[r][i] for r in range(4)] + [F[r][i] for r in range(4)] for i in range(4)]
+    # solve B^T X = F^T by Gaussian elimination with partial pivoting; X = K (symmetric).
+    # Written out (no lambdas, generators or sum()): the same operations in the same order.
+    B0, B1, B2, B3 = B
+    F0, F1, F2, F3 = F
+    M = [[B0[i], B1[i], B2[i], B3[i], F0[i], F1[i], F2[i], F3[i]] for i in range(4)]
     for col in range(4):
-        piv = max(range(col, 4), key=lambda r: abs(M[r][col]))
-        M[col], M[piv] = M[piv], M[col]
-        pivot = M[col][col]
+        piv, best = col, abs(M[col][col])
         for r in range(col + 1, 4):
-            f = M[r][col] / pivot
-            if f:
-                row, prow = M[r], M[col]
-                for j in range(col, 8):
-                    row[j] -= f * prow[j]
-    X = [[0.0] * 4 for _ in range(4)]
-    for r in range(3, -1, -1):
-        for j in range(4):
-            acc = M[r][4 + j] - sum(M[r][q] * X[q][j] for q in range(r + 1, 4))
-            X[r][j] = acc / M[r][r]
-    return [[0.5 * (X[i][j] + X[j][i]) for j in range(4)] for i in range(4)]
+            v = abs(M[r][col])
+            if v > best:
+                piv, best = r, v
+        M[col], M[piv] = M[piv], M[col]
+        prow = M[col]
+        pivot = prow[col]
+        for r in range(col + 1, 4):
+            row = M[r]
+            f = row[col] / pivot
+            if f:     # (columns left of col are never read again)
+                M[r] = [x - f * y for x, y in zip(row, prow)]
+    (m00, m01, m02, m03, r04, r05, r06, r07), (_, d1, m12, m13, r14, r15, r16, r17), \
+        (_, _, d2, m23, r24, r25, r26, r27), (_, _, _, d3, r34, r35, r36, r37) = M
+    x3 = [r34 / d3, r35 / d3, r36 / d3, r37 / d3]
+    x2 = [(r - m23 * y3) / d2 for r, y3 in zip((r24, r25, r26, r27), x3)]
+    x1 = [(r - (m12 * y2 + m13 * y3)) / d1 for r, y2, y3 in zip((r14, r15, r16, r17), x2, x3)]
+    x0 = [(r - (m01 * y1 + m02 * y2 + m03 * y3)) / m00 for r, y1, y2, y3 in zip((r04, r05, r06, r07), x1, x2, x3)]
+    k01, k02, k03 = 0.5 * (x0[1] + x1[0]), 0.5 * (x0[2] + x2[0]), 0.5 * (x0[3] + x3[0])
+    k12, k13, k23 = 0.5 * (x1[2] + x2[1]), 0.5 * (x1[3] + x3[1]), 0.5 * (x2[3] + x3[2])
+    return [[0.5 * (x0[0] + x0[0]), k01, k02, k03], [k01, 0.5 * (x1[1] + x1[1]), k12, k13],
+            [k02, k12, 0.5 * (x2[2] + x2[2]), k23], [k03, k13, k23, 0.5 * (x3[3] + x3[3])]]
 
 
 def _negatives_2x2(s11, s12, s22):
     """Negative eigenvalues of a symmetric 2x2 (floats or arrays)."""
     det = s11 * s22 - s12 * s12
-    if np.ndim(det) == 0:
+    if isinstance(det, float) or np.ndim(det) == 0:
         return 1 if det < 0 else (2 if s11 < 0 else 0) if det > 0 else int(s11 < 0) + int(s22 < 0)
     return np.where(det < 0, 1, np.where(det > 0, np.where(s11 < 0, 2, 0), (s11 < 0).astype(int) + (s22 < 0)))
 
 
 def _nonzero(x):
     """Guard a pivot that is exactly zero (a measure-zero coincidence)."""
-    if np.ndim(x) == 0:
+    if isinstance(x, float) or np.ndim(x) == 0:
         return x if x != 0 else _EPS
     return np.where(x == 0, _EPS, x)
 

@@ -15,7 +15,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .buckling import buckling_pretension
-from .frequency_equation import BucklingError, Groups, check_stable, eigenvalues, eigenvalues_single, groups_of
+from .frequency_equation import BucklingError, Groups, check_stable, eigenvalues, eigenvalues_scalar, scalar_groups
 from .parameters import PARAMETER_NAMES, ParameterError, Rig, nondimensional
 
 __all__ = [
@@ -44,9 +44,11 @@ def natural_frequencies(rig: Rig, modes: int = 5, *, cables: bool | None = None)
     if cables is not None and cables != rig.cables:
         rig = rig.replace(cables=cables)
     _check_pretension(rig)
-    G = groups_of(rig)
-    lam = eigenvalues_single(G, modes)[0]
-    return lam**2 * G.omega_scale[0] / (2 * math.pi)
+    *groups, omega_scale = scalar_groups(rig)     # plain floats: no numpy wrappers for one configuration
+    return np.array([lam * lam * omega_scale / _TWO_PI for lam in eigenvalues_scalar(*groups, modes)])
+
+
+_TWO_PI = 2 * math.pi
 
 
 def chi(with_cables, without_cables):

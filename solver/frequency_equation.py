@@ -45,7 +45,7 @@ from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load, tip_
 
 __all__ = [
     "Groups", "BucklingError", "groups_of", "wavenumbers", "determinant", "eigen_count",
-    "eigenvalues", "eigenvalues_single", "SolverError", "EIGEN_MODES_MAX",
+    "eigenvalues", "eigenvalues_single", "eigenvalues_scalar", "scalar_groups", "SolverError", "EIGEN_MODES_MAX",
 ]
 
 EIGEN_MODES_MAX = 200
@@ -103,13 +103,15 @@ def groups_of(rig: Rig, *, cables: bool | None = None) -> Groups:
     """The :class:`Groups` of one rig (``cables`` overrides ``rig.cables``)."""
     if cables is not None and cables != rig.cables:
         rig = rig.replace(cables=cables)
+    return Groups(*(np.array([x], dtype=float) for x in scalar_groups(rig)))
+
+
+def scalar_groups(rig: Rig) -> tuple:
+    """The groups of one rig as floats, in the order of :class:`Groups`' fields."""
     K_tip, P = rig_tip_spring_and_axial_load(rig)
-    a = lambda x: np.array([x], dtype=float)
-    return Groups(
-        p=a(P * rig.L**2 / rig.EI), Kt=a(K_tip * rig.L**3 / rig.EI), kh=a(rig.k_hub * rig.L / rig.EI),
-        Mp=a(rig.mp / (rig.rho * rig.L)), Gamma=a(rig.Jp / (rig.rho * rig.L**3)), eps=a(rig.e / rig.L),
-        omega_scale=a(math.sqrt(rig.EI / (rig.rho * rig.L**4))),
-    )
+    return (P * rig.L**2 / rig.EI, K_tip * rig.L**3 / rig.EI, rig.k_hub * rig.L / rig.EI,
+            rig.mp / (rig.rho * rig.L), rig.Jp / (rig.rho * rig.L**3), rig.e / rig.L,
+            math.sqrt(rig.EI / (rig.rho * rig.L**4)))
 
 
 # --------------------------------------------------------------------------
@@ -173,7 +175,7 @@ def _root_coefficients(a, g, kh):
 
 def _hub_weights(kh):
     """``c1, c2`` of the root condition (floats or arrays)."""
-    if np.ndim(kh) == 0:
+    if isinstance(kh, float) or np.ndim(kh) == 0:
         kh = float(kh)
         return (0.0, 1.0) if math.isinf(kh) else (1.0 / (1.0 + kh), kh / (1.0 + kh))
     clamped = np.isinf(kh)

@@ -22,9 +22,12 @@ __all__ = ["Scenario", "load_scenario", "scenario_names", "scenario_dir", "rig_f
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$")
 
 
+_SHIPPED = Path(__file__).resolve().parent.parent / "scenarios"
+
+
 def scenario_dir() -> Path:
     env = os.environ.get("CABLELINK_SCENARIOS")
-    return Path(env) if env else Path(__file__).resolve().parent.parent / "scenarios"
+    return Path(env) if env else _SHIPPED
 
 
 @dataclass(frozen=True)

@@ -7,12 +7,11 @@ import multiprocessing
 import os
 import signal
 import threading
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Annotated, Callable
 
 from fastapi import Depends, HTTPException, Request
-from starlette.concurrency import run_in_threadpool
 
 from solver.parameters import Rig
 from solver.scenario import rig_from
@@ -54,9 +53,17 @@ def require_finite(what: str, *arrays) -> None:
             raise ParameterError("params", f"the {what} is not finite for these parameters (outside what the model can compute)")
 
 
+# Short solver work (a frequency answer, about 1 ms) runs off the event loop in ONE thread, first come
+# first served. In the shared threadpool (40 threads) a burst of 30 requests ran 30 threads at once,
+# which the interpreter lock time-slices: each then took 30 times as long and the backlog lasted, so a
+# 0.2 s hiccup cost a p99 of 100-190 ms at 220 new rigs per second (benchmarks/bench_load.py).
+# More threads would not add throughput: they share one interpreter lock.
+_solver_thread = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cablelink-solver")
+
+
 async def off_loop(fn: Callable, *args, **kwargs):
-    """Short solver work in the threadpool, so it never stalls the event loop."""
-    return await run_in_threadpool(fn, *args, **kwargs)
+    """Short solver work in the solver thread (FIFO), so it never stalls the event loop."""
+    return await asyncio.get_running_loop().run_in_executor(_solver_thread, functools.partial(fn, *args, **kwargs))
 
 
 # Heavy jobs (sweeps, simulations, calibrations) run in worker processes: in a thread they would

@@ -53,12 +53,12 @@ def encode(rig: Rig, modes: int) -> bytes:
     return json.dumps(answer, allow_nan=False, separators=(",", ":")).encode()
 
 
-def compute(req: FrequenciesRequest) -> bytes:
-    rig = rig_of(req.scenario, req.params.overrides())
-    key = (rig, req.modes)
+def answer_of(rig: Rig, modes: int) -> bytes:
+    """The encoded answer (cached by rig and modes)."""
+    key = (rig, modes)
     body = cache.get(key)
     if body is None:
-        body = encode(rig, req.modes)
+        body = encode(rig, modes)
         cache.put(key, body)
     return body
 
@@ -68,13 +68,8 @@ def compute(req: FrequenciesRequest) -> bytes:
 async def frequencies(req: FrequenciesRequest) -> Response:
     """Frequencies [Hz] of the first `modes` modes with and without cables (Eq. 35 and the effects),
     chi (Eq. 37), Mp, Gamma_p, K (Eq. 39) and the buckling pretension. Past buckling: 422 on `T0`."""
-    key_rig = None
-    if req.scenario is None or req.scenario:
-        try:                                  # building the rig is microseconds: look the cache up on the loop
-            key_rig = rig_of(req.scenario, req.params.overrides())
-        except Exception:
-            key_rig = None                    # let the threadpool path raise the 422
-    body = cache.get((key_rig, req.modes)) if key_rig is not None else None
+    rig = rig_of(req.scenario, req.params.overrides())     # microseconds: on the loop (its errors are 422s)
+    body = cache.get((rig, req.modes))                     # a class asks the same rigs: answered here
     if body is None:
-        body = await off_loop(compute, req)
+        body = await off_loop(answer_of, rig, req.modes)   # the solver, in the solver thread
     return Response(content=body, media_type="application/json")

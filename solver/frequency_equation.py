@@ -617,8 +617,9 @@ def _scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps):
     """``lam -> D``: the determinant of one configuration at ``lam > 0`` in plain floats.
 
     :func:`_tip_determinant` written out with the configuration's constants bound once (about
-    30 % cheaper than :func:`determinant_scalar`); at ``p = 0`` the wavenumbers are ``lam`` itself,
-    as in :func:`determinant`, so the value is the sweep's to the last bit.
+    30 % cheaper than :func:`determinant_scalar`), the same operations in the same order: for
+    ``p > 0`` the same floats as :func:`determinant_scalar`; at ``p = 0`` the wavenumbers are
+    ``lam`` itself, as in :func:`determinant` (the sweep).
     """
     exp, expm1, sin, cos, sqrt = math.exp, math.expm1, math.sin, math.cos, math.sqrt
     pp = p * p
@@ -679,13 +680,16 @@ def _refine_scalar(det, lo, f_lo, hi, f_hi, maxiter=100):
     """
     if f_lo == 0 or f_hi == 0:
         return lo if f_lo == 0 else hi
-    if not (f_lo < 0) != (f_hi < 0):     # no sign change (also NaN): the determinant lost its digits there
+    if not (f_lo < 0 < f_hi or f_hi < 0 < f_lo):     # no sign change (or NaN): the determinant lost its digits
         raise SolverError("params", _NO_DIGITS)
+    if hi - lo <= 4.0 * _EPS * hi:
+        return lo if abs(f_lo) <= abs(f_hi) else hi
     a, fa = lo, f_lo / (lo * lo * lo) ** 2
     b, fb = hi, f_hi / (hi * hi * hi) ** 2
+    eps2 = 2.0 * _EPS
     for _ in range(maxiter):
         c = b - fb * (b - a) / (fb - fa)
-        tol = 2.0 * _EPS * abs(c)
+        tol = eps2 * abs(c)
         if a < b:
             if not c >= a + tol:          # (also a NaN)
                 c = a + tol if c == c else 0.5 * (a + b)

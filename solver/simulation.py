@@ -113,6 +113,8 @@ __all__ = ["simulate", "SimulationResult", "ModalModel", "backbone", "CSV_COLUMN
 
 _MULTISTEP = False
 _PEC = True
+#: route the tip-at-(L, v(L)) model through the general integrator (_integrate_etd), for checks
+_REFERENCE = False
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 #: Fig. 8's decay, see the module docstring.
 DEFAULT_ZETA = 0.052
@@ -339,6 +341,190 @@ class _Regime:
             self.E, self.Q = self.consts(h)
             self.h = h
 
+    # ------------------------------------------------------------ real coordinates (the fast path)
+    # The state z = (q, q') is real; every propagator below is V f(lam) V^-1 taken real. A step's
+    # state vector X (length m = 3n + 7) is  [z (2n) | F (n) | 1 | y | y' | d (4)]: the remainder
+    # F (generalised force beyond the linear part: cables, compression, theta'^2 terms) at the
+    # point it was last evaluated, the tip deflection and rate there (the switching functions'
+    # values), and the step's forcing Taylor coefficients d = theta'', ..., theta'''''.
+    def _real_setup(self, model):
+        r = self.__dict__.get("_real")
+        if r is not None:
+            return r
+        n = model.n
+        m = 3 * n + 7
+        Sc = (model.S if model.rotating_frame else np.zeros((n, n))) - (model.Gc if model.centrifugal else 0.0)
+        ev = np.zeros((4 * n + 2, 2 * n))            # rows: z, y, y', G q, Sc q
+        ev[:2 * n] = np.eye(2 * n)
+        ev[2 * n, :n] = model.a
+        ev[2 * n + 1, n:] = model.a
+        ev[2 * n + 2:3 * n + 2, :n] = model.G
+        ev[3 * n + 2:, :n] = Sc
+        const = np.zeros((2 * n, m))                 # rows: a (from the 1), F (copied)
+        const[:n, 3 * n] = model.a
+        const[n:, 2 * n:3 * n] = np.eye(n)
+        Vt = ev @ self.V                                          # (4n+2, 2n): the rows of each eigenvector
+
+        def split(A):                                             # complex (2n, ...) -> real (4n, prod(...))
+            A = A.reshape(2 * n, -1)
+            return np.ascontiguousarray(np.concatenate([A.real, A.imag]))
+        r = self.__dict__["_real"] = {
+            "n": n, "m": m, "ev": ev, "const": const, "pec": {}, "dense": {}, "lam_min": float(np.min(np.abs(self.lam))),
+            "AE": split(Vt.T[:, :, None] * self.Vinv[:, None, :]),      # exp on z
+            "AW": split(Vt.T[:, :, None] * self.Wn[:, None, :]),        # Q0 on F, Q1 on the slope
+            "Ab": split(Vt.T * self.wb[:, None]),                      # Q_j on the forcing -b
+        }
+        # general steps in the eigenbasis: X -> eta, W_n F, d_j wb; eta -> rows of ev, then MG eta, MS eta
+        VW = np.zeros((6, 2 * n, m), dtype=complex)
+        VW[0, :, :2 * n] = self.Vinv
+        VW[1, :, 2 * n:3 * n] = self.Wn
+        for j in range(4):
+            VW[2 + j, :, 3 * n + 3 + j] = self.wb
+        r["VW"] = VW.reshape(12 * n, m)
+        r["Vte"] = np.ascontiguousarray(np.vstack([Vt, self.MG, self.MS]))
+        return r
+
+    def step_consts(self, model, taus, *, forcing=True, stacked=False):
+        """For each tau: (f, Q1) of a general step: f = [exp, Q0] (+ [Q0, Q1, Q2, Q3] with the forcing).
+
+        The phi functions by the forward recurrence from expm1 (their series where
+        lam tau is 0 or nearly): its errors in Q_j = tau^(j+1) phi_(j+1) are absolute,
+        eps tau/|lam|^j, negligible against the terms they multiply.
+        """
+        R = self._real_setup(model)
+        nt = len(taus)
+        tc = np.array(taus, float).reshape(nt, 1)
+        x = self.lam * tc
+        Q = np.empty((5, nt, x.shape[1]), dtype=complex)
+        lm = R["lam_min"]
+        if isinstance(taus, np.ndarray):
+            tiny = np.flatnonzero(taus * lm <= 1e-6)
+        else:
+            tiny = [i for i, t in enumerate(taus) if not t * lm > 1e-6]
+        xs = x
+        if len(tiny):
+            xs = x.copy()
+            xs[tiny] = 1.0
+        Q[0] = np.exp(x)
+        p = np.expm1(xs) / xs
+        tp = tc
+        Q[1] = tp * p
+        for j in range(1, 4 if forcing else 2):
+            p = (p - _SERIES[j]) / xs
+            tp = tp * tc
+            Q[j + 1] = tp * p
+        if len(tiny):                     # lam tau = 0 or nearly: the series
+            ph = _phis(x[tiny])
+            for j in range(4):
+                Q[j + 1, tiny] = tc[tiny] ** (j + 1) * ph[j + 1]
+        if stacked:
+            if not forcing:
+                Q[3:] = 0.0
+            return Q
+        if forcing:
+            f = Q[[0, 1, 1, 2, 3, 4]].transpose(1, 0, 2)
+        else:
+            f = Q[:2].transpose(1, 0, 2)
+        return [(np.ascontiguousarray(f[i]), Q[2, i]) for i in range(nt)]
+
+    def propagators(self, model, taus, *, exact=True, forcing=True):
+        """For each step length tau: ``(Ptop, Pb)`` of a general step (arrays (len, 6n+2, m), (len, 5n+2, n)).
+
+        ``Ptop @ X`` = [z_a, y_a, y'_a, G q_a, Sc q_a, a, F]: the predictor state
+        ``z_a = Phi z + B0 F + sum_j d_j B_(j) (-b)`` and its evaluation rows, the
+        vector a and the remainder F carried in X; ``Pb`` = the same rows of ``B1``
+        (zero for the last n). Each block is ``Re sum_k f_k(tau) A_k`` over the
+        eigenvalues, one real product with the precomputed rank-one terms A_k.
+        ``exact``: phi functions with their series where |x| < 0.6; else (the
+        steps of a switch) by the forward recurrence from expm1, whose errors in
+        tau^(j+1) phi_(j+1) are absolute, eps tau/|lam|^j, negligible unless lam tau = 0.
+        """
+        R = self._real_setup(model)
+        n, m = R["n"], R["m"]
+        nt = len(taus)
+        tc = np.array(taus, float).reshape(nt, 1)
+        x = self.lam * tc
+        f = np.zeros((5, nt, 2 * n), dtype=complex)             # E, Q0..Q3
+        if exact or not min(taus) * R["lam_min"] > 1e-6:
+            ph = _phis(x)
+            f[0] = ph[0]
+            for j in range(4):
+                f[j + 1] = tc ** (j + 1) * ph[j + 1]
+        else:
+            f[0] = np.exp(x)
+            p = np.expm1(x) / x
+            tp = tc
+            f[1] = tp * p
+            for j in range(1, 4 if forcing else 2):
+                p = (p - _SERIES[j]) / x
+                tp = tp * tc
+                f[j + 1] = tp * p
+        c = np.concatenate((f.real, -f.imag), axis=2)               # Re(f A) = Re f Re A - Im f Im A
+        R4 = 4 * n + 2
+        ptop = np.empty((nt, 6 * n + 2, m))
+        ptop[:, :R4, :2 * n] = (c[0] @ R["AE"]).reshape(nt, R4, 2 * n)
+        w = (c[1:3].reshape(2 * nt, 4 * n) @ R["AW"]).reshape(2, nt, R4, n)
+        ptop[:, :R4, 2 * n:3 * n] = w[0]
+        ptop[:, :R4, 3 * n:3 * n + 3] = 0.0
+        if forcing:
+            ptop[:, :R4, 3 * n + 3:] = (c[1:5] @ R["Ab"]).transpose(1, 2, 0)
+        else:
+            ptop[:, :R4, 3 * n + 3:] = 0.0
+        ptop[:, R4:] = R["const"]
+        pb = np.zeros((nt, 5 * n + 2, n))
+        pb[:, :R4] = w[1]
+        return ptop, pb
+
+    def pec(self, model, h):
+        """Fused regular step of length h (P(EC) ETD2RK): ``X_new = (1, alpha, beta, gamma) @ (M @ X).reshape(4, m)``.
+
+        The blocks of M: A (coefficient 1) gives ``z_a - B1 F/h``, the 1, and the
+        predictor's y, y' (in the slots of X that the next step reads); alpha, beta,
+        gamma (the remainder's scalars at the predictor: cable force beyond linear,
+        compression, theta'^2) multiply ``a``, ``G q_a``, ``Sc q_a`` into F and, through
+        ``B1/h``, into z. The d columns carry the forcing's Taylor coefficients.
+        """
+        R = self._real_setup(model)
+        M = R["pec"].get(h)
+        if M is not None:
+            return M
+        n, m = R["n"], R["m"]
+        ptop, pb = self.propagators(model, [h])
+        ptop, pb = ptop[0], pb[0]
+        za = ptop[:2 * n]
+        B1 = pb[:2 * n]
+        gz, sz = ptop[2 * n + 2:3 * n + 2], ptop[3 * n + 2:4 * n + 2]
+        M = np.zeros((4, m, m))
+        M[0, :2 * n] = za
+        M[0, :2 * n, 2 * n:3 * n] -= B1 / h
+        M[0, 3 * n, 3 * n] = 1.0
+        M[0, 3 * n + 1:3 * n + 3] = ptop[2 * n:2 * n + 2]
+        M[1, :2 * n, 3 * n] = B1 @ model.a / h
+        M[1, 2 * n:3 * n, 3 * n] = model.a
+        M[2, :2 * n] = B1 @ gz / h
+        M[2, 2 * n:3 * n] = gz
+        M[3, :2 * n] = B1 @ sz / h
+        M[3, 2 * n:3 * n] = sz
+        M = np.ascontiguousarray(M.reshape(4 * m, m))
+        R["pec"][h] = M
+        return M
+
+    def dense_kernel(self, model, offsets):
+        """``[Za(s) | B1(s)]`` stacked over the offsets s: ((m + n), len(s) * 2n); z(s) = [X, slope] @ K."""
+        R = self._real_setup(model)
+        key = np.asarray(offsets, float).tobytes()
+        K = R["dense"].get(key)
+        if K is not None:
+            return K
+        n, m = R["n"], R["m"]
+        ptop, pb = self.propagators(model, offsets)
+        K = np.concatenate([ptop[:, :2 * n], pb[:, :2 * n]], axis=2)          # (u, 2n, m + n)
+        K = np.ascontiguousarray(K.transpose(2, 0, 1).reshape(m + n, len(offsets) * 2 * n))
+        if len(R["dense"]) > 16:
+            R["dense"].clear()
+        R["dense"][key] = K
+        return K
+
 
 # ----------------------------------------------------------------------------------------------
 @dataclass
@@ -530,12 +716,18 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     t_out = np.arange(int(math.floor(duration * fs + 1e-9)) + 1) / fs
     t_frames = np.arange(int(math.floor(duration * frame_fps + 1e-9)) + 1) / frame_fps
     if drive == "angle":
-        steps, events = _integrate_etd(model, manoeuvre, z0, duration, h)
-        Z_out = _dense(model, manoeuvre, steps, t_out)
-        Z_fr = _dense(model, manoeuvre, steps, t_frames)
+        if model.foreshortening or _REFERENCE:
+            steps, events = _integrate_etd(model, manoeuvre, z0, duration, h)
+            Z_out = _dense(model, manoeuvre, steps, t_out)
+            Z_fr = _dense(model, manoeuvre, steps, t_frames)
+            nsteps = len(steps[0]) - 1
+        else:
+            rec, events = _integrate_fast(model, manoeuvre, z0, duration, h)
+            Z_out = _dense_fast(model, rec, t_out, fs)
+            Z_fr = _dense_fast(model, rec, t_frames, frame_fps)
+            nsteps = len(rec["t"]) - 1
         theta_out = manoeuvre(t_out)[0]
         theta_fr = manoeuvre(t_frames)[0]
-        nsteps = len(steps[0]) - 1
     else:
         kp, kd = servo
         sol, events, nsteps = _integrate_torque(model, manoeuvre, z0, duration, h, kp, kd)
@@ -621,7 +813,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             return man.angle / man.move_time * 30 * tau * tau * (1 - tau) ** 2
         return man.angle / man.move_time * (1 - math.cos(2 * math.pi * tau))
 
-    def evaluate(reg, eta, t):
+    def evaluate_general(reg, eta, t):
         """(remainder nu in eigen-coordinates, g1, g2, g1', g2') at state eta of regime reg."""
         u = (reg.big @ eta).real
         q = u[:n]
@@ -690,8 +882,8 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         C[1] += slope
         return eta_a + Q[1] * slope, C, ev_a
 
-    if not fsh:
-        evaluate = evaluate_fast      # noqa: F811  (same results, fewer operations)
+    # the tip at (L, v(L)): the same results with fewer operations
+    evaluate = evaluate_general if fsh else evaluate_fast
     cap = int(t_end / h) + 64
     R_t, R_tau, R_key = np.empty(cap), np.empty(cap), np.empty(cap, dtype=int)
     R_eta = np.empty((cap, 2 * n), dtype=complex)
@@ -898,6 +1090,371 @@ def _dense(model, man, steps, t_query):
             for j in range(4):
                 e = e + RC[ii, j] * (so ** (j + 1) * ph[j + 1])
             out[jo] = (e @ VT).real
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
+    """The ETD2RK of :func:`_integrate_etd` (same steps, same switch location) in real coordinates.
+
+    For the tip at (L, v(L)) the remainder is ``F = alpha(y) a + beta(y) G q + gamma(t) Sc q``:
+    the state enters only through y = v(L) (cable force beyond linear, compression) besides
+    linear maps. A regular step is then one product of a precomputed matrix with the state
+    vector X (the predictor, its y and y', and every vector of the corrector, see
+    :meth:`_Regime.pec`), the cables in scalar arithmetic, and one combination with the
+    coefficients (1, alpha, beta, gamma). Steps cut by a switch (and by the ends of the hub
+    motion when they are off the grid) use the propagators of their own length
+    (:meth:`_Regime.propagators`) and evaluate the remainder at their end as before.
+
+    Returns ``(records, events)``; records: dict of arrays ``t, tau, key, X, slope`` (the
+    remainder's slope over each step) and the regimes, for :func:`_dense_fast`.
+    """
+    n = model.n
+    rig = model.rig
+    L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
+    LL = L * L
+    soft = model.axial_softening
+    cables = model.cables
+    spin = model.rotating_frame or model.centrifugal
+    track = cables and T0 > 0
+    m = 3 * n + 7
+    iy = 3 * n + 1                       # slots of X: y, y' (X[iy], X[iy + 1]); d: X[id_:]
+    id_ = 3 * n + 3
+    jy = 2 * n                           # rows of a general step's U: y, y'
+    boundaries = sorted({b for b in (man.start, man.end) if 0.0 < b < t_end} | {t_end})
+    lim_g = (T0 + k * L + 1.0) if track else L
+    moving_man = man.moving
+    m_start, m_end = man.start, man.end
+    accel = man.acceleration_derivatives
+
+    def rates(t):   # theta'(t) scalar
+        if not moving_man or t <= m_start or t >= m_end:
+            return 0.0
+        tau = (t - m_start) / man.move_time
+        if man.profile == "quintic":
+            return man.angle / man.move_time * 30 * tau * tau * (1 - tau) ** 2
+        return man.angle / man.move_time * (1 - math.cos(2 * math.pi * tau))
+
+    def gamma_at(t):
+        if not spin:
+            return 0.0
+        w = rates(t)
+        return w * w
+
+    def scalars(reg, y):
+        """alpha, beta (remainder's coefficients of a and G q) and g1, g2 (tensions before clipping)."""
+        if not cables:
+            return 0.0, 0.0, -1.0, -1.0
+        d1, d2 = y - D, y + D
+        l1, l2 = math.sqrt(LL + d1 * d1), math.sqrt(LL + d2 * d2)
+        g1, g2 = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
+        T1, T2 = (g1 if g1 > 0 else 0.0), (g2 if g2 > 0 else 0.0)
+        alpha = reg.kappa * y - (T1 * d1 / l1 + T2 * d2 / l2)
+        beta = (T1 * L / l1 + T2 * L / l2 - reg.mu) if soft else 0.0
+        return alpha, beta, g1, g2
+
+    def switching(y, yd, g1, g2):
+        """(g1, g2, g1', g2'): the tensions before clipping (T0 > 0) or -y, y (T0 = 0: the swap at v(L) = 0)."""
+        if track:
+            d1, d2 = y - D, y + D
+            return g1, g2, k * d1 * yd / math.sqrt(LL + d1 * d1), k * d2 * yd / math.sqrt(LL + d2 * d2)
+        return -y, y, -yd, yd
+
+    a_vec = model.a
+    n2 = 2 * n
+    r4 = 4 * n + 2
+    tail = (0.0, 0.0, 0.0, 0.0)
+
+    def state(reg, u, t):
+        """X from the rows [z, y, y', G q, Sc q] at time t (the remainder evaluated there)."""
+        y, yd = u[jy:jy + 2].tolist()
+        alpha, beta, g1, g2 = scalars(reg, y)
+        F = np.array((beta, gamma_at(t))).dot(u[jy + 2:].reshape(2, n)) + alpha * a_vec
+        return np.concatenate((u[:n2], F, (1.0, y, yd) + tail)), (y, yd, g1, g2)
+
+    def evaluate_z(reg, z, t):
+        return state(reg, reg._real_setup(model)["ev"].dot(z), t)
+
+    const_cache = {}
+
+    def consts(reg, tau, moving):
+        C = const_cache.get((reg.count, tau))
+        if C is None:
+            C = reg.step_consts(model, [tau], forcing=moving)[0]
+        return C
+
+    def general_step(reg, X, t, tau, C):
+        """ETD2RK over tau from X (d set) in the eigenbasis, remainder evaluated at the end.
+
+        Returns (X_new, end values, the remainder's slope in eigen-coordinates)."""
+        R = reg._real
+        f, Q1 = C
+        w = R["VW"][:len(f) * n2].dot(X).reshape(len(f), n2)      # eta, nu (and the forcing's d_j wb)
+        eta_a = (f * w).sum(axis=0)
+        u = R["Vte"].dot(eta_a)                                   # z, y, y', G q, Sc q; then MG, MS (eta)
+        alpha, beta, g1, g2 = scalars(reg, float(u[jy].real))
+        s_eta = (np.array((beta, gamma_at(t + tau))).dot(u[r4:].reshape(2, n2)) + alpha * reg.wa - w[1]) * (1.0 / tau)
+        u2 = R["Vte"][:r4].dot(eta_a + Q1 * s_eta).real
+        X_new, vals = state(reg, u2, t + tau)
+        return X_new, vals, s_eta
+
+    rec_t, rec_tau, rec_key, rec_X = [], [], [], []
+    slopes = {}                           # record index -> slope, for the steps with an end evaluation
+
+    def lin_key(count):
+        return (1 if cables else 0) if not track else count
+
+    reg = model.regime(lin_key(0))
+    _, v0 = evaluate_z(reg, z0, 0.0)
+    reg = model.regime(lin_key(int(v0[2] > 0) + int(v0[3] > 0)))
+    X, (y0, yd0, g1, g2) = evaluate_z(reg, z0, 0.0)
+    taut = [g1 > 0, g2 > 0]
+    events = []
+    t = 0.0
+    bi = 0
+    guard = 0
+    while t < t_end - 1e-12:
+        while boundaries[bi] <= t + 1e-12:
+            bi += 1
+        b = boundaries[bi]
+        grid_next = h * math.floor(t / h + 1e-7) + h
+        tau = min(h, b - t, grid_next - t)
+        if b - (t + tau) < 1e-9:
+            tau = b - t
+        if abs(tau - h) < 1e-12:
+            tau = h
+        moving = moving_man and m_start <= t < m_end
+        if tau == h:
+            # ---- regular steps on the grid: one product, scalar cables, one combination each
+            M = reg.pec(model, h)
+            M3 = M[:3 * m]
+            key = reg.count
+            j = round(t / h)
+            kappa, mu = reg.kappa, reg.mu
+            t1, t2 = taut
+            cut = None
+            while True:
+                tj = j * h
+                tn = tj + h
+                if moving:
+                    X[id_:] = accel(tj)
+                    gam = gamma_at(tn)
+                else:
+                    gam = 0.0
+                U = (M if gam else M3).dot(X)
+                ya, yda = U[iy:iy + 2].tolist()
+                if cables:
+                    d1, d2 = ya - D, ya + D
+                    l1, l2 = math.sqrt(LL + d1 * d1), math.sqrt(LL + d2 * d2)
+                    g1n, g2n = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
+                    T1 = g1n if g1n > 0 else 0.0
+                    T2 = g2n if g2n > 0 else 0.0
+                    alpha = kappa * ya - (T1 * d1 / l1 + T2 * d2 / l2)
+                    beta = (T1 * L / l1 + T2 * L / l2 - mu) if soft else 0.0
+                    if not track:
+                        g1n, g2n = -ya, ya
+                    if not (abs(g1n) < lim_g and abs(g2n) < lim_g):
+                        raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s (tip beyond the "
+                                             "link's length): the cables' compression buckles the link in this "
+                                             "small-deflection model; lower k or T0, or leave the compression out "
+                                             "(axial_softening off)")
+                    if (g1n > 0) != t1 or (g2n > 0) != t2:
+                        cut = (tj, ya, yda, g1n, g2n)
+                        break
+                else:
+                    alpha = beta = 0.0
+                rec_t.append(tj)
+                rec_X.append(X)
+                if gam:
+                    X = np.array((1.0, alpha, beta, gam)).dot(U.reshape(4, m))
+                else:
+                    X = np.array((1.0, alpha, beta)).dot(U.reshape(3, m))
+                j += 1
+                if not j * h < t_end - 1e-12:
+                    break
+                # the next step is regular if it ends on the grid before the next boundary
+                if b - (tn + h) < 1e-9 and abs(b - tn - h) >= 1e-12:
+                    break
+                if moving and not tn < m_end:
+                    break
+                if not moving and moving_man and m_start <= tn < m_end:
+                    break
+            nreg = len(rec_t) - len(rec_tau)
+            rec_tau.extend([h] * nreg)
+            rec_key.extend([key] * nreg)
+            if cut is None:
+                t = j * h
+                guard = 0
+                continue
+            t, ya, yda, g1n, g2n = cut
+            gb = switching(ya, yda, g1n, g2n)
+        else:
+            # ---- a step off the grid (after a switch, or to a boundary of the motion)
+            if moving:
+                X = X.copy()
+                X[id_:] = accel(t)
+            X_n, (ya, yda, g1n, g2n), slope = general_step(reg, X, t, tau, consts(reg, tau, moving))
+            if cables:
+                gb = switching(ya, yda, g1n, g2n)
+                if not (abs(gb[0]) < lim_g and abs(gb[1]) < lim_g):
+                    raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's "
+                                         "length): the cables' compression buckles the link in this "
+                                         "small-deflection model; lower k or T0, or leave the compression out "
+                                         "(axial_softening off)")
+            if not cables or ((gb[0] > 0) == taut[0] and (gb[1] > 0) == taut[1]):
+                slopes[len(rec_t)] = (reg, slope)
+                rec_t.append(t); rec_tau.append(tau); rec_key.append(reg.count); rec_X.append(X)
+                t += tau
+                X = X_n
+                guard = 0
+                continue
+        # ---- a switch inside the step [t, t + tau] from X: locate it, cut the step there
+        y_s, yd_s = X[iy:iy + 2].tolist()
+        _, _, g1s, g2s = scalars(reg, y_s)
+        ga = switching(y_s, yd_s, g1s, g2s)
+        best = None
+        for i in (0, 1):
+            if (gb[i] > 0) == taut[i]:
+                continue
+            root = _hermite_root(ga[i], gb[i], ga[i + 2], gb[i + 2], tau) if (ga[i] > 0) != (gb[i] > 0) else 0.0
+            if best is None or root < best[0]:
+                best = (root, i)
+        root, i = best
+        if root > 1e-10:
+            t_e = t + root
+            # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go
+            rem = h * math.floor(t_e / h + 1e-7) + h - t_e
+            taus = [root] + ([rem] if rem > 0 and not track else [])
+            cs = reg.step_consts(model, taus, forcing=moving)
+            const_cache.clear()
+            for ii, tt in enumerate(taus):
+                const_cache[(reg.count, tt)] = cs[ii]
+            X_e, (_, yde, _, _), slope = general_step(reg, X, t, root, cs[0])
+            slopes[len(rec_t)] = (reg, slope)
+            rec_t.append(t); rec_tau.append(root); rec_key.append(reg.count); rec_X.append(X)
+            t = t_e
+            guard = 0
+        else:
+            X_e = None
+            yde = yd_s
+            # X is about to be re-evaluated: the regular step that ended here keeps its own slope
+            last = len(rec_t) - 1
+            if last >= 0 and last not in slopes and rec_tau[last] > 0:
+                slopes[last] = (None, (X[2 * n:3 * n] - rec_X[last][2 * n:3 * n]) / rec_tau[last])
+            guard += 1
+            if guard > 100:
+                raise RuntimeError("taut/slack switching does not settle")
+        if track:
+            taut[i] = not taut[i]
+            events.append((t, i + 1, taut[i]))
+        else:
+            # T0 = 0 and the tip at (L, v(L)): the cables swap where v(L) = 0, both at once,
+            # to the side v(L) is heading (cable 1 taut for v(L) < 0)
+            new = [gb[0] > 0, gb[1] > 0] if root <= 1e-10 else [yde < 0, yde > 0]
+            for jj in (0, 1):
+                if new[jj] != taut[jj]:
+                    events.append((t, jj + 1, new[jj]))
+            taut = new
+        new_reg = model.regime(lin_key(taut[0] + taut[1]))
+        if X_e is None or new_reg is not reg:
+            # the remainder at the switch, in the (new) regime (the cut step's end evaluation otherwise)
+            reg = new_reg
+            X, _ = evaluate_z(reg, (X if X_e is None else X_e)[:2 * n], t)
+        else:
+            X = X_e
+    rec_t.append(t); rec_tau.append(0.0); rec_key.append(reg.count); rec_X.append(X)
+    RX = np.array(rec_X)
+    Rt = np.array(rec_t)
+    Rtau = np.array(rec_tau)
+    # slopes of the regular (P(EC)) steps: from the remainder carried to the next record
+    RS = (RX[1:, 2 * n:3 * n] - RX[:-1, 2 * n:3 * n]) / np.where(Rtau[:-1] > 0, Rtau[:-1], 1.0)[:, None]
+    RS = np.concatenate([RS, np.zeros((1, n))])
+    for i, (r, s) in slopes.items():      # eigen-coordinates W_n s -> s = Re(V_v W_n s)
+        RS[i] = s if r is None else (r.V[n:] @ s).real
+    return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS,
+            "regimes": dict(model._regimes), "h": h}, events
+
+
+def _dense_fast(model, rec, t_query, fs=None):
+    """States z (len(t), 2n) at ``t_query`` from the records of :func:`_integrate_fast`.
+
+    In a step from X with remainder slope s, ``z(t + s) = Za(s) X + B1(s) slope``
+    (exact propagators over the sub-step). Queries at the same offset into
+    records that start on the step grid share ``[Za(s) | B1(s)]``: one matrix
+    product per regime for all of them. With ``fs`` given the queries are
+    ``k / fs``; if ``h fs`` is an integer p, query k is sample ``k mod p`` of grid
+    step ``k div p`` and the product is written in order. The rest (queries in
+    the parts of steps cut by a switch) are evaluated one by one (vectorised) in
+    the eigenbasis.
+    """
+    n = model.n
+    n2 = 2 * n
+    Rt, Rtau, keys, RX, RS, h = rec["t"], rec["tau"], rec["key"], rec["X"], rec["slope"], rec["h"]
+    regs = rec["regimes"]
+    nq = t_query.size
+    out = np.empty((nq, n2))
+    if nq == 0:
+        return out
+    rows = np.concatenate([RX, RS], axis=1)                     # [X | slope]
+    rel = Rt / h
+    gpos = np.rint(rel)
+    on_grid = np.abs(rel - gpos) < 1e-7
+    done = None
+    p = None if fs is None else h * fs
+    if p is not None and abs(p - round(p)) < 1e-9 * max(1.0, p) and round(p) >= 1:
+        p = int(round(p))
+        gidx = np.flatnonzero(on_grid)                          # records starting on the grid, in order
+        Jf = min(nq // p, gidx.size)                           # grid steps whose p samples are all queries
+        if Jf and gpos[gidx[Jf - 1]] == Jf - 1:               # then grid step j is record gidx[j]
+            offs = np.arange(p) / fs
+            gi = gidx[:Jf]
+            kj = keys[gi]
+            o3 = out[:Jf * p].reshape(Jf, p * n2)
+            if kj[0] == kj[-1] and np.all(kj == kj[0]):
+                np.matmul(rows[gi], regs[int(kj[0])].dense_kernel(model, offs), out=o3)
+            else:
+                for key in np.unique(kj):
+                    sel = np.flatnonzero(kj == key)
+                    o3[sel] = rows[gi[sel]] @ regs[int(key)].dense_kernel(model, offs)
+            done = np.zeros(nq, bool)
+            done[:Jf * p] = True
+            # samples beyond the span of their grid step's record (steps cut by a switch)
+            short = np.flatnonzero(Rtau[gi] < h * (1 - 1e-9))
+            if short.size:
+                late = offs[None, :] > Rtau[gi[short]][:, None] + 1e-12
+                done[(short[:, None] * p + np.arange(p)[None, :])[late]] = False
+    rest = np.arange(nq) if done is None else np.flatnonzero(~done)
+    if rest.size == 0:
+        return out
+    tq = t_query[rest]
+    idx = np.clip(np.searchsorted(Rt, tq, side="right") - 1, 0, len(Rt) - 1)
+    s = np.minimum(tq - Rt[idx], Rtau[idx])
+    kq = keys[idx]
+    gq = on_grid[idx]
+    for key in np.unique(kq):
+        reg = regs[int(key)]
+        sel = kq == key
+        jr = np.flatnonzero(sel & gq)
+        one_by_one = np.flatnonzero(sel & ~gq)
+        if jr.size:
+            s_u, inv = np.unique(np.round(s[jr] * 1e12) / 1e12, return_inverse=True)
+            rec_u, rec_inv = np.unique(idx[jr], return_inverse=True)
+            if s_u.size * rec_u.size <= 4 * jr.size + 64:
+                K = reg.dense_kernel(model, s_u)
+                full = (rows[rec_u] @ K).reshape(rec_u.size, s_u.size, n2)
+                out[rest[jr]] = full[rec_inv, inv]
+            else:
+                one_by_one = np.concatenate([one_by_one, jr])
+        if one_by_one.size:
+            ii = idx[one_by_one]
+            X = RX[ii]
+            dd = X[:, 3 * n + 3:]
+            forcing = bool(np.any(dd))
+            Q = reg.step_consts(model, s[one_by_one], forcing=forcing, stacked=True)    # (5, nq, 2n)
+            e = Q[0] * (X[:, :n2] @ reg.Vinv.T) + Q[1] * (X[:, n2:3 * n] @ reg.Wn.T) + Q[2] * (RS[ii] @ reg.Wn.T)
+            if forcing:
+                e += (dd[:, 0:1] * Q[1] + dd[:, 1:2] * Q[2] + dd[:, 2:3] * Q[3] + dd[:, 3:4] * Q[4]) * reg.wb
+            out[rest[one_by_one]] = (e @ reg.V.T).real
     return out
 
 

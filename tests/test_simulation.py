@@ -239,3 +239,28 @@ def test_cli_writes_csv_json_html(tmp_path, capsys):
     assert data["params"]["EI"] == 0.1775 and len(data["tip_m"]) == 301
     text = html_p.read_text()
     assert "<script src=" not in text and "Plotly" in text and "Fig. 9" in text
+
+
+# ------------------------------------------------------------------------------- fast integrator
+@pytest.mark.parametrize("kw", [
+    dict(duration=3.0),
+    dict(duration=2.0, rig=STEEL.replace(T0=0.5), fs=333.0, frame_fps=24.0),
+    dict(duration=2.0, manoeuvre=Manoeuvre(profile="cycloidal", start=0.013, move_time=0.777), centrifugal=True),
+    dict(duration=1.0, rig=STEEL.replace(T0=0.5), manoeuvre=Manoeuvre(profile="hold"), initial_tip=2e-3,
+         max_step=5e-4, zeta=0.0, axial_softening=False),
+])
+def test_fast_integrator_is_the_general_one(kw, monkeypatch):
+    """The real-coordinate integrator (regular steps as one fused product) = the general eigenbasis one."""
+    import solver.simulation as sim
+
+    kw = dict(kw)
+    rig = kw.pop("rig", STEEL)
+    fast = simulate(rig, **kw)
+    monkeypatch.setattr(sim, "_REFERENCE", True)
+    ref = simulate(rig, **kw)
+    peak = np.max(np.abs(ref.tip_m))
+    assert fast.steps == ref.steps and len(fast.events) == len(ref.events)
+    assert np.max(np.abs(fast.tip_m - ref.tip_m)) < 1e-9 * peak
+    assert np.max(np.abs(fast.qd - ref.qd)) < 1e-9 * np.max(np.abs(ref.qd))
+    assert np.max(np.abs(np.asarray(fast.frames["v_m"]) - np.asarray(ref.frames["v_m"]))) < 1e-9 * peak
+    assert max(abs(a[0] - b[0]) for a, b in zip(fast.events, ref.events)) < 1e-7

@@ -115,6 +115,7 @@ _MULTISTEP = False
 _PEC = True
 #: route the tip-at-(L, v(L)) model through the general integrator (_integrate_etd), for checks
 _REFERENCE = False
+_KINK = True
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 #: Fig. 8's decay, see the module docstring.
 DEFAULT_ZETA = 0.052
@@ -383,6 +384,20 @@ class _Regime:
         r["VW"] = VW.reshape(12 * n, m)
         r["Vte"] = np.ascontiguousarray(np.vstack([Vt, self.MG, self.MS]))
         return r
+
+    def kink(self, model, h):
+        """Rows [z, y, y', G q, Sc q] of ``Phi(h) z + B0(h) F`` and of ``B1(h) F`` acting on X (2 (4n+2), m)."""
+        R = self._real_setup(model)
+        K = R["pec"].get(("kink", h))
+        if K is None:
+            n, m = R["n"], R["m"]
+            ptop, pb = self.propagators(model, [h])
+            K = np.zeros((2, 4 * n + 2, m))
+            K[0] = ptop[0, :4 * n + 2]
+            K[0, :, 3 * n + 3:] = 0.0
+            K[1, :, 2 * n:3 * n] = pb[0, :4 * n + 2]
+            K = R["pec"][("kink", h)] = np.ascontiguousarray(K.reshape(2 * (4 * n + 2), m))
+        return K
 
     def step_consts(self, model, taus, *, forcing=True, stacked=False):
         """For each tau: (f, Q1) of a general step: f = [exp, Q0] (+ [Q0, Q1, Q2, Q3] with the forcing).
@@ -1183,6 +1198,22 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             C = reg.step_consts(model, [tau], forcing=moving)[0]
         return C
 
+    def kinked_step(reg, X, r, h):
+        """The step [t, t + h] with the remainder through 0 at t + r: (X_new, (y, y') predicted, slope, kink)."""
+        R = reg._real
+        UK = reg.kink(model, h).dot(X).reshape(2, r4)
+        tau2 = h - r
+        Q1 = reg.step_consts(model, [tau2], forcing=False)[0][1]
+        Bt = ((R["Vte"][:r4] * Q1).dot(reg.Wn)).real              # rows of B1(h - r)
+        F0 = X[n2:3 * n]
+        pred = UK[0] + (Bt.dot(F0) - UK[1]) * (1.0 / r)
+        ya, yda = pred[jy:jy + 2].tolist()
+        alpha, beta, _, _ = scalars(reg, ya)
+        Fa = beta * pred[jy + 2:jy + 2 + n] + alpha * a_vec
+        z = pred[:n2] + Bt[:n2].dot(Fa) * (1.0 / tau2)
+        X_new = np.concatenate((z, Fa, (1.0, ya, yda) + tail))
+        return X_new, (ya, yda), F0 * (-1.0 / r), Fa * (1.0 / tau2) + F0 * (1.0 / r)
+
     def general_step(reg, X, t, tau, C):
         """ETD2RK over tau from X (d set) in the eigenbasis, remainder evaluated at the end.
 
@@ -1199,6 +1230,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         return X_new, vals, s_eta
 
     rec_t, rec_tau, rec_key, rec_X = [], [], [], []
+    kinks = {}                            # record index -> (offset of the switch, jump of the remainder's slope)
     slopes = {}                           # record index -> slope, for the steps with an end evaluation
 
     def lin_key(count):
@@ -1320,6 +1352,34 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             if best is None or root < best[0]:
                 best = (root, i)
         root, i = best
+        if (_KINK and not track and not moving and tau == h and 1e-6 * h < root < (1 - 1e-6) * h
+                and (gb[1] > 0) != (ga[1] > 0)):
+            # T0 = 0 in the hold: the remainder is 0 where v(L) = 0 (no cable stretched, no compression), so the
+            # step [t, t + h] takes it piecewise linear through 0 at the switch, no cut: one product and the
+            # first-order part of the propagator over the rest of the step
+            u = root / tau
+            ma, mb = ga[3] * tau, gb[3] * tau
+            rate = ma + (6 * (gb[1] - ga[1]) - 4 * ma - 2 * mb) * u + 3 * (2 * (ga[1] - gb[1]) + ma + mb) * u * u
+            ks = kinked_step(reg, X, root, h) if rate != 0 else None
+            if ks is not None and (ks[1][0] > 0) == (rate > 0) and ks[1][0] != 0:
+                X_n, (ya, yda), s1, delta = ks
+                if not abs(ya) < lim_g:
+                    raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's "
+                                         "length): the cables' compression buckles the link in this "
+                                         "small-deflection model; lower k or T0, or leave the compression out "
+                                         "(axial_softening off)")
+                new = [rate < 0, rate > 0]
+                for jj in (0, 1):
+                    if new[jj] != taut[jj]:
+                        events.append((t + root, jj + 1, new[jj]))
+                taut = new
+                slopes[len(rec_t)] = (None, s1)
+                kinks[len(rec_t)] = (root, delta)
+                rec_t.append(t); rec_tau.append(h); rec_key.append(reg.count); rec_X.append(X)
+                t += h
+                X = X_n
+                guard = 0
+                continue
         if root > 1e-10:
             t_e = t + root
             # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go
@@ -1371,7 +1431,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     RS = np.concatenate([RS, np.zeros((1, n))])
     for i, (r, s) in slopes.items():      # eigen-coordinates W_n s -> s = Re(V_v W_n s)
         RS[i] = s if r is None else (r.V[n:] @ s).real
-    return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS,
+    return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS, "kinks": kinks,
             "regimes": dict(model._regimes), "h": h}, events
 
 
@@ -1400,6 +1460,14 @@ def _dense_fast(model, rec, t_query, fs=None):
     gpos = np.rint(rel)
     on_grid = np.abs(rel - gpos) < 1e-7
     done = None
+    kinks = rec.get("kinks") or {}
+    kq_list, ks_list, ki_list = [], [], []           # queries in steps taken through a switch: index, offset, record
+    if kinks:
+        kink_r = np.zeros(len(Rt))
+        is_kink = np.zeros(len(Rt), bool)
+        for i, (r, _) in kinks.items():
+            kink_r[i] = r
+            is_kink[i] = True
     p = None if fs is None else h * fs
     if p is not None and abs(p - round(p)) < 1e-9 * max(1.0, p) and round(p) >= 1:
         p = int(round(p))
@@ -1418,14 +1486,43 @@ def _dense_fast(model, rec, t_query, fs=None):
                     o3[sel] = rows[gi[sel]] @ regs[int(key)].dense_kernel(model, offs)
             done = np.zeros(nq, bool)
             done[:Jf * p] = True
+            if kinks:
+                jk = np.flatnonzero(is_kink[gi])
+                if jk.size:
+                    kq_list.append((jk[:, None] * p + np.arange(p)[None, :]).ravel())
+                    ks_list.append(np.tile(offs, jk.size))
+                    ki_list.append(np.repeat(gi[jk], p))
             # samples beyond the span of their grid step's record (steps cut by a switch)
             short = np.flatnonzero(Rtau[gi] < h * (1 - 1e-9))
             if short.size:
                 late = offs[None, :] > Rtau[gi[short]][:, None] + 1e-12
                 done[(short[:, None] * p + np.arange(p)[None, :])[late]] = False
     rest = np.arange(nq) if done is None else np.flatnonzero(~done)
-    if rest.size == 0:
-        return out
+    if rest.size:
+        _dense_rest(model, rec, rows, on_grid, t_query, rest, out)
+        if kinks:
+            idx = np.clip(np.searchsorted(Rt, t_query[rest], side="right") - 1, 0, len(Rt) - 1)
+            sk = np.flatnonzero(is_kink[idx])
+            if sk.size:
+                kq_list.append(rest[sk])
+                ks_list.append(np.minimum(t_query[rest[sk]] - Rt[idx[sk]], Rtau[idx[sk]]))
+                ki_list.append(idx[sk])
+    if kq_list:
+        q = np.concatenate(kq_list)
+        s = np.concatenate(ks_list)
+        ii = np.concatenate(ki_list)
+        r = kink_r[ii]
+        late = np.flatnonzero(s > r)
+        if late.size:
+            _dense_kinks(model, rec, q[late], ii[late], s[late] - r[late], out)
+    return out
+
+
+def _dense_rest(model, rec, rows, on_grid, t_query, rest, out):
+    """The queries ``rest`` one regime at a time: shared offsets by one product, the others one by one."""
+    n = model.n
+    n2 = 2 * n
+    Rt, Rtau, keys, RX, RS, regs = rec["t"], rec["tau"], rec["key"], rec["X"], rec["slope"], rec["regimes"]
     tq = t_query[rest]
     idx = np.clip(np.searchsorted(Rt, tq, side="right") - 1, 0, len(Rt) - 1)
     s = np.minimum(tq - Rt[idx], Rtau[idx])
@@ -1455,7 +1552,18 @@ def _dense_fast(model, rec, t_query, fs=None):
             if forcing:
                 e += (dd[:, 0:1] * Q[1] + dd[:, 1:2] * Q[2] + dd[:, 2:3] * Q[3] + dd[:, 3:4] * Q[4]) * reg.wb
             out[rest[one_by_one]] = (e @ reg.V.T).real
-    return out
+
+
+def _dense_kinks(model, rec, q, ii, s, out):
+    """Add ``B1(s) (s2 - s1)`` to queries q at s past the switch in the steps ii taken through one (no cut)."""
+    kinks = rec["kinks"]
+    delta = np.array([kinks[i][1] for i in ii.tolist()])
+    keys = rec["key"][ii]
+    for key in np.unique(keys):
+        reg = rec["regimes"][int(key)]
+        sel = np.flatnonzero(keys == key)
+        Q = reg.step_consts(model, s[sel], forcing=False, stacked=True)
+        out[q[sel]] += ((Q[2] * (delta[sel] @ reg.Wn.T)) @ reg.V.T).real
 
 
 # ----------------------------------------------------------------------------------------------

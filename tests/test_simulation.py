@@ -250,11 +250,16 @@ def test_cli_writes_csv_json_html(tmp_path, capsys):
          max_step=5e-4, zeta=0.0, axial_softening=False),
 ])
 def test_fast_integrator_is_the_general_one(kw, monkeypatch):
-    """The real-coordinate integrator (regular steps as one fused product) = the general eigenbasis one."""
+    """The real-coordinate integrator (regular steps as one fused product) = the general eigenbasis one.
+
+    With the swaps of T0 = 0 cut like the general integrator does (``_KINK`` off) the steps are the same;
+    taken through (the default) the answer moves by far less than the error of the 20 ms step (~1e-3)."""
     import solver.simulation as sim
 
     kw = dict(kw)
     rig = kw.pop("rig", STEEL)
+    through = simulate(rig, **kw)
+    monkeypatch.setattr(sim, "_KINK", False)
     fast = simulate(rig, **kw)
     monkeypatch.setattr(sim, "_REFERENCE", True)
     ref = simulate(rig, **kw)
@@ -264,3 +269,6 @@ def test_fast_integrator_is_the_general_one(kw, monkeypatch):
     assert np.max(np.abs(fast.qd - ref.qd)) < 1e-9 * np.max(np.abs(ref.qd))
     assert np.max(np.abs(np.asarray(fast.frames["v_m"]) - np.asarray(ref.frames["v_m"]))) < 1e-9 * peak
     assert max(abs(a[0] - b[0]) for a, b in zip(fast.events, ref.events)) < 1e-7
+    # (where the tip grazes v(L) = 0 the two may differ in a pair of swaps: not compared)
+    assert np.max(np.abs(through.tip_m - ref.tip_m)) < 1e-4 * peak
+    assert np.max(np.abs(through.tension1_N - ref.tension1_N)) < 1e-4 * np.max(ref.tension1_N)

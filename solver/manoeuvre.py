@@ -93,6 +93,23 @@ class Manoeuvre:
             ddth = A / T**2 * w * np.sin(w * tau)
         return th0 + th, np.where(inside, dth, 0.0), np.where(inside, ddth, 0.0)
 
+    def theta(self, t):
+        """The hub angle alone at times ``t`` (``self(t)[0]`` with fewer operations)."""
+        t = np.asarray(t, dtype=float)
+        th0 = self.start_angle
+        if not self.moving:
+            return np.zeros_like(t) + th0
+        A = self.angle
+        tau = np.clip((t - self.start) / self.move_time, 0.0, 1.0)
+        if self.profile == "quintic":
+            th = ((6.0 * tau - 15.0) * tau + 10.0) * (tau * tau * tau)
+        else:  # cycloidal
+            w = 2 * math.pi
+            th = tau - np.sin(w * tau) / w
+        th *= A
+        th += th0
+        return th
+
     def acceleration_derivatives(self, t: float) -> tuple[float, float, float, float]:
         """theta'' and its 1st to 3rd time derivatives at ``t`` (right-hand values).
 

@@ -177,8 +177,32 @@ def _phis(x):
 
 
 # ----------------------------------------------------------------------------------------------
+def _mm(A, B, out=None):
+    """``A @ B`` (A 2-D) in blocks of rows small enough for OpenBLAS to run each on one thread.
+
+    OpenBLAS threads a gemm above m n k = 4 x 65536 and a gemv above m n = 4 x 2304
+    (GEMM_MULTITHREAD_THRESHOLD 4); for these shapes the threads cost more than they
+    give, and on a loaded machine a threaded product of 0.2 ms took up to 8 ms.
+    """
+    m, k = A.shape
+    r = (9216 // k) if B.ndim == 1 else (262144 // (k * B.shape[1]))
+    if np.iscomplexobj(A) or np.iscomplexobj(B):
+        r //= 4
+    r = max(1, r)
+    if m <= r:
+        return np.matmul(A, B, out=out)
+    if out is None:
+        out = np.empty((m,) + B.shape[1:], dtype=np.result_type(A, B))
+    for i in range(0, m, r):
+        np.matmul(A[i:i + r], B, out=out[i:i + r])
+    return out
+
+
+_LEGGAUSS16 = np.polynomial.legendre.leggauss(16)
+
+
 def _quadrature(L, n_panels):
-    x, w = np.polynomial.legendre.leggauss(16)
+    x, w = _LEGGAUSS16
     edges = np.linspace(0.0, L, n_panels + 1)
     h = np.diff(edges)
     s = (0.5 * h[:, None] * (x + 1) + edges[:-1, None]).ravel()
@@ -242,10 +266,12 @@ class ModalModel:
         """Tip (x, y), lengths, unclipped tensions g and tensions T for q (n,) or (N, n)."""
         q = np.asarray(q, float)
         rig = self.rig
-        y = q @ self.a
+        y = _mm(q, self.a) if q.ndim == 2 else q @ self.a
         x = rig.L - 0.5 * np.sum((q @ self.G) * q, axis=-1) if self.foreshortening else np.full_like(y, rig.L)
-        l1 = np.hypot(x, y - rig.D)
-        l2 = np.hypot(x, y + rig.D)
+        d1, d2 = y - rig.D, y + rig.D
+        xx = x * x
+        l1 = np.sqrt(xx + d1 * d1)
+        l2 = np.sqrt(xx + d2 * d2)
         g1 = rig.T0 + rig.k * (l1 - self.l0)
         g2 = rig.T0 + rig.k * (l2 - self.l0)
         if not self.cables:
@@ -383,6 +409,11 @@ class _Regime:
             VW[2 + j, :, 3 * n + 3 + j] = self.wb
         r["VW"] = VW.reshape(12 * n, m)
         r["Vte"] = np.ascontiguousarray(np.vstack([Vt, self.MG, self.MS]))
+        # Re(w @ V^T) = w.view(float) @ VT_split for complex rows w (re, im interleaved)
+        vs = np.empty((4 * n, 2 * n))
+        vs[0::2] = self.V.T.real
+        vs[1::2] = -self.V.T.imag
+        r["VT_split"] = vs
         return r
 
     def kink(self, model, h):
@@ -398,6 +429,25 @@ class _Regime:
             K[1, :, 2 * n:3 * n] = pb[0, :4 * n + 2]
             K = R["pec"][("kink", h)] = np.ascontiguousarray(K.reshape(2 * (4 * n + 2), m))
         return K
+
+    def q1(self, tau):
+        """Q1 = tau^2 phi_2(lam tau) for a step length (float: (2n,)) or an array of them ((len, 2n))."""
+        if isinstance(tau, np.ndarray):
+            tc = tau[:, None]
+            small = np.flatnonzero(tau * self._real["lam_min"] <= 1e-6)
+            if small.size:
+                return self.step_consts(None, tau, forcing=False, stacked=True)[2]
+        else:
+            tc = tau
+            if not tau * self._real["lam_min"] > 1e-6:
+                return self.step_consts(None, [tau], forcing=False, stacked=True)[2, 0]
+        x = self.lam * tc
+        p = np.expm1(x)
+        p /= x
+        p -= 1.0
+        p /= x
+        p *= tc * tc
+        return p
 
     def step_consts(self, model, taus, *, forcing=True, stacked=False):
         """For each tau: (f, Q1) of a general step: f = [exp, Q0] (+ [Q0, Q1, Q2, Q3] with the forcing).
@@ -525,12 +575,25 @@ class _Regime:
         return M
 
     def dense_kernel(self, model, offsets):
-        """``[Za(s) | B1(s)]`` stacked over the offsets s: ((m + n), len(s) * 2n); z(s) = [X, slope] @ K."""
+        """``[Za(s) | B1(s)]`` over the offsets s, split: (K, Kd) with ``z(s) = [z, F, slope] @ K + d @ Kd``.
+
+        K: (4n, len(s) * 2n), the rows of z, F (the remainder carried in X) and the
+        remainder's slope; Kd: (4, len(s) * 2n), the forcing's Taylor coefficients.
+        """
         R = self._real_setup(model)
         key = np.asarray(offsets, float).tobytes()
         K = R["dense"].get(key)
         if K is not None:
             return K
+        n, m = R["n"], R["m"]
+        ptop, pb = self.propagators(model, offsets)
+        K = np.concatenate([ptop[:, :2 * n, :3 * n], pb[:, :2 * n], ptop[:, :2 * n, 3 * n + 3:]], axis=2)  # (u, 2n, 4n + 4)
+        K = K.transpose(2, 0, 1).reshape(4 * n + 4, len(offsets) * 2 * n)
+        K = (np.ascontiguousarray(K[:4 * n]), np.ascontiguousarray(K[4 * n:]))
+        if len(R["dense"]) > 16:
+            R["dense"].clear()
+        R["dense"][key] = K
+        return K
         n, m = R["n"], R["m"]
         ptop, pb = self.propagators(model, offsets)
         K = np.concatenate([ptop[:, :2 * n], pb[:, :2 * n]], axis=2)          # (u, 2n, m + n)
@@ -741,8 +804,8 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
             Z_out = _dense_fast(model, rec, t_out, fs)
             Z_fr = _dense_fast(model, rec, t_frames, frame_fps)
             nsteps = len(rec["t"]) - 1
-        theta_out = manoeuvre(t_out)[0]
-        theta_fr = manoeuvre(t_frames)[0]
+        theta_out = manoeuvre.theta(t_out)
+        theta_fr = manoeuvre.theta(t_frames)
     else:
         kp, kd = servo
         sol, events, nsteps = _integrate_torque(model, manoeuvre, z0, duration, h, kp, kd)
@@ -756,14 +819,22 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
                              "or too soft for the small-deflection model")
     q, qd = Z_out[:, :n], Z_out[:, n:]
     x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
-    P = (T1 * x / l1 + T2 * x / l2) if model.cables else np.zeros_like(y)
+    if not model.cables:
+        P = np.zeros_like(y)
+    elif model.foreshortening:
+        P = T1 * x / l1 + T2 * x / l2
+    else:
+        P = (T1 / l1 + T2 / l2) * model.rig.L
     # payload centre and its ideal (rigid-link) location, rotating frame
     rig = model.rig
-    psiL = q @ model.r
-    xf = rig.L - 0.5 * np.sum((q @ model.G) * q, axis=1)
+    psiL = _mm(q, model.r)
+    xf = np.einsum("ij,ij->i", _mm(q, model.G), q)
+    xf *= -0.5
+    xf += rig.L
     w = y + rig.e * np.sin(psiL)
     dx = (rig.L + rig.e) - (xf + rig.e * np.cos(psiL))
-    d_rtp = np.where(w < 0, -1.0, 1.0) * np.hypot(w, dx)
+    d_rtp = np.sqrt(w * w + dx * dx)
+    d_rtp[w < 0] *= -1.0
     frames = _frames(model, Z_fr[:, :n], theta_fr, t_frames, frame_points)
     return SimulationResult(rig=rig, options=options, time_s=t_out, theta_rad=np.asarray(theta_out, float),
                             tip_m=y, d_rtp_m=d_rtp, tension1_N=T1, tension2_N=T2, axial_load_N=P,
@@ -1198,21 +1269,24 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             C = reg.step_consts(model, [tau], forcing=moving)[0]
         return C
 
+    kink_rows = {}
+
     def kinked_step(reg, X, r, h):
-        """The step [t, t + h] with the remainder through 0 at t + r: (X_new, (y, y') predicted, slope, kink)."""
-        R = reg._real
-        UK = reg.kink(model, h).dot(X).reshape(2, r4)
+        """The step [t, t + h] with the remainder through 0 at t + r: (X_new, y and y' predicted)."""
+        K = kink_rows.get(reg.count)
+        if K is None:
+            R = reg._real
+            K = kink_rows[reg.count] = (reg.kink(model, h), R["Vte"][:r4], reg.Wn)
+        MK, Vt, Wn = K
+        UK = MK.dot(X).reshape(2, r4)
         tau2 = h - r
-        Q1 = reg.step_consts(model, [tau2], forcing=False)[0][1]
-        Bt = ((R["Vte"][:r4] * Q1).dot(reg.Wn)).real              # rows of B1(h - r)
-        F0 = X[n2:3 * n]
-        pred = UK[0] + (Bt.dot(F0) - UK[1]) * (1.0 / r)
-        ya, yda = pred[jy:jy + 2].tolist()
+        Bt = (Vt * reg.q1(tau2)).dot(Wn).real                    # rows of B1(h - r)
+        pred = UK[0] + (Bt.dot(X[n2:3 * n]) - UK[1]) * (1.0 / r)
+        ya = pred.item(jy)
         alpha, beta, _, _ = scalars(reg, ya)
         Fa = beta * pred[jy + 2:jy + 2 + n] + alpha * a_vec
         z = pred[:n2] + Bt[:n2].dot(Fa) * (1.0 / tau2)
-        X_new = np.concatenate((z, Fa, (1.0, ya, yda) + tail))
-        return X_new, (ya, yda), F0 * (-1.0 / r), Fa * (1.0 / tau2) + F0 * (1.0 / r)
+        return np.concatenate((z, Fa, (1.0, ya, pred.item(jy + 1)) + tail)), ya
 
     def general_step(reg, X, t, tau, C):
         """ETD2RK over tau from X (d set) in the eigenbasis, remainder evaluated at the end.
@@ -1265,6 +1339,8 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             kappa, mu = reg.kappa, reg.mu
             t1, t2 = taut
             cut = None
+            blim = b - 1e-9
+            one = not track and cables          # T0 = 0: one cable taut, the one on the far side of v(L)
             while True:
                 tj = j * h
                 tn = tj + h
@@ -1274,8 +1350,35 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                 else:
                     gam = 0.0
                 U = (M if gam else M3).dot(X)
-                ya, yda = U[iy:iy + 2].tolist()
-                if cables:
+                ya = U.item(iy)
+                if one:
+                    if ya < 0.0:
+                        d1 = ya - D
+                        l1 = math.sqrt(LL + d1 * d1)
+                        T1 = k * (l1 - l0)
+                        if T1 < 0.0:
+                            T1 = 0.0
+                        alpha = kappa * ya - T1 * d1 / l1
+                        beta = T1 * L / l1 if soft else 0.0
+                    elif ya > 0.0:
+                        d2 = ya + D
+                        l2 = math.sqrt(LL + d2 * d2)
+                        T2 = k * (l2 - l0)
+                        if T2 < 0.0:
+                            T2 = 0.0
+                        alpha = kappa * ya - T2 * d2 / l2
+                        beta = T2 * L / l2 if soft else 0.0
+                    else:
+                        alpha = beta = 0.0
+                    if not abs(ya) < L:
+                        raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s (tip beyond the "
+                                             "link's length): the cables' compression buckles the link in this "
+                                             "small-deflection model; lower k or T0, or leave the compression out "
+                                             "(axial_softening off)")
+                    if (ya < 0.0) != t1 or (ya > 0.0) != t2:
+                        cut = (tj, ya, U.item(iy + 1), -ya, ya)
+                        break
+                elif cables:
                     d1, d2 = ya - D, ya + D
                     l1, l2 = math.sqrt(LL + d1 * d1), math.sqrt(LL + d2 * d2)
                     g1n, g2n = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
@@ -1283,15 +1386,13 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                     T2 = g2n if g2n > 0 else 0.0
                     alpha = kappa * ya - (T1 * d1 / l1 + T2 * d2 / l2)
                     beta = (T1 * L / l1 + T2 * L / l2 - mu) if soft else 0.0
-                    if not track:
-                        g1n, g2n = -ya, ya
                     if not (abs(g1n) < lim_g and abs(g2n) < lim_g):
                         raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s (tip beyond the "
                                              "link's length): the cables' compression buckles the link in this "
                                              "small-deflection model; lower k or T0, or leave the compression out "
                                              "(axial_softening off)")
                     if (g1n > 0) != t1 or (g2n > 0) != t2:
-                        cut = (tj, ya, yda, g1n, g2n)
+                        cut = (tj, ya, U.item(iy + 1), g1n, g2n)
                         break
                 else:
                     alpha = beta = 0.0
@@ -1302,14 +1403,9 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                 else:
                     X = np.array((1.0, alpha, beta)).dot(U.reshape(3, m))
                 j += 1
-                if not j * h < t_end - 1e-12:
-                    break
-                # the next step is regular if it ends on the grid before the next boundary
-                if b - (tn + h) < 1e-9 and abs(b - tn - h) >= 1e-12:
-                    break
-                if moving and not tn < m_end:
-                    break
-                if not moving and moving_man and m_start <= tn < m_end:
+                # the next step is regular if it ends on the grid before the next boundary (the ends of
+                # the motion and of the simulation are boundaries)
+                if tn + h > blim and abs(b - tn - h) >= 1e-12:
                     break
             nreg = len(rec_t) - len(rec_tau)
             rec_tau.extend([h] * nreg)
@@ -1360,9 +1456,8 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             u = root / tau
             ma, mb = ga[3] * tau, gb[3] * tau
             rate = ma + (6 * (gb[1] - ga[1]) - 4 * ma - 2 * mb) * u + 3 * (2 * (ga[1] - gb[1]) + ma + mb) * u * u
-            ks = kinked_step(reg, X, root, h) if rate != 0 else None
-            if ks is not None and (ks[1][0] > 0) == (rate > 0) and ks[1][0] != 0:
-                X_n, (ya, yda), s1, delta = ks
+            X_n, ya = kinked_step(reg, X, root, h) if rate != 0 else (None, 0.0)
+            if ya != 0.0 and (ya > 0) == (rate > 0):
                 if not abs(ya) < lim_g:
                     raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's "
                                          "length): the cables' compression buckles the link in this "
@@ -1373,8 +1468,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                     if new[jj] != taut[jj]:
                         events.append((t + root, jj + 1, new[jj]))
                 taut = new
-                slopes[len(rec_t)] = (None, s1)
-                kinks[len(rec_t)] = (root, delta)
+                kinks[len(rec_t)] = root
                 rec_t.append(t); rec_tau.append(h); rec_key.append(reg.count); rec_X.append(X)
                 t += h
                 X = X_n
@@ -1431,7 +1525,16 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     RS = np.concatenate([RS, np.zeros((1, n))])
     for i, (r, s) in slopes.items():      # eigen-coordinates W_n s -> s = Re(V_v W_n s)
         RS[i] = s if r is None else (r.V[n:] @ s).real
-    return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS, "kinks": kinks,
+    # the steps taken through a swap: slope F0 / r down to 0 at r, then up to the next step's F
+    kd = {}
+    if kinks:
+        ki = np.fromiter(kinks.keys(), int, len(kinks))
+        r = np.fromiter(kinks.values(), float, len(kinks))[:, None]
+        F0, Fa = RX[ki, 2 * n:3 * n], RX[ki + 1, 2 * n:3 * n]
+        RS[ki] = -F0 / r
+        jump = Fa / (Rtau[ki][:, None] - r) + F0 / r
+        kd = {"index": ki, "root": r[:, 0], "jump": jump}
+    return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS, "kinks": kd,
             "regimes": dict(model._regimes), "h": h}, events
 
 
@@ -1455,7 +1558,8 @@ def _dense_fast(model, rec, t_query, fs=None):
     out = np.empty((nq, n2))
     if nq == 0:
         return out
-    rows = np.concatenate([RX, RS], axis=1)                     # [X | slope]
+    rows = np.concatenate([RX[:, :3 * n], RS], axis=1)          # [z, F, slope]
+    forced = np.flatnonzero(np.any(RX[:, 3 * n + 3:] != 0.0, axis=1))   # records with the hub's forcing
     rel = Rt / h
     gpos = np.rint(rel)
     on_grid = np.abs(rel - gpos) < 1e-7
@@ -1465,9 +1569,10 @@ def _dense_fast(model, rec, t_query, fs=None):
     if kinks:
         kink_r = np.zeros(len(Rt))
         is_kink = np.zeros(len(Rt), bool)
-        for i, (r, _) in kinks.items():
-            kink_r[i] = r
-            is_kink[i] = True
+        kink_j = np.zeros(len(Rt), int)
+        kink_r[kinks["index"]] = kinks["root"]
+        is_kink[kinks["index"]] = True
+        kink_j[kinks["index"]] = np.arange(kinks["index"].size)
     p = None if fs is None else h * fs
     if p is not None and abs(p - round(p)) < 1e-9 * max(1.0, p) and round(p) >= 1:
         p = int(round(p))
@@ -1478,12 +1583,20 @@ def _dense_fast(model, rec, t_query, fs=None):
             gi = gidx[:Jf]
             kj = keys[gi]
             o3 = out[:Jf * p].reshape(Jf, p * n2)
+            fj = np.flatnonzero(np.isin(gi, forced)) if forced.size else forced
             if kj[0] == kj[-1] and np.all(kj == kj[0]):
-                np.matmul(rows[gi], regs[int(kj[0])].dense_kernel(model, offs), out=o3)
+                K, Kd = regs[int(kj[0])].dense_kernel(model, offs)
+                _mm(rows[gi], K, out=o3)
+                if fj.size:
+                    o3[fj] += RX[gi[fj], 3 * n + 3:] @ Kd
             else:
                 for key in np.unique(kj):
                     sel = np.flatnonzero(kj == key)
-                    o3[sel] = rows[gi[sel]] @ regs[int(key)].dense_kernel(model, offs)
+                    K, Kd = regs[int(key)].dense_kernel(model, offs)
+                    o3[sel] = _mm(rows[gi[sel]], K)
+                    fs_ = np.intersect1d(sel, fj)
+                    if fs_.size:
+                        o3[fs_] += RX[gi[fs_], 3 * n + 3:] @ Kd
             done = np.zeros(nq, bool)
             done[:Jf * p] = True
             if kinks:
@@ -1514,7 +1627,7 @@ def _dense_fast(model, rec, t_query, fs=None):
         r = kink_r[ii]
         late = np.flatnonzero(s > r)
         if late.size:
-            _dense_kinks(model, rec, q[late], ii[late], s[late] - r[late], out)
+            _dense_kinks(model, rec, q[late], ii[late], kink_j[ii[late]], s[late] - r[late], out)
     return out
 
 
@@ -1537,8 +1650,9 @@ def _dense_rest(model, rec, rows, on_grid, t_query, rest, out):
             s_u, inv = np.unique(np.round(s[jr] * 1e12) / 1e12, return_inverse=True)
             rec_u, rec_inv = np.unique(idx[jr], return_inverse=True)
             if s_u.size * rec_u.size <= 4 * jr.size + 64:
-                K = reg.dense_kernel(model, s_u)
-                full = (rows[rec_u] @ K).reshape(rec_u.size, s_u.size, n2)
+                K, Kd = reg.dense_kernel(model, s_u)
+                full = _mm(rows[rec_u], K) + RX[rec_u, 3 * n + 3:] @ Kd
+                full = full.reshape(rec_u.size, s_u.size, n2)
                 out[rest[jr]] = full[rec_inv, inv]
             else:
                 one_by_one = np.concatenate([one_by_one, jr])
@@ -1554,16 +1668,31 @@ def _dense_rest(model, rec, rows, on_grid, t_query, rest, out):
             out[rest[one_by_one]] = (e @ reg.V.T).real
 
 
-def _dense_kinks(model, rec, q, ii, s, out):
-    """Add ``B1(s) (s2 - s1)`` to queries q at s past the switch in the steps ii taken through one (no cut)."""
-    kinks = rec["kinks"]
-    delta = np.array([kinks[i][1] for i in ii.tolist()])
+def _dense_kinks(model, rec, q, ii, jj, s, out):
+    """Add ``B1(s) (s2 - s1)`` to queries q at s past the switch in the steps ii (jj-th taken through a swap).
+
+    ``B1(s) w = Re V Q1(s) W_n w`` with ``Q1(s) = (exp(lam s) - 1 - lam s)/lam^2``: per swap the
+    vectors ``u = W_n w / lam^2``, ``Re V u`` and ``Re V lam u``, per query one exponential.
+    (The cancellation in Q1 for small lam s costs eps/|lam|^2 in absolute terms: nothing.)
+    """
+    jump = rec["kinks"]["jump"]
     keys = rec["key"][ii]
-    for key in np.unique(keys):
+    uk = np.unique(keys)
+    for key in uk:
         reg = rec["regimes"][int(key)]
-        sel = np.flatnonzero(keys == key)
-        Q = reg.step_consts(model, s[sel], forcing=False, stacked=True)
-        out[q[sel]] += ((Q[2] * (delta[sel] @ reg.Wn.T)) @ reg.V.T).real
+        sel = slice(None) if uk.size == 1 else np.flatnonzero(keys == key)
+        lam = reg.lam
+        u = (jump @ reg.Wn.T) / (lam * lam)                        # per swap
+        c0 = (u @ reg.V.T).real
+        c1 = ((u * lam) @ reg.V.T).real
+        j, ss = jj[sel], s[sel]
+        e = np.exp(ss[:, None] * lam)
+        e *= u[j]
+        VT = reg._real_setup(model)["VT_split"]
+        corr = _mm(np.ascontiguousarray(e).view(float), VT)       # Re(e V^T) in real arithmetic
+        corr -= c0[j]
+        corr -= ss[:, None] * c1[j]
+        out[q[sel]] += corr
 
 
 # ----------------------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ import logging
 import math
 import threading
 import time
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -33,6 +34,10 @@ from solver.scenario import load_scenario, scenario_names
 from . import sim_adapter
 
 log = logging.getLogger("cablelink.scene")
+
+# viser warns for every message queued to a browser that has just left (its explorer still
+# finishing a frame or its set-up); expected here, and thirty students leaving would flood the log.
+warnings.filterwarnings("ignore", message=r"Queued a \w+ on a closed connection")
 
 FPS = 30.0
 LINK_SEGMENTS = 30
@@ -119,6 +124,8 @@ class ExplorerServer:
         self.teacher: ClientExplorer | None = None
         self._share_pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="cablelink-follow")
         self._lock = threading.Lock()
+        self._building: set[int] = set()                # client ids whose explorer is being built
+        self._left_while_building: set[int] = set()
         self._stop = threading.Event()
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
@@ -131,13 +138,29 @@ class ExplorerServer:
         return None
 
     def _connect(self, client: viser.ClientHandle):
-        explorer = ClientExplorer(client, self)
+        # Building a browser's explorer takes a while (GUI, plotly.js, a simulation); a student who
+        # leaves meanwhile is disconnected before we register: never register it then (it was a leak
+        # of ~10 MB per such visit, its unsent messages and plotly.js held for good).
+        explorer = None
         with self._lock:
-            self.clients[client.client_id] = explorer
+            self._building.add(client.client_id)
+        try:
+            explorer = ClientExplorer(client, self)
+        finally:
+            with self._lock:
+                self._building.discard(client.client_id)
+                gone = client.client_id in self._left_while_building
+                self._left_while_building.discard(client.client_id)
+                if explorer is not None and not gone:
+                    self.clients[client.client_id] = explorer
+        if gone and explorer is not None:
+            explorer.closed = True
 
     def _disconnect(self, client: viser.ClientHandle):
         with self._lock:
             explorer = self.clients.pop(client.client_id, None)
+            if explorer is None and client.client_id in self._building:
+                self._left_while_building.add(client.client_id)
             if explorer is not None and self.teacher is explorer:
                 self.teacher = None
         if explorer is not None:

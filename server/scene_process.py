@@ -19,6 +19,8 @@ import logging
 import multiprocessing
 import signal
 
+from .memory import return_memory_to_os
+
 log = logging.getLogger("cablelink.scene")
 
 START_TIMEOUT_S = 120.0         # first start imports viser, plotly and scipy (seconds on a cold disk)
@@ -32,6 +34,7 @@ class SceneStartError(RuntimeError):
 def _serve(host: str | None, port: int, conn, log_level: int) -> None:
     """Child's main: run the viser scene until told to stop or the parent is gone."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return_memory_to_os()               # each browser's set-up allocates ~10 MB blocks: give them back
     logging.basicConfig(level=log_level, format="%(levelname)s: %(name)s: %(message)s")
     try:
         from .scene import ExplorerServer

@@ -252,6 +252,46 @@ def test_share_url_refused():
         ex.stop()
 
 
+def test_browser_leaving_while_its_explorer_is_built_is_not_kept(monkeypatch):
+    """A student who leaves during the set-up (GUI, plotly.js, a simulation) must not stay registered:
+    that race kept ~10 MB per visit for good under churn (found with tracemalloc)."""
+    import socket
+    import threading
+    import types
+
+    import server.scene as scene_mod
+    release, started = threading.Event(), threading.Event()
+
+    class SlowExplorer:
+        def __init__(self, client, hub):
+            self.closed = False
+            started.set()
+            release.wait(10)
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    hub = scene_mod.ExplorerServer(host="127.0.0.1", port=port)
+    try:
+        monkeypatch.setattr(scene_mod, "ClientExplorer", SlowExplorer)
+        client = types.SimpleNamespace(client_id=12345)
+        t = threading.Thread(target=hub._connect, args=(client,))
+        t.start()
+        assert started.wait(10)
+        hub._disconnect(client)              # leaves before its explorer exists
+        release.set()
+        t.join(10)
+        assert hub.clients == {} and not hub._building and not hub._left_while_building
+        # the ordinary order still registers and removes
+        release.set()
+        hub._connect(types.SimpleNamespace(client_id=7))
+        assert list(hub.clients) == [7]
+        hub._disconnect(types.SimpleNamespace(client_id=7))
+        assert hub.clients == {}
+    finally:
+        hub.stop()
+
+
 def test_reports_html(client):
     r = client.post("/api/simulate/report", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")

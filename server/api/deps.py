@@ -16,6 +16,8 @@ from fastapi import Depends, HTTPException, Request
 from solver.parameters import Rig
 from solver.scenario import rig_from
 
+from ..memory import return_memory_to_os
+
 
 
 class ExplorerState:
@@ -76,6 +78,7 @@ _pool_lock = threading.Lock()
 
 def _worker_init():
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return_memory_to_os()
     try:
         os.nice(10)
     except OSError:

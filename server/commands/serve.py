@@ -48,10 +48,12 @@ def run(args) -> int:
     import uvicorn
 
     from ..app import create_app
+    from ..memory import return_memory_to_os
 
     # The interpreter lock passes between threads every 5 ms by default: a 1 ms frequency query then
     # waits whole intervals behind other requests' threads. A shorter interval keeps its p99 low.
     sys.setswitchinterval(SWITCH_INTERVAL_S)
+    return_memory_to_os()
     app = create_app(viser_host=args.host, viser_port=args.viser_port)
     shown = "127.0.0.1" if args.host == "0.0.0.0" else args.host
     print(f"cablelink: API and pages on http://{shown}:{args.port}/ (OpenAPI at /docs), "

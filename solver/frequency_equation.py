@@ -644,14 +644,16 @@ def _scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps):
         q = -(c1 * (a2 + g2) + c2 * g)
         ca = c2 * a
         E2 = 2.0 * E
+        nE2a2 = -E2 * a2                 # (the products below are grouped as Python reads the originals)
+        nqa2 = -q * a2
         f0 = E2 * s - a * S
         f1 = E2 * a * c - a * pl
-        f2 = -E2 * a2 * s - a * g * m
-        f3 = -E2 * a2 * a * c - a * g2 * pl
+        f2 = nE2a2 * s - a * g * m
+        f3 = nE2a2 * a * c - a * g2 * pl
         h0 = q * s + ca * (c - E)
         h1 = q * a * c + ca * (-a * s + g * E)
-        h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
-        h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
+        h2 = nqa2 * s + ca * (-a2 * c - g2 * E)
+        h3 = nqa2 * a * c + ca * (a2 * a * s + g2 * g * E)
         lam4 = lam * lam * lam * lam
         lam4Mp = lam4 * Mp
         # tip_conditions of (f) and (h)

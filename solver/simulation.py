@@ -186,7 +186,7 @@ def _mm(A, B, out=None):
     """
     m, k = A.shape
     r = (9216 // k) if B.ndim == 1 else (262144 // (k * B.shape[1]))
-    if np.iscomplexobj(A) or np.iscomplexobj(B):
+    if A.dtype.kind == "c" or B.dtype.kind == "c":
         r //= 4
     r = max(1, r)
     if m <= r:
@@ -416,13 +416,20 @@ class _Regime:
         r["VT_split"] = vs
         return r
 
+    def _step_propagators(self, model, h):
+        R = self._real_setup(model)
+        P = R["pec"].get(("P", h))
+        if P is None:
+            P = R["pec"][("P", h)] = self.propagators(model, [h])
+        return P
+
     def kink(self, model, h):
         """Rows [z, y, y', G q, Sc q] of ``Phi(h) z + B0(h) F`` and of ``B1(h) F`` acting on X (2 (4n+2), m)."""
         R = self._real_setup(model)
         K = R["pec"].get(("kink", h))
         if K is None:
             n, m = R["n"], R["m"]
-            ptop, pb = self.propagators(model, [h])
+            ptop, pb = self._step_propagators(model, h)
             K = np.zeros((2, 4 * n + 2, m))
             K[0] = ptop[0, :4 * n + 2]
             K[0, :, 3 * n + 3:] = 0.0
@@ -554,7 +561,7 @@ class _Regime:
         if M is not None:
             return M
         n, m = R["n"], R["m"]
-        ptop, pb = self.propagators(model, [h])
+        ptop, pb = self._step_propagators(model, h)
         ptop, pb = ptop[0], pb[0]
         za = ptop[:2 * n]
         B1 = pb[:2 * n]
@@ -1276,11 +1283,22 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         K = kink_rows.get(reg.count)
         if K is None:
             R = reg._real
-            K = kink_rows[reg.count] = (reg.kink(model, h), R["Vte"][:r4], reg.Wn)
-        MK, Vt, Wn = K
+            # Re sum_k Q1_k Vt_k Wn_k^T as one real product: rows (Re, -Im) of each rank-one term, interleaved
+            # as the (re, im) pairs of Q1 viewed as floats
+            T = (R["Vte"][:r4].T[:, :, None] * reg.Wn[:, None, :]).reshape(n2, r4 * n)
+            Ti = np.empty((2 * n2, r4 * n))
+            Ti[0::2], Ti[1::2] = T.real, -T.imag
+            K = kink_rows[reg.count] = (reg.kink(model, h), Ti, reg.lam, 1.0 / reg.lam ** 2)
+        MK, Ti, lam, ilam2 = K
         UK = MK.dot(X).reshape(2, r4)
         tau2 = h - r
-        Bt = (Vt * reg.q1(tau2)).dot(Wn).real                    # rows of B1(h - r)
+        # Q1(tau2) = (exp(lam tau2) - 1 - lam tau2)/lam^2 (its cancellation: eps/|lam|^2 absolute, nothing)
+        x = lam * tau2
+        q1 = np.exp(x)
+        q1 -= x
+        q1 -= 1.0
+        q1 *= ilam2
+        Bt = q1.view(float).dot(Ti).reshape(r4, n)                # rows of B1(h - r)
         pred = UK[0] + (Bt.dot(X[n2:3 * n]) - UK[1]) * (1.0 / r)
         ya = pred.item(jy)
         alpha, beta, _, _ = scalars(reg, ya)
@@ -1303,6 +1321,11 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         X_new, vals = state(reg, u2, t + tau)
         return X_new, vals, s_eta
 
+    one = not track and cables              # T0 = 0: one cable taut, the one on the far side of v(L)
+    pec_mats = {}
+    U4, U3 = np.empty(4 * m), np.empty(3 * m)             # a regular step's products, overwritten each step
+    U4v, U3v = U4.reshape(4, m), U3.reshape(3, m)
+    c4, c3 = np.ones(4), np.ones(3)                       # its coefficients (1, alpha, beta, gamma)
     rec_t, rec_tau, rec_key, rec_X = [], [], [], []
     kinks = {}                            # record index -> (offset of the switch, jump of the remainder's slope)
     slopes = {}                           # record index -> slope, for the steps with an end evaluation
@@ -1332,15 +1355,18 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         moving = moving_man and m_start <= t < m_end
         if tau == h:
             # ---- regular steps on the grid: one product, scalar cables, one combination each
-            M = reg.pec(model, h)
-            M3 = M[:3 * m]
+            pm = pec_mats.get(reg.count)
+            if pm is None:
+                M = reg.pec(model, h)
+                pm = pec_mats[reg.count] = (M, M[:3 * m])
+            M, M3 = pm
             key = reg.count
             j = round(t / h)
             kappa, mu = reg.kappa, reg.mu
             t1, t2 = taut
             cut = None
             blim = b - 1e-9
-            one = not track and cables          # T0 = 0: one cable taut, the one on the far side of v(L)
+            kink_ok = one and not moving and _KINK
             while True:
                 tj = j * h
                 tn = tj + h
@@ -1349,7 +1375,10 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                     gam = gamma_at(tn)
                 else:
                     gam = 0.0
-                U = (M if gam else M3).dot(X)
+                if gam:
+                    U = M.dot(X, out=U4)
+                else:
+                    U = M3.dot(X, out=U3)
                 ya = U.item(iy)
                 if one:
                     if ya < 0.0:
@@ -1376,7 +1405,42 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                                              "small-deflection model; lower k or T0, or leave the compression out "
                                              "(axial_softening off)")
                     if (ya < 0.0) != t1 or (ya > 0.0) != t2:
-                        cut = (tj, ya, U.item(iy + 1), -ya, ya)
+                        yda = U.item(iy + 1)
+                        if kink_ok:
+                            # T0 = 0 in the hold: the remainder is 0 where v(L) = 0 (no cable stretched, no
+                            # compression), so the step takes it piecewise linear through 0 at the located
+                            # swap: no cut (see kinked_step); else (grazing, edge cases) cut as in general
+                            y_s, yd_s = X.item(iy), X.item(iy + 1)
+                            if (y_s > 0.0) != (ya > 0.0) and (y_s < 0.0) != (ya < 0.0):
+                                root = _hermite_root(y_s, ya, yd_s, yda, h)
+                                if 1e-6 * h < root < (1 - 1e-6) * h:
+                                    u = root / h
+                                    ma, mb = yd_s * h, yda * h
+                                    rate = ma + (6 * (ya - y_s) - 4 * ma - 2 * mb) * u \
+                                        + 3 * (2 * (y_s - ya) + ma + mb) * u * u
+                                    X_n, yk = kinked_step(reg, X, root, h) if rate != 0.0 else (None, 0.0)
+                                    if yk != 0.0 and (yk > 0.0) == (rate > 0.0):
+                                        if not abs(yk) < L:
+                                            raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s "
+                                                                 "(tip beyond the link's length): the cables' "
+                                                                 "compression buckles the link in this small-"
+                                                                 "deflection model; lower k or T0, or leave the "
+                                                                 "compression out (axial_softening off)")
+                                        n1, n2_ = rate < 0.0, rate > 0.0
+                                        if n1 != t1:
+                                            events.append((tj + root, 1, n1))
+                                        if n2_ != t2:
+                                            events.append((tj + root, 2, n2_))
+                                        t1, t2 = n1, n2_
+                                        kinks[len(rec_t)] = root
+                                        rec_t.append(tj)
+                                        rec_X.append(X)
+                                        X = X_n
+                                        j += 1
+                                        if tn + h > blim and abs(b - tn - h) >= 1e-12:
+                                            break
+                                        continue
+                        cut = (tj, ya, yda, -ya, ya)
                         break
                 elif cables:
                     d1, d2 = ya - D, ya + D
@@ -1399,14 +1463,20 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                 rec_t.append(tj)
                 rec_X.append(X)
                 if gam:
-                    X = np.array((1.0, alpha, beta, gam)).dot(U.reshape(4, m))
+                    c4[1] = alpha
+                    c4[2] = beta
+                    c4[3] = gam
+                    X = c4.dot(U4v)
                 else:
-                    X = np.array((1.0, alpha, beta)).dot(U.reshape(3, m))
+                    c3[1] = alpha
+                    c3[2] = beta
+                    X = c3.dot(U3v)
                 j += 1
                 # the next step is regular if it ends on the grid before the next boundary (the ends of
                 # the motion and of the simulation are boundaries)
                 if tn + h > blim and abs(b - tn - h) >= 1e-12:
                     break
+            taut = [t1, t2]
             nreg = len(rec_t) - len(rec_tau)
             rec_tau.extend([h] * nreg)
             rec_key.extend([key] * nreg)
@@ -1448,32 +1518,6 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             if best is None or root < best[0]:
                 best = (root, i)
         root, i = best
-        if (_KINK and not track and not moving and tau == h and 1e-6 * h < root < (1 - 1e-6) * h
-                and (gb[1] > 0) != (ga[1] > 0)):
-            # T0 = 0 in the hold: the remainder is 0 where v(L) = 0 (no cable stretched, no compression), so the
-            # step [t, t + h] takes it piecewise linear through 0 at the switch, no cut: one product and the
-            # first-order part of the propagator over the rest of the step
-            u = root / tau
-            ma, mb = ga[3] * tau, gb[3] * tau
-            rate = ma + (6 * (gb[1] - ga[1]) - 4 * ma - 2 * mb) * u + 3 * (2 * (ga[1] - gb[1]) + ma + mb) * u * u
-            X_n, ya = kinked_step(reg, X, root, h) if rate != 0 else (None, 0.0)
-            if ya != 0.0 and (ya > 0) == (rate > 0):
-                if not abs(ya) < lim_g:
-                    raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's "
-                                         "length): the cables' compression buckles the link in this "
-                                         "small-deflection model; lower k or T0, or leave the compression out "
-                                         "(axial_softening off)")
-                new = [rate < 0, rate > 0]
-                for jj in (0, 1):
-                    if new[jj] != taut[jj]:
-                        events.append((t + root, jj + 1, new[jj]))
-                taut = new
-                kinks[len(rec_t)] = root
-                rec_t.append(t); rec_tau.append(h); rec_key.append(reg.count); rec_X.append(X)
-                t += h
-                X = X_n
-                guard = 0
-                continue
         if root > 1e-10:
             t_e = t + root
             # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go

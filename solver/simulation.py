@@ -821,7 +821,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         Yf = sol.sol(t_frames)
         Z_fr, theta_fr = Yf[2:].T, Yf[0]
         options["servo"] = list(_servo_gains(model, kp, kd))
-    if not (np.all(np.isfinite(Z_out)) and np.all(np.isfinite(Z_fr))):
+    if not (np.isfinite(Z_out.sum()) and np.isfinite(Z_fr.sum())):       # (a sum is non-finite if any term is)
         raise ParameterError("rig", "the simulation diverges (non-finite state): a mode of this rig is unstable "
                              "or too soft for the small-deflection model")
     q, qd = Z_out[:, :n], Z_out[:, n:]
@@ -1671,7 +1671,7 @@ def _dense_fast(model, rec, t_query, fs=None):
         r = kink_r[ii]
         late = np.flatnonzero(s > r)
         if late.size:
-            _dense_kinks(model, rec, q[late], ii[late], kink_j[ii[late]], s[late] - r[late], out)
+            _dense_kinks(model, rec, q[late], ii[late], kink_j[ii[late]], s[late], r[late], out)
     return out
 
 
@@ -1712,16 +1712,18 @@ def _dense_rest(model, rec, rows, on_grid, t_query, rest, out):
             out[rest[one_by_one]] = (e @ reg.V.T).real
 
 
-def _dense_kinks(model, rec, q, ii, jj, s, out):
-    """Add ``B1(s) (s2 - s1)`` to queries q at s past the switch in the steps ii (jj-th taken through a swap).
+def _dense_kinks(model, rec, q, ii, jj, s, r, out):
+    """Add ``B1(s - r) (s2 - s1)`` to queries q at s into the steps ii (the jj-th taken through a swap, at r).
 
-    ``B1(s) w = Re V Q1(s) W_n w`` with ``Q1(s) = (exp(lam s) - 1 - lam s)/lam^2``: per swap the
-    vectors ``u = W_n w / lam^2``, ``Re V u`` and ``Re V lam u``, per query one exponential.
-    (The cancellation in Q1 for small lam s costs eps/|lam|^2 in absolute terms: nothing.)
+    ``B1(tau) w = Re V Q1(tau) W_n w`` with ``Q1(tau) = (exp(lam tau) - 1 - lam tau)/lam^2``: per swap
+    the vectors ``u = W_n w / lam^2``, ``Re V u`` and ``Re V lam u``; ``exp(lam (s - r))`` as
+    ``exp(lam s) exp(-lam r)`` (the queries share a few offsets s). The cancellation in Q1 for small
+    lam tau costs eps/|lam|^2 in absolute terms: nothing.
     """
     jump = rec["kinks"]["jump"]
     keys = rec["key"][ii]
     uk = np.unique(keys)
+    tau = s - r
     for key in uk:
         reg = rec["regimes"][int(key)]
         sel = slice(None) if uk.size == 1 else np.flatnonzero(keys == key)
@@ -1729,13 +1731,21 @@ def _dense_kinks(model, rec, q, ii, jj, s, out):
         u = (jump @ reg.Wn.T) / (lam * lam)                        # per swap
         c0 = (u @ reg.V.T).real
         c1 = ((u * lam) @ reg.V.T).real
-        j, ss = jj[sel], s[sel]
-        e = np.exp(ss[:, None] * lam)
-        e *= u[j]
+        j, ts = jj[sel], tau[sel]
+        if float(np.max(-lam.real)) * float(np.max(r[sel])) < 300.0:
+            s_u, s_inv = np.unique(s[sel], return_inverse=True)
+            jr = np.unique(j)
+            w = np.zeros_like(u)
+            w[jr] = np.exp(-np.asarray(rec["kinks"]["root"])[jr][:, None] * lam) * u[jr]
+            e = np.exp(s_u[:, None] * lam)[s_inv]
+            e *= w[j]
+        else:
+            e = np.exp(ts[:, None] * lam)
+            e *= u[j]
         VT = reg._real_setup(model)["VT_split"]
         corr = _mm(np.ascontiguousarray(e).view(float), VT)       # Re(e V^T) in real arithmetic
         corr -= c0[j]
-        corr -= ss[:, None] * c1[j]
+        corr -= ts[:, None] * c1[j]
         out[q[sel]] += corr
 
 

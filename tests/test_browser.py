@@ -7,7 +7,6 @@ tests/test_dockerfile.py cover that). Screenshots go to docs/screenshots/.
 """
 from __future__ import annotations
 
-import math
 import socket
 import threading
 import time
@@ -174,7 +173,6 @@ def test_k_slider_updates_frequency_plot(servers, explorer_page, request):
 
 
 def test_manoeuvre_runs_and_cables_switch(servers, explorer_page):
-    from server import sim_adapter
     pg = explorer_page
     e = explorers(servers)[0]
     assert e.w_show.value == "manoeuvre" and e.run is not None

@@ -391,15 +391,9 @@ class _Regime:
         const[:n, 3 * n] = model.a
         const[n:, 2 * n:3 * n] = np.eye(n)
         Vt = ev @ self.V                                          # (4n+2, 2n): the rows of each eigenvector
-
-        def split(A):                                             # complex (2n, ...) -> real (4n, prod(...))
-            A = A.reshape(2 * n, -1)
-            return np.ascontiguousarray(np.concatenate([A.real, A.imag]))
         r = self.__dict__["_real"] = {
             "n": n, "m": m, "ev": ev, "const": const, "pec": {}, "dense": {}, "lam_min": float(np.min(np.abs(self.lam))),
-            "AE": split(Vt.T[:, :, None] * self.Vinv[:, None, :]),      # exp on z
-            "AW": split(Vt.T[:, :, None] * self.Wn[:, None, :]),        # Q0 on F, Q1 on the slope
-            "Ab": split(Vt.T * self.wb[:, None]),                      # Q_j on the forcing -b
+            "Vt": Vt,
         }
         # general steps in the eigenbasis: X -> eta, W_n F, d_j wb; eta -> rows of ev, then MG eta, MS eta
         VW = np.zeros((6, 2 * n, m), dtype=complex)
@@ -499,52 +493,34 @@ class _Regime:
             f = Q[:2].transpose(1, 0, 2)
         return [(np.ascontiguousarray(f[i]), Q[2, i]) for i in range(nt)]
 
-    def propagators(self, model, taus, *, exact=True, forcing=True):
-        """For each step length tau: ``(Ptop, Pb)`` of a general step (arrays (len, 6n+2, m), (len, 5n+2, n)).
+    def propagators(self, model, taus, *, forcing=True):
+        """For each step length tau: ``(Ptop, Pb)`` (arrays (len, 6n+2, m), (len, 5n+2, n)).
 
         ``Ptop @ X`` = [z_a, y_a, y'_a, G q_a, Sc q_a, a, F]: the predictor state
         ``z_a = Phi z + B0 F + sum_j d_j B_(j) (-b)`` and its evaluation rows, the
         vector a and the remainder F carried in X; ``Pb`` = the same rows of ``B1``
-        (zero for the last n). Each block is ``Re sum_k f_k(tau) A_k`` over the
-        eigenvalues, one real product with the precomputed rank-one terms A_k.
-        ``exact``: phi functions with their series where |x| < 0.6; else (the
-        steps of a switch) by the forward recurrence from expm1, whose errors in
-        tau^(j+1) phi_(j+1) are absolute, eps tau/|lam|^j, negligible unless lam tau = 0.
+        (zero for the last two blocks). Each block is ``Re Vt f(tau lam) W`` with the
+        phi functions from their series where |x| < 0.6 (:func:`_phis`). For the
+        regular step, the kink rows and the dense output (computed once, kept).
         """
         R = self._real_setup(model)
         n, m = R["n"], R["m"]
         nt = len(taus)
         tc = np.array(taus, float).reshape(nt, 1)
-        x = self.lam * tc
-        f = np.zeros((5, nt, 2 * n), dtype=complex)             # E, Q0..Q3
-        if exact or not min(taus) * R["lam_min"] > 1e-6:
-            ph = _phis(x)
-            f[0] = ph[0]
-            for j in range(4):
-                f[j + 1] = tc ** (j + 1) * ph[j + 1]
-        else:
-            f[0] = np.exp(x)
-            p = np.expm1(x) / x
-            tp = tc
-            f[1] = tp * p
-            for j in range(1, 4 if forcing else 2):
-                p = (p - _SERIES[j]) / x
-                tp = tp * tc
-                f[j + 1] = tp * p
-        c = np.concatenate((f.real, -f.imag), axis=2)               # Re(f A) = Re f Re A - Im f Im A
+        ph = _phis(self.lam * tc)
+        E = ph[0]
+        Q = [tc ** (j + 1) * ph[j + 1] for j in range(4)]
+        Vt = R["Vt"]
         R4 = 4 * n + 2
-        ptop = np.empty((nt, 6 * n + 2, m))
-        ptop[:, :R4, :2 * n] = (c[0] @ R["AE"]).reshape(nt, R4, 2 * n)
-        w = (c[1:3].reshape(2 * nt, 4 * n) @ R["AW"]).reshape(2, nt, R4, n)
-        ptop[:, :R4, 2 * n:3 * n] = w[0]
-        ptop[:, :R4, 3 * n:3 * n + 3] = 0.0
+        ptop = np.zeros((nt, 6 * n + 2, m))
+        ptop[:, :R4, :2 * n] = (np.matmul(Vt[None] * E[:, None, :], self.Vinv)).real
+        ptop[:, :R4, 2 * n:3 * n] = (np.matmul(Vt[None] * Q[0][:, None, :], self.Wn)).real
         if forcing:
-            ptop[:, :R4, 3 * n + 3:] = (c[1:5] @ R["Ab"]).transpose(1, 2, 0)
-        else:
-            ptop[:, :R4, 3 * n + 3:] = 0.0
+            Qd = np.stack(Q, axis=2) * self.wb[None, :, None]                    # (len, 2n, 4)
+            ptop[:, :R4, 3 * n + 3:] = np.matmul(Vt[None], Qd).real
         ptop[:, R4:] = R["const"]
         pb = np.zeros((nt, 5 * n + 2, n))
-        pb[:, :R4] = w[1]
+        pb[:, :R4] = (np.matmul(Vt[None] * Q[1][:, None, :], self.Wn)).real
         return ptop, pb
 
     def pec(self, model, h):
@@ -597,16 +573,22 @@ class _Regime:
         K = np.concatenate([ptop[:, :2 * n, :3 * n], pb[:, :2 * n], ptop[:, :2 * n, 3 * n + 3:]], axis=2)  # (u, 2n, 4n + 4)
         K = K.transpose(2, 0, 1).reshape(4 * n + 4, len(offsets) * 2 * n)
         K = (np.ascontiguousarray(K[:4 * n]), np.ascontiguousarray(K[4 * n:]))
-        if len(R["dense"]) > 16:
-            R["dense"].clear()
+        if len(R["dense"]) >= 16:
+            try:                                            # the oldest (another thread may be at it too)
+                R["dense"].pop(next(iter(R["dense"])))
+            except (KeyError, RuntimeError, StopIteration):
+                pass
         R["dense"][key] = K
         return K
         n, m = R["n"], R["m"]
         ptop, pb = self.propagators(model, offsets)
         K = np.concatenate([ptop[:, :2 * n], pb[:, :2 * n]], axis=2)          # (u, 2n, m + n)
         K = np.ascontiguousarray(K.transpose(2, 0, 1).reshape(m + n, len(offsets) * 2 * n))
-        if len(R["dense"]) > 16:
-            R["dense"].clear()
+        if len(R["dense"]) >= 16:
+            try:                                            # the oldest (another thread may be at it too)
+                R["dense"].pop(next(iter(R["dense"])))
+            except (KeyError, RuntimeError, StopIteration):
+                pass
         R["dense"][key] = K
         return K
 
@@ -1285,11 +1267,14 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             R = reg._real
             # Re sum_k Q1_k Vt_k Wn_k^T as one real product: rows (Re, -Im) of each rank-one term, interleaved
             # as the (re, im) pairs of Q1 viewed as floats
-            T = (R["Vte"][:r4].T[:, :, None] * reg.Wn[:, None, :]).reshape(n2, r4 * n)
-            Ti = np.empty((2 * n2, r4 * n))
-            Ti[0::2], Ti[1::2] = T.real, -T.imag
-            K = kink_rows[reg.count] = (reg.kink(model, h), Ti, reg.lam, 1.0 / reg.lam ** 2)
-        MK, Ti, lam, ilam2 = K
+            if n <= 16:
+                T = (R["Vte"][:r4].T[:, :, None] * reg.Wn[:, None, :]).reshape(n2, r4 * n)
+                Ti = np.empty((2 * n2, r4 * n))
+                Ti[0::2], Ti[1::2] = T.real, -T.imag
+            else:                                                # (its size grows as n^3)
+                Ti = None
+            K = kink_rows[reg.count] = (reg.kink(model, h), Ti, reg.lam, 1.0 / reg.lam ** 2, R["Vte"][:r4], reg.Wn)
+        MK, Ti, lam, ilam2, Vt, Wn = K
         UK = MK.dot(X).reshape(2, r4)
         tau2 = h - r
         # Q1(tau2) = (exp(lam tau2) - 1 - lam tau2)/lam^2 (its cancellation: eps/|lam|^2 absolute, nothing)
@@ -1298,7 +1283,10 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         q1 -= x
         q1 -= 1.0
         q1 *= ilam2
-        Bt = q1.view(float).dot(Ti).reshape(r4, n)                # rows of B1(h - r)
+        if Ti is not None:
+            Bt = q1.view(float).dot(Ti).reshape(r4, n)            # rows of B1(h - r)
+        else:
+            Bt = (Vt * q1).dot(Wn).real
         pred = UK[0] + (Bt.dot(X[n2:3 * n]) - UK[1]) * (1.0 / r)
         ya = pred.item(jy)
         alpha, beta, _, _ = scalars(reg, ya)
@@ -1693,7 +1681,8 @@ def _dense_rest(model, rec, rows, on_grid, t_query, rest, out):
         if jr.size:
             s_u, inv = np.unique(np.round(s[jr] * 1e12) / 1e12, return_inverse=True)
             rec_u, rec_inv = np.unique(idx[jr], return_inverse=True)
-            if s_u.size * rec_u.size <= 4 * jr.size + 64:
+            # a kernel for offsets shared by many queries (the frames); a few queries one by one
+            if s_u.size * rec_u.size <= 4 * jr.size + 64 and jr.size >= 4 * s_u.size:
                 K, Kd = reg.dense_kernel(model, s_u)
                 full = _mm(rows[rec_u], K) + RX[rec_u, 3 * n + 3:] @ Kd
                 full = full.reshape(rec_u.size, s_u.size, n2)

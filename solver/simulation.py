@@ -79,6 +79,20 @@ crosses 0; with T0 > 0 a cable slackens where T0 + k (l_i - l0) = 0 and the
 regime, so the linear part, changes). Outputs at any rate are the step's
 dense output (exact propagator over the sub-interval).
 
+For the tip at (L, v(L)) (all but ``foreshortening``) the same scheme runs in
+real coordinates z = (q, q') (:func:`_integrate_fast`): the remainder is
+``alpha(y) a + beta(y) G q + theta'^2 Sc q`` with y = v(L), so a regular step is
+one product of a precomputed matrix with the state vector (predictor, its y
+and y', every vector of the corrector) and one combination with (1, alpha,
+beta, theta'^2), the cables in scalar arithmetic. With T0 = 0 in the hold the
+remainder is 0 where v(L) = 0 (no cable stretched, no compression), so a swap
+is not cut: the step takes the remainder piecewise linear through 0 at the
+located swap time (one more term, ``B1(h - r)`` of the rest of the step); the
+answer moves by 1e-6..1e-5 of the peak against cutting, far below the 20 ms
+step's own error, and the energy drift is the same. The eigenbasis integrator
+(:func:`_integrate_etd`) stays for ``foreshortening`` and as the reference
+(``_REFERENCE``; ``_KINK = False`` cuts the swaps, then both give the same steps).
+
 Damping
 -------
 Modal damping ratios ``zeta`` (one value, or one per mode, the last repeated)
@@ -430,25 +444,6 @@ class _Regime:
             K[1, :, 2 * n:3 * n] = pb[0, :4 * n + 2]
             K = R["pec"][("kink", h)] = np.ascontiguousarray(K.reshape(2 * (4 * n + 2), m))
         return K
-
-    def q1(self, tau):
-        """Q1 = tau^2 phi_2(lam tau) for a step length (float: (2n,)) or an array of them ((len, 2n))."""
-        if isinstance(tau, np.ndarray):
-            tc = tau[:, None]
-            small = np.flatnonzero(tau * self._real["lam_min"] <= 1e-6)
-            if small.size:
-                return self.step_consts(None, tau, forcing=False, stacked=True)[2]
-        else:
-            tc = tau
-            if not tau * self._real["lam_min"] > 1e-6:
-                return self.step_consts(None, [tau], forcing=False, stacked=True)[2, 0]
-        x = self.lam * tc
-        p = np.expm1(x)
-        p /= x
-        p -= 1.0
-        p /= x
-        p *= tc * tc
-        return p
 
     def step_consts(self, model, taus, *, forcing=True, stacked=False):
         """For each tau: (f, Q1) of a general step: f = [exp, Q0] (+ [Q0, Q1, Q2, Q3] with the forcing).
@@ -1170,19 +1165,23 @@ def _dense(model, man, steps, t_query):
 
 # ----------------------------------------------------------------------------------------------
 def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
-    """The ETD2RK of :func:`_integrate_etd` (same steps, same switch location) in real coordinates.
+    """The ETD2RK of :func:`_integrate_etd` (same steps and switch location) in real coordinates.
 
     For the tip at (L, v(L)) the remainder is ``F = alpha(y) a + beta(y) G q + gamma(t) Sc q``:
     the state enters only through y = v(L) (cable force beyond linear, compression) besides
     linear maps. A regular step is then one product of a precomputed matrix with the state
     vector X (the predictor, its y and y', and every vector of the corrector, see
     :meth:`_Regime.pec`), the cables in scalar arithmetic, and one combination with the
-    coefficients (1, alpha, beta, gamma). Steps cut by a switch (and by the ends of the hub
-    motion when they are off the grid) use the propagators of their own length
-    (:meth:`_Regime.propagators`) and evaluate the remainder at their end as before.
+    coefficients (1, alpha, beta, gamma). A T0 = 0 swap in the hold is taken through the
+    step (:func:`kinked_step` inside: the remainder piecewise linear through 0 at the
+    located swap). The other switches (T0 > 0, during the hub motion, grazing) cut the step
+    as :func:`_integrate_etd` does: the cut steps (and steps to the ends of the motion off
+    the grid) run in the eigenbasis with the phi functions of their own length
+    (:meth:`_Regime.step_consts`) and evaluate the remainder at their end.
 
     Returns ``(records, events)``; records: dict of arrays ``t, tau, key, X, slope`` (the
-    remainder's slope over each step) and the regimes, for :func:`_dense_fast`.
+    remainder's slope over each step), the steps taken through a swap (``kinks``: index,
+    offset of the swap, jump of the slope there) and the regimes, for :func:`_dense_fast`.
     """
     n = model.n
     rig = model.rig
@@ -1315,7 +1314,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     U4v, U3v = U4.reshape(4, m), U3.reshape(3, m)
     c4, c3 = np.ones(4), np.ones(3)                       # its coefficients (1, alpha, beta, gamma)
     rec_t, rec_tau, rec_key, rec_X = [], [], [], []
-    kinks = {}                            # record index -> (offset of the switch, jump of the remainder's slope)
+    kinks = {}                            # record index -> (offset of the swap, state at the step's end)
     slopes = {}                           # record index -> slope, for the steps with an end evaluation
 
     def lin_key(count):
@@ -1420,7 +1419,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                                         if n2_ != t2:
                                             events.append((tj + root, 2, n2_))
                                         t1, t2 = n1, n2_
-                                        kinks[len(rec_t)] = root
+                                        kinks[len(rec_t)] = (root, X_n)
                                         rec_t.append(tj)
                                         rec_X.append(X)
                                         X = X_n
@@ -1561,8 +1560,9 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     kd = {}
     if kinks:
         ki = np.fromiter(kinks.keys(), int, len(kinks))
-        r = np.fromiter(kinks.values(), float, len(kinks))[:, None]
-        F0, Fa = RX[ki, 2 * n:3 * n], RX[ki + 1, 2 * n:3 * n]
+        r = np.array([v[0] for v in kinks.values()])[:, None]
+        F0 = RX[ki, 2 * n:3 * n]
+        Fa = np.array([v[1][2 * n:3 * n] for v in kinks.values()])    # (the next record may be re-evaluated)
         RS[ki] = -F0 / r
         jump = Fa / (Rtau[ki][:, None] - r) + F0 / r
         kd = {"index": ki, "root": r[:, 0], "jump": jump}

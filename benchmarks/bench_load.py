@@ -214,8 +214,30 @@ async def viser_load(vport: int, pid: int, clients: int, seconds: float, settle:
             "setup_MB_per_client": statistics.median(s["setup_bytes"] for s in stats) / 1e6}
 
 
+def viser_clients_process(vport: int, clients: int, seconds: float) -> subprocess.Popen:
+    """The viser clients in a load process of their own, so that their websocket traffic does not slow
+    the REST load generator (which then would measure itself)."""
+    return subprocess.Popen([sys.executable, __file__, "--clients-only", str(vport), "--clients", str(clients),
+                             "--seconds", str(seconds)], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+
+
+def clients_only(vport: int, clients: int, seconds: float) -> int:
+    async def run():
+        stop, setup_done = asyncio.Event(), asyncio.Event()
+        stats = [{"frames": 0, "bytes": 0, "setup_bytes": 0} for _ in range(clients)]
+        tasks = [asyncio.create_task(ws_client(vport, st, stop, setup_done)) for st in stats]
+        setup_done.set()
+        await asyncio.sleep(seconds)
+        stop.set()
+        await asyncio.gather(*tasks, return_exceptions=True)
+        return statistics.median(st["frames"] for st in stats) / seconds
+    print(json.dumps({"messages_per_s_per_client_median": asyncio.run(run())}))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--clients-only", type=int, metavar="VPORT", help=argparse.SUPPRESS)
     ap.add_argument("--clients", type=int, default=20)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--concurrency", type=int, default=8)
@@ -223,6 +245,8 @@ def main(argv=None) -> int:
     ap.add_argument("--settle", type=float, default=12.0)
     ap.add_argument("--json", metavar="PATH")
     args = ap.parse_args(argv)
+    if args.clients_only:
+        return clients_only(args.clients_only, args.clients, args.seconds)
     port, vport = free_port(), free_port()
     proc = start_server(port, vport)
     try:
@@ -240,10 +264,21 @@ def main(argv=None) -> int:
             open_loop.append(r)
         ws = asyncio.run(viser_load(vport, proc.pid, args.clients, args.seconds, args.settle))
         ws["idle_server_cpu_cores"] = idle
+        # both at once: the REST load while the viser clients animate (from a load process of their own)
+        viewers = viser_clients_process(vport, args.clients, 2 * args.seconds + args.settle + 4)
+        time.sleep(args.settle)
+        together = []
+        for unique in (True, False):
+            c0, w0 = cpu_seconds(proc.pid), time.perf_counter()
+            r = asyncio.run(rest_open_loop(port, args.seconds, args.rate, unique))
+            r["server_cpu_cores"] = (cpu_seconds(proc.pid) - c0) / (time.perf_counter() - w0)
+            together.append(r)
+        viewer_fps = json.loads(viewers.communicate(timeout=60)[0])["messages_per_s_per_client_median"]
     finally:
         proc.terminate()
         proc.wait(timeout=15)
-    out = {"cpus": os.cpu_count(), "rest": rest, "rest_open_loop": open_loop, "viser": ws}
+    out = {"cpus": os.cpu_count(), "rest": rest, "rest_open_loop": open_loop, "viser": ws,
+           "rest_open_loop_with_viser": together, "viser_messages_per_s_per_client_meanwhile": viewer_fps}
     print(f"machine: {os.cpu_count()} cores (load client and server share them)")
     print(f"/api/frequencies: {rest['req_per_s']:.0f} req/s with {args.concurrency} concurrent clients, "
           f"p50 {rest['p50_ms']:.1f} ms, p99 {rest['p99_ms']:.1f} ms, max {rest['max_ms']:.1f} ms, "
@@ -258,6 +293,16 @@ def main(argv=None) -> int:
           f"(min {ws['messages_per_s_per_client_min']:.1f}), {ws['kB_per_s_per_client']:.1f} kB/s per client, "
           f"{ws['setup_MB_per_client']:.2f} MB to set up each client  "
           f"[goal < 1 core: {'PASS' if ws['server_cpu_cores'] < 1 else 'FAIL'}]")
+    for r in together:
+        ok = r["req_per_s"] >= 200 and r["p99_ms"] <= 50 and r["errors"] == 0
+        print(f"/api/frequencies at {r['rate']:.0f} req/s WHILE {args.clients} viser clients animate "
+              f"({viewer_fps:.1f} messages/s each), {'new rigs' if r['unique'] else 'repeated rigs'}: "
+              f"p50 {r['p50_ms']:.1f} ms, p99 {r['p99_ms']:.1f} ms, max {r['max_ms']:.1f} ms, {r['errors']} errors, "
+              f"server CPU {r['server_cpu_cores']:.2f} cores  [goal: {'PASS' if ok else 'FAIL'}]")
+    try:
+        print(f"load average: {os.getloadavg()[0]:.2f}")
+    except OSError:
+        pass
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
     return 0

@@ -149,11 +149,8 @@ async def rest_open_loop(port: int, seconds: float, rate: float, unique: bool, c
         await c.post_json("/api/frequencies", b"{}")
         pool.put_nowait(c)
 
-    async def one(i: int, when: float):
+    async def one(i: int, when: float, body: bytes):
         nonlocal errors
-        k = 1000.0 + (i + salt) * 0.37 if unique else float(1000 + 100 * (i % 80))
-        body = json.dumps({"scenario": "tang2021-steel", "params": {"k": k}, "modes": 5}).encode()
-        await asyncio.sleep(max(0.0, when - time.perf_counter()))
         conn = await pool.get()
         try:
             status, _ = await conn.post_json("/api/frequencies", body)
@@ -162,8 +159,19 @@ async def rest_open_loop(port: int, seconds: float, rate: float, unique: bool, c
         lat.append(time.perf_counter() - when)
         errors += status != 200
 
+    # Each request is started at its time by one launcher (creating all of them up front made the
+    # client itself late by up to 50 ms in the first second, which the latencies then counted).
+    tasks = []
     t0 = time.perf_counter() + 0.05
-    await asyncio.gather(*(one(i, t0 + i / rate) for i in range(n)))
+    for i in range(n):
+        k = 1000.0 + (i + salt) * 0.37 if unique else float(1000 + 100 * (i % 80))
+        body = json.dumps({"scenario": "tang2021-steel", "params": {"k": k}, "modes": 5}).encode()
+        when = t0 + i / rate
+        delay = when - time.perf_counter()
+        if delay > 0:
+            await asyncio.sleep(delay)
+        tasks.append(asyncio.create_task(one(i, when, body)))
+    await asyncio.gather(*tasks)
     wall = time.perf_counter() - t0
     for c in conns:
         c.close()

@@ -7,6 +7,7 @@ owning the main thread and its signals stops both.
 """
 from __future__ import annotations
 
+import gc
 import logging
 import os
 from contextlib import asynccontextmanager
@@ -45,6 +46,11 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
             scene = SceneProcess(host=viser_host, port=viser_port)     # raises if the port is taken
             state.scene = scene
             log.info("3D explorer on http://%s:%d (process %d)", viser_host, scene.port, scene.pid)
+        # Everything imported and built so far lives as long as the server: take it out of the garbage
+        # collector's view. A full collection then scans only what requests made, not the ~10^6 objects
+        # of numpy, scipy, pydantic and plotly; it took 35-80 ms, a p99 of its own (benchmarks/bench_load.py).
+        gc.collect()
+        gc.freeze()
         try:
             yield
         finally:

@@ -222,6 +222,20 @@ async def viser_load(vport: int, pid: int, clients: int, seconds: float, settle:
             "setup_MB_per_client": statistics.median(s["setup_bytes"] for s in stats) / 1e6}
 
 
+async def machine_stalls(seconds: float) -> dict:
+    """The machine's own floor: how late a bare 1 ms asyncio sleep wakes up, nothing else running.
+    On a shared virtual machine this alone has stalls of tens of ms, which any server's p99 inherits."""
+    lags = []
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        t = time.perf_counter()
+        await asyncio.sleep(0.001)
+        lags.append(time.perf_counter() - t - 0.001)
+    a = np.array(lags) * 1e3
+    return {"p99_ms": float(np.percentile(a, 99)), "p999_ms": float(np.percentile(a, 99.9)), "max_ms": float(a.max()),
+            "stalls_over_20ms_per_s": float((a > 20).sum() / seconds)}
+
+
 def viser_clients_process(vport: int, clients: int, seconds: float) -> subprocess.Popen:
     """The viser clients in a load process of their own, so that their websocket traffic does not slow
     the REST load generator (which then would measure itself)."""
@@ -255,6 +269,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.clients_only:
         return clients_only(args.clients_only, args.clients, args.seconds)
+    floor = asyncio.run(machine_stalls(5.0))
     port, vport = free_port(), free_port()
     proc = start_server(port, vport)
     try:
@@ -285,9 +300,11 @@ def main(argv=None) -> int:
     finally:
         proc.terminate()
         proc.wait(timeout=15)
-    out = {"cpus": os.cpu_count(), "rest": rest, "rest_open_loop": open_loop, "viser": ws,
+    out = {"cpus": os.cpu_count(), "machine_stalls": floor, "rest": rest, "rest_open_loop": open_loop, "viser": ws,
            "rest_open_loop_with_viser": together, "viser_messages_per_s_per_client_meanwhile": viewer_fps}
-    print(f"machine: {os.cpu_count()} cores (load client and server share them)")
+    print(f"machine: {os.cpu_count()} cores (load client and server share them); its own floor, a bare 1 ms asyncio "
+          f"sleep with nothing running: p99 {floor['p99_ms']:.1f} ms late, p99.9 {floor['p999_ms']:.1f} ms, "
+          f"max {floor['max_ms']:.1f} ms, {floor['stalls_over_20ms_per_s']:.1f} stalls > 20 ms per second")
     print(f"/api/frequencies: {rest['req_per_s']:.0f} req/s with {args.concurrency} concurrent clients, "
           f"p50 {rest['p50_ms']:.1f} ms, p99 {rest['p99_ms']:.1f} ms, max {rest['max_ms']:.1f} ms, "
           f"{rest['errors']} errors, server CPU {rest['server_cpu_cores']:.2f} cores (closed loop: the most it serves)")

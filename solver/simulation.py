@@ -72,7 +72,11 @@ integrated exactly from its Taylor polynomial (exact for the quintic, whose
 theta'' is cubic); only the remainder (cable geometry beyond linear, the
 compression, theta'^2 terms) is treated to second order. Steps stay on a
 fixed grid (default 20 ms) and never straddle the start or end of the hub
-motion. Every taut/slack switch is located in time on the cubic Hermite
+motion. The remainder's error grows fast with the compression near the
+link's buckling load (a 0.5 s quintic: 36 % of the peak at 20 ms), so with
+the default ``max_step`` the step is 20 ms / 2^j from the start of the motion
+to a time t_fine, both chosen by step doubling (:func:`_choose_steps`) for an
+estimated 0.2 % of the peak tip deflection; the paper's manoeuvre keeps 20 ms. Every taut/slack switch is located in time on the cubic Hermite
 interpolant of its switching function (values and rates at both ends of the
 step) and the step is cut there (with T0 = 0 the cables swap where v(L)
 crosses 0; with T0 > 0 a cable slackens where T0 + k (l_i - l0) = 0 and the
@@ -428,7 +432,12 @@ class _Regime:
         R = self._real_setup(model)
         P = R["pec"].get(("P", h))
         if P is None:
-            P = R["pec"][("P", h)] = self.propagators(model, [h])
+            # with the steps the default step choice will ask for (h and 2 h) in one go
+            taus = [h] + [t for t in getattr(model, "_prefetch", ()) if t != h and ("P", t) not in R["pec"]]
+            ptop, pb = self.propagators(model, taus)
+            for i, t in enumerate(taus):
+                R["pec"][("P", t)] = (ptop[i:i + 1], pb[i:i + 1])
+            P = R["pec"][("P", h)]
         return P
 
     def kink(self, model, h):
@@ -696,6 +705,133 @@ def _check_positive(name, value, *, allow_zero=False):
     return value
 
 
+_DEFAULT_STEP = 0.02
+#: the default step's target: estimated error of the tip deflection (and of the free vibration's
+#: amplitude after the motion) as a fraction of the peak tip deflection
+_STEP_TOL = 2e-3
+#: the finest step while the hub moves that the default step choice goes down to (h / 2^7)
+_MIN_MOVE_STEP = _DEFAULT_STEP / 128
+
+
+def _record_states(model, rec):
+    """(times, states z (len, 2n)) at the starts of the step records of either integrator."""
+    if isinstance(rec, dict):
+        return rec["t"], rec["X"][:, :2 * model.n]
+    rt, rtau, keys, regs, ETA, RC = rec
+    Z = np.empty((rt.size, 2 * model.n))
+    for key in np.unique(keys):
+        sel = keys == key
+        Z[sel] = (ETA[sel] @ regs[int(key)].V.T).real
+    return rt, Z
+
+
+def _step_error(model, fine, coarse, lo, hi, *, shift=0.0):
+    """Estimated error of the run ``fine`` from the run ``coarse`` at twice its step, over [lo, hi].
+
+    At the coarse run's records in [lo, hi] (times + ``shift``) the difference of the tip
+    deflection, and of the free vibration's tip amplitude bound
+    ``sum_i |a_i| sqrt(dq_i^2 + (dq'_i / w_i)^2)`` at the last of them; over 3 (the step is of
+    second order: the fine run's error is about a third of the difference). Absolute [m].
+    """
+    n = model.n
+    tf, Zf = _record_states(model, fine)
+    tc, Zc = _record_states(model, coarse)
+    tc = tc + shift
+    sel = np.flatnonzero((tc >= lo - 1e-9) & (tc <= hi + 1e-9))
+    if sel.size == 0:
+        return 0.0
+    j = np.clip(np.searchsorted(tf, tc[sel] - 1e-9), 0, tf.size - 1)
+    ok = np.abs(tf[j] - tc[sel]) < 1e-9
+    sel, j = sel[ok], j[ok]
+    if sel.size == 0:
+        return 0.0
+    a = model.a
+    dZ = Zc[sel] - Zf[j]
+    dy = np.abs(dZ[:, :n] @ a)
+    amp = np.sqrt(dZ[-1, :n] ** 2 + (dZ[-1, n:] / np.maximum(model.omega, 1e-12)) ** 2) @ np.abs(a)
+    return max(float(np.max(dy)), float(amp)) / 3.0
+
+
+def _peak_tip(model, rec, lo, hi):
+    t, Z = _record_states(model, rec)
+    inside = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    return float(np.max(np.abs(Z[inside, :model.n] @ model.a))) if inside.any() else 0.0
+
+
+def _choose_steps(model, man, z0, duration, h, integrate):
+    """The default steps: h, and h / 2^j from the start of the motion to t_fine; by step doubling.
+
+    ``integrate(man, z0, t_end, h, h_fine, t_fine, states_only=False) -> (records, events)``. The error of a run
+    is estimated against a run at twice its step (:func:`_step_error`), in two parts: the
+    fine phase [start, t_fine] (the motion, to begin with), at most 3/4 of ``_STEP_TOL``,
+    and the free vibration after it at h: from the state at t_fine, one period of the first
+    mode at h against 2 h, the difference x 2/3 (measured: after a fast manoeuvre the 20 ms
+    step's error in the free vibration is made in the first period and then stays, at 1.5-2
+    times this difference's third; the 40 ms run is not yet in the second-order range).
+    Their sum at most ``_STEP_TOL``. Too large: the fine step is divided by 2^j (4^j >=
+    estimate / tolerance, second order), or, if the free vibration's part is more than half,
+    the fine phase is extended (its length after the motion doubled, plus the period) at a
+    step below h. Errors as fractions of the peak |v(L)| in the motion.
+    Returns ``(h_fine, t_fine, records, events, estimate)`` of the full run.
+    """
+    start = man.start
+    t_f = min(duration, man.end)
+    model._prefetch = (h, 2 * h)
+    w1 = float(model.omega[0])
+    window = min(5.0, max(0.05, 2 * math.pi / w1))
+    hold = Manoeuvre(profile="hold")
+    hf = h
+    full = integrate(man, z0, duration, h, h, t_f)          # the first guess: h throughout
+    cand, coarse = full, None
+    while True:
+        peak = _peak_tip(model, cand[0], start, t_f)
+        if peak <= 0.0:
+            est_f = est_t = 0.0
+            break
+        if coarse is None:
+            try:
+                coarse = integrate(man, z0, t_f, h, 2 * hf, t_f, True)
+            except ParameterError:             # the coarse run diverges (buckles): no estimate, refine
+                coarse = None
+        est_f = math.inf if coarse is None else _step_error(model, cand[0], coarse[0], start, t_f) / peak
+        est_t = 0.0
+        if est_f <= 0.75 * _STEP_TOL and t_f < duration - 1e-9:
+            # the free vibration after the fine phase at h: from the state at t_f, h against 2 h
+            tt, Z = _record_states(model, cand[0])
+            i = int(np.argmin(np.abs(tt - t_f)))
+            w = min(window, duration - t_f)
+            try:
+                c2 = integrate(hold, Z[i], w, 2 * h, 2 * h, 0.0, True)
+                on_grid = abs(t_f / h - round(t_f / h)) < 1e-7 and cand is full and hf == h
+                f2 = full if on_grid else integrate(hold, Z[i], w, h, h, 0.0, True)
+                est_t = 2.0 * _step_error(model, f2[0], c2[0], t_f if on_grid else 0.0,
+                                          t_f + w if on_grid else w, shift=t_f if on_grid else 0.0) / peak
+            except ParameterError:
+                est_t = math.inf
+            if est_f + est_t > _STEP_TOL and est_t > 0.5 * _STEP_TOL:
+                t_f = min(duration, man.end + 2 * (t_f - man.end) + window)
+                if hf >= h:
+                    hf = h / 2
+                cand, coarse, full = integrate(man, z0, t_f, h, hf, t_f, True), None, None
+                continue
+        if est_f <= 0.75 * _STEP_TOL and est_f + est_t <= _STEP_TOL:
+            break
+        if hf <= _MIN_MOVE_STEP * (1 + 1e-9):
+            raise ParameterError("max_step", f"the default step cannot resolve this manoeuvre (estimated error "
+                                 f"{100 * est_f:.2g} % of the peak tip deflection at a {1e3 * hf:.3g} ms step): the "
+                                 "cables' compression is near the link's buckling load; give a max_step to run it "
+                                 "anyway, or a slower or smaller manoeuvre")
+        j = 1 if not math.isfinite(est_f) else max(1, math.ceil(0.5 * math.log2(est_f / (0.75 * _STEP_TOL))))
+        hn = max(hf / 2 ** j, _MIN_MOVE_STEP)
+        prev = cand
+        cand, full = integrate(man, z0, t_f, h, hn, t_f, True), None
+        coarse = prev if abs(2 * hn - hf) < 1e-12 else None
+        hf = hn
+    if full is None:
+        full = integrate(man, z0, duration, h, hf, t_f)
+    return hf, t_f, full[0], full[1], est_f + est_t
+
+
 def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int = 8,
              manoeuvre: Manoeuvre | None = None, profile: str | None = None, zeta=DEFAULT_ZETA,
              axial_softening: bool = True, centrifugal: bool = False, rotating_frame: bool = True,
@@ -731,7 +867,11 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         Prescribed hub angle, or a motor torque on Jm (feed-forward + PD servo
         ``servo = (kp [N m/rad], kd [N m s/rad])``, default a 20 Hz servo on the rigid inertia).
     max_step : float
-        Integration step [s] (default 20 ms; switches cut steps).
+        Integration step [s], the same throughout (switches cut steps). Default (None): 20 ms,
+        and from the start of the motion a step h / 2^j for as long as needed to keep the
+        estimated error of the tip deflection within 0.2 % of its peak (step doubling, see
+        :func:`_choose_steps`; ``options["move_step"]``, ``["fine_step_until"]``,
+        ``["step_error_estimate"]``); a ParameterError if even 20/128 ms does not.
     initial_tip, q0, qd0 :
         Initial deflection: mode 1 scaled to a tip deflection [m], or modal
         coordinates and velocities.
@@ -748,7 +888,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         manoeuvre = Manoeuvre() if profile is None else Manoeuvre(profile=profile)
     elif profile is not None:
         manoeuvre = Manoeuvre(**{**manoeuvre.to_dict(), "profile": profile})
-    h = 0.02 if max_step is None else _check_positive("max_step", max_step)
+    h = _DEFAULT_STEP if max_step is None else _check_positive("max_step", max_step)
     if h < 1e-6 or duration / h > 5e7:
         raise ParameterError("max_step", f"must be >= 1e-06 s and leave at most 5e7 steps, got {h:g}")
     if drive not in ("angle", "torque"):
@@ -769,22 +909,37 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         z0[0] += it / model.a[0]
     if not np.all(np.isfinite(z0)):
         raise ParameterError("q0", "must be finite")
+    # an explicit max_step is the step throughout; the default: 20 ms, finer while the hub moves if needed
+    auto = max_step is None and drive == "angle" and manoeuvre.moving and manoeuvre.start < duration
+    h_move = h
 
     options = {"duration": duration, "fs": fs, "modes": n, "manoeuvre": {**manoeuvre.to_dict(), "end": manoeuvre.end},
                "zeta": model.zeta.tolist(), "axial_softening": model.axial_softening,
                "foreshortening": model.foreshortening,
                "centrifugal": model.centrifugal, "rotating_frame": model.rotating_frame, "drive": drive,
-               "max_step": h}
+               "max_step": h, "move_step": h_move}
     t_out = np.arange(int(math.floor(duration * fs + 1e-9)) + 1) / fs
     t_frames = np.arange(int(math.floor(duration * frame_fps + 1e-9)) + 1) / frame_fps
     if drive == "angle":
-        if model.foreshortening or _REFERENCE:
-            steps, events = _integrate_etd(model, manoeuvre, z0, duration, h)
+        general = model.foreshortening or _REFERENCE
+        integrator = _integrate_etd if general else _integrate_fast
+        if auto:
+            h_move, t_fine, rec, events, est = _choose_steps(
+                model, manoeuvre, z0, duration, h,
+                lambda man, z, t_end, hh, hf, tf, part=False: (
+                    _integrate_etd(model, man, z, t_end, hh, hf, tf) if general
+                    else _integrate_fast(model, man, z, t_end, hh, hf, tf, states_only=part)))
+            options["move_step"] = h_move
+            options["fine_step_until"] = t_fine
+            options["step_error_estimate"] = est
+        else:
+            rec, events = integrator(model, manoeuvre, z0, duration, h, h_move)
+        if general:
+            steps = rec
             Z_out = _dense(model, manoeuvre, steps, t_out)
             Z_fr = _dense(model, manoeuvre, steps, t_frames)
             nsteps = len(steps[0]) - 1
         else:
-            rec, events = _integrate_fast(model, manoeuvre, z0, duration, h)
             Z_out = _dense_fast(model, rec, t_out, fs)
             Z_fr = _dense_fast(model, rec, t_frames, frame_fps)
             nsteps = len(rec["t"]) - 1
@@ -846,7 +1001,7 @@ def _frames(model, q, theta, t, npts):
 
 
 # ----------------------------------------------------------------------------------------------
-def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
+def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None):
     """ETD2RK (P(EC) on regular steps) with located taut/slack switches; step records and events.
 
     The linear part of a regime depends only on how many cables are taut
@@ -860,7 +1015,11 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     Each record holds the step's start, length, regime, state eta and the
     coefficients C_j of the remainder-plus-forcing polynomial, so that
     ``eta(s) = phi_0(s L) eta + sum_j C_j s^(j+1) phi_(j+1)(s L)`` anywhere in the step.
+    ``h_move`` (h / 2^j, default h): the step from the start of the motion to ``t_fine``, as in
+    :func:`_integrate_fast`.
     """
+    h_move = h if h_move is None else h_move
+    t_fine = man.end if t_fine is None else t_fine
     n = model.n
     rig = model.rig
     L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
@@ -868,7 +1027,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     fsh = model.foreshortening
     cables = model.cables
     spin = model.rotating_frame or model.centrifugal
-    boundaries = sorted({b for b in (man.start, man.end) if 0.0 < b < t_end} | {t_end})
+    boundaries = sorted({b for b in (man.start, man.end, t_fine) if 0.0 < b < t_end} | {t_end})
     track = cables and (T0 > 0 or fsh)
     # exponential AB4 weights: C = AB @ [nu_n, nu_n-1, nu_n-2, nu_n-3]
     nodes = -h * np.arange(4)
@@ -997,23 +1156,24 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     while t < t_end - 1e-12:
         while boundaries[bi] <= t + 1e-12:
             bi += 1
-        # steps stay on the global grid j h (an event's remainder step ends on it)
-        grid_next = h * math.floor(t / h + 1e-7) + h
-        tau = min(h, boundaries[bi] - t, grid_next - t)
+        # steps stay on the global grid j h (an event's remainder step ends on it); j h_move in the motion
+        hs = h_move if (man.moving and man.start <= t < t_fine) else h
+        grid_next = hs * math.floor(t / hs + 1e-7) + hs
+        tau = min(hs, boundaries[bi] - t, grid_next - t)
         if boundaries[bi] - (t + tau) < 1e-9:
             tau = boundaries[bi] - t
-        if abs(tau - h) < 1e-12:
-            tau = h
+        if abs(tau - hs) < 1e-12:
+            tau = hs
         d = man.acceleration_derivatives(t)
         d = np.array(d) if (d[0] or d[1] or d[2] or d[3]) else None
-        if _MULTISTEP and tau == h and len(hist) >= 4:
+        if _MULTISTEP and tau == h and hs == h and len(hist) >= 4:
             C = AB @ np.array(hist[:4])
             if d is not None:
                 C += d[:, None] * reg.wb[None, :]
             eta_n = reg.E * eta + (reg.Q * C).sum(axis=0)
         else:
             eta_n, C, ev_a = rk2(reg, eta, nu0, t, tau, d)
-        if _PEC and tau == h:
+        if _PEC and tau == hs:
             # P(EC): the remainder at the predictor's end stands for the step's end (O(h^3) per step)
             nu_n, g1n, g2n, gd1n, gd2n = ev_a
         else:
@@ -1034,7 +1194,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
             if root > 1e-10:
                 # the constants of the cut step and of the remainder to the grid, in one go
                 t_e = t + root
-                rem = h * math.floor(t_e / h + 1e-7) + h - t_e
+                rem = hs * math.floor(t_e / hs + 1e-7) + hs - t_e
                 reg.prepare(root, rem)
                 eta_e, C_e, _ = rk2(reg, eta, nu0, t, root, d)
                 record(t, root, reg, eta, C_e)
@@ -1072,7 +1232,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         record(t, tau, reg, eta, C)
         t += tau
         eta, nu0, g1, g2, gd1, gd2 = eta_n, nu_n, g1n, g2n, gd1n, gd2n
-        if tau == h:
+        if tau == hs:
             hist.insert(0, nu0)
             del hist[4:]
         else:
@@ -1164,7 +1324,7 @@ def _dense(model, man, steps, t_query):
 
 
 # ----------------------------------------------------------------------------------------------
-def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
+def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None, states_only=False):
     """The ETD2RK of :func:`_integrate_etd` (same steps and switch location) in real coordinates.
 
     For the tip at (L, v(L)) the remainder is ``F = alpha(y) a + beta(y) G q + gamma(t) Sc q``:
@@ -1179,10 +1339,18 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     the grid) run in the eigenbasis with the phi functions of their own length
     (:meth:`_Regime.step_consts`) and evaluate the remainder at their end.
 
+    ``h_move`` (default h; h / 2^j) is the step from the start of the motion to ``t_fine``
+    (default: its end; a boundary of the steps), on its own grid j h_move (a refinement of the
+    grid of h): the steps to the end of that phase and back to the grid of h are off-grid
+    steps as any other.
+
     Returns ``(records, events)``; records: dict of arrays ``t, tau, key, X, slope`` (the
     remainder's slope over each step), the steps taken through a swap (``kinks``: index,
-    offset of the swap, jump of the slope there) and the regimes, for :func:`_dense_fast`.
+    offset of the swap, jump of the slope there) and the regimes, for :func:`_dense_fast`;
+    with ``states_only`` only ``t`` and ``X`` (for the default step choice's comparisons).
     """
+    h_move = h if h_move is None else h_move
+    t_fine = man.end if t_fine is None else t_fine
     n = model.n
     rig = model.rig
     L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
@@ -1195,7 +1363,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     iy = 3 * n + 1                       # slots of X: y, y' (X[iy], X[iy + 1]); d: X[id_:]
     id_ = 3 * n + 3
     jy = 2 * n                           # rows of a general step's U: y, y'
-    boundaries = sorted({b for b in (man.start, man.end) if 0.0 < b < t_end} | {t_end})
+    boundaries = sorted({b for b in (man.start, man.end, t_fine) if 0.0 < b < t_end} | {t_end})
     lim_g = (T0 + k * L + 1.0) if track else L
     moving_man = man.moving
     m_start, m_end = man.start, man.end
@@ -1261,18 +1429,21 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
 
     def kinked_step(reg, X, r, h):
         """The step [t, t + h] with the remainder through 0 at t + r: (X_new, y and y' predicted)."""
-        K = kink_rows.get(reg.count)
+        K = kink_rows.get((reg.count, h))
         if K is None:
             R = reg._real
             # Re sum_k Q1_k Vt_k Wn_k^T as one real product: rows (Re, -Im) of each rank-one term, interleaved
-            # as the (re, im) pairs of Q1 viewed as floats
-            if n <= 16:
+            # as the (re, im) pairs of Q1 viewed as floats (kept with the regime: independent of the step)
+            if n > 16:                                           # (its size grows as n^3)
+                Ti = None
+            elif "kink_Ti" in R:
+                Ti = R["kink_Ti"]
+            else:
                 T = (R["Vte"][:r4].T[:, :, None] * reg.Wn[:, None, :]).reshape(n2, r4 * n)
                 Ti = np.empty((2 * n2, r4 * n))
                 Ti[0::2], Ti[1::2] = T.real, -T.imag
-            else:                                                # (its size grows as n^3)
-                Ti = None
-            K = kink_rows[reg.count] = (reg.kink(model, h), Ti, reg.lam, 1.0 / reg.lam ** 2, R["Vte"][:r4], reg.Wn)
+                R["kink_Ti"] = Ti
+            K = kink_rows[(reg.count, h)] = (reg.kink(model, h), Ti, reg.lam, 1.0 / reg.lam ** 2, R["Vte"][:r4], reg.Wn)
         MK, Ti, lam, ilam2, Vt, Wn = K
         UK = MK.dot(X).reshape(2, r4)
         tau2 = h - r
@@ -1333,30 +1504,31 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         while boundaries[bi] <= t + 1e-12:
             bi += 1
         b = boundaries[bi]
-        grid_next = h * math.floor(t / h + 1e-7) + h
-        tau = min(h, b - t, grid_next - t)
+        moving = moving_man and m_start <= t < m_end
+        hs = h_move if (moving_man and m_start <= t < t_fine) else h      # the step of this phase (its ends are boundaries)
+        grid_next = hs * math.floor(t / hs + 1e-7) + hs
+        tau = min(hs, b - t, grid_next - t)
         if b - (t + tau) < 1e-9:
             tau = b - t
-        if abs(tau - h) < 1e-12:
-            tau = h
-        moving = moving_man and m_start <= t < m_end
-        if tau == h:
+        if abs(tau - hs) < 1e-12:
+            tau = hs
+        if tau == hs:
             # ---- regular steps on the grid: one product, scalar cables, one combination each
-            pm = pec_mats.get(reg.count)
+            pm = pec_mats.get((reg.count, hs))
             if pm is None:
-                M = reg.pec(model, h)
-                pm = pec_mats[reg.count] = (M, M[:3 * m])
+                M = reg.pec(model, hs)
+                pm = pec_mats[(reg.count, hs)] = (M, M[:3 * m])
             M, M3 = pm
             key = reg.count
-            j = round(t / h)
+            j = round(t / hs)
             kappa, mu = reg.kappa, reg.mu
             t1, t2 = taut
             cut = None
             blim = b - 1e-9
             kink_ok = one and not moving and _KINK
             while True:
-                tj = j * h
-                tn = tj + h
+                tj = j * hs
+                tn = tj + hs
                 if moving:
                     X[id_:] = accel(tj)
                     gam = gamma_at(tn)
@@ -1399,13 +1571,13 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                             # swap: no cut (see kinked_step); else (grazing, edge cases) cut as in general
                             y_s, yd_s = X.item(iy), X.item(iy + 1)
                             if (y_s > 0.0) != (ya > 0.0) and (y_s < 0.0) != (ya < 0.0):
-                                root = _hermite_root(y_s, ya, yd_s, yda, h)
-                                if 1e-6 * h < root < (1 - 1e-6) * h:
-                                    u = root / h
-                                    ma, mb = yd_s * h, yda * h
+                                root = _hermite_root(y_s, ya, yd_s, yda, hs)
+                                if 1e-6 * hs < root < (1 - 1e-6) * hs:
+                                    u = root / hs
+                                    ma, mb = yd_s * hs, yda * hs
                                     rate = ma + (6 * (ya - y_s) - 4 * ma - 2 * mb) * u \
                                         + 3 * (2 * (y_s - ya) + ma + mb) * u * u
-                                    X_n, yk = kinked_step(reg, X, root, h) if rate != 0.0 else (None, 0.0)
+                                    X_n, yk = kinked_step(reg, X, root, hs) if rate != 0.0 else (None, 0.0)
                                     if yk != 0.0 and (yk > 0.0) == (rate > 0.0):
                                         if not abs(yk) < L:
                                             raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s "
@@ -1424,7 +1596,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                                         rec_X.append(X)
                                         X = X_n
                                         j += 1
-                                        if tn + h > blim and abs(b - tn - h) >= 1e-12:
+                                        if tn + hs > blim and abs(b - tn - hs) >= 1e-12:
                                             break
                                         continue
                         cut = (tj, ya, yda, -ya, ya)
@@ -1461,14 +1633,14 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
                 j += 1
                 # the next step is regular if it ends on the grid before the next boundary (the ends of
                 # the motion and of the simulation are boundaries)
-                if tn + h > blim and abs(b - tn - h) >= 1e-12:
+                if tn + hs > blim and abs(b - tn - hs) >= 1e-12:
                     break
             taut = [t1, t2]
             nreg = len(rec_t) - len(rec_tau)
-            rec_tau.extend([h] * nreg)
+            rec_tau.extend([hs] * nreg)
             rec_key.extend([key] * nreg)
             if cut is None:
-                t = j * h
+                t = j * hs
                 guard = 0
                 continue
             t, ya, yda, g1n, g2n = cut
@@ -1508,7 +1680,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         if root > 1e-10:
             t_e = t + root
             # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go
-            rem = h * math.floor(t_e / h + 1e-7) + h - t_e
+            rem = hs * math.floor(t_e / hs + 1e-7) + hs - t_e
             taus = [root] + ([rem] if rem > 0 and not track else [])
             cs = reg.step_consts(model, taus, forcing=moving)
             const_cache.clear()
@@ -1550,6 +1722,8 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
     rec_t.append(t); rec_tau.append(0.0); rec_key.append(reg.count); rec_X.append(X)
     RX = np.array(rec_X)
     Rt = np.array(rec_t)
+    if states_only:
+        return {"t": Rt, "X": RX}, events
     Rtau = np.array(rec_tau)
     # slopes of the regular (P(EC)) steps: from the remainder carried to the next record
     RS = (RX[1:, 2 * n:3 * n] - RX[:-1, 2 * n:3 * n]) / np.where(Rtau[:-1] > 0, Rtau[:-1], 1.0)[:, None]
@@ -1567,7 +1741,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h):
         jump = Fa / (Rtau[ki][:, None] - r) + F0 / r
         kd = {"index": ki, "root": r[:, 0], "jump": jump}
     return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS, "kinks": kd,
-            "regimes": dict(model._regimes), "h": h}, events
+            "regimes": dict(model._regimes), "h": h, "h_move": h_move}, events
 
 
 def _dense_fast(model, rec, t_query, fs=None):
@@ -1634,9 +1808,11 @@ def _dense_fast(model, rec, t_query, fs=None):
             if kinks:
                 jk = np.flatnonzero(is_kink[gi])
                 if jk.size:
-                    kq_list.append((jk[:, None] * p + np.arange(p)[None, :]).ravel())
-                    ks_list.append(np.tile(offs, jk.size))
-                    ki_list.append(np.repeat(gi[jk], p))
+                    # (samples beyond a record's span, if it is shorter than h, are the next record's)
+                    inn = offs[None, :] <= Rtau[gi[jk]][:, None] + 1e-12
+                    kq_list.append((jk[:, None] * p + np.arange(p)[None, :])[inn])
+                    ks_list.append(np.broadcast_to(offs, inn.shape)[inn])
+                    ki_list.append(np.broadcast_to(gi[jk][:, None], inn.shape)[inn])
             # samples beyond the span of their grid step's record (steps cut by a switch)
             short = np.flatnonzero(Rtau[gi] < h * (1 - 1e-9))
             if short.size:
@@ -1644,6 +1820,10 @@ def _dense_fast(model, rec, t_query, fs=None):
                 done[(short[:, None] * p + np.arange(p)[None, :])[late]] = False
     rest = np.arange(nq) if done is None else np.flatnonzero(~done)
     if rest.size:
+        hm = rec.get("h_move", h)
+        if hm != h:                 # the records on the motion's finer grid share their offsets too
+            relm = Rt / hm
+            on_grid = on_grid | (np.abs(relm - np.rint(relm)) < 1e-7)
         _dense_rest(model, rec, rows, on_grid, t_query, rest, out)
         if kinks:
             idx = np.clip(np.searchsorted(Rt, t_query[rest], side="right") - 1, 0, len(Rt) - 1)

@@ -725,31 +725,37 @@ def _record_states(model, rec):
     return rt, Z
 
 
-def _step_error(model, fine, coarse, lo, hi, *, shift=0.0):
+def _step_error(model, fine, coarse, lo, *his, shift=0.0):
     """Estimated error of the run ``fine`` from the run ``coarse`` at twice its step, over [lo, hi].
 
     At the coarse run's records in [lo, hi] (times + ``shift``) the difference of the tip
     deflection, and of the free vibration's tip amplitude bound
     ``sum_i |a_i| sqrt(dq_i^2 + (dq'_i / w_i)^2)`` at the last of them; over 3 (the step is of
-    second order: the fine run's error is about a third of the difference). Absolute [m].
+    second order: the fine run's error is about a third of the difference). Absolute [m]; one
+    value for each hi given.
     """
     n = model.n
     tf, Zf = _record_states(model, fine)
     tc, Zc = _record_states(model, coarse)
     tc = tc + shift
-    sel = np.flatnonzero((tc >= lo - 1e-9) & (tc <= hi + 1e-9))
-    if sel.size == 0:
-        return 0.0
+    sel = np.flatnonzero((tc >= lo - 1e-9) & (tc <= max(his) + 1e-9))
     j = np.clip(np.searchsorted(tf, tc[sel] - 1e-9), 0, tf.size - 1)
     ok = np.abs(tf[j] - tc[sel]) < 1e-9
     sel, j = sel[ok], j[ok]
-    if sel.size == 0:
-        return 0.0
-    a = model.a
-    dZ = Zc[sel] - Zf[j]
-    dy = np.abs(dZ[:, :n] @ a)
-    amp = np.sqrt(dZ[-1, :n] ** 2 + (dZ[-1, n:] / np.maximum(model.omega, 1e-12)) ** 2) @ np.abs(a)
-    return max(float(np.max(dy)), float(amp)) / 3.0
+    out = []
+    if sel.size:
+        a = model.a
+        dZ = Zc[sel] - Zf[j]
+        dy = np.abs(dZ[:, :n] @ a)
+        tcs = tc[sel]
+    for hi in his:
+        k = int(np.searchsorted(tcs, hi + 1e-9)) if sel.size else 0
+        if k == 0:
+            out.append(0.0)
+            continue
+        amp = np.sqrt(dZ[k - 1, :n] ** 2 + (dZ[k - 1, n:] / np.maximum(model.omega, 1e-12)) ** 2) @ np.abs(a)
+        out.append(max(float(np.max(dy[:k])), float(amp)) / 3.0)
+    return out[0] if len(out) == 1 else out
 
 
 def _peak_tip(model, rec, lo, hi):
@@ -765,9 +771,11 @@ def _choose_steps(model, man, z0, duration, h, integrate):
     is estimated against a run at twice its step (:func:`_step_error`), in two parts: the
     fine phase [start, t_fine] (the motion, to begin with), at most 3/4 of ``_STEP_TOL``,
     and the free vibration after it at h: from the state at t_fine, one period of the first
-    mode at h against 2 h, the difference x 2/3 (measured: after a fast manoeuvre the 20 ms
+    mode (two with damping below 0.046) at h against 2 h, the difference x 2/3 (measured: after a fast manoeuvre the 20 ms
     step's error in the free vibration is made in the first period and then stays, at 1.5-2
-    times this difference's third; the 40 ms run is not yet in the second-order range).
+    times this difference's third; the 40 ms run is not yet in the second-order range); what
+    the second period adds is taken for each period of the rest, falling as the first mode's
+    amplitude (all of it without damping).
     Their sum at most ``_STEP_TOL``. Too large: the fine step is divided by 2^j (4^j >=
     estimate / tolerance, second order), or, if the free vibration's part is more than half,
     the fine phase is extended (its length after the motion doubled, plus the period) at a
@@ -778,45 +786,65 @@ def _choose_steps(model, man, z0, duration, h, integrate):
     t_f = min(duration, man.end)
     model._prefetch = (h, 2 * h)
     w1 = float(model.omega[0])
-    window = min(5.0, max(0.05, 2 * math.pi / w1))
+    window = min(5.0, 2 * h * max(1, math.ceil(math.pi / (w1 * h) - 1e-9)))      # the period, in 2 h steps
+    rho = math.exp(-float(model.zeta[0]) * w1 * window)
     hold = Manoeuvre(profile="hold")
+    diverged = []
+
+    def attempt(*args):
+        """A run, or None where it diverges (a step too long can make the compression buckle the link)."""
+        try:
+            return integrate(*args)
+        except ParameterError as exc:
+            diverged.append(exc)
+            return None
+
     hf = h
-    full = integrate(man, z0, duration, h, h, t_f)          # the first guess: h throughout
+    full = attempt(man, z0, duration, h, h, t_f)          # the first guess: h throughout
     cand, coarse = full, None
     while True:
-        peak = _peak_tip(model, cand[0], start, t_f)
+        peak = _peak_tip(model, cand[0], start, t_f) if cand is not None else math.inf
         if peak <= 0.0:
             est_f = est_t = 0.0
             break
-        if coarse is None:
-            try:
-                coarse = integrate(man, z0, t_f, h, 2 * hf, t_f, True)
-            except ParameterError:             # the coarse run diverges (buckles): no estimate, refine
-                coarse = None
-        est_f = math.inf if coarse is None else _step_error(model, cand[0], coarse[0], start, t_f) / peak
+        if coarse is None and cand is not None:
+            coarse = attempt(man, z0, t_f, h, 2 * hf, t_f, True)
+        est_f = math.inf if coarse is None or cand is None else _step_error(model, cand[0], coarse[0], start, t_f) / peak
         est_t = 0.0
         if est_f <= 0.75 * _STEP_TOL and t_f < duration - 1e-9:
             # the free vibration after the fine phase at h: from the state at t_f, h against 2 h
             tt, Z = _record_states(model, cand[0])
             i = int(np.argmin(np.abs(tt - t_f)))
-            w = min(window, duration - t_f)
+            rest = duration - t_f
+            # (a second period to see the error grow only with little damping: with the default 0.052
+            # the error after one, two or three periods was the same, measured for nine manoeuvres)
+            w2 = min((2 if rho > 0.75 else 1) * window, rest)
             try:
-                c2 = integrate(hold, Z[i], w, 2 * h, 2 * h, 0.0, True)
+                c2 = integrate(hold, Z[i], w2, 2 * h, 2 * h, 0.0, True)
                 on_grid = abs(t_f / h - round(t_f / h)) < 1e-7 and cand is full and hf == h
-                f2 = full if on_grid else integrate(hold, Z[i], w, h, h, 0.0, True)
-                est_t = 2.0 * _step_error(model, f2[0], c2[0], t_f if on_grid else 0.0,
-                                          t_f + w if on_grid else w, shift=t_f if on_grid else 0.0) / peak
+                f2 = full if on_grid else integrate(hold, Z[i], w2, h, h, 0.0, True)
+                t0 = t_f if on_grid else 0.0
+                e1, e2 = _step_error(model, f2[0], c2[0], t0, t0 + min(window, rest), t0 + w2, shift=t0)
+                # the error made in the second period, for the rest of the run: falling with the
+                # amplitude, exp(-zeta_1 w_1 t), a factor rho a period (rho = 1 without damping)
+                periods = max(0.0, (rest - w2) / window) if w2 > window * (1 + 1e-9) else 0.0
+                extra = 0.0
+                if periods > 0 and e2 > e1:
+                    extra = (e2 - e1) * (periods if rho >= 1.0 else rho * (1 - rho ** periods) / (1 - rho))
+                est_t = 2.0 * (e2 + extra) / peak
             except ParameterError:
                 est_t = math.inf
             if est_f + est_t > _STEP_TOL and est_t > 0.5 * _STEP_TOL:
                 t_f = min(duration, man.end + 2 * (t_f - man.end) + window)
                 if hf >= h:
                     hf = h / 2
-                cand, coarse, full = integrate(man, z0, t_f, h, hf, t_f, True), None, None
+                cand, coarse, full = attempt(man, z0, t_f, h, hf, t_f, True), None, None
                 continue
         if est_f <= 0.75 * _STEP_TOL and est_f + est_t <= _STEP_TOL:
             break
         if hf <= _MIN_MOVE_STEP * (1 + 1e-9):
+            if cand is None:
+                raise diverged[-1]
             raise ParameterError("max_step", f"the default step cannot resolve this manoeuvre (estimated error "
                                  f"{100 * est_f:.2g} % of the peak tip deflection at a {1e3 * hf:.3g} ms step): the "
                                  "cables' compression is near the link's buckling load; give a max_step to run it "
@@ -824,7 +852,7 @@ def _choose_steps(model, man, z0, duration, h, integrate):
         j = 1 if not math.isfinite(est_f) else max(1, math.ceil(0.5 * math.log2(est_f / (0.75 * _STEP_TOL))))
         hn = max(hf / 2 ** j, _MIN_MOVE_STEP)
         prev = cand
-        cand, full = integrate(man, z0, t_f, h, hn, t_f, True), None
+        cand, full = attempt(man, z0, t_f, h, hn, t_f, True), None
         coarse = prev if abs(2 * hn - hf) < 1e-12 else None
         hf = hn
     if full is None:
@@ -1157,7 +1185,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
         while boundaries[bi] <= t + 1e-12:
             bi += 1
         # steps stay on the global grid j h (an event's remainder step ends on it); j h_move in the motion
-        hs = h_move if (man.moving and man.start <= t < t_fine) else h
+        hs = h_move if (man.moving and man.start <= t < t_fine - 1e-12) else h     # (as the boundaries)
         grid_next = hs * math.floor(t / hs + 1e-7) + hs
         tau = min(hs, boundaries[bi] - t, grid_next - t)
         if boundaries[bi] - (t + tau) < 1e-9:
@@ -1505,7 +1533,8 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
             bi += 1
         b = boundaries[bi]
         moving = moving_man and m_start <= t < m_end
-        hs = h_move if (moving_man and m_start <= t < t_fine) else h      # the step of this phase (its ends are boundaries)
+        # the step of this phase (its ends are boundaries, passed within 1e-12 as above)
+        hs = h_move if (moving_man and m_start <= t < t_fine - 1e-12) else h
         grid_next = hs * math.floor(t / hs + 1e-7) + hs
         tau = min(hs, b - t, grid_next - t)
         if b - (t + tau) < 1e-9:

@@ -169,6 +169,37 @@ def test_step_convergence():
     assert e2 < e1 < 3e-3
 
 
+@pytest.mark.parametrize("rig, man", [
+    (STEEL, Manoeuvre(move_time=0.5)),
+    (STEEL, Manoeuvre(move_time=0.6)),
+    (STEEL, Manoeuvre(move_time=0.8)),
+    (STEEL, Manoeuvre(move_time=2.0)),
+    (STEEL, Manoeuvre(profile="cycloidal", move_time=0.6)),
+    (STEEL.replace(T0=0.5), Manoeuvre(move_time=0.6)),
+    (with_material(STEEL, "aluminium"), Manoeuvre(move_time=1.0)),
+])
+def test_default_step_is_accurate_for_fast_manoeuvres(rig, man):
+    """The default step (20 ms, finer from the start of the motion where step doubling asks for it)
+    against 0.5 ms steps: within 0.2 % of the peak tip deflection and tension (20 ms throughout:
+    36 % for the 0.5 s quintic, 3.6 % for 0.6 s, 2.1 % for aluminium in 1 s)."""
+    ref = simulate(rig, duration=3.0, manoeuvre=man, max_step=5e-4)
+    res = simulate(rig, duration=3.0, manoeuvre=man)
+    peak = np.max(np.abs(ref.tip_m))
+    assert np.max(np.abs(res.tip_m - ref.tip_m)) < 2e-3 * peak
+    for a, b in ((res.tension1_N, ref.tension1_N), (res.tension2_N, ref.tension2_N)):
+        assert np.max(np.abs(a - b)) < 2e-3 * max(np.max(ref.tension1_N), np.max(ref.tension2_N))
+    assert res.options["step_error_estimate"] <= 2e-3
+
+
+def test_default_step_keeps_20_ms_for_the_paper_and_max_step_its_meaning():
+    res = simulate(STEEL, duration=3.0)
+    fixed = simulate(STEEL, duration=3.0, max_step=0.02)
+    assert res.options["move_step"] == 0.02 and res.steps == fixed.steps
+    assert np.array_equal(res.tip_m, fixed.tip_m)
+    fast = simulate(STEEL, duration=2.0, manoeuvre=Manoeuvre(move_time=0.6), max_step=0.02)
+    assert fast.options["move_step"] == 0.02 and fast.steps <= 100 + len(fast.events)    # (cut at the switches)
+
+
 # ------------------------------------------------------------------------------- outputs, options
 def test_outputs_and_frames():
     res = simulate(STEEL, duration=2.0, fs=100.0, frame_fps=30.0)

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frequency_equation import _basis, _root_coefficients, eigenvalues, groups_of, tip_conditions, wavenumbers
+from .frequency_equation import (_basis, _root_coefficients, eigenvalues_scalar, groups_of, scalar_groups, tip_conditions,
+                                 wavenumbers)
 from .parameters import Rig
 
 __all__ = ["ModeShapes", "mode_shapes"]
@@ -61,10 +62,14 @@ class ModeShapes:
         return self(L)[:, 0], self(L, 1)[:, 0]
 
 
+_GAUSS_24 = np.polynomial.legendre.leggauss(24)
+
+
 def mode_shapes(rig: Rig, modes: int = 6) -> ModeShapes:
     """Natural frequencies and mass-normalised shapes of the first ``modes`` modes."""
     G = groups_of(rig)
-    lam = eigenvalues(G, modes)[0]
+    # one configuration: the scalar root finder (same bracketing and count as the vectorised one)
+    lam = np.array(eigenvalues_scalar(*scalar_groups(rig)[:6], modes))
     p = float(G.p[0])
     a, g = wavenumbers(lam, p)
     phi1, phi2 = _root_coefficients(a, g, float(G.kh[0]))   # (4 fn, modes)
@@ -82,7 +87,7 @@ def mode_shapes(rig: Rig, modes: int = 6) -> ModeShapes:
     coef = w1[:, None] * phi1.T + w2[:, None] * phi2.T        # (modes, 4) in xi units
     # mass normalisation by Gauss-Legendre quadrature, panels finer than a half-wave
     panels = int(np.ceil(np.max(a) / np.pi)) + 2
-    x, w = np.polynomial.legendre.leggauss(24)
+    x, w = _GAUSS_24
     edges = np.linspace(0.0, 1.0, panels + 1)
     xi = (0.5 * (edges[1:, None] - edges[:-1, None]) * (x + 1) + edges[:-1, None]).ravel()
     wts = (0.5 * (edges[1:, None] - edges[:-1, None]) * w).ravel()

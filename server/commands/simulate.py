@@ -24,7 +24,7 @@ def add_parser(sub):
     p.add_argument("--no-axial-softening", action="store_true", help="leave out the cables' compression (the paper's model)")
     p.add_argument("--centrifugal", action="store_true", help="add the centrifugal stiffening of the rotating link")
     p.add_argument("--drive", choices=("angle", "torque"), default="angle", help="prescribed hub angle or motor torque on Jm")
-    p.add_argument("--max-step", type=float, metavar="S", help="integration step [s] (default 0.02)")
+    p.add_argument("--max-step", type=float, metavar="S", help="one integration step [s] throughout (default: 20 ms, finer from the start of the motion for as long as an error estimate of 0.2 %% of the peak needs)")
     p.add_argument("--csv", metavar="PATH", help="write the time series (CONVENTIONS.md columns)")
     p.add_argument("--html", metavar="PATH", help="write an HTML report (plotly, self-contained)")
     add_json_option(p)

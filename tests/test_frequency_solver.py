@@ -9,10 +9,12 @@ from __future__ import annotations
 
 import csv
 import math
+import zlib
 from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 
 import mpmath as mp
+
 import numpy as np
 import pytest
 
@@ -228,10 +230,16 @@ EFFECTS = {
 @pytest.mark.parametrize("effect", list(EFFECTS))
 @pytest.mark.parametrize("cables", [False, True])
 def test_exact_solver_agrees_with_fe_to_1e_7(effect, cables):
-    for rig, rng in _random_rigs(hash(effect) % 1000 + cables, 3):
+    # The seed from crc32, not hash(): str hashes change with every interpreter (PYTHONHASHSEED), and
+    # 1 run in 8 drew a heavy-payload rig where the 240-element FE itself was off by 1.1e-7.
+    # 160 elements: the FE's discretisation error falls as h^4 and its round-off (the low modes of a
+    # stiffness matrix conditioned like h^-4) grows; over 600 rigs of this generator, each effect, with
+    # and without cables, FE vs exact was at most 9.3e-8 at 120 elements, 3.0e-8 at 160, 3.7e-8 at
+    # 200, 2.2e-7 at 240.
+    for rig, rng in _random_rigs(zlib.crc32(effect.encode()) % 1000 + cables, 3):
         rig = EFFECTS[effect](rig, rng).replace(cables=cables)
         exact = natural_frequencies(rig, 5)
-        fe = fe_frequencies(rig, 5, n_elements=240)
+        fe = fe_frequencies(rig, 5, n_elements=160)
         np.testing.assert_allclose(exact, fe, rtol=1e-7, err_msg=str(rig))
 
 

@@ -57,15 +57,19 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--configs", type=int, default=10_000)
     ap.add_argument("--fe-configs", type=int, default=10_000)
+    ap.add_argument("--repeat", type=int, default=7, help="sweeps timed (the median is printed)")
     args = ap.parse_args()
     n = args.configs
     cfg = configurations(n)
     G = Groups.from_arrays(**cfg)
 
     eigenvalues(G.take(np.arange(100)), 5)  # warm-up
-    t = time.perf_counter()
-    lam = eigenvalues(G, 5)
-    t_sweep = time.perf_counter() - t
+    sweeps = []
+    for _ in range(args.repeat):             # one sweep is 0.1 s: a single timing is at the machine's mercy
+        t = time.perf_counter()
+        lam = eigenvalues(G, 5)
+        sweeps.append(time.perf_counter() - t)
+    t_sweep = float(np.median(sweeps))
     hz = lam**2 * G.omega_scale[:, None] / (2 * np.pi)
 
     rigs = [Rig(EI=float(cfg["EI"][i]), mp=float(cfg["mp"][i]), Jp=float(cfg["Jp"][i]), D=float(cfg["D"][i]),
@@ -88,7 +92,7 @@ def main():
     print(f"machine: {platform.processor() or platform.machine()}, {platform.python_implementation()} "
           f"{platform.python_version()}, numpy {np.__version__}")
     print(f"configurations: {n} (5 modes each), FE peer on {len(rigs)} of them")
-    print(f"exact sweep (vectorised, W-W verified): {t_sweep / n * 1e6:8.2f} us per configuration")
+    print(f"exact sweep (vectorised, W-W verified): {t_sweep / n * 1e6:8.2f} us per configuration (median of {len(sweeps)} sweeps)")
     print(f"exact, one configuration alone:        {t_single * 1e3:8.3f} ms")
     print(f"FE 60 elements, eigh(M, K):             {t_fe * 1e3:8.3f} ms per configuration")
     print(f"ratio FE / exact sweep:                 {t_fe / (t_sweep / n):8.1f} x")

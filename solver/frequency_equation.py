@@ -492,7 +492,8 @@ def _grid(modes: int, refine: int = 1) -> np.ndarray:
 
 def _grid_brackets(G: Groups, modes: int, grid: np.ndarray, verify: bool):
     """The first ``modes`` sign changes of the determinant on ``grid``; ``found`` where they are
-    proven to isolate every root (the count at the top of the last one is ``modes``)."""
+    proven to isolate every root (the count at the top of the last one is ``modes``).
+    Returns ``found, lo, hi, f_lo, f_hi`` (the determinant at the ends, for the refinement)."""
     n_cfg = G.size
     values = determinant(grid[None, :], G.take((slice(None), None)))   # (n_cfg, n_grid)
     change = np.signbit(values[:, :-1]) != np.signbit(values[:, 1:])
@@ -502,13 +503,18 @@ def _grid_brackets(G: Groups, modes: int, grid: np.ndarray, verify: bool):
     rows, cols = np.nonzero(change & (csum <= modes))
     lo = np.zeros((n_cfg, modes))
     hi = np.zeros((n_cfg, modes))
-    lo[rows, csum[rows, cols] - 1] = grid[cols]
-    hi[rows, csum[rows, cols] - 1] = grid[cols + 1]
+    which = csum[rows, cols] - 1
+    lo[rows, which] = grid[cols]
+    hi[rows, which] = grid[cols + 1]
+    f_lo = np.zeros((n_cfg, modes))
+    f_hi = np.zeros((n_cfg, modes))
+    f_lo[rows, which] = values[rows, cols]
+    f_hi[rows, which] = values[rows, cols + 1]
     if verify:
         idx = np.flatnonzero(found)
         if idx.size:
             found[idx] = eigen_count(hi[idx, -1], G.take(idx)) == modes
-    return found, lo, hi
+    return found, lo, hi, f_lo, f_hi
 
 
 def _raise_if_buckled(G: Groups):
@@ -532,29 +538,32 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
     _check_modes(modes)
     _raise_if_buckled(G)
     n_cfg = G.size
-    lo = np.zeros((n_cfg, modes))
-    hi = np.zeros((n_cfg, modes))
+    lo, hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
+    f_lo, f_hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
     todo = np.arange(n_cfg)
     for refine in (1, 4):       # close roots (a heavy payload's pair): a 4x finer grid, then the count alone
-        found, lo_t, hi_t = _grid_brackets(G.take(todo), modes, _grid(modes, refine), verify)
-        lo[todo[found]], hi[todo[found]] = lo_t[found], hi_t[found]
+        found, *ends = _grid_brackets(G.take(todo), modes, _grid(modes, refine), verify)
+        done = todo[found]
+        lo[done], hi[done], f_lo[done], f_hi[done] = (e[found] for e in ends)
         todo = todo[~found]
         if todo.size == 0:
             break
-    if todo.size:
-        lo[todo], hi[todo] = _bracket_by_count(G.take(todo), modes)
     pair = G.take(np.repeat(np.arange(n_cfg), modes))
     x1, x2 = lo.ravel(), hi.ravel()
 
     def f(x, index):
         return determinant(x, pair.take(index) if index.size != x1.size else pair)
 
-    every = np.arange(x1.size)
-    f1, f2 = f(x1, every), f(x2, every)
-    if np.any(np.signbit(f1) == np.signbit(f2)):  # the determinant lost its digits (extreme values)
-        i = int(np.flatnonzero(np.signbit(f1) == np.signbit(f2))[0]) // modes
-        raise SolverError("params", f"the frequency equation cannot be solved to full precision for "
-                                    f"configuration {i} (a root below lam = 1e-4 or an extreme ratio of parameters)")
+    f1, f2 = f_lo.ravel(), f_hi.ravel()        # the grid's values: its sign changes are the brackets
+    if todo.size:
+        lo[todo], hi[todo] = _bracket_by_count(G.take(todo), modes)
+        rows = (todo[:, None] * modes + np.arange(modes)).ravel()
+        f1[rows], f2[rows] = f(x1[rows], rows), f(x2[rows], rows)
+        lost = rows[np.signbit(f1[rows]) == np.signbit(f2[rows])]
+        if lost.size:                          # the determinant lost its digits (extreme values)
+            raise SolverError("params", f"the frequency equation cannot be solved to full precision for "
+                                        f"configuration {int(lost[0]) // modes} (a root below lam = 1e-4 or an "
+                                        f"extreme ratio of parameters)")
     return _chandrupatla(f, x1, x2, f1, f2).reshape(n_cfg, modes)
 
 

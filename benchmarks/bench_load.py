@@ -236,6 +236,17 @@ async def machine_stalls(seconds: float) -> dict:
             "stalls_over_20ms_per_s": float((a > 20).sum() / seconds)}
 
 
+def open_loop_phases(port: int, pid: int, args) -> list[dict]:
+    """The open-loop REST load with new rigs, then with repeated ones, each with the server's CPU."""
+    phases = []
+    for unique in (True, False):
+        c0, w0 = cpu_seconds(pid), time.perf_counter()
+        r = asyncio.run(rest_open_loop(port, args.seconds, args.rate, unique))
+        r["server_cpu_cores"] = (cpu_seconds(pid) - c0) / (time.perf_counter() - w0)
+        phases.append(r)
+    return phases
+
+
 def viser_clients_process(vport: int, clients: int, seconds: float) -> subprocess.Popen:
     """The viser clients in a load process of their own, so that their websocket traffic does not slow
     the REST load generator (which then would measure itself)."""
@@ -279,23 +290,13 @@ def main(argv=None) -> int:
         c0, w0 = cpu_seconds(proc.pid), time.perf_counter()
         rest = asyncio.run(rest_load(port, args.seconds, args.concurrency))
         rest["server_cpu_cores"] = (cpu_seconds(proc.pid) - c0) / (time.perf_counter() - w0)
-        open_loop = []
-        for unique in (True, False):
-            c0, w0 = cpu_seconds(proc.pid), time.perf_counter()
-            r = asyncio.run(rest_open_loop(port, args.seconds, args.rate, unique))
-            r["server_cpu_cores"] = (cpu_seconds(proc.pid) - c0) / (time.perf_counter() - w0)
-            open_loop.append(r)
+        open_loop = open_loop_phases(port, proc.pid, args)
         ws = asyncio.run(viser_load(vport, proc.pid, args.clients, args.seconds, args.settle))
         ws["idle_server_cpu_cores"] = idle
         # both at once: the REST load while the viser clients animate (from a load process of their own)
         viewers = viser_clients_process(vport, args.clients, 2 * args.seconds + args.settle + 4)
         time.sleep(args.settle)
-        together = []
-        for unique in (True, False):
-            c0, w0 = cpu_seconds(proc.pid), time.perf_counter()
-            r = asyncio.run(rest_open_loop(port, args.seconds, args.rate, unique))
-            r["server_cpu_cores"] = (cpu_seconds(proc.pid) - c0) / (time.perf_counter() - w0)
-            together.append(r)
+        together = open_loop_phases(port, proc.pid, args)
         viewer_fps = json.loads(viewers.communicate(timeout=60)[0])["messages_per_s_per_client_median"]
     finally:
         proc.terminate()

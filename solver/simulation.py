@@ -152,6 +152,17 @@ def scenario_settings(tables: dict | None, **manoeuvre_overrides):
     return manoeuvre_from_table(tables.get("manoeuvre"), **manoeuvre_overrides), damping.get("zeta", DEFAULT_ZETA)
 
 
+def _remember(cache: dict, key, value, size: int = 16):
+    """Put ``value`` in a small dict cache, dropping the oldest entry when it is full."""
+    if len(cache) >= size:
+        try:                                            # the oldest (another thread may be at it too)
+            cache.pop(next(iter(cache)))
+        except (KeyError, RuntimeError, StopIteration):
+            pass
+    cache[key] = value
+    return value
+
+
 # ----------------------------------------------------------------------------------------------
 # phi functions of exponential integrators: phi_0 = exp, phi_{k+1}(x) = (phi_k(x) - 1/k!)/x
 _FACT = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0]
@@ -577,24 +588,12 @@ class _Regime:
         K = np.concatenate([ptop[:, :2 * n, :3 * n], pb[:, :2 * n], ptop[:, :2 * n, 3 * n + 3:]], axis=2)  # (u, 2n, 4n + 4)
         K = K.transpose(2, 0, 1).reshape(4 * n + 4, len(offsets) * 2 * n)
         K = (np.ascontiguousarray(K[:4 * n]), np.ascontiguousarray(K[4 * n:]))
-        if len(R["dense"]) >= 16:
-            try:                                            # the oldest (another thread may be at it too)
-                R["dense"].pop(next(iter(R["dense"])))
-            except (KeyError, RuntimeError, StopIteration):
-                pass
-        R["dense"][key] = K
-        return K
+        return _remember(R["dense"], key, K)
         n, m = R["n"], R["m"]
         ptop, pb = self.propagators(model, offsets)
         K = np.concatenate([ptop[:, :2 * n], pb[:, :2 * n]], axis=2)          # (u, 2n, m + n)
         K = np.ascontiguousarray(K.transpose(2, 0, 1).reshape(m + n, len(offsets) * 2 * n))
-        if len(R["dense"]) >= 16:
-            try:                                            # the oldest (another thread may be at it too)
-                R["dense"].pop(next(iter(R["dense"])))
-            except (KeyError, RuntimeError, StopIteration):
-                pass
-        R["dense"][key] = K
-        return K
+        return _remember(R["dense"], key, K)
 
 
 # ----------------------------------------------------------------------------------------------

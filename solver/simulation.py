@@ -1210,14 +1210,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
                                  "the cables' compression buckles the link in this small-deflection model; "
                                  "lower k or T0, or leave the compression out (axial_softening off)")
         if cables and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
-            best = None
-            for i, (ga, gb, va, vb) in enumerate(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n))):
-                if (gb > 0) == taut[i]:
-                    continue
-                root = _hermite_root(ga, gb, va, vb, tau) if (ga > 0) != (gb > 0) else 0.0
-                if best is None or root < best[0]:
-                    best = (root, i)
-            root, i = best
+            root, i = _first_switch(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n)), taut, tau)
             if root > 1e-10:
                 # the constants of the cut step and of the remainder to the grid, in one go
                 t_e = t + root
@@ -1269,6 +1262,19 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
     record(t, 0.0, reg, eta, C)
     k_ = nrec
     return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_C[:k_]), events
+
+
+def _first_switch(ends, taut, tau):
+    """``(offset, cable)`` of the earliest taut/slack switch in a step of length ``tau``; ``ends`` per
+    cable ``(g_start, g_end, g'_start, g'_end)`` (tension before clipping), ``taut`` the states at the start."""
+    best = None
+    for i, (ga, gb, va, vb) in enumerate(ends):
+        if (gb > 0) == taut[i]:
+            continue
+        root = _hermite_root(ga, gb, va, vb, tau) if (ga > 0) != (gb > 0) else 0.0
+        if best is None or root < best[0]:
+            best = (root, i)
+    return best
 
 
 def _hermite_root(ga, gb, va, vb, tau):
@@ -1697,14 +1703,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
         y_s, yd_s = X[iy:iy + 2].tolist()
         _, _, g1s, g2s = scalars(reg, y_s)
         ga = switching(y_s, yd_s, g1s, g2s)
-        best = None
-        for i in (0, 1):
-            if (gb[i] > 0) == taut[i]:
-                continue
-            root = _hermite_root(ga[i], gb[i], ga[i + 2], gb[i + 2], tau) if (ga[i] > 0) != (gb[i] > 0) else 0.0
-            if best is None or root < best[0]:
-                best = (root, i)
-        root, i = best
+        root, i = _first_switch(((ga[0], gb[0], ga[2], gb[2]), (ga[1], gb[1], ga[3], gb[3])), taut, tau)
         if root > 1e-10:
             t_e = t + root
             # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go

@@ -47,8 +47,8 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
             state.scene = scene
             log.info("3D explorer on http://%s:%d (process %d)", viser_host, scene.port, scene.pid)
         # Everything imported and built so far lives as long as the server: take it out of the garbage
-        # collector's view. A full collection then scans only what requests made, not the ~10^6 objects
-        # of numpy, scipy, pydantic and plotly; it took 35-80 ms, a p99 of its own (benchmarks/bench_load.py).
+        # collector's view. A full collection then scans only what requests made (~1 ms), not the ~10^5
+        # objects of numpy, scipy, pydantic and plotly (30-40 ms, measured with gc.callbacks under load).
         gc.collect()
         gc.freeze()
         try:

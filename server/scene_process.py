@@ -21,8 +21,6 @@ import signal
 
 from .memory import return_memory_to_os
 
-log = logging.getLogger("cablelink.scene")
-
 START_TIMEOUT_S = 120.0         # first start imports viser, plotly and scipy (seconds on a cold disk)
 STOP_TIMEOUT_S = 5.0
 

@@ -45,7 +45,7 @@ from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load, tip_
 
 __all__ = [
     "Groups", "BucklingError", "groups_of", "wavenumbers", "determinant", "eigen_count",
-    "eigenvalues", "eigenvalues_single", "eigenvalues_scalar", "scalar_groups", "SolverError", "EIGEN_MODES_MAX",
+    "eigenvalues", "eigenvalues_scalar", "scalar_groups", "SolverError", "EIGEN_MODES_MAX",
 ]
 
 EIGEN_MODES_MAX = 200
@@ -565,12 +565,6 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
                                         f"configuration {int(lost[0]) // modes} (a root below lam = 1e-4 or an "
                                         f"extreme ratio of parameters)")
     return _chandrupatla(f, x1, x2, f1, f2).reshape(n_cfg, modes)
-
-
-def eigenvalues_single(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
-    """:func:`eigenvalues` of one configuration, in plain floats (about 10x faster)."""
-    values = (float(getattr(G, f)[0]) for f in _COUNT_FIELDS)
-    return np.array([eigenvalues_scalar(*values, modes, verify=verify)])
 
 
 def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float, modes: int, *,

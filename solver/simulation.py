@@ -1227,20 +1227,10 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
                 if guard > 100:
                     raise RuntimeError("taut/slack switching does not settle")
             if track:
-                taut[i] = not taut[i]
-                events.append((t, i + 1, taut[i]))
+                taut = _switched(taut, [taut[j] != (j == i) for j in (0, 1)], t, events)   # cable i flips
             else:
-                # T0 = 0 and the tip at (L, v(L)): the cables swap where v(L) = 0, both at once,
-                # to the side v(L) is heading (cable 1 taut for v(L) < 0)
-                if root <= 1e-10:
-                    new = [g1n > 0, g2n > 0]
-                else:
-                    yd = (reg.cv @ eta_e).real
-                    new = [yd < 0, yd > 0]
-                for j in (0, 1):
-                    if new[j] != taut[j]:
-                        events.append((t, j + 1, new[j]))
-                taut = new
+                yd = None if root <= 1e-10 else (reg.cv @ eta_e).real
+                taut = _switched(taut, _swap_states(g1n, g2n, yd), t, events)
             new_reg = regime(lin_key(taut[0] + taut[1]))
             if new_reg is not reg:
                 eta_here = new_reg.Vinv @ (reg.V @ eta_here).real
@@ -1262,6 +1252,21 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
     record(t, 0.0, reg, eta, C)
     k_ = nrec
     return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_C[:k_]), events
+
+
+def _swap_states(g1, g2, yd):
+    """Cable states after a T0 = 0 swap with the tip at (L, v(L)): the cables swap where v(L) = 0,
+    both at once, to the side v(L) is heading (cable 1 taut for v(L) < 0); at the step's start
+    (``yd`` None) the tensions before clipping at the step's end decide."""
+    return [g1 > 0, g2 > 0] if yd is None else [yd < 0, yd > 0]
+
+
+def _switched(taut, new, t, events):
+    """``new`` cable states, each change at time ``t`` appended to ``events`` as ``(t, cable, taut)``."""
+    for j in (0, 1):
+        if new[j] != taut[j]:
+            events.append((t, j + 1, new[j]))
+    return new
 
 
 def _first_switch(ends, taut, tau):
@@ -1729,16 +1734,9 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
             if guard > 100:
                 raise RuntimeError("taut/slack switching does not settle")
         if track:
-            taut[i] = not taut[i]
-            events.append((t, i + 1, taut[i]))
+            taut = _switched(taut, [taut[j] != (j == i) for j in (0, 1)], t, events)   # cable i flips
         else:
-            # T0 = 0 and the tip at (L, v(L)): the cables swap where v(L) = 0, both at once,
-            # to the side v(L) is heading (cable 1 taut for v(L) < 0)
-            new = [gb[0] > 0, gb[1] > 0] if root <= 1e-10 else [yde < 0, yde > 0]
-            for jj in (0, 1):
-                if new[jj] != taut[jj]:
-                    events.append((t, jj + 1, new[jj]))
-            taut = new
+            taut = _switched(taut, _swap_states(gb[0], gb[1], None if root <= 1e-10 else yde), t, events)
         new_reg = model.regime(lin_key(taut[0] + taut[1]))
         if X_e is None or new_reg is not reg:
             # the remainder at the switch, in the (new) regime (the cut step's end evaluation otherwise)

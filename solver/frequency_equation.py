@@ -580,7 +580,19 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
     if not _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps):
         raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
     det = _scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps)
-    grid = _grid_list(modes)
+    for refine in (1, 4):       # as eigenvalues: close roots (a heavy payload's pair) need the finer grid
+        brackets = _sign_changes(det, _grid_list(modes, refine), modes)
+        if len(brackets) == modes and (not verify or _count_point(brackets[-1][2], p, Kt, kh, Mp, Gamma, eps) == modes):
+            break
+    else:
+        G = Groups(*(np.array([v], dtype=float) for v in (p, Kt, kh, Mp, Gamma, eps, 1.0)))
+        lo, hi = _bracket_by_count(G, modes)
+        brackets = [(a, det(a), b, det(b)) for a, b in zip(lo[0].tolist(), hi[0].tolist())]
+    return [_refine_scalar(det, *bracket) for bracket in brackets]
+
+
+def _sign_changes(det, grid: list, modes: int) -> list:
+    """The first ``modes`` sign changes of ``det`` on ``grid``: ``(lo, det(lo), hi, det(hi))``."""
     brackets = []
     x_prev, f_prev = grid[0], det(grid[0])
     for x in grid[1:]:
@@ -590,11 +602,7 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
             if len(brackets) == modes:
                 break
         x_prev, f_prev = x, fx
-    if len(brackets) < modes or (verify and _count_point(brackets[-1][2], p, Kt, kh, Mp, Gamma, eps) != modes):
-        G = Groups(*(np.array([v], dtype=float) for v in (p, Kt, kh, Mp, Gamma, eps, 1.0)))
-        lo, hi = _bracket_by_count(G, modes)
-        brackets = [(a, det(a), b, det(b)) for a, b in zip(lo[0].tolist(), hi[0].tolist())]
-    return [_refine_scalar(det, *bracket) for bracket in brackets]
+    return brackets
 
 
 def _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps) -> bool:
@@ -609,10 +617,10 @@ def _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps) -> bool:
 _GRID_LISTS: dict = {}
 
 
-def _grid_list(modes: int) -> list:
-    grid = _GRID_LISTS.get(modes)
+def _grid_list(modes: int, refine: int = 1) -> list:
+    grid = _GRID_LISTS.get((modes, refine))
     if grid is None:
-        grid = _GRID_LISTS[modes] = _grid(modes).tolist()
+        grid = _GRID_LISTS[modes, refine] = _grid(modes, refine).tolist()
     return grid
 
 

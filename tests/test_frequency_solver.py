@@ -287,6 +287,16 @@ def test_twenty_modes_in_order_none_missed():
         np.testing.assert_allclose(f, fe_frequencies(rig, 20, n_elements=400), rtol=2e-6)
 
 
+def test_close_pair_of_roots_in_one_grid_cell():
+    """Steel with cables at k = 1000 N/m: the two lowest roots (lam 2.355, 3.062) lie in one cell of
+    the coarse grid (2.31, 3.08), so its sign changes miss both; the finer grid must find them."""
+    rig = load_scenario("tang2021-steel").rig.replace(k=1000.0)
+    fe = fe_frequencies(rig, 5, n_elements=160)
+    lam_fe = np.sqrt(2 * np.pi * fe / groups_of(rig).omega_scale[0])
+    assert 2.3121 < lam_fe[0] < lam_fe[1] < 3.0828
+    np.testing.assert_allclose(natural_frequencies(rig, 5), fe, rtol=1e-7)
+
+
 def test_sweep_equals_single_configurations():
     values = np.linspace(0, 10000, 7)
     s = sweep(PAPER_RIG, "k", values)

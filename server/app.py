@@ -20,6 +20,7 @@ from fastapi_offline import FastAPIOffline
 from . import api
 from .api import errors
 from .api.deps import ExplorerState, shutdown_workers
+from .api.response_cache import ResponseCache
 
 log = logging.getLogger("cablelink.app")
 
@@ -73,7 +74,8 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
     )
     app.state.explorer = state
     errors.install(app)
-    app.add_middleware(errors.BodyLimit)
+    app.add_middleware(ResponseCache, paths=frozenset({"/api/frequencies"}))
+    app.add_middleware(errors.BodyLimit)            # added last: the outermost, so it also bounds the cache's reads
     app.include_router(api.router)
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)

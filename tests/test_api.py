@@ -208,6 +208,59 @@ def test_frequencies_off_the_event_loop(client):
     assert out == [200] * 16
 
 
+def test_repeated_query_answered_from_its_bytes(monkeypatch):
+    """The same body twice: the same bytes and headers, the solver asked once; a different body,
+    a query string, another content type or an error is never answered from the cache."""
+    import server.api.frequencies as freq_router
+
+    calls = []
+    real = freq_router.encode
+    monkeypatch.setattr(freq_router, "encode", lambda rig, modes: calls.append(rig.k) or real(rig, modes))
+    with TestClient(create_app(viser_port=None)) as c:
+        body = json.dumps({"scenario": "tang2021-steel", "params": {"k": 4321.5}, "modes": 3})
+        json_type = {"content-type": "application/json"}
+        first = c.post("/api/frequencies", content=body, headers=json_type)
+        again = c.post("/api/frequencies", content=body, headers=json_type)
+        assert first.status_code == again.status_code == 200
+        assert again.content == first.content and again.headers == first.headers
+        assert calls == [4321.5]
+        c.post("/api/frequencies", content=body.replace("4321.5", "4321.25"), headers=json_type)
+        c.post("/api/frequencies?x=1", content=body, headers=json_type)
+        assert calls == [4321.5, 4321.25, 4321.5]
+        bad = json.dumps({"params": {"k": -1}})
+        assert [c.post("/api/frequencies", content=bad, headers=json_type).status_code for _ in range(2)] == [422, 422]
+        # FastAPI reads a body with no JSON content type as no body at all: never the cached answer
+        plain = c.post("/api/frequencies", content=body, headers={"content-type": "text/plain"})
+        assert plain.content != first.content
+
+
+def test_response_cache_keeps_the_last_entries():
+    import asyncio
+
+    from server.api.response_cache import ResponseCache
+
+    async def app(scope, receive, send):
+        body = (await receive())["body"]
+        await send({"type": "http.response.start", "status": 200, "headers": []})
+        await send({"type": "http.response.body", "body": body[::-1]})
+    cache = ResponseCache(app, frozenset({"/q"}), entries=2)
+
+    def ask(body: bytes) -> bytes:
+        scope = {"type": "http", "method": "POST", "path": "/q", "query_string": b"",
+                 "headers": [(b"content-type", b"application/json"), (b"content-length", b"%d" % len(body))]}
+        sent = []
+
+        async def receive():
+            return {"type": "http.request", "body": body, "more_body": False}
+
+        async def send(m):
+            sent.append(m)
+        asyncio.run(cache(scope, receive, send))
+        return sent[-1]["body"]
+    assert [ask(b) for b in (b"ab", b"cd", b"ab", b"ef")] == [b"ba", b"dc", b"ba", b"fe"]
+    assert [key[2] for key in cache._answers] == [b"ab", b"ef"]      # "cd" was the least recently used
+
+
 def test_static_pages_and_plotly(client):
     for page in ("/", "/sweep.html", "/calibrate.html"):
         r = client.get(page)

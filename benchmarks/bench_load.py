@@ -1,13 +1,21 @@
 """Load benchmark of the explorer (issue 5).
 
-1. ``/api/frequencies``: closed-loop clients for a fixed time; requests/s and
-   latency percentiles (goal: >= 200 req/s with p99 <= 50 ms).
-2. 20 simultaneous raw viser websocket clients, each animating the manoeuvre
-   at 30 fps (the server animates every connected browser): the server's CPU
-   (goal: under one core), the frames and bytes each client receives.
+1. The machine's own floor: how late a bare 1 ms asyncio sleep wakes up.
+2. ``/api/frequencies``, closed loop (8 clients): the most it serves.
+3. ``/api/frequencies`` open loop at a fixed rate (220 req/s; latency from each request's scheduled
+   start, no coordinated omission), goal >= 200 req/s with p99 <= 50 ms: every request a new rig,
+   and 80 rigs repeated (a class on the same presets); beside them, in interleaved slices, the PEER:
+   a bare HTTP server answering fixed bytes of the same size with no framework (what this machine
+   and this load client allow any server). The ratio of the p99s and the CPU per request of each
+   are printed.
+4. 20 simultaneous raw viser websocket clients, each animating the manoeuvre at 30 fps (the server
+   animates every connected browser): the server's CPU (goal: under one core), the frames and bytes
+   each client receives.
+5. Phase 3 again while the 20 viser clients animate (from a load process of their own).
 
-The server is ``cablelink serve`` in a subprocess on free 127.0.0.1 ports; its
-CPU (the REST process, the explorer's scene process and the job workers) is read from /proc. Usage: ``python benchmarks/bench_load.py [--clients 20] [--seconds 10]``.
+The server is ``cablelink serve`` in a subprocess on free 127.0.0.1 ports; its CPU (the REST
+process, the explorer's scene process and the job workers) is read from /proc. Usage:
+``python benchmarks/bench_load.py [--clients 20] [--seconds 10] [--slice 2] [--rate 220]``.
 """
 from __future__ import annotations
 
@@ -55,10 +63,10 @@ def process_tree(pid: int) -> list[int]:
     return tree
 
 
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU of the server: the process, its threads and its child processes [s]."""
+def cpu_seconds(pid: int, *, tree: bool = True) -> float:
+    """User + system CPU of the server: the process, its threads and (``tree``) its child processes [s]."""
     total = 0.0
-    for p in process_tree(pid):
+    for p in (process_tree(pid) if tree else [pid]):
         try:
             fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
         except OSError:
@@ -175,9 +183,14 @@ async def rest_open_loop(port: int, seconds: float, rate: float, unique: bool, c
     wall = time.perf_counter() - t0
     for c in conns:
         c.close()
-    a = np.array(lat) * 1e3
     return {"rate": rate, "unique": unique, "requests": n, "errors": errors, "req_per_s": n / wall,
-            "p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max())}
+            **latency_summary(lat), "latencies_ms": [x * 1e3 for x in lat]}
+
+
+def latency_summary(lat_s) -> dict:
+    a = np.asarray(lat_s) * 1e3
+    return {"p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max()),
+            "over_50ms_percent": float(100 * np.mean(a > 50))}
 
 
 def camera_message() -> bytes:
@@ -236,15 +249,80 @@ async def machine_stalls(seconds: float) -> dict:
             "stalls_over_20ms_per_s": float((a > 20).sum() / seconds)}
 
 
-def open_loop_phases(port: int, pid: int, args) -> list[dict]:
-    """The open-loop REST load with new rigs, then with repeated ones, each with the server's CPU."""
-    phases = []
-    for unique in (True, False):
-        c0, w0 = cpu_seconds(pid), time.perf_counter()
-        r = asyncio.run(rest_open_loop(port, args.seconds, args.rate, unique))
-        r["server_cpu_cores"] = (cpu_seconds(pid) - c0) / (time.perf_counter() - w0)
-        phases.append(r)
-    return phases
+class BareProtocol(asyncio.Protocol):
+    """The peer: an HTTP/1.1 server that answers every request with the same fixed bytes, with no
+    framework, no validation and no solver. What it sees is what this machine and this load client
+    allow any server; the difference to ours is our server's own doing."""
+
+    response = b""
+
+    def connection_made(self, transport):
+        self.transport, self.buffer = transport, b""
+
+    def data_received(self, data: bytes):
+        self.buffer += data
+        while (end := self.buffer.find(b"\r\n\r\n")) >= 0:
+            length = 0
+            for line in self.buffer[:end].split(b"\r\n"):
+                if line.lower().startswith(b"content-length:"):
+                    length = int(line.split(b":", 1)[1])
+            if len(self.buffer) < end + 4 + length:
+                return
+            self.buffer = self.buffer[end + 4 + length:]
+            self.transport.write(self.response)
+
+
+def bare_server(port: int, answer_bytes: int) -> int:
+    body = b'{"answer":"' + b"0" * max(answer_bytes - 13, 0) + b'"}'
+    BareProtocol.response = (b"HTTP/1.1 200 OK\r\ncontent-type: application/json\r\ncontent-length: %d\r\n\r\n%s"
+                             % (len(body), body))
+
+    async def serve():
+        server = await asyncio.get_running_loop().create_server(BareProtocol, "127.0.0.1", port)
+        await server.serve_forever()
+    try:
+        import uvloop                     # the same event loop as our server's (uvicorn picks uvloop)
+        uvloop.run(serve())
+    except ImportError:
+        asyncio.run(serve())
+    return 0
+
+
+def start_bare_server(answer_bytes: int) -> tuple[subprocess.Popen, int]:
+    port = free_port()
+    proc = subprocess.Popen([sys.executable, __file__, "--bare-server", str(port), "--bare-bytes", str(answer_bytes)])
+    end = time.time() + 10
+    while time.time() < end:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            return proc, port
+        except OSError:
+            time.sleep(0.1)
+    proc.kill()
+    raise RuntimeError("bare server did not start")
+
+
+def open_loop_phases(port: int, pid: int, args, bare: tuple[subprocess.Popen, int]) -> dict:
+    """The open-loop REST load in interleaved slices of ``args.slice`` seconds: the bare server, ours
+    with every rig new, ours with 80 rigs repeated, in turn, until each has had ``args.seconds``. The
+    machine's pauses come in episodes of seconds: interleaving gives each the same share of them."""
+    variants = {"bare": (bare[1], bare[0].pid, False), "new": (port, pid, True), "repeated": (port, pid, False)}
+    lat = {v: [] for v in variants}
+    errors = {v: 0 for v in variants}
+    cpu = {v: 0.0 for v in variants}
+    wall = {v: 0.0 for v in variants}          # from each slice's first scheduled request to its last answer
+    for _ in range(max(1, round(args.seconds / args.slice))):
+        for name, (p, server_pid, unique) in variants.items():
+            c0 = cpu_seconds(server_pid, tree=False)   # the process that answers (not the scene's)
+            r = asyncio.run(rest_open_loop(p, args.slice, args.rate, unique))
+            cpu[name] += cpu_seconds(server_pid, tree=False) - c0
+            wall[name] += r["requests"] / r["req_per_s"]
+            lat[name].extend(x / 1e3 for x in r["latencies_ms"])
+            errors[name] += r["errors"]
+    return {name: {"rate": args.rate, "requests": len(lat[name]), "errors": errors[name],
+                   "req_per_s": len(lat[name]) / wall[name],
+                   "cpu_ms_per_request": 1e3 * cpu[name] / len(lat[name]), **latency_summary(lat[name])}
+            for name in variants}
 
 
 def viser_clients_process(vport: int, clients: int, seconds: float) -> subprocess.Popen:
@@ -268,6 +346,21 @@ def clients_only(vport: int, clients: int, seconds: float) -> int:
     return 0
 
 
+LABELS = {"bare": "the bare server (fixed bytes, no framework)", "new": "ours, every request a new rig",
+          "repeated": "ours, 80 rigs repeated"}
+
+
+def print_open_loop(phases: dict, how: str):
+    floor = phases["bare"]["p99_ms"]
+    for name, r in phases.items():
+        ok = r["req_per_s"] >= 200 and r["p99_ms"] <= 50 and r["errors"] == 0
+        print(f"/api/frequencies {how}, {LABELS[name]}: {r['req_per_s']:.0f} req/s served, p50 {r['p50_ms']:.1f} ms, "
+              f"p99 {r['p99_ms']:.1f} ms ({r['p99_ms'] / floor:.1f}x the bare server's), "
+              f"{r['over_50ms_percent']:.2f} % over 50 ms, max {r['max_ms']:.1f} ms, {r['errors']} errors, "
+              f"{r['cpu_ms_per_request']:.2f} ms CPU per request (its HTTP process)"
+              f"  [goal >= 200 req/s, p99 <= 50 ms: {'PASS' if ok else 'FAIL'}]")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients-only", type=int, metavar="VPORT", help=argparse.SUPPRESS)
@@ -276,13 +369,20 @@ def main(argv=None) -> int:
     ap.add_argument("--concurrency", type=int, default=8)
     ap.add_argument("--rate", type=float, default=220.0, help="open-loop request rate [req/s]")
     ap.add_argument("--settle", type=float, default=12.0)
+    ap.add_argument("--slice", type=float, default=2.0, help="seconds of each interleaved open-loop slice")
     ap.add_argument("--json", metavar="PATH")
+    ap.add_argument("--bare-server", type=int, metavar="PORT", help=argparse.SUPPRESS)
+    ap.add_argument("--bare-bytes", type=int, default=700, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.clients_only:
         return clients_only(args.clients_only, args.clients, args.seconds)
+    if args.bare_server:
+        return bare_server(args.bare_server, args.bare_bytes)
     floor = asyncio.run(machine_stalls(5.0))
     port, vport = free_port(), free_port()
     proc = start_server(port, vport)
+    answer = httpx.post(f"http://127.0.0.1:{port}/api/frequencies", json={"scenario": "tang2021-steel", "modes": 5})
+    bare = start_bare_server(len(answer.content))
     try:
         idle0, t0 = cpu_seconds(proc.pid), time.perf_counter()
         time.sleep(2)
@@ -290,15 +390,16 @@ def main(argv=None) -> int:
         c0, w0 = cpu_seconds(proc.pid), time.perf_counter()
         rest = asyncio.run(rest_load(port, args.seconds, args.concurrency))
         rest["server_cpu_cores"] = (cpu_seconds(proc.pid) - c0) / (time.perf_counter() - w0)
-        open_loop = open_loop_phases(port, proc.pid, args)
+        open_loop = open_loop_phases(port, proc.pid, args, bare)
         ws = asyncio.run(viser_load(vport, proc.pid, args.clients, args.seconds, args.settle))
         ws["idle_server_cpu_cores"] = idle
         # both at once: the REST load while the viser clients animate (from a load process of their own)
-        viewers = viser_clients_process(vport, args.clients, 2 * args.seconds + args.settle + 4)
+        viewers = viser_clients_process(vport, args.clients, 3 * args.seconds + args.settle + 6)
         time.sleep(args.settle)
-        together = open_loop_phases(port, proc.pid, args)
+        together = open_loop_phases(port, proc.pid, args, bare)
         viewer_fps = json.loads(viewers.communicate(timeout=60)[0])["messages_per_s_per_client_median"]
     finally:
+        bare[0].kill()
         proc.terminate()
         proc.wait(timeout=15)
     out = {"cpus": os.cpu_count(), "machine_stalls": floor, "rest": rest, "rest_open_loop": open_loop, "viser": ws,
@@ -309,22 +410,13 @@ def main(argv=None) -> int:
     print(f"/api/frequencies: {rest['req_per_s']:.0f} req/s with {args.concurrency} concurrent clients, "
           f"p50 {rest['p50_ms']:.1f} ms, p99 {rest['p99_ms']:.1f} ms, max {rest['max_ms']:.1f} ms, "
           f"{rest['errors']} errors, server CPU {rest['server_cpu_cores']:.2f} cores (closed loop: the most it serves)")
-    for r in open_loop:
-        ok = r["req_per_s"] >= 200 and r["p99_ms"] <= 50 and r["errors"] == 0
-        print(f"/api/frequencies at a fixed {r['rate']:.0f} req/s, {'every request a new rig' if r['unique'] else '80 rigs repeated'}: "
-              f"{r['req_per_s']:.0f} req/s served, p50 {r['p50_ms']:.1f} ms, p99 {r['p99_ms']:.1f} ms, max {r['max_ms']:.1f} ms, "
-              f"{r['errors']} errors, server CPU {r['server_cpu_cores']:.2f} cores  [goal >= 200 req/s, p99 <= 50 ms: {'PASS' if ok else 'FAIL'}]")
+    print_open_loop(open_loop, f"at a fixed {args.rate:.0f} req/s, interleaved {args.slice:g} s slices")
     print(f"viser: {ws['clients']} websocket clients animating: server CPU {ws['server_cpu_cores']:.2f} cores "
           f"(idle {ws['idle_server_cpu_cores']:.2f}), {ws['messages_per_s_per_client_median']:.1f} messages/s per client "
           f"(min {ws['messages_per_s_per_client_min']:.1f}), {ws['kB_per_s_per_client']:.1f} kB/s per client, "
           f"{ws['setup_MB_per_client']:.2f} MB to set up each client  "
           f"[goal < 1 core: {'PASS' if ws['server_cpu_cores'] < 1 else 'FAIL'}]")
-    for r in together:
-        ok = r["req_per_s"] >= 200 and r["p99_ms"] <= 50 and r["errors"] == 0
-        print(f"/api/frequencies at {r['rate']:.0f} req/s WHILE {args.clients} viser clients animate "
-              f"({viewer_fps:.1f} messages/s each), {'new rigs' if r['unique'] else 'repeated rigs'}: "
-              f"p50 {r['p50_ms']:.1f} ms, p99 {r['p99_ms']:.1f} ms, max {r['max_ms']:.1f} ms, {r['errors']} errors, "
-              f"server CPU {r['server_cpu_cores']:.2f} cores  [goal: {'PASS' if ok else 'FAIL'}]")
+    print_open_loop(together, f"WHILE {args.clients} viser clients animate ({viewer_fps:.1f} messages/s each)")
     try:
         print(f"load average: {os.getloadavg()[0]:.2f}")
     except OSError:

@@ -4,9 +4,10 @@ A class asks the same rigs again and again (thirty students on the same presets)
 ``POST /api/frequencies`` is a function of its JSON body alone. The first time a body is asked, the
 app answers it (validation, the solver); a 200 answer is kept, keyed by the path, the content type and
 the exact body bytes, and the same bytes later get the same answer without FastAPI's routing,
-validation and the rig's construction: about 0.5 ms of CPU less per request (0.8 -> 0.3 ms with the
-HTTP server's own share, measured by ``benchmarks/bench_load.py``'s peer phase). Errors are never kept
-(each bad body is validated again and answered with its 422).
+validation and the rig's construction: the process's CPU per repeated request went 0.80 -> 0.33 ms
+(one request every 4 ms; uvicorn alone with a constant ASGI app costs 0.23 ms), and
+``benchmarks/bench_load.py`` prints it under load (0.32-0.36 ms). Errors are never kept (each bad
+body is validated again and answered with its 422).
 """
 from __future__ import annotations
 

@@ -83,32 +83,41 @@ class Manoeuvre:
         tau = np.clip((t - self.start) / T, 0.0, 1.0)
         inside = (t > self.start) & (t < self.end)
         if self.profile == "quintic":
-            th = A * tau**3 * (10 - 15 * tau + 6 * tau**2)
             dth = A / T * 30 * tau**2 * (1 - tau) ** 2
             ddth = A / T**2 * 60 * tau * (1 - tau) * (1 - 2 * tau)
         else:  # cycloidal
             w = 2 * math.pi
-            th = A * (tau - np.sin(w * tau) / w)
             dth = A / T * (1 - np.cos(w * tau))
             ddth = A / T**2 * w * np.sin(w * tau)
-        return th0 + th, np.where(inside, dth, 0.0), np.where(inside, ddth, 0.0)
+        return self._angle(tau), np.where(inside, dth, 0.0), np.where(inside, ddth, 0.0)
 
     def theta(self, t):
-        """The hub angle alone at times ``t`` (``self(t)[0]`` with fewer operations)."""
+        """The hub angle alone at times ``t`` (``self(t)[0]`` without the rates)."""
         t = np.asarray(t, dtype=float)
         th0 = self.start_angle
         if not self.moving:
             return np.zeros_like(t) + th0
-        A = self.angle
-        tau = np.clip((t - self.start) / self.move_time, 0.0, 1.0)
+        return self._angle(np.clip((t - self.start) / self.move_time, 0.0, 1.0))
+
+    def _angle(self, tau):
+        """theta of the moving profile at normalised times ``tau`` in [0, 1] (an array)."""
         if self.profile == "quintic":
             th = ((6.0 * tau - 15.0) * tau + 10.0) * (tau * tau * tau)
         else:  # cycloidal
             w = 2 * math.pi
             th = tau - np.sin(w * tau) / w
-        th *= A
-        th += th0
+        th *= self.angle
+        th += self.start_angle
         return th
+
+    def rate(self, t: float) -> float:
+        """theta' at one time ``t`` (a float; ``self(t)[1]`` without arrays, 0 outside the motion)."""
+        if not self.moving or t <= self.start or t >= self.end:
+            return 0.0
+        tau = (t - self.start) / self.move_time
+        if self.profile == "quintic":
+            return self.angle / self.move_time * 30 * tau * tau * (1 - tau) ** 2
+        return self.angle / self.move_time * (1 - math.cos(2 * math.pi * tau))
 
     def acceleration_derivatives(self, t: float) -> tuple[float, float, float, float]:
         """theta'' and its 1st to 3rd time derivatives at ``t`` (right-hand values).

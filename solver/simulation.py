@@ -1028,6 +1028,30 @@ def _frames(model, q, theta, t, npts):
 
 
 # ----------------------------------------------------------------------------------------------
+def _step_phases(man: Manoeuvre, t_end: float, h: float, h_move: float | None, t_fine: float | None):
+    """``(h_move, t_fine, boundaries)``: the motion's step (default h) until ``t_fine`` (default the
+    end of the motion), and the times no step straddles (start and end of the motion, t_fine, t_end)."""
+    h_move = h if h_move is None else h_move
+    t_fine = man.end if t_fine is None else t_fine
+    boundaries = sorted({b for b in (man.start, man.end, t_fine) if 0.0 < b < t_end} | {t_end})
+    return h_move, t_fine, boundaries
+
+
+def _next_step(man: Manoeuvre, t: float, boundary: float, h: float, h_move: float, t_fine: float):
+    """``(hs, tau)``: the step of the phase at ``t`` and the step taken from ``t``. Steps stay on the
+    phase's global grid j hs (an event's remainder step ends on it) and end at ``boundary`` when it
+    comes first (passed within 1e-12 as the boundaries are)."""
+    hs = h_move if (man.moving and man.start <= t < t_fine - 1e-12) else h
+    grid_next = hs * math.floor(t / hs + 1e-7) + hs
+    tau = min(hs, boundary - t, grid_next - t)
+    if boundary - (t + tau) < 1e-9:
+        tau = boundary - t
+    if abs(tau - hs) < 1e-12:
+        tau = hs
+    return hs, tau
+
+
+# ----------------------------------------------------------------------------------------------
 def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None):
     """ETD2RK (P(EC) on regular steps) with located taut/slack switches; step records and events.
 
@@ -1045,8 +1069,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
     ``h_move`` (h / 2^j, default h): the step from the start of the motion to ``t_fine``, as in
     :func:`_integrate_fast`.
     """
-    h_move = h if h_move is None else h_move
-    t_fine = man.end if t_fine is None else t_fine
+    h_move, t_fine, boundaries = _step_phases(man, t_end, h, h_move, t_fine)
     n = model.n
     rig = model.rig
     L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
@@ -1054,20 +1077,13 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
     fsh = model.foreshortening
     cables = model.cables
     spin = model.rotating_frame or model.centrifugal
-    boundaries = sorted({b for b in (man.start, man.end, t_fine) if 0.0 < b < t_end} | {t_end})
     track = cables and (T0 > 0 or fsh)
     # exponential AB4 weights: C = AB @ [nu_n, nu_n-1, nu_n-2, nu_n-3]
     nodes = -h * np.arange(4)
     vand = nodes[:, None] ** np.arange(4)[None, :]
     AB = np.diag([1.0, 1.0, 2.0, 6.0]) @ np.linalg.inv(vand)          # (4 coefficients, 4 history)
 
-    def rates(t):   # theta'(t) scalar
-        if not man.moving or t <= man.start or t >= man.end:
-            return 0.0
-        tau = (t - man.start) / man.move_time
-        if man.profile == "quintic":
-            return man.angle / man.move_time * 30 * tau * tau * (1 - tau) ** 2
-        return man.angle / man.move_time * (1 - math.cos(2 * math.pi * tau))
+    rates = man.rate   # theta'(t) of one time
 
     def evaluate_general(reg, eta, t):
         """(remainder nu in eigen-coordinates, g1, g2, g1', g2') at state eta of regime reg."""
@@ -1183,14 +1199,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
     while t < t_end - 1e-12:
         while boundaries[bi] <= t + 1e-12:
             bi += 1
-        # steps stay on the global grid j h (an event's remainder step ends on it); j h_move in the motion
-        hs = h_move if (man.moving and man.start <= t < t_fine - 1e-12) else h     # (as the boundaries)
-        grid_next = hs * math.floor(t / hs + 1e-7) + hs
-        tau = min(hs, boundaries[bi] - t, grid_next - t)
-        if boundaries[bi] - (t + tau) < 1e-9:
-            tau = boundaries[bi] - t
-        if abs(tau - hs) < 1e-12:
-            tau = hs
+        hs, tau = _next_step(man, t, boundaries[bi], h, h_move, t_fine)
         d = man.acceleration_derivatives(t)
         d = np.array(d) if (d[0] or d[1] or d[2] or d[3]) else None
         if _MULTISTEP and tau == h and hs == h and len(hist) >= 4:
@@ -1387,8 +1396,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
     offset of the swap, jump of the slope there) and the regimes, for :func:`_dense_fast`;
     with ``states_only`` only ``t`` and ``X`` (for the default step choice's comparisons).
     """
-    h_move = h if h_move is None else h_move
-    t_fine = man.end if t_fine is None else t_fine
+    h_move, t_fine, boundaries = _step_phases(man, t_end, h, h_move, t_fine)
     n = model.n
     rig = model.rig
     L, D, k, T0, l0 = rig.L, rig.D, rig.k, rig.T0, model.l0
@@ -1401,19 +1409,12 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
     iy = 3 * n + 1                       # slots of X: y, y' (X[iy], X[iy + 1]); d: X[id_:]
     id_ = 3 * n + 3
     jy = 2 * n                           # rows of a general step's U: y, y'
-    boundaries = sorted({b for b in (man.start, man.end, t_fine) if 0.0 < b < t_end} | {t_end})
     lim_g = (T0 + k * L + 1.0) if track else L
     moving_man = man.moving
     m_start, m_end = man.start, man.end
     accel = man.acceleration_derivatives
 
-    def rates(t):   # theta'(t) scalar
-        if not moving_man or t <= m_start or t >= m_end:
-            return 0.0
-        tau = (t - m_start) / man.move_time
-        if man.profile == "quintic":
-            return man.angle / man.move_time * 30 * tau * tau * (1 - tau) ** 2
-        return man.angle / man.move_time * (1 - math.cos(2 * math.pi * tau))
+    rates = man.rate   # theta'(t) of one time
 
     def gamma_at(t):
         if not spin:
@@ -1543,14 +1544,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
             bi += 1
         b = boundaries[bi]
         moving = moving_man and m_start <= t < m_end
-        # the step of this phase (its ends are boundaries, passed within 1e-12 as above)
-        hs = h_move if (moving_man and m_start <= t < t_fine - 1e-12) else h
-        grid_next = hs * math.floor(t / hs + 1e-7) + hs
-        tau = min(hs, b - t, grid_next - t)
-        if b - (t + tau) < 1e-9:
-            tau = b - t
-        if abs(tau - hs) < 1e-12:
-            tau = hs
+        hs, tau = _next_step(man, t, b, h, h_move, t_fine)
         if tau == hs:
             # ---- regular steps on the grid: one product, scalar cables, one combination each
             pm = pec_mats.get((reg.count, hs))

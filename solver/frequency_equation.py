@@ -313,8 +313,7 @@ def _element_stiffness_scalar(lam, p, h):
     x0 = [(r - (m01 * y1 + m02 * y2 + m03 * y3)) / m00 for r, y1, y2, y3 in zip((r04, r05, r06, r07), x1, x2, x3)]
     k01, k02, k03 = 0.5 * (x0[1] + x1[0]), 0.5 * (x0[2] + x2[0]), 0.5 * (x0[3] + x3[0])
     k12, k13, k23 = 0.5 * (x1[2] + x2[1]), 0.5 * (x1[3] + x3[1]), 0.5 * (x2[3] + x3[2])
-    return [[0.5 * (x0[0] + x0[0]), k01, k02, k03], [k01, 0.5 * (x1[1] + x1[1]), k12, k13],
-            [k02, k12, 0.5 * (x2[2] + x2[2]), k23], [k03, k13, k23, 0.5 * (x3[3] + x3[3])]]
+    return [[x0[0], k01, k02, k03], [k01, x1[1], k12, k13], [k02, k12, x2[2], k23], [k03, k13, k23, x3[3]]]
 
 
 def _negatives_2x2(s11, s12, s22):
@@ -484,6 +483,11 @@ _GRID_STEP = 0.7707
 _GRID_FIRST = _GRID_STEP * 0.5 ** np.arange(3, 0, -1)
 
 
+#: the grids tried before the count alone brackets the roots: close roots (a heavy payload's pair,
+#: steel with cables near k = 1000 N/m) share a cell of the coarse grid and need the 4x finer one
+_GRID_REFINEMENTS = (1, 4)
+
+
 def _grid(modes: int, refine: int = 1) -> np.ndarray:
     top = float(_upper_bound(modes))
     step = _GRID_STEP / refine
@@ -541,7 +545,7 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
     lo, hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
     f_lo, f_hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
     todo = np.arange(n_cfg)
-    for refine in (1, 4):       # close roots (a heavy payload's pair): a 4x finer grid, then the count alone
+    for refine in _GRID_REFINEMENTS:
         found, *ends = _grid_brackets(G.take(todo), modes, _grid(modes, refine), verify)
         done = todo[found]
         lo[done], hi[done], f_lo[done], f_hi[done] = (e[found] for e in ends)
@@ -580,7 +584,7 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
     if not _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps):
         raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
     det = _scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps)
-    for refine in (1, 4):       # as eigenvalues: close roots (a heavy payload's pair) need the finer grid
+    for refine in _GRID_REFINEMENTS:
         brackets = _sign_changes(det, _grid_list(modes, refine), modes)
         if len(brackets) == modes and (not verify or _count_point(brackets[-1][2], p, Kt, kh, Mp, Gamma, eps) == modes):
             break

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frequency_equation import (_basis, _root_coefficients, eigenvalues_scalar, groups_of, scalar_groups, tip_conditions,
+from .frequency_equation import (_basis, _root_coefficients, eigenvalues_scalar, scalar_groups, tip_conditions,
                                  wavenumbers)
 from .parameters import Rig
 
@@ -54,7 +54,7 @@ class ModeShapes:
 
     @property
     def _p(self) -> float:
-        return float(groups_of(self.rig).p[0])
+        return scalar_groups(self.rig)[0]
 
     def tip(self):
         """``(Psi_i(L), Psi_i'(L))`` arrays (modes,)."""
@@ -67,17 +67,15 @@ _GAUSS_24 = np.polynomial.legendre.leggauss(24)
 
 def mode_shapes(rig: Rig, modes: int = 6) -> ModeShapes:
     """Natural frequencies and mass-normalised shapes of the first ``modes`` modes."""
-    G = groups_of(rig)
+    p, Kt, kh, Mp, Gam, eps, omega_scale = scalar_groups(rig)
     # one configuration: the scalar root finder (same bracketing and count as the vectorised one)
-    lam = np.array(eigenvalues_scalar(*scalar_groups(rig)[:6], modes))
-    p = float(G.p[0])
+    lam = np.array(eigenvalues_scalar(p, Kt, kh, Mp, Gam, eps, modes))
     a, g = wavenumbers(lam, p)
-    phi1, phi2 = _root_coefficients(a, g, float(G.kh[0]))   # (4 fn, modes)
+    phi1, phi2 = _root_coefficients(a, g, kh)               # (4 fn, modes)
     b1 = _basis(1.0, a, g)                                   # (4 deriv, 4 fn, modes)
     d1 = np.einsum("dfm,fm->dm", b1, phi1)
     d2 = np.einsum("dfm,fm->dm", b1, phi2)
     lam4 = lam**4
-    Mp, eps, Gam, Kt = G.Mp[0], G.eps[0], G.Gamma[0], G.Kt[0]
 
     (T1f, T2f), (T1h, T2h) = (tip_conditions(*d, lam4, p, Kt, Mp, Gam, eps) for d in (d1, d2))
     # null vector of [[T1f, T1h], [T2f, T2h]] from the better-scaled row
@@ -98,5 +96,5 @@ def mode_shapes(rig: Rig, modes: int = 6) -> ModeShapes:
     mass = rig.rho * L * shape**2 @ wts + rig.mp * (tip_v + rig.e * tip_r / L) ** 2 + rig.Jp * (tip_r / L) ** 2
     sign = np.where(np.abs(tip_v) > 1e-9 * np.max(np.abs(shape), axis=1), np.sign(tip_v), np.sign(tip_r))
     coef = coef * (sign / np.sqrt(mass))[:, None]
-    omega = lam**2 * G.omega_scale[0]
+    omega = lam**2 * omega_scale
     return ModeShapes(rig=rig, lam=lam, omega=omega, _coef=coef)

@@ -15,6 +15,8 @@ COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N"
 #: simulate()'s keywords a request may set as options (the rest are the adapter's own or internal)
 OPTIONS = tuple(p for p in inspect.signature(_simulate).parameters
                 if p not in ("rig", "model", "manoeuvre", "q0", "qd0", "duration", "fs", "zeta"))
+#: the simulated time when a request gives none [s] (the simulator's own default)
+DEFAULT_DURATION_S = inspect.signature(_simulate).parameters["duration"].default
 
 
 @dataclass(frozen=True)

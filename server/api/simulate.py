@@ -26,7 +26,7 @@ def _run(req: SimulateRequest):
         raise ParameterError("modes", f"must be an integer from 1 to {MAX_MODES}")
     if "max_step" in req.options and not (isinstance(req.options["max_step"], (int, float)) and req.options["max_step"] >= MIN_SIM_STEP_S):
         raise ParameterError("max_step", f"must be >= {MIN_SIM_STEP_S:g} s")
-    if "max_step" in req.options and (req.duration or 6.0) / req.options["max_step"] > MAX_SIM_STEPS:
+    if "max_step" in req.options and (req.duration or sim_adapter.DEFAULT_DURATION_S) / req.options["max_step"] > MAX_SIM_STEPS:
         raise ParameterError("max_step", f"duration / max_step is over the limit of {MAX_SIM_STEPS} steps")
     if "frame_fps" in req.options and not (isinstance(req.options["frame_fps"], (int, float)) and 0 < req.options["frame_fps"] <= 120):
         raise ParameterError("frame_fps", "must be from 0 to 120")

@@ -117,6 +117,14 @@ async def rest_load(port: int, seconds: float, concurrency: int) -> dict:
             "p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)), "max_ms": float(a.max())}
 
 
+def content_length(head: bytes) -> int:
+    """The Content-Length of an HTTP/1.1 head (0 if it has none)."""
+    for line in head.split(b"\r\n"):
+        if line.lower().startswith(b"content-length:"):
+            return int(line.split(b":", 1)[1])
+    return 0
+
+
 class RawConnection:
     """A minimal HTTP/1.1 keep-alive client (asyncio streams): the load generator must cost far less CPU
     than the server it measures, which httpx does not on a 2-core machine."""
@@ -133,11 +141,7 @@ class RawConnection:
                           b"Content-Length: %d\r\n\r\n%s" % (path.encode(), len(body), body))
         head = await self.reader.readuntil(b"\r\n\r\n")
         status = int(head.split(b" ", 2)[1])
-        length = 0
-        for line in head.split(b"\r\n"):
-            if line.lower().startswith(b"content-length:"):
-                length = int(line.split(b":", 1)[1])
-        return status, await self.reader.readexactly(length)
+        return status, await self.reader.readexactly(content_length(head))
 
     def close(self):
         self.writer.close()
@@ -183,7 +187,7 @@ async def rest_open_loop(port: int, seconds: float, rate: float, unique: bool, c
     wall = time.perf_counter() - t0
     for c in conns:
         c.close()
-    return {"rate": rate, "unique": unique, "requests": n, "errors": errors, "req_per_s": n / wall,
+    return {"rate": rate, "unique": unique, "requests": n, "errors": errors, "req_per_s": n / wall, "wall_s": wall,
             **latency_summary(lat), "latencies_ms": [x * 1e3 for x in lat]}
 
 
@@ -217,20 +221,26 @@ async def ws_client(vport: int, stats: dict, stop: asyncio.Event, setup_done: as
                 stats["setup_bytes"] += len(raw)
 
 
-async def viser_load(vport: int, pid: int, clients: int, seconds: float, settle: float) -> dict:
+async def animate_clients(vport: int, clients: int, seconds: float, settle: float, cpu=lambda: 0.0):
+    """``clients`` websocket clients for ``settle`` seconds (their set-up) and then ``seconds`` more:
+    each client's counts of the second part, its wall time and the ``cpu()`` spent meanwhile."""
     stop, setup_done = asyncio.Event(), asyncio.Event()
     stats = [{"frames": 0, "bytes": 0, "setup_bytes": 0} for _ in range(clients)]
     tasks = [asyncio.create_task(ws_client(vport, s, stop, setup_done)) for s in stats]
     await asyncio.sleep(settle)                       # every client built (GUI, scene, plotly.js) and animating
     setup_done.set()
-    c0, t0 = cpu_seconds(pid), time.perf_counter()
+    c0, t0 = cpu(), time.perf_counter()
     await asyncio.sleep(seconds)
-    c1, t1 = cpu_seconds(pid), time.perf_counter()
+    c1, t1 = cpu(), time.perf_counter()
     stop.set()
     await asyncio.gather(*tasks, return_exceptions=True)
-    wall = t1 - t0
+    return stats, t1 - t0, c1 - c0
+
+
+async def viser_load(vport: int, pid: int, clients: int, seconds: float, settle: float) -> dict:
+    stats, wall, cpu = await animate_clients(vport, clients, seconds, settle, lambda: cpu_seconds(pid))
     fps = [s["frames"] / wall for s in stats]
-    return {"clients": clients, "server_cpu_cores": (c1 - c0) / wall, "messages_per_s_per_client_median": statistics.median(fps),
+    return {"clients": clients, "server_cpu_cores": cpu / wall, "messages_per_s_per_client_median": statistics.median(fps),
             "messages_per_s_per_client_min": min(fps), "kB_per_s_per_client": statistics.median(s["bytes"] for s in stats) / wall / 1e3,
             "setup_MB_per_client": statistics.median(s["setup_bytes"] for s in stats) / 1e6}
 
@@ -262,10 +272,7 @@ class BareProtocol(asyncio.Protocol):
     def data_received(self, data: bytes):
         self.buffer += data
         while (end := self.buffer.find(b"\r\n\r\n")) >= 0:
-            length = 0
-            for line in self.buffer[:end].split(b"\r\n"):
-                if line.lower().startswith(b"content-length:"):
-                    length = int(line.split(b":", 1)[1])
+            length = content_length(self.buffer[:end])
             if len(self.buffer) < end + 4 + length:
                 return
             self.buffer = self.buffer[end + 4 + length:]
@@ -316,7 +323,7 @@ def open_loop_phases(port: int, pid: int, args, bare: tuple[subprocess.Popen, in
             c0 = cpu_seconds(server_pid, tree=False)   # the process that answers (not the scene's)
             r = asyncio.run(rest_open_loop(p, args.slice, args.rate, unique))
             cpu[name] += cpu_seconds(server_pid, tree=False) - c0
-            wall[name] += r["requests"] / r["req_per_s"]
+            wall[name] += r["wall_s"]
             lat[name].extend(x / 1e3 for x in r["latencies_ms"])
             errors[name] += r["errors"]
     return {name: {"rate": args.rate, "requests": len(lat[name]), "errors": errors[name],
@@ -333,16 +340,8 @@ def viser_clients_process(vport: int, clients: int, seconds: float) -> subproces
 
 
 def clients_only(vport: int, clients: int, seconds: float) -> int:
-    async def run():
-        stop, setup_done = asyncio.Event(), asyncio.Event()
-        stats = [{"frames": 0, "bytes": 0, "setup_bytes": 0} for _ in range(clients)]
-        tasks = [asyncio.create_task(ws_client(vport, st, stop, setup_done)) for st in stats]
-        setup_done.set()
-        await asyncio.sleep(seconds)
-        stop.set()
-        await asyncio.gather(*tasks, return_exceptions=True)
-        return statistics.median(st["frames"] for st in stats) / seconds
-    print(json.dumps({"messages_per_s_per_client_median": asyncio.run(run())}))
+    stats, wall, _ = asyncio.run(animate_clients(vport, clients, seconds, settle=0.0))
+    print(json.dumps({"messages_per_s_per_client_median": statistics.median(st["frames"] for st in stats) / wall}))
     return 0
 
 

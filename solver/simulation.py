@@ -583,16 +583,11 @@ class _Regime:
         K = R["dense"].get(key)
         if K is not None:
             return K
-        n, m = R["n"], R["m"]
+        n = R["n"]
         ptop, pb = self.propagators(model, offsets)
         K = np.concatenate([ptop[:, :2 * n, :3 * n], pb[:, :2 * n], ptop[:, :2 * n, 3 * n + 3:]], axis=2)  # (u, 2n, 4n + 4)
         K = K.transpose(2, 0, 1).reshape(4 * n + 4, len(offsets) * 2 * n)
         K = (np.ascontiguousarray(K[:4 * n]), np.ascontiguousarray(K[4 * n:]))
-        return _remember(R["dense"], key, K)
-        n, m = R["n"], R["m"]
-        ptop, pb = self.propagators(model, offsets)
-        K = np.concatenate([ptop[:, :2 * n], pb[:, :2 * n]], axis=2)          # (u, 2n, m + n)
-        K = np.ascontiguousarray(K.transpose(2, 0, 1).reshape(m + n, len(offsets) * 2 * n))
         return _remember(R["dense"], key, K)
 
 
@@ -1215,9 +1210,7 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
         else:
             nu_n, g1n, g2n, gd1n, gd2n = evaluate(reg, eta_n, t + tau)
         if cables and not (abs(g1n) < lim_g and abs(g2n) < lim_g):
-            raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): "
-                                 "the cables' compression buckles the link in this small-deflection model; "
-                                 "lower k or T0, or leave the compression out (axial_softening off)")
+            raise _diverged(t)
         if cables and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
             root, i = _first_switch(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n)), taut, tau)
             if root > 1e-10:
@@ -1261,6 +1254,13 @@ def _integrate_etd(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None,
     record(t, 0.0, reg, eta, C)
     k_ = nrec
     return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_C[:k_]), events
+
+
+def _diverged(t: float) -> ParameterError:
+    """The error of a run whose tip went beyond the link's length at time ``t`` [s]."""
+    return ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): the cables' "
+                          "compression buckles the link in this small-deflection model; lower k or T0, or leave "
+                          "the compression out (axial_softening off)")
 
 
 def _swap_states(g1, g2, yd):
@@ -1592,10 +1592,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
                     else:
                         alpha = beta = 0.0
                     if not abs(ya) < L:
-                        raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s (tip beyond the "
-                                             "link's length): the cables' compression buckles the link in this "
-                                             "small-deflection model; lower k or T0, or leave the compression out "
-                                             "(axial_softening off)")
+                        raise _diverged(tj)
                     if (ya < 0.0) != t1 or (ya > 0.0) != t2:
                         yda = U.item(iy + 1)
                         if kink_ok:
@@ -1613,11 +1610,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
                                     X_n, yk = kinked_step(reg, X, root, hs) if rate != 0.0 else (None, 0.0)
                                     if yk != 0.0 and (yk > 0.0) == (rate > 0.0):
                                         if not abs(yk) < L:
-                                            raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s "
-                                                                 "(tip beyond the link's length): the cables' "
-                                                                 "compression buckles the link in this small-"
-                                                                 "deflection model; lower k or T0, or leave the "
-                                                                 "compression out (axial_softening off)")
+                                            raise _diverged(tj)
                                         n1, n2_ = rate < 0.0, rate > 0.0
                                         if n1 != t1:
                                             events.append((tj + root, 1, n1))
@@ -1643,10 +1636,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
                     alpha = kappa * ya - (T1 * d1 / l1 + T2 * d2 / l2)
                     beta = (T1 * L / l1 + T2 * L / l2 - mu) if soft else 0.0
                     if not (abs(g1n) < lim_g and abs(g2n) < lim_g):
-                        raise ParameterError("cables", f"the motion diverges at t = {tj:.3g} s (tip beyond the "
-                                             "link's length): the cables' compression buckles the link in this "
-                                             "small-deflection model; lower k or T0, or leave the compression out "
-                                             "(axial_softening off)")
+                        raise _diverged(tj)
                     if (g1n > 0) != t1 or (g2n > 0) != t2:
                         cut = (tj, ya, U.item(iy + 1), g1n, g2n)
                         break
@@ -1687,10 +1677,7 @@ def _integrate_fast(model: ModalModel, man: Manoeuvre, z0, t_end, h, h_move=None
             if cables:
                 gb = switching(ya, yda, g1n, g2n)
                 if not (abs(gb[0]) < lim_g and abs(gb[1]) < lim_g):
-                    raise ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's "
-                                         "length): the cables' compression buckles the link in this "
-                                         "small-deflection model; lower k or T0, or leave the compression out "
-                                         "(axial_softening off)")
+                    raise _diverged(t)
             if not cables or ((gb[0] > 0) == taut[0] and (gb[1] > 0) == taut[1]):
                 slopes[len(rec_t)] = (reg, slope)
                 rec_t.append(t); rec_tau.append(tau); rec_key.append(reg.count); rec_X.append(X)

@@ -24,9 +24,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from solver.calibration import EFFECT_NAMES, calibrate, measured_records  # noqa: E402
-from solver.records import load_manifest  # noqa: E402
-from solver.synthetic import generate_set  # noqa: E402
+from cablelink.solver.calibration import EFFECT_NAMES, calibrate, measured_records  # noqa: E402
+from cablelink.solver.records import load_manifest  # noqa: E402
+from cablelink.solver.synthetic import generate_set  # noqa: E402
 
 LOCATED = ("point_mass", "hinge")
 

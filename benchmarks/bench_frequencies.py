@@ -22,10 +22,10 @@ import time
 import mpmath as mp
 import numpy as np
 
-from solver.fem import fe_frequencies
-from solver.frequencies import natural_frequencies, natural_frequencies_many
-from solver.frequency_equation import Groups, eigenvalues
-from solver.parameters import PAPER_RIG, Rig
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.frequencies import natural_frequencies, natural_frequencies_many
+from cablelink.solver.frequency_equation import Groups, eigenvalues
+from cablelink.solver.parameters import PAPER_RIG, Rig
 
 
 def configurations(n, seed=1):

@@ -41,7 +41,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from solver.identification import crb_damped_sinusoids, damped_sinusoids, fft_peak, identify  # noqa: E402
+from cablelink.solver.identification import crb_damped_sinusoids, damped_sinusoids, fft_peak, identify  # noqa: E402
 
 FS = 200.0
 F = np.array([2.724, 6.935, 14.38])
@@ -126,8 +126,8 @@ def _peer_lscf(t, y, f_true):
 
 
 def scaling():
-    from solver.parameters import Rig
-    from solver.synthetic import free_decay, instrument_record
+    from cablelink.solver.parameters import Rig
+    from cablelink.solver.synthetic import free_decay, instrument_record
 
     try:
         import sdypy.EMA  # noqa: F401

@@ -76,7 +76,7 @@ def cpu_seconds(pid: int, *, tree: bool = True) -> float:
 
 
 def start_server(port: int, vport: int, env: dict | None = None) -> subprocess.Popen:
-    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--viser-port", str(vport),
+    proc = subprocess.Popen([sys.executable, "-m", "cablelink.server.cli", "serve", "--port", str(port), "--viser-port", str(vport),
                              "--log-level", "warning"], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env=env)
     end = time.time() + 30

@@ -29,11 +29,11 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import numpy as np  # noqa: E402
 
-from solver.frequencies import natural_frequencies  # noqa: E402
-from solver.manoeuvre import Manoeuvre  # noqa: E402
-from solver.parameters import Rig  # noqa: E402
-from solver.shaping import ShapedManoeuvre, compare, design_shaper, sensitivity  # noqa: E402
-from solver.simulation import DEFAULT_ZETA, ModalModel, simulate  # noqa: E402
+from cablelink.solver.frequencies import natural_frequencies  # noqa: E402
+from cablelink.solver.manoeuvre import Manoeuvre  # noqa: E402
+from cablelink.solver.parameters import Rig  # noqa: E402
+from cablelink.solver.shaping import ShapedManoeuvre, compare, design_shaper, sensitivity  # noqa: E402
+from cablelink.solver.simulation import DEFAULT_ZETA, ModalModel, simulate  # noqa: E402
 
 SHAPERS = (("zv", 2), ("zvd", 2), ("ei", 2))
 
@@ -97,8 +97,8 @@ def _ratio_row(truth, shapers, **kw):
 
 
 def calibration_figures(seeds=(1, 2, 3)):
-    from solver.calibration import calibrate_manifest
-    from solver.synthetic import generate_set
+    from cablelink.solver.calibration import calibrate_manifest
+    from cablelink.solver.synthetic import generate_set
 
     kw_sets = {"no pull": dict(zeta=0.02, axial_softening=False, duration=8.0),
                "pull (default)": dict(zeta=0.02, duration=8.0)}

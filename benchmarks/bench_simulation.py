@@ -22,9 +22,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import numpy as np  # noqa: E402
 
-from solver.fe_transient import fe_simulate  # noqa: E402
-from solver.parameters import Rig  # noqa: E402
-from solver.simulation import DEFAULT_ZETA, ModalModel, simulate  # noqa: E402
+from cablelink.solver.fe_transient import fe_simulate  # noqa: E402
+from cablelink.solver.parameters import Rig  # noqa: E402
+from cablelink.solver.simulation import DEFAULT_ZETA, ModalModel, simulate  # noqa: E402
 
 
 def main(argv=None):

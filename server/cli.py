@@ -11,7 +11,7 @@ import importlib
 import signal
 import sys
 
-from solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError
 
 COMMANDS = ("freq", "sweep", "simulate", "shape", "calibrate", "serve")
 
@@ -29,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="cablelink", description="Single-link flexible manipulator with two cables (Tang et al. 2021)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in COMMANDS:
-        importlib.import_module(f"server.commands.{name}").add_parser(sub)
+        importlib.import_module(f"cablelink.server.commands.{name}").add_parser(sub)
     return parser
 
 

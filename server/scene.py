@@ -35,10 +35,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import viser
 
-from solver.frequencies import analyse
-from solver.mode_shapes import mode_shapes
-from solver.parameters import MATERIALS, ParameterError, Rig
-from solver.scenario import load_scenario, scenario_names
+from cablelink.solver.frequencies import analyse
+from cablelink.solver.mode_shapes import mode_shapes
+from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
+from cablelink.solver.scenario import load_scenario, scenario_names
 
 from . import scene_geometry as geo
 from . import sim_adapter

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import eigh
 
-from solver.fem import assemble
-from solver.parameters import MATERIALS, PAPER_EI_STEEL, Rig
+from cablelink.solver.fem import assemble
+from cablelink.solver.parameters import MATERIALS, PAPER_EI_STEEL, Rig
 
 #: the drawn deflection aimed at by the automatic magnification, as a fraction of L
 DRAWN_DEFLECTION_FRACTION = 0.15

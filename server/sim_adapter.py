@@ -6,10 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.parameters import ParameterError, Rig
-from solver.scenario import load_scenario
-from solver.simulation import SimulationResult, scenario_settings
-from solver.simulation import simulate as _simulate
+from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.scenario import load_scenario
+from cablelink.solver.simulation import SimulationResult, scenario_settings
+from cablelink.solver.simulation import simulate as _simulate
 
 COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 #: simulate()'s keywords a request may set as options (the rest are the adapter's own or internal)
@@ -94,7 +94,7 @@ def shaped_runs(rig: Rig, *, scenario=None, shaper: str = "zvd", shaper_modes: i
     scenario's manoeuvre shaped and unshaped through the simulator (``options`` as :func:`simulate`'s).
     A ParameterError names the field at fault (``shaper``, ``shaper_modes``, ``shaper_tolerance``,
     ``duration`` when the shaped move does not end inside the simulated time)."""
-    from solver.shaping import compare, design_shaper
+    from cablelink.solver.shaping import compare, design_shaper
 
     for k in options:
         if k not in OPTIONS:
@@ -116,7 +116,7 @@ def shaped_sensitivity(rig: Rig, *, scenario=None, shaper: str = "zvd", shaper_m
                        shaper_tolerance_pct: float | None = None, zeta=None, deltas=None, **model_options) -> dict:
     """The sensitivity curve of one shaper for the explorer's panel (:func:`solver.shaping.sensitivity`:
     ``delta``, ``residual_pct``, ``peak_pct``, ``closed_form_pct``); about 61 short simulations (~1 s)."""
-    from solver.shaping import DEFAULT_DELTAS, sensitivity
+    from cablelink.solver.shaping import DEFAULT_DELTAS, sensitivity
 
     manoeuvre, zeta = _shaping_settings(scenario, zeta)
     tol = None if shaper_tolerance_pct is None else shaper_tolerance_pct / 100.0

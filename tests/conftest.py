@@ -36,7 +36,7 @@ def client():
     """A TestClient of the app without the scene, its lifespan entered once per module."""
     from fastapi.testclient import TestClient
 
-    from server.app import create_app
+    from cablelink.server.app import create_app
 
     with TestClient(create_app(viser_port=None)) as c:
         yield c

@@ -7,8 +7,8 @@ import threading
 import pytest
 from fastapi.testclient import TestClient
 
-from server.api import limits
-from server.app import create_app
+from cablelink.server.api import limits
+from cablelink.server.app import create_app
 
 TABLE2_NOCABLE = ["1.045", "3.124", "13.11", "32.17", "60.13"]
 TABLE2_CABLE = ["2.724", "6.935", "14.38", "32.54", "60.29"]
@@ -60,7 +60,7 @@ def test_table4_copper_and_aluminium(client):
 
 
 def test_same_answer_as_cli(client, tmp_path):
-    from server.cli import main
+    from cablelink.server.cli import main
     out = tmp_path / "f.json"
     assert main(["freq", "--scenario", "tang2021-steel", "--set", "T0=1", "--json", str(out)]) == 0
     api = client.post("/api/frequencies", json={"scenario": "tang2021-steel", "params": {"T0": 1}}).json()
@@ -158,7 +158,7 @@ def test_simulate_validates(client):
 
 
 def test_calibrate_upload(client):
-    from solver.scenario import scenario_dir
+    from cablelink.solver.scenario import scenario_dir
     manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
     r = client.post("/api/calibrate", files=[("manifest", ("tang2021-experiment.toml", manifest))])
     assert r.status_code == 200, r.text
@@ -207,7 +207,7 @@ def test_frequencies_off_the_event_loop(client):
 def test_repeated_query_answered_from_its_bytes(monkeypatch):
     """The same body twice: the same bytes and headers, the solver asked once; a different body,
     a query string, another content type or an error is never answered from the cache."""
-    import server.api.frequencies as freq_router
+    import cablelink.server.api.frequencies as freq_router
 
     calls = []
     real = freq_router.encode
@@ -233,7 +233,7 @@ def test_repeated_query_answered_from_its_bytes(monkeypatch):
 def test_response_cache_keeps_the_last_entries():
     import asyncio
 
-    from server.api.response_cache import ResponseCache
+    from cablelink.server.api.response_cache import ResponseCache
 
     async def app(scope, receive, send):
         body = (await receive())["body"]
@@ -272,8 +272,8 @@ def test_static_pages_and_plotly(client):
 def test_taken_viser_port_fails_loudly(capsys):
     import socket
 
-    from server.cli import main
-    from server.scene import ExplorerServer
+    from cablelink.server.cli import main
+    from cablelink.server.scene import ExplorerServer
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         s.listen()
@@ -287,7 +287,7 @@ def test_taken_viser_port_fails_loudly(capsys):
 
 
 def test_share_url_refused(free_port):
-    from server.scene import ExplorerServer
+    from cablelink.server.scene import ExplorerServer
     port = free_port()
     ex = ExplorerServer(host="127.0.0.1", port=port)
     try:
@@ -303,7 +303,7 @@ def test_browser_leaving_while_its_explorer_is_built_is_not_kept(monkeypatch, fr
     import threading
     import types
 
-    import server.scene as scene_mod
+    import cablelink.server.scene as scene_mod
     release, started = threading.Event(), threading.Event()
 
     class SlowExplorer:
@@ -338,7 +338,7 @@ def test_reports_html(client):
     r = client.post("/api/simulate/report", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
     assert "<html" in r.text.lower() and "<script src=\"http" not in r.text
-    from solver.scenario import scenario_dir
+    from cablelink.solver.scenario import scenario_dir
     manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
     r = client.post("/api/calibrate/report", files=[("manifest", ("tang2021-experiment.toml", manifest))])
     assert r.status_code == 200 and "error before" in r.text

@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-import server.api.frequencies as freq
-from server.api import limits
-from server.app import create_app
-from solver.fem import fe_frequencies
-from solver.parameters import Rig
+import cablelink.server.api.frequencies as freq
+from cablelink.server.api import limits
+from cablelink.server.app import create_app
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.parameters import Rig
 
 JSON = {"content-type": "application/json"}
 
@@ -69,7 +69,7 @@ def test_every_parameter_reaches_the_vectorised_solver(client):
     """Each Rig parameter changed alone (a new one too): the batch's row is still the single answer."""
     import math
 
-    from solver.parameters import PARAMETER_NAMES
+    from cablelink.solver.parameters import PARAMETER_NAMES
     table1 = Rig()
     for name in (n for n in PARAMETER_NAMES if n != "cables"):
         default = getattr(table1, name)
@@ -95,7 +95,7 @@ def test_layers_scenario_then_shared_params_then_each_rig(client):
 def test_the_vectorised_solver_answers_and_its_refusal_falls_back(monkeypatch):
     """The ordinary batch never calls the single request's solver; if the vectorised one refuses
     (SolverError), the rigs go through it one by one, with the same answer."""
-    from solver.frequency_equation import SolverError
+    from cablelink.solver.frequency_equation import SolverError
 
     each = [{"k": float(k)} for k in (500, 1500, 4000)]
     calls = []
@@ -175,7 +175,7 @@ def test_repeated_batch_answered_from_its_bytes(monkeypatch):
 
 def test_a_rig_with_an_infinite_answer_is_named():
     """Never a null where the schema promises a number: the first rig whose row is not finite is a 422."""
-    from server.api.errors import RigError
+    from cablelink.server.api.errors import RigError
 
     rows = np.array([[1.0, 2.0], [3.0, np.inf], [np.nan, 1.0]])
     with pytest.raises(RigError) as err:

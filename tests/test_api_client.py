@@ -23,7 +23,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from server.app import create_app
+from cablelink.server.app import create_app
 from test_api import printed
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -205,7 +205,7 @@ def test_short_simulation_and_its_report(api, client):
 
 
 def test_calibration_upload_of_the_experiment(api, client):
-    from solver.scenario import scenario_dir
+    from cablelink.solver.scenario import scenario_dir
 
     m = api.models
     manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()

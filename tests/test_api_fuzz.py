@@ -17,7 +17,7 @@ import schemathesis
 from hypothesis import HealthCheck, settings
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
-from server.app import create_app
+from cablelink.server.app import create_app
 
 schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(viser_port=None))
 HEALTH = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large,

@@ -64,11 +64,11 @@ def shot(page, name: str, **kwargs):
 def servers():
     import uvicorn
 
-    from server.app import create_app
+    from cablelink.server.app import create_app
 
     if not Path(CHROMIUM).exists():
         pytest.skip("no Debian chromium")
-    from server.scene import ExplorerServer
+    from cablelink.server.scene import ExplorerServer
 
     port, vport = free_port(), free_port()
     app = create_app(viser_port=None)
@@ -222,8 +222,8 @@ def open_explorer(servers, browser, size=(1280, 720)):
 
 
 def solver_freqs(scenario="tang2021-steel", **changes):
-    from solver.frequencies import analyse
-    from solver.scenario import load_scenario
+    from cablelink.solver.frequencies import analyse
+    from cablelink.solver.scenario import load_scenario
     a = analyse(load_scenario(scenario).rig.replace(**changes), 5).to_json()
     return [[round(v, 6) for v in a["without_cables_hz"]], [round(v, 6) for v in a["with_cables_hz"]]]
 
@@ -392,7 +392,7 @@ def test_one_screen_slider_and_plot_and_a_rig_that_fills_the_view(servers, brows
         print(f"{size}: the rig spans {100 * extent:.0f} % of the scene's width ({w} px)")
         assert extent >= 1 / 3
         # the framed view keeps the whole manoeuvre in view: the rig's swept quarter, projected
-        from server.scene_geometry import rig_outline
+        from cablelink.server.scene_geometry import rig_outline
         outline = rig_outline(e.rig, math.pi / 2)
         uv = project(e.client.camera, np.column_stack([outline, np.zeros(len(outline))]), w, h)
         assert uv[:, 0].min() >= 0 and uv[:, 0].max() <= w and uv[:, 1].min() >= 0 and uv[:, 1].max() <= h
@@ -701,8 +701,8 @@ def test_sweep_page_fig12(servers, browser):
     pg.page.wait_for_selector("body[data-ready='1']", timeout=20000)
     data = pg.page.evaluate("() => document.getElementById('plot').data.map(t => [t.name, t.x.length, t.y[0]])")
     assert len(data) == 6 and all(n == 51 for _, n, _ in data)
-    from solver.frequencies import natural_frequencies
-    from solver.scenario import load_scenario
+    from cablelink.solver.frequencies import natural_frequencies
+    from cablelink.solver.scenario import load_scenario
     rig = load_scenario("tang2021-steel").rig
     f0 = natural_frequencies(rig.replace(Jp=0.0), 3, cables=True)   # Gamma_p = 0 at the sweep's start
     assert data[0][2] == pytest.approx(f0[0], rel=1e-9)
@@ -720,7 +720,7 @@ def test_sweep_page_fig12(servers, browser):
 
 def test_calibration_page(servers, browser):
     import httpx
-    from solver.scenario import scenario_dir
+    from cablelink.solver.scenario import scenario_dir
     pg = Page(browser, servers["http"] + "/calibrate.html")
     manifest = scenario_dir() / "tang2021-experiment.toml"
     pg.page.set_input_files("#manifest", str(manifest))

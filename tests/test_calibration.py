@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from server.cli import main
-from solver.calibration import calibrate, calibrate_manifest, measured_records
-from solver.parameters import ParameterError
-from solver.records import load_manifest
-from solver.synthetic import free_decay, generate_set, write_csv, write_uff
+from cablelink.server.cli import main
+from cablelink.solver.calibration import calibrate, calibrate_manifest, measured_records
+from cablelink.solver.parameters import ParameterError
+from cablelink.solver.records import load_manifest
+from cablelink.solver.synthetic import free_decay, generate_set, write_csv, write_uff
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENT = ROOT / "scenarios" / "tang2021-experiment.toml"
@@ -136,7 +136,7 @@ def test_experiment_runs(tmp_path, capsys):
 
 
 def _record(tmp_path, name="r.csv", duration=6.0, fs=200.0):
-    from solver.parameters import Rig
+    from cablelink.solver.parameters import Rig
     t, y, _ = free_decay(Rig(cables=False), duration=duration, fs=fs, rng=1)
     write_csv(tmp_path / name, t, y)
     return t, y
@@ -260,8 +260,8 @@ def test_confinement_is_an_api_switch(tmp_path):
 
 
 def test_uff_round_trip(tmp_path):
-    from solver.parameters import Rig
-    from solver.records import read_uff_record
+    from cablelink.solver.parameters import Rig
+    from cablelink.solver.records import read_uff_record
     t, y, _ = free_decay(Rig(), duration=3.0, rng=2)
     write_uff(tmp_path / "x.uff", t, y)
     t2, y2 = read_uff_record(tmp_path / "x.uff")

@@ -18,12 +18,12 @@ import numpy as np
 import pytest
 from scipy.stats import chi2 as chi2_dist
 
-from server.cli import main
-from solver.calibration import ALPHA, calibrate, calibrate_manifest, match_modes, measured_records
-from solver.fem import fe_frequencies
-from solver.parameters import ParameterError, Rig
-from solver.records import load_manifest
-from solver.synthetic import generate_set
+from cablelink.server.cli import main
+from cablelink.solver.calibration import ALPHA, calibrate, calibrate_manifest, match_modes, measured_records
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.records import load_manifest
+from cablelink.solver.synthetic import generate_set
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENT = ROOT / "scenarios" / "tang2021-experiment.toml"
@@ -239,7 +239,7 @@ def test_html_report_has_verdict_candidates_and_profile(tmp_path):
 
 def test_api_calibrate_verdict_and_floor():
     from fastapi.testclient import TestClient
-    from server.app import create_app
+    from cablelink.server.app import create_app
     with TestClient(create_app()) as client:
         manifest = EXPERIMENT.read_bytes()
         r = client.post("/api/calibrate", files=[("manifest", ("m.toml", manifest))], data={"model_floor_pct": "0.5"})

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from server.cli import main
+from cablelink.server.cli import main
 
 FREQ_KEYS = {"params", "without_cables_hz", "with_cables_hz", "chi", "nondimensional", "buckling_load_N"}
 
@@ -78,7 +78,7 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
 
 
 def test_installed_command_has_no_traceback():
-    proc = subprocess.run([sys.executable, "-m", "server.cli", "freq", "--set", "EI=-1"],
+    proc = subprocess.run([sys.executable, "-m", "cablelink.server.cli", "freq", "--set", "EI=-1"],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert proc.stderr.strip() == "cablelink: error: EI: must be > 0, got -1"

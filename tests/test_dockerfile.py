@@ -68,26 +68,26 @@ def test_dockerfile_shape(root):
 
 
 def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
-    app = tmp_path / "app"
-    app.mkdir()
+    image = tmp_path / "image"        # the image's file system: the Dockerfile's absolute paths live under it
+    image.mkdir()
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHONPATH", "CABLELINK_"))}
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["VIRTUAL_ENV"] = str(venv)
-    workdir = app
+    workdir = image
     ran = []
     for key, arg in instructions((root / "Dockerfile").read_text()):
         if key == "ENV":
             env.update(parse_env(arg))
         elif key == "WORKDIR":
-            workdir = app / Path(arg).relative_to("/app") if arg.startswith("/app") else app
+            workdir = image / arg.lstrip("/")
             workdir.mkdir(parents=True, exist_ok=True)
         elif key == "COPY":
             *srcs, dst = shlex.split(arg)
             for src in srcs:
                 source = root / src
-                target = workdir / dst if not dst.startswith("/") else app / Path(dst).relative_to("/app")
+                target = workdir / dst if not dst.startswith("/") else image / dst.lstrip("/")
                 if source.is_dir():
                     shutil.copytree(source, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"),
                                     dirs_exist_ok=True)
@@ -100,6 +100,14 @@ def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
             assert r.returncode == 0, f"RUN {arg}\n{r.stdout[-2000:]}\n{r.stderr[-2000:]}"
             ran.append(arg)
     assert len(ran) >= 2
+    # the wheel was installed, not the sources: the package lives in site-packages and the build folder is gone
+    probe = subprocess.run([str(venv / "bin" / "python"), "-c", "import cablelink.solver, cablelink.server.app as a; "
+                            "print(cablelink.solver.__file__); print(a.STATIC_DIR)"],
+                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=60)
+    assert probe.returncode == 0, probe.stderr
+    solver_file, static_dir = probe.stdout.split()
+    assert "site-packages" in solver_file and Path(static_dir, "index.html").is_file()
+    assert not (image / "build").exists()
     # the installed command, run from elsewhere, as the image's user would
     cablelink = venv / "bin" / "cablelink"
     r = subprocess.run([str(cablelink), "freq", "--scenario", "tang2021-steel", "--json", "-"], cwd=tmp_path,

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from server.app import create_app
+from cablelink.server.app import create_app
 
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = "/usr/bin/chromium"
@@ -131,8 +131,8 @@ def test_browser_comes_back_by_itself_after_the_scene_is_killed():
 
 
 def test_job_worker_killed_answers_503_then_serves_again(tmp_path):
-    from server.api import deps
-    from solver.synthetic import generate_set
+    from cablelink.server.api import deps
+    from cablelink.solver.synthetic import generate_set
 
     synthetic = generate_set(tmp_path / "set", "payload_offset", seed=3)     # a calibration of some seconds
     files = [("manifest", ("manifest.toml", synthetic.manifest.read_bytes(), "application/toml"))]
@@ -167,7 +167,7 @@ def test_sigterm_during_a_simulation_csv_write_leaves_the_whole_file_or_none(tmp
     rows = 60 * 5000 + 1
     outcomes = set()
     for delay in (0.8, 1.4, 2.0, 2.6):
-        proc = subprocess.Popen([sys.executable, "-m", "server.cli", "simulate", "--scenario", "tang2021-steel",
+        proc = subprocess.Popen([sys.executable, "-m", "cablelink.server.cli", "simulate", "--scenario", "tang2021-steel",
                                  "--duration", "60", "--fs", "5000", "--csv", str(out)],
                                 cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         end = time.time() + delay
@@ -190,7 +190,7 @@ def test_sigterm_during_a_simulation_csv_write_leaves_the_whole_file_or_none(tmp
 def _upload_server(tmp: Path):
     port = _free_port()
     env = dict(os.environ, TMPDIR=str(tmp))
-    code = ("import uvicorn; from server.app import create_app; "
+    code = ("import uvicorn; from cablelink.server.app import create_app; "
             f"uvicorn.run(create_app(viser_port=None), host='127.0.0.1', port={port}, log_level='warning', "
             "timeout_graceful_shutdown=5)")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
@@ -257,7 +257,7 @@ def small_disk(tmp_path):
 
 def test_output_disk_full_is_one_line_and_no_partial_file(small_disk):
     out = small_disk / "run.csv"
-    r = subprocess.run([sys.executable, "-m", "server.cli", "simulate", "--scenario", "tang2021-steel",
+    r = subprocess.run([sys.executable, "-m", "cablelink.server.cli", "simulate", "--scenario", "tang2021-steel",
                         "--duration", "2", "--csv", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
@@ -274,7 +274,7 @@ def test_clients_over_the_limit_are_told_and_the_others_served():
 
     import websockets
 
-    from server import scene as scene_mod
+    from cablelink.server import scene as scene_mod
 
     vport = _free_port()
     hub = scene_mod.ExplorerServer(host="127.0.0.1", port=vport, max_clients=1)
@@ -335,7 +335,7 @@ def test_clients_over_the_limit_are_told_and_the_others_served():
 
 
 def test_bad_max_viewers_is_a_usage_error(capsys):
-    from server.cli import main
+    from cablelink.server.cli import main
 
     assert main(["serve", "--max-viewers", "0"]) == 2
     assert "--max-viewers: must be a whole number >= 1, got 0" in capsys.readouterr().err
@@ -349,7 +349,7 @@ def scene_and_browser():
     """The explorer in this process (its per-browser state readable) and Debian's Chromium."""
     from playwright.sync_api import sync_playwright
 
-    from server.scene import ExplorerServer
+    from cablelink.server.scene import ExplorerServer
 
     if not Path(CHROMIUM).exists():
         pytest.skip("no Debian chromium")
@@ -390,7 +390,7 @@ def test_a_flood_of_500_slider_events_is_coalesced_and_costs_the_others_nothing(
     import websockets
     from viser._messages import GuiUpdateMessage, ViewerCameraMessage
 
-    from server.scene import ExplorerServer
+    from cablelink.server.scene import ExplorerServer
 
     vport = _free_port()
     hub = ExplorerServer(host="127.0.0.1", port=vport)

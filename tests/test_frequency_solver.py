@@ -18,13 +18,13 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from solver.buckling import buckling_pretension, critical_load
-from solver.fem import fe_frequencies
-from solver.frequencies import analyse, empirical_fundamental, natural_frequencies, sweep
-from solver.frequency_equation import BucklingError, Groups, eigen_count, eigenvalues, groups_of
-from solver.mode_shapes import mode_shapes
-from solver.parameters import PAPER_RIG, ParameterError, Rig, nondimensional, paper_cable_spring, with_material
-from solver.scenario import load_scenario
+from cablelink.solver.buckling import buckling_pretension, critical_load
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.frequencies import analyse, empirical_fundamental, natural_frequencies, sweep
+from cablelink.solver.frequency_equation import BucklingError, Groups, eigen_count, eigenvalues, groups_of
+from cablelink.solver.mode_shapes import mode_shapes
+from cablelink.solver.parameters import PAPER_RIG, ParameterError, Rig, nondimensional, paper_cable_spring, with_material
+from cablelink.solver.scenario import load_scenario
 
 DATA = Path(__file__).parent / "data"
 
@@ -231,7 +231,7 @@ def test_hub_spring_buckling_is_lower_and_matches_fe():
     P = critical_load(rig, 0.0)
     assert P < critical_load(PAPER_RIG, 0.0)
     # the FE model's static stiffness changes sign at the same load
-    from solver.fem import assemble
+    from cablelink.solver.fem import assemble
     for factor, sign in ((0.999, 1), (1.001, -1)):
         K = assemble(rig, 80, cables=False, axial_load=factor * P).K
         assert np.sign(np.linalg.eigvalsh(K)[0]) == sign
@@ -377,7 +377,7 @@ def test_sweep_equals_single_configurations():
 def test_mode_shapes_match_fe_eigenvectors_and_are_mass_orthonormal():
     from scipy.linalg import eigh
 
-    from solver.fem import assemble
+    from cablelink.solver.fem import assemble
 
     rig = PAPER_RIG.replace(k_hub=15.0, e=0.02, T0=0.5)
     shapes = mode_shapes(rig, 4)
@@ -422,7 +422,7 @@ def test_modes_out_of_range():
 
 def test_bisection_on_the_count_alone_finds_the_same_roots(monkeypatch):
     """Force every configuration through the fallback (a grid too coarse to bracket)."""
-    import solver.frequency_equation as feq
+    import cablelink.solver.frequency_equation as feq
 
     monkeypatch.setattr(feq, "_GRID_STEP", 40.0)
     for rig, rng in _random_rigs(5, 3):

@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-import solver.frequency_equation as feq
-from solver.buckling import buckling_pretension
-from solver.frequency_equation import Groups, scalar_groups
-from solver.parameters import PAPER_RIG
+import cablelink.solver.frequency_equation as feq
+from cablelink.solver.buckling import buckling_pretension
+from cablelink.solver.frequency_equation import Groups, scalar_groups
+from cablelink.solver.parameters import PAPER_RIG
 
 
 def _random_configurations(seed, n=12):

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from solver.fem import fe_frequencies
-from solver.identification import fft_peak, identify
-from solver.parameters import Rig
-from solver.synthetic import free_decay
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.identification import fft_peak, identify
+from cablelink.solver.parameters import Rig
+from cablelink.solver.synthetic import free_decay
 
 FS = 200.0
 FREQS = np.array([2.724, 6.935, 14.38])

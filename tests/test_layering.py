@@ -16,14 +16,15 @@ def _loaded_after(code: str) -> set:
 
 
 def test_the_solver_imports_no_front_end():
-    mods = _loaded_after("import solver.frequencies, solver.simulation, solver.calibration, solver.shaping, "
-                         "solver.records, solver.identification, solver.segmented, solver.fem, solver.synthetic")
-    for front in ("fastapi", "viser", "plotly", "uvicorn", "starlette", "server"):
+    mods = _loaded_after("import cablelink.solver.frequencies, cablelink.solver.simulation, cablelink.solver.calibration, "
+                         "cablelink.solver.shaping, cablelink.solver.records, cablelink.solver.identification, "
+                         "cablelink.solver.segmented, cablelink.solver.fem, cablelink.solver.synthetic")
+    for front in ("fastapi", "viser", "plotly", "uvicorn", "starlette", "cablelink.server"):
         assert not any(m == front or m.startswith(front + ".") for m in mods), front
 
 
 def test_the_command_line_parser_loads_no_scipy_optimize_stats_or_server_frameworks():
     """`cablelink --help` builds every command's parser: none of them may pull in what only running needs."""
-    mods = _loaded_after("import server.cli; server.cli.build_parser()")
+    mods = _loaded_after("import cablelink.server.cli as cli; cli.build_parser()")
     for heavy in ("scipy.optimize", "scipy.stats", "fastapi", "viser", "plotly", "uvicorn"):
         assert heavy not in mods, heavy

@@ -34,7 +34,7 @@ def test_the_command_line_example_runs(tmp_path):
         args = [str(ROOT / a) if a.startswith("scenarios/") else a for a in args[1:]]
         if args[0] == "serve":                           # a server runs until stopped: its options are parsed
             args += ["--help"]
-        r = subprocess.run([sys.executable, "-m", "server.cli", *args], cwd=tmp_path, capture_output=True, text=True,
+        r = subprocess.run([sys.executable, "-m", "cablelink.server.cli", *args], cwd=tmp_path, capture_output=True, text=True,
                            timeout=300)
         assert r.returncode == 0, (line, r.stderr)
         assert "Traceback" not in r.stderr

@@ -16,12 +16,12 @@ import math
 import numpy as np
 import pytest
 
-from server.cli import main
-from solver.calibration import measured_records
-from solver.identification import identify
-from solver.parameters import ParameterError, Rig
-from solver.records import load_manifest
-from solver.synthetic import free_decay, instrument_record, nonlinear_decay, write_csv, write_lvm
+from cablelink.server.cli import main
+from cablelink.solver.calibration import measured_records
+from cablelink.solver.identification import identify
+from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.records import load_manifest
+from cablelink.solver.synthetic import free_decay, instrument_record, nonlinear_decay, write_csv, write_lvm
 
 FS = 1651.6                       # the data logger's rate of the issue (steps of 605 and 606 us)
 ZETAS = [0.01, 0.008, 0.006, 0.005]
@@ -348,7 +348,7 @@ def test_lvm_with_decimal_comma(tmp_path):
             "X_Columns\tOne", "***End_of_Header***\t", "Channels\t1", "Delta_X\t0,005", "***End_of_Header***\t",
             "X_Value\tUntitled\tComment"]
     (tmp_path / "c.lvm").write_text("\n".join(head + [r.replace(".", ",") for r in rows]) + "\n")
-    from solver.records import read_lvm_record
+    from cablelink.solver.records import read_lvm_record
 
     t, y = read_lvm_record(tmp_path / "c.lvm")
     assert t.size == 400 and abs(t[-1] - 399 * 0.005) < 1e-12 and abs(y[1] - 1e-3 * math.exp(-0.001) *
@@ -412,7 +412,7 @@ def test_bad_records_exit_2_with_one_line(tmp_path, capsys, info, case, message)
 def test_bad_records_over_the_api_are_422(tmp_path, info, case, message):
     from fastapi.testclient import TestClient
 
-    from server.app import create_app
+    from cablelink.server.app import create_app
 
     m = _bad(tmp_path, info, case)
     files = [("manifest", (m.name, m.read_bytes()))]
@@ -434,8 +434,8 @@ def test_loop_timed_clock_wandering_from_any_grid(info):
 
 
 def test_report_has_each_records_stabilisation_diagram(tmp_path, info):
-    from server.reports.calibration import calibration_html
-    from solver.calibration import calibrate
+    from cablelink.server.reports.calibration import calibration_html
+    from cablelink.solver.calibration import calibrate
 
     t, y, _ = record(info, hum=[(50.0, 2e-5, 0.3)])
     write_csv(tmp_path / "r.csv", t, y)

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
-from server.app import create_app
+from cablelink.server.app import create_app
 from test_calibration import MALFORMED, _break
 
 JSON = {"content-type": "application/json"}
@@ -155,13 +155,13 @@ def test_sigterm_during_calibration_leaves_no_partial_output(tmp_path, root):
     Each signal is sent only once the CLI's handler is installed (so it falls into main(), not into the
     interpreter's start), at three delays after that; at least one run must have been cut off before it
     wrote its answer, or the fault was never tried (a calibration of this set takes several seconds)."""
-    from solver.synthetic import generate_set
+    from cablelink.solver.synthetic import generate_set
 
     synthetic = generate_set(tmp_path / "set", "payload_offset", seed=3)
     out = tmp_path / "answer.json"
     interrupted_mid_work = 0
     for delay in (0.0, 0.5, 1.5):
-        proc = subprocess.Popen([sys.executable, "-m", "server.cli", "calibrate", str(synthetic.manifest),
+        proc = subprocess.Popen([sys.executable, "-m", "cablelink.server.cli", "calibrate", str(synthetic.manifest),
                                  "--json", str(out), "--html", str(tmp_path / "report.html")],
                                 cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         end = time.time() + 60
@@ -230,7 +230,7 @@ def test_explorer_process_reports_its_port_and_its_death(free_port):
 
 
 def test_explorer_process_taken_port_fails_loudly():
-    from server.scene_process import SceneProcess, SceneStartError
+    from cablelink.server.scene_process import SceneProcess, SceneStartError
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -245,7 +245,7 @@ def test_explorer_process_ends_with_its_parent(free_port, root):
     import httpx
 
     port, vport = free_port(), free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "server.cli", "serve", "--port", str(port), "--viser-port", str(vport),
+    proc = subprocess.Popen([sys.executable, "-m", "cablelink.server.cli", "serve", "--port", str(port), "--viser-port", str(vport),
                              "--log-level", "warning"], cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         end = time.time() + 60

@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from server import scene_geometry as geo
-from solver.scenario import load_scenario
+from cablelink.server import scene_geometry as geo
+from cablelink.solver.scenario import load_scenario
 
 STEEL = load_scenario("tang2021-steel").rig
 COPPER = load_scenario("tang2021-copper").rig
@@ -47,7 +47,7 @@ def test_rho_scales_with_density_when_asked():
 # ----------------------------------------------------------------------------- FE-drawn mode shapes
 
 def test_fe_mode_shapes_match_the_exact_ones_on_a_plain_rig():
-    from solver.mode_shapes import mode_shapes
+    from cablelink.solver.mode_shapes import mode_shapes
     exact = mode_shapes(STEEL, 5)
     fe = geo.FEModeShapes(STEEL, 5, 24)
     # a consistent-mass FE model converges from above as h^4: 1.1e-3 on mode 5 at 10 elements
@@ -64,7 +64,7 @@ def test_fe_mode_shapes_match_the_exact_ones_on_a_plain_rig():
 @pytest.mark.parametrize("located", [dict(m_s=0.007, s_m=0.3), dict(k_s=5.0, s_k=0.2),
                                      dict(m_s=0.01, s_m=0.45, k_s=20.0, s_k=0.1)])
 def test_fe_mode_shapes_of_located_effects_match_the_exact_segmented_solver(located):
-    from solver.frequencies import natural_frequencies
+    from cablelink.solver.frequencies import natural_frequencies
     rig = STEEL.replace(**located)
     fe = geo.FEModeShapes(rig, 5, 24)
     exact = natural_frequencies(rig, 5)
@@ -186,7 +186,7 @@ def test_framed_camera_fits_the_swept_rig_and_it_fills_a_third(aspect, view):
 # ----------------------------------------------------------------------------- the figure
 
 def test_figure_shows_which_configuration_the_rig_has():
-    from solver.frequencies import analyse
+    from cablelink.solver.frequencies import analyse
     answer = analyse(STEEL, 5).to_json()
     on, off = geo.frequency_figure(answer, True), geo.frequency_figure(answer, False)
     assert on.to_json() != off.to_json()
@@ -198,7 +198,7 @@ def test_figure_shows_which_configuration_the_rig_has():
 
 
 def test_tension_labels_never_read_taut_zero():
-    from server.scene import newtons
+    from cablelink.server.scene import newtons
     for T in (0.0004, 0.003, 0.04, 0.099):
         assert not newtons(T).startswith("0.0")
     assert newtons(1.234) == "1.23 N" and newtons(0.05) == "50 mN"
@@ -210,7 +210,7 @@ def test_teacher_code_refused_when_wrong_and_take_over_announced():
     import socket
     import types
 
-    from server.scene import ExplorerServer
+    from cablelink.server.scene import ExplorerServer
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
@@ -245,7 +245,7 @@ def test_teacher_code_refused_when_wrong_and_take_over_announced():
 
 
 def test_bad_teacher_code_is_a_usage_error(capsys):
-    from server.cli import main
+    from cablelink.server.cli import main
     assert main(["serve", "--teacher-code", "  "]) == 2
     assert "--teacher-code" in capsys.readouterr().err
 
@@ -253,7 +253,7 @@ def test_bad_teacher_code_is_a_usage_error(capsys):
 def test_project_docs_are_served_read_only():
     from fastapi.testclient import TestClient
 
-    from server.app import DOCS_DIR, create_app
+    from cablelink.server.app import DOCS_DIR, create_app
     with TestClient(create_app(viser_port=None)) as client:
         r = client.get("/doc/conventions.md")
         assert r.status_code == 200 and r.content == (DOCS_DIR / "conventions.md").read_bytes()

@@ -15,15 +15,15 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
-from solver.buckling import buckling_pretension
-from solver.fem import fe_frequencies
-from solver.frequencies import analyse, natural_frequencies, natural_frequencies_many, sweep
-from solver.frequency_equation import BucklingError, groups_of
-from solver.link_layout import LinkLayout, Segment, Station, layout_of
-from solver.mode_shapes import mode_shapes
-from solver.parameters import PAPER_RIG, ParameterError, Rig
-from solver.segmented import layout_count, layout_groups
-from solver.simulation import simulate
+from cablelink.solver.buckling import buckling_pretension
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.frequencies import analyse, natural_frequencies, natural_frequencies_many, sweep
+from cablelink.solver.frequency_equation import BucklingError, groups_of
+from cablelink.solver.link_layout import LinkLayout, Segment, Station, layout_of
+from cablelink.solver.mode_shapes import mode_shapes
+from cablelink.solver.parameters import PAPER_RIG, ParameterError, Rig
+from cablelink.solver.segmented import layout_count, layout_groups
+from cablelink.solver.simulation import simulate
 
 
 def _random_rigs(seed, n):
@@ -226,7 +226,7 @@ def test_natural_frequencies_many_mixes_plain_and_located_rigs():
 
 
 def test_rig_without_located_effects_keeps_the_fast_path_bit_identical():
-    from solver.frequency_equation import eigenvalues_scalar, scalar_groups
+    from cablelink.solver.frequency_equation import eigenvalues_scalar, scalar_groups
     for rig in (PAPER_RIG, PAPER_RIG.replace(k_hub=9.0, e=0.01, T0=1.0, s_m=0.3, s_k=0.2)):
         *groups, omega_scale = scalar_groups(rig)
         direct = np.array([lam * lam * omega_scale / (2 * math.pi) for lam in eigenvalues_scalar(*groups, 5)])
@@ -251,8 +251,8 @@ def test_buckling_pretension_of_a_hinged_link_against_the_fe_static_stiffness():
     """Just below the segmented link's T0_cr the FE stiffness (cables' spring and compression at that
     T0) is positive definite, just above it has one negative eigenvalue; a hinge at the root is the
     hub compliance's buckling load; a stiff hinge tends to the intact link's."""
-    from solver.buckling import buckling_pretension_layout
-    from solver.fem import assemble
+    from cablelink.solver.buckling import buckling_pretension_layout
+    from cablelink.solver.fem import assemble
     rig = PAPER_RIG.replace(k_s=5.0, s_k=0.2)
     T0_cr, P_cr = analyse(rig, 3).buckling_T0_N, analyse(rig, 3).buckling_load_N
     assert T0_cr < buckling_pretension(PAPER_RIG)[0]        # a hinge softens the static problem too
@@ -343,7 +343,7 @@ def test_mode_shapes_of_the_segmented_link_are_the_fe_eigenvectors(located):
     eigenvectors normalised by the FE mass matrix, at every node."""
     from scipy.linalg import eigh
 
-    from solver.fem import assemble
+    from cablelink.solver.fem import assemble
     rig = PAPER_RIG.replace(**located)
     shapes = mode_shapes(rig, 5)
     np.testing.assert_allclose(shapes.frequencies_hz, natural_frequencies(rig, 5), rtol=1e-14)

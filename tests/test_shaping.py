@@ -16,12 +16,12 @@ import math
 import numpy as np
 import pytest
 
-from server.cli import main
-from solver.frequencies import natural_frequencies
-from solver.manoeuvre import Manoeuvre
-from solver.parameters import ParameterError, Rig
-from solver.shaping import (ShapedManoeuvre, compare, convolve, design_shaper, sensitivity, shortest_move)
-from solver.simulation import ModalModel, simulate
+from cablelink.server.cli import main
+from cablelink.solver.frequencies import natural_frequencies
+from cablelink.solver.manoeuvre import Manoeuvre
+from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.shaping import (ShapedManoeuvre, compare, convolve, design_shaper, sensitivity, shortest_move)
+from cablelink.solver.simulation import ModalModel, simulate
 
 STEEL = Rig()
 BARE = Rig(cables=False)           # one linear mode: no cables, no rotating-frame term (below)
@@ -31,7 +31,7 @@ BARE = Rig(cables=False)           # one linear mode: no cables, no rotating-fra
 def closed_form_V(kind: str, r, zeta: float, vtol: float = 0.05):
     """V of a shaper designed for (w_m, zeta) on a mode (r w_m, zeta), r = w/w_m.
 
-    From the papers, not from solver.shaping: Singer and Seering (1990),
+    From the papers, not from cablelink.solver.shaping: Singer and Seering (1990),
     V = exp(-zeta w t_N) sqrt(C^2 + S^2), C, S = sum A_j exp(zeta w t_j) cos, sin(w_d t_j), with
     ZV: A = (1, K)/(1 + K), t = (0, T_d/2); ZVD: A = (1, 2K, K^2)/(1 + K)^2, t = (0, T_d/2, T_d),
     K = exp(-zeta pi/sqrt(1 - zeta^2)); undamped EI (Singhose, Seering and Singer 1994):
@@ -193,7 +193,7 @@ def test_shortest_move_meets_the_tolerance_and_the_shaper_shortens_it():
     # just shorter than the answer, the unshaped move leaves more than the tolerance
     run = simulate(STEEL, duration=plain["move_time_s"] + 0.5, manoeuvre=Manoeuvre(move_time=0.95 * plain["move_time_s"]),
                    model=model)
-    from solver.shaping import residual
+    from cablelink.solver.shaping import residual
     assert residual(run, 0.95 * plain["move_time_s"], 0.0)["tip_amplitude_m"] > tol
 
 
@@ -270,7 +270,7 @@ def test_cli_shape_writes_csv_json_html(tmp_path):
 
 def test_api_shape():
     from fastapi.testclient import TestClient
-    from server.app import create_app
+    from cablelink.server.app import create_app
 
     with TestClient(create_app(viser_port=None)) as client:
         ok = client.post("/api/shape", json={"scenario": "tang2021-steel", "shapers": ["zvd"], "shaper_modes": 2,
@@ -289,7 +289,7 @@ def test_api_shape():
 
 def test_explorer_adapter_gives_both_runs_and_the_curve():
     """server.sim_adapter.shaped_runs / shaped_sensitivity: what the 3D explorer's shaper picker calls."""
-    from server.sim_adapter import shaped_runs, shaped_sensitivity
+    from cablelink.server.sim_adapter import shaped_runs, shaped_sensitivity
 
     runs = shaped_runs(STEEL, scenario="tang2021-steel", shaper="zvd", shaper_modes=2, duration=4.0, fs=200.0)
     assert runs.shaped.frame_v.shape == runs.unshaped.frame_v.shape and runs.shaped.frame_v.shape[0] > 100

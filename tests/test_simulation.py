@@ -16,13 +16,13 @@ import math
 import numpy as np
 import pytest
 
-from server.cli import main
-from solver.fe_transient import fe_simulate
-from solver.fem import fe_frequencies
-from solver.frequencies import natural_frequencies
-from solver.manoeuvre import Manoeuvre
-from solver.parameters import ParameterError, Rig, with_material
-from solver.simulation import CSV_COLUMNS, ModalModel, backbone, simulate
+from cablelink.server.cli import main
+from cablelink.solver.fe_transient import fe_simulate
+from cablelink.solver.fem import fe_frequencies
+from cablelink.solver.frequencies import natural_frequencies
+from cablelink.solver.manoeuvre import Manoeuvre
+from cablelink.solver.parameters import ParameterError, Rig, with_material
+from cablelink.solver.simulation import CSV_COLUMNS, ModalModel, backbone, simulate
 
 STEEL = Rig()
 
@@ -285,7 +285,7 @@ def test_fast_integrator_is_the_general_one(kw, monkeypatch):
 
     With the swaps of T0 = 0 cut like the general integrator does (``_KINK`` off) the steps are the same;
     taken through (the default) the answer moves by far less than the error of the 20 ms step (~1e-3)."""
-    import solver.simulation as sim
+    import cablelink.solver.simulation as sim
 
     kw = dict(kw)
     rig = kw.pop("rig", STEEL)

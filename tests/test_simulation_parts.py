@@ -16,9 +16,9 @@ import pytest
 from scipy.integrate import quad
 from scipy.linalg import expm
 
-from solver.manoeuvre import Manoeuvre
-from solver.parameters import Rig, rig_tip_spring_and_axial_load
-from solver.simulation import ModalModel, _hermite_root, _phis, simulate
+from cablelink.solver.manoeuvre import Manoeuvre
+from cablelink.solver.parameters import Rig, rig_tip_spring_and_axial_load
+from cablelink.solver.simulation import ModalModel, _hermite_root, _phis, simulate
 
 STEEL = Rig()
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, reject, settings, strategies as st
 
-from solver.buckling import buckling_pretension
-from solver.frequencies import natural_frequencies, sweep
-from solver.frequency_equation import BucklingError
-from solver.parameters import PAPER_RIG, Rig
+from cablelink.solver.buckling import buckling_pretension
+from cablelink.solver.frequencies import natural_frequencies, sweep
+from cablelink.solver.frequency_equation import BucklingError
+from cablelink.solver.parameters import PAPER_RIG, Rig
 
 
 def log_uniform(lo, hi):

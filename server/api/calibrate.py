@@ -14,8 +14,8 @@ from typing import Annotated
 from fastapi import APIRouter, File, Form, HTTPException, UploadFile
 from fastapi.responses import HTMLResponse
 
-from solver.calibration import DEFAULT_MODEL_FLOOR_PCT, calibrate_manifest, check_model_floor
-from solver.parameters import ParameterError
+from cablelink.solver.calibration import DEFAULT_MODEL_FLOOR_PCT, calibrate_manifest, check_model_floor
+from cablelink.solver.parameters import ParameterError
 
 from ..reports.calibration import calibration_html
 

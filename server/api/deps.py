@@ -13,8 +13,8 @@ from typing import Annotated, Callable
 
 from fastapi import Depends, HTTPException, Request
 
-from solver.parameters import Rig
-from solver.scenario import rig_from
+from cablelink.solver.parameters import Rig
+from cablelink.solver.scenario import rig_from
 
 from ..memory import return_memory_to_os
 
@@ -57,7 +57,7 @@ def rig_of(scenario: str | None, overrides: dict) -> Rig:
 def require_finite(what: str, *arrays) -> None:
     """A solver answer with inf/NaN is the input's fault (a rig outside what the model can compute): a 422."""
     import numpy as np
-    from solver.parameters import ParameterError
+    from cablelink.solver.parameters import ParameterError
     for a in arrays:
         if not np.all(np.isfinite(np.asarray(a, float))):
             raise ParameterError("params", f"the {what} is not finite for these parameters (outside what the model can compute)")

@@ -10,7 +10,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from solver.parameters import PARAMETER_NAMES, ParameterError
+from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError
 
 from .limits import MAX_BODY_BYTES, MAX_UPLOAD_BYTES
 

@@ -10,10 +10,10 @@ import numpy as np
 from fastapi import APIRouter
 from fastapi.responses import Response
 
-from solver.buckling import buckling_pretension
-from solver.frequencies import analyse, chi, empirical_fundamental, natural_frequencies_many
-from solver.frequency_equation import BucklingError, Groups, check_stable, eigenvalues
-from solver.parameters import ParameterError, Rig, nondimensional, with_material
+from cablelink.solver.buckling import buckling_pretension
+from cablelink.solver.frequencies import analyse, chi, empirical_fundamental, natural_frequencies_many
+from cablelink.solver.frequency_equation import BucklingError, Groups, check_stable, eigenvalues
+from cablelink.solver.parameters import ParameterError, Rig, nondimensional, with_material
 
 from ..json_safe import json_safe
 from .deps import off_loop, off_process, require_finite, rig_of

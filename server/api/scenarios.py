@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from solver.parameters import ParameterError
-from solver.scenario import load_scenario, scenario_names
+from cablelink.solver.parameters import ParameterError
+from cablelink.solver.scenario import load_scenario, scenario_names
 
 from ..json_safe import json_safe
 from .schemas import ScenarioInfo, ScenariosAnswer

@@ -10,8 +10,8 @@ from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
-from solver.frequencies import NONDIMENSIONAL_PARAMETERS, SWEEP_PARAMETERS
-from solver.parameters import INF_IS_NONE
+from cablelink.solver.frequencies import NONDIMENSIONAL_PARAMETERS, SWEEP_PARAMETERS
+from cablelink.solver.parameters import INF_IS_NONE
 
 from .limits import (MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ, MAX_SWEEP_CELLS, MAX_SWEEP_POINTS)
 

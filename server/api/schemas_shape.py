@@ -11,8 +11,8 @@ from typing import Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
-from solver.manoeuvre import PROFILES
-from solver.shaping import MAX_SHAPER_MODES, SHAPERS
+from cablelink.solver.manoeuvre import PROFILES
+from cablelink.solver.shaping import MAX_SHAPER_MODES, SHAPERS
 
 from .limits import MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ
 from .schemas import RigParams, ScenarioName

@@ -6,10 +6,10 @@ import math
 import numpy as np
 from fastapi import APIRouter
 
-from solver.parameters import ParameterError
-from solver.scenario import load_scenario
-from solver.shaping import study
-from solver.simulation import scenario_settings
+from cablelink.solver.parameters import ParameterError
+from cablelink.solver.scenario import load_scenario
+from cablelink.solver.shaping import study
+from cablelink.solver.simulation import scenario_settings
 
 from ..json_safe import json_safe
 from .deps import off_process, require_finite, rig_of

@@ -10,7 +10,7 @@ from ..json_safe import json_safe
 from .deps import off_process, require_finite, rig_of
 from .limits import MAX_MODES, MAX_SIM_SAMPLES, MAX_SIM_STEPS, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, PAGE_ERRORS, SimulateAnswer, SimulateRequest
-from solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError
 
 router = APIRouter(tags=["simulate"])
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 from fastapi import APIRouter
 
-from solver.frequencies import sweep as solver_sweep
-from solver.parameters import ParameterError
+from cablelink.solver.frequencies import sweep as solver_sweep
+from cablelink.solver.parameters import ParameterError
 
 from ..json_safe import json_safe
 from .deps import off_process, require_finite, rig_of

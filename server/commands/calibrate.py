@@ -4,10 +4,10 @@ from __future__ import annotations
 import math
 import sys
 
-from solver.calibration import DEFAULT_MODEL_FLOOR_PCT, EFFECT_NAMES, MATCH_TOL, calibrate, check_model_floor
-from solver.calibration import measured_records
-from solver.parameters import ParameterError
-from solver.records import load_manifest
+from cablelink.solver.calibration import DEFAULT_MODEL_FLOOR_PCT, EFFECT_NAMES, MATCH_TOL, calibrate, check_model_floor
+from cablelink.solver.calibration import measured_records
+from cablelink.solver.parameters import ParameterError
+from cablelink.solver.records import load_manifest
 
 from .common import add_json_option, emit_json, table, write_atomic
 
@@ -173,7 +173,7 @@ def run(args) -> int:
     answer = calibrate(recs, effects, model_floor_pct=floor if floor is not None else manifest.model_floor_pct)
     answer["manifest"] = manifest.title
     if args.html:
-        from server.reports.calibration import calibration_html
+        from cablelink.server.reports.calibration import calibration_html
         write_atomic(args.html, calibration_html(answer, recs))
     if emit_json(args, answer):
         return 0

@@ -7,8 +7,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from solver.parameters import PARAMETER_NAMES, ParameterError, Rig
-from solver.scenario import rig_from
+from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, Rig
+from cablelink.solver.scenario import rig_from
 
 from ..json_safe import json_safe
 

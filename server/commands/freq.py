@@ -1,8 +1,8 @@
 """``cablelink freq``: Table 2/4 of any rig, with chi and the buckling load."""
 from __future__ import annotations
 
-from solver.frequencies import analyse
-from solver.parameters import ParameterError
+from cablelink.solver.frequencies import analyse
+from cablelink.solver.parameters import ParameterError
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from solver.manoeuvre import PROFILES
-from solver.parameters import ParameterError
-from solver.shaping import SHAPERS, sensitivity_rows, study
-from solver.simulation import DEFAULT_ZETA
+from cablelink.solver.manoeuvre import PROFILES
+from cablelink.solver.parameters import ParameterError
+from cablelink.solver.shaping import SHAPERS, sensitivity_rows, study
+from cablelink.solver.simulation import DEFAULT_ZETA
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 from .simulate import _finite, add_shaper_options, manoeuvre_and_zeta, shaper_tolerance

@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import math
 
-from solver.manoeuvre import PROFILES
-from solver.parameters import ParameterError
-from solver.scenario import load_scenario
-from solver.shaping import DEFAULT_EI_TOLERANCE, SHAPERS, compare, design_shaper
-from solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
+from cablelink.solver.manoeuvre import PROFILES
+from cablelink.solver.parameters import ParameterError
+from cablelink.solver.scenario import load_scenario
+from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, SHAPERS, compare, design_shaper
+from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 

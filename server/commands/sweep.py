@@ -5,8 +5,8 @@ import sys
 
 import numpy as np
 
-from solver.frequencies import SWEEP_PARAMETERS, sweep
-from solver.parameters import ParameterError
+from cablelink.solver.frequencies import SWEEP_PARAMETERS, sweep
+from cablelink.solver.parameters import ParameterError
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table
 from .freq import check_modes

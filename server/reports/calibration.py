@@ -28,7 +28,7 @@ import plotly.graph_objects as go
 from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
-from solver.calibration import MATCH_TOL
+from cablelink.solver.calibration import MATCH_TOL
 
 from ..json_safe import json_safe
 

@@ -65,10 +65,15 @@ def count_cases(request, module_cases):
     assert cases >= floor, f"{request.node.name}: {cases} cases generated, at least {floor} expected"
 
 
+#: seconds an answer may take: a simulation or a shaper's robustness sweep takes 1-2 s on a quiet machine
+#: and several times that while the rest of the suite loads both cores (schemathesis's default is 10 s)
+READ_TIMEOUT_S = 120
+
+
 def _check(case):
     _current["cases"] += 1
     _current["takes_input"] |= _takes_input(case.operation)
-    response = case.call()
+    response = case.call(timeout=READ_TIMEOUT_S)
     assert response.status_code < 500, (case.method, case.path, response.status_code, response.text[:300])
     case.validate_response(response, excluded_checks=[positive_data_acceptance])
 

@@ -26,7 +26,7 @@ import pytest
 from cablelink.server.app import create_app
 from test_api import printed
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "solver" / "data"   # the literature tables, beside the solver tests that use them
 
 #: the operation ids of the API: the method names of every generated client (stable from issue 17 on)
 OPERATION_IDS = {

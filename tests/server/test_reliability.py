@@ -17,7 +17,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from cablelink.server.app import create_app
-from test_calibration import MALFORMED, _break
+from malformed_inputs import MALFORMED, broken_input
 
 JSON = {"content-type": "application/json"}
 
@@ -89,7 +89,7 @@ def test_record_file_leaving_the_upload_folder(client):
 
 @pytest.mark.parametrize("case, message", MALFORMED, ids=[c for c, _ in MALFORMED])
 def test_malformed_files_over_the_api(client, tmp_path, case, message):
-    manifest, extra = _break(tmp_path, case)
+    manifest, extra = broken_input(tmp_path, case)
     effects = extra[1] if extra else "auto"
     records = [("records", (p.name, p.read_bytes())) for p in sorted(manifest.parent.iterdir())
                if p.is_file() and p != manifest]

@@ -25,7 +25,7 @@ from cablelink.solver.parameters import ParameterError, Rig
 from cablelink.solver.records import load_manifest
 from cablelink.solver.synthetic import generate_set
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENT = ROOT / "scenarios" / "tang2021-experiment.toml"
 
 # the paper's model (four independent methods) and its measured frequencies (Sect. 6)

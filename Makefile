@@ -35,7 +35,7 @@ bench: $(STAMP)
 # The README's screenshots (docs/screenshots/), taken by the browser tests in Debian's Chromium.
 # Only this target writes them: a test run never rewrites tracked files.
 screenshots: $(STAMP)
-	CABLELINK_SCREENSHOTS=1 $(BIN)/python -m pytest -q -m browser tests/test_browser.py
+	CABLELINK_SCREENSHOTS=1 $(BIN)/python -m pytest -q -m browser tests/server/test_browser.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -18,7 +18,7 @@ the client's configuration, is where they are fixed, so any user's generator run
   makes it a schema of its own, named by the property's title (``Material``), so a script writes
   ``Material.COPPER``. The same values are accepted.
 
-``tests/test_api_client.py`` generates the client from the running app's schema and calls every
+``tests/server/test_api_client.py`` generates the client from the running app's schema and calls every
 endpoint through it, so a new field or enum that breaks generation fails the tests.
 """
 from __future__ import annotations

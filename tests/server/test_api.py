@@ -16,7 +16,7 @@ TABLE2_CABLE = ["2.724", "6.935", "14.38", "32.54", "60.29"]
 
 def printed(x: float, like: str) -> str:
     """x as the paper prints it in ``like``: rounded to its decimals, directly or (steel with cables,
-    mode 5: 60.284988 printed 60.29) via one more digit, half up, as tests/test_frequency_solver.py does."""
+    mode 5: 60.284988 printed 60.29) via one more digit, half up, as tests/solver/test_frequencies.py does."""
     from decimal import ROUND_HALF_UP, Decimal
     d = len(like.split(".")[1])
     direct = f"{x:.{d}f}"
@@ -266,7 +266,7 @@ def test_static_pages_and_plotly(client):
     assert client.get("/docs").status_code == 200
 
 
-# Schemathesis fuzzing of every operation (>= 1000 cases) lives in tests/test_api_fuzz.py.
+# Schemathesis fuzzing of every operation (>= 1000 cases) lives in tests/server/test_api_fuzz.py.
 
 
 def test_taken_viser_port_fails_loudly(capsys):

@@ -3,7 +3,7 @@
 Rows against the independent finite-element model (solver/fem.py) and against what
 ``POST /api/frequencies`` answers for each rig; the layering of scenario, shared params and each
 rig's own; 422s naming the rig's index; the limits; the fallback to the single request's solver;
-the response cache. (Tables 2 and 4 through a batch: tests/test_api_client.py.)
+the response cache. (Tables 2 and 4 through a batch: tests/server/test_api_client.py.)
 """
 from __future__ import annotations
 

@@ -43,7 +43,7 @@ OPERATION_IDS = {
 }
 
 
-#: the paper's one slip (tests/test_frequency_solver.py): copper with cables, mode 1 is 2.0035 Hz, printed 2.001
+#: the paper's one slip (tests/solver/test_frequencies.py): copper with cables, mode 1 is 2.0035 Hz, printed 2.001
 PAPER_SLIP = ("copper", True, 0, "2.0035")
 
 

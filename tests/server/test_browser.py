@@ -2,8 +2,8 @@
 
 The REST app under uvicorn and the viser scene on free 127.0.0.1 ports, both in
 this process so the tests can read the scene's per-browser state (``cablelink
-serve`` runs the scene in a child process: tests/test_reliability.py and
-tests/test_dockerfile.py cover that).
+serve`` runs the scene in a child process: tests/server/test_reliability.py and
+tests/package/test_dockerfile.py cover that).
 
 What is measured from the page, not from the server's own numbers (issue 15): the plots' values
 (plotly's data in the DOM), the elements' boxes in the viewport, the rig's drawn extent and the

@@ -27,7 +27,7 @@ from cablelink.solver.simulation import simulate
 
 
 def _random_rigs(seed, n):
-    """Rigs of the same generator as tests/test_frequency_solver.py."""
+    """Rigs of the same generator as tests/solver/test_frequencies.py."""
     rng = np.random.default_rng(seed)
     for _ in range(n):
         r = PAPER_RIG.replace(

@@ -31,6 +31,7 @@ import threading
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
 
 import numpy as np
 import viser
@@ -39,6 +40,7 @@ from cablelink.solver.frequencies import analyse
 from cablelink.solver.mode_shapes import mode_shapes
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
+from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
 
 from . import scene_geometry as geo
 from . import sim_adapter
@@ -71,6 +73,9 @@ SLOW_MOTION = 0.25
 FE_DRAW_ELEMENTS = 24
 #: live plot of a simulated run: at most this many samples sent (a 6 s run at 100 Hz is 600)
 RUN_PLOT_POINTS = 200
+#: the explorer's simulated runs (the manoeuvre, the free vibration, the shaped pair): time [s], output rate [Hz]
+RUN_DURATION_S = 6.0
+RUN_FS = 100.0
 #: viser 1.1's client draws a plotly figure PLOT_ASPECT x the panel's width tall (height/width, despite
 #: its docstring): 0.55 of a 364 px panel is 200 px, leaving the Lesson tab's sliders in view at 1024x768
 PLOT_ASPECT = 0.55
@@ -402,6 +407,52 @@ HINTS = {
 }
 
 
+# ----------------------------------------------------------------------------- input shaping (issue 12)
+
+HINTS.update({
+    "shaper": ("Input shaping of the manoeuvre: the hub command convolved with impulses designed from this rig's "
+               "frequencies and damping (ZV: zero vibration; ZVD: also robust to a frequency error; EI: extra "
+               "insensitive). The shaped move is drawn solid, the unshaped one translucent beside it."),
+    "shaper_modes": ("How many of the rig's modes the shaper cancels (one shaper per mode, convolved): each mode "
+                     "adds its damped period or half of it to the move."),
+    "shaper_tol": "EI only: the residual vibration allowed at the design frequency [%] (the robustness bought with it).",
+})
+#: the explorer's modal model has this many modes (the simulator's default): the largest "modes shaped" offered
+SHAPER_MODEL_MODES = sim_adapter.DEFAULT_MODES
+SHAPER_INTRO = ("Pick a shaper: the manoeuvre (Lesson tab, show = manoeuvre) is run shaped and unshaped on this rig; "
+                "the shaped link is drawn solid, the unshaped one translucent, and the residual vibration and the "
+                "sensitivity to a design-frequency error are shown here.")
+GHOST_OPACITY = 0.3
+GHOST_COLOR = (120, 120, 160)
+
+
+@lru_cache(maxsize=8)
+def _shaped_pair(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float):
+    """The shaped and unshaped runs of one rig and shaper (:func:`sim_adapter.shaped_runs`), shared by the
+    browsers (a class following its teacher asks the same pair thirty times)."""
+    return sim_adapter.shaped_runs(rig, scenario=scenario, shaper=kind, shaper_modes=modes,
+                                   shaper_tolerance_pct=tolerance_pct, zeta=zeta, fs=RUN_FS, duration=RUN_DURATION_S,
+                                   frame_fps=FPS)
+
+
+@lru_cache(maxsize=16)
+def _sensitivity_curve(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float) -> dict:
+    """The sensitivity curve (:func:`sim_adapter.shaped_sensitivity`, delta -30..+30 %), shared by the browsers."""
+    return sim_adapter.shaped_sensitivity(rig, scenario=scenario, shaper=kind, shaper_modes=modes,
+                                          shaper_tolerance_pct=tolerance_pct, zeta=zeta)
+
+
+def shaper_modes_of(value) -> int:
+    """The "modes shaped" control's value as a whole number, or a ParameterError naming ``shaper_modes``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError("shaper_modes", f"must be a whole number, got {value!r}") from None
+    if not math.isfinite(v) or v != int(v):
+        raise ParameterError("shaper_modes", f"must be a whole number, got {value!r}")
+    return int(v)
+
+
 class ClientExplorer:
     """One browser's controls, scene, plots and animation."""
 
@@ -443,8 +494,10 @@ class ClientExplorer:
         self._recomputing = False       # one computation at a time per browser ...
         self._recompute_pending = False  # ... and at most one more, with the latest controls
         self.recomputes = 0             # computations actually run (a flood of events coalesced)
+        self._init_shaping_state()
         self._build_gui()
         self._build_scene()
+        self._build_ghost()
         self._set_scenario_controls(sc.rig)
         client.camera.on_update(lambda _c: self._camera_moved())
         self.recompute()
@@ -527,6 +580,8 @@ class ClientExplorer:
             self.located_note = gui.add_markdown(
                 "Frequencies: the exact segmented solver. Mode shapes: drawn from the FE model. "
                 "The manoeuvre simulation does not model located effects yet.")
+        with tabs.add_tab("Shaping", viser.Icon.WAVE_SINE):
+            self._build_shaping_gui()
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
                                                 hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")
@@ -567,7 +622,7 @@ class ClientExplorer:
     #: the controls a follower copies from the teacher (and that are locked while following)
     SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
               "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_sm", "w_hinge", "w_ks", "w_sk",
-              "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag")
+              "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag", "w_shaper", "w_shaper_modes", "w_shaper_tol")
 
     def control_values(self) -> dict:
         return {name: getattr(self, name).value for name in self.SHARED}
@@ -843,6 +898,7 @@ class ClientExplorer:
             self.w_consistent.value = False
             self.w_zeta.value = _default_zeta(DEFAULT_SCENARIO)
             self.w_point.value = self.w_hinge.value = False
+            self.w_shaper.value = "none"
         finally:
             with self.lock:
                 self._applying = False
@@ -978,6 +1034,7 @@ class ClientExplorer:
         if self.hub is not None and self.hub.teacher is self:
             self.hub.share(self)
         self._prepare_animation()
+        self._request_shaping()
         self._update_magnification()
         if not self.playing:
             self.draw(self.t, force_status=True)
@@ -1002,8 +1059,8 @@ class ClientExplorer:
             if key != self.run_key:
                 opts = dict(profile="hold", initial_tip=amp) if show == "free vibration" else {}
                 try:
-                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=100.0, duration=6.0,
-                                               frame_fps=FPS, **opts)
+                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=RUN_FS,
+                                               duration=RUN_DURATION_S, frame_fps=FPS, **opts)
                 except ParameterError as err:       # e.g. located effects: the simulator's own message, shown
                     with self.lock:
                         self.run, self.run_key, self.sim_refusal = None, key, f"{err.name}: {err.reason}"
@@ -1017,14 +1074,7 @@ class ClientExplorer:
                     return
                 with self.lock:
                     self.run, self.run_key, self.t, self.sim_refusal = run, key, 0.0, None
-                self.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
-                r = run.result
-                step = max(1, int(math.ceil(r.time_s.size / RUN_PLOT_POINTS)))
-                self._run_plot = (r.time_s[::step].copy(), 1e3 * r.tip_m[::step], r.tension1_N[::step].copy(),
-                                  r.tension2_N[::step].copy())
-                self.T_max = max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)), 1e-3)
-                self._send(self.legend, "content", geo.tension_legend_html(self.T_max))
-                self._send_live(0.0)
+                self._show_run(run)
         else:
             with self.lock:
                 self.run, self.run_key, self.sim_refusal = None, None, None
@@ -1054,7 +1104,7 @@ class ClientExplorer:
         """The drawn factor (automatic: the largest drawn deflection 15 % of L) and the real deflection."""
         rig, run, shapes = self.rig, self.run, self.shapes
         if run is not None and run.frame_v.size:
-            vmax = float(np.max(np.abs(run.frame_v)))
+            vmax = max(float(np.max(np.abs(run.frame_v))), self._ghost_max_deflection())
         elif shapes is not None:
             s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
             psi = shapes(s)[self._shown_mode()]
@@ -1152,8 +1202,7 @@ class ClientExplorer:
         rig, shapes, run = self.rig, self.shapes, self.run
         s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
         if run is not None and run.frame_t.size:
-            i = int(np.searchsorted(run.frame_t, t))
-            i = min(max(i, 0), run.frame_t.size - 1)
+            i = geo.frame_index(run.frame_t, t)
             if run.frame_s.size > 2:
                 v = np.interp(s, run.frame_s, run.frame_v[i])
             else:
@@ -1200,11 +1249,8 @@ class ClientExplorer:
         rig = self.rig
         M = self.magnification
         vd = M * v
-        verts = geo.link_prism(s, vd, geo.LINK_DRAWN_THICKNESS * rig.L, geo.LINK_DRAWN_HEIGHT * rig.L)
-        tip_pt = np.array([s[-1], vd[-1], 0.0], np.float32)
-        ang = math.atan(M * slope)
-        drawn, _ = geo.payload_sizes(rig)
-        box_pos = tip_pt + np.array([math.cos(ang), math.sin(ang), 0.0], np.float32) * (rig.e + drawn[0] / 2)
+        pose = geo.link_pose(rig, s, v, slope, M)
+        verts, tip_pt, ang, box_pos = pose.vertices, pose.tip, pose.payload_angle, pose.payload_position
         a1, a2 = np.array([0.0, rig.D, 0.0], np.float32), np.array([0.0, -rig.D, 0.0], np.float32)
         states, texts = [], []
         now = time.perf_counter()
@@ -1213,6 +1259,7 @@ class ClientExplorer:
             self.link.vertices = verts
             self.payload.position = tuple(box_pos)
             self.payload.wxyz = _rot_z(ang)
+            self._draw_ghost(t, M)
             if rig.m_s > 0:
                 self.mass.position = (rig.s_m, float(np.interp(rig.s_m, s, vd)), 0.0)
             if not math.isinf(rig.k_s):
@@ -1275,6 +1322,208 @@ class ClientExplorer:
         if warning:
             text += f"\n\n⚠️ **small-deflection model exceeded**: {warning}"
         return text
+
+    # ------------------------------------------------------------------ input shaping (issue 12)
+    # The picker's runs are computed in this browser's own worker thread, coalesced like recompute():
+    # one computation at a time, then once more with the latest controls; never in viser's event loop.
+
+    def _init_shaping_state(self):
+        self.shaped = None              # the ShapedRuns animated now (main link shaped, ghost unshaped), or None
+        self.shaped_key = None          # (run_key, kind, modes, tolerance %) of it
+        self.ghost_run = None           # the unshaped Run drawn translucent, or None
+        self.sensitivity_key = None     # the curve in the panel: (rig, scenario, zeta, kind, modes, tolerance %)
+        self.shaping_error: str | None = None   # the message beside the picker, when the pair cannot be run
+        self._shaping_busy = False
+        self._shaping_pending = False
+        self.shapings = 0               # shaping computations actually run (a flood of events coalesced)
+
+    def _build_shaping_gui(self):
+        gui, H = self.gui, HINTS
+        self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none", hint=H["shaper"])
+        self.w_shaper_modes = gui.add_number("modes shaped", 2, min=1, max=SHAPER_MODEL_MODES, step=1,
+                                             hint=H["shaper_modes"])
+        self.w_shaper_tol = gui.add_slider("EI tolerance [%]", min=0.5, max=20.0, step=0.5,
+                                           initial_value=100 * DEFAULT_EI_TOLERANCE, visible=False,
+                                           hint=H["shaper_tol"])
+        self.shaper_note = gui.add_markdown(SHAPER_INTRO)
+        self.residual_md = gui.add_markdown("", visible=False)
+        # hidden until its first curve: the client mounts it then, drawn once with the real figure
+        self.sens_fig = gui.add_plotly(geo.FigureJSON(dict(data=[], layout=dict(template="none"))),
+                                       config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT, visible=False)
+        for w in (self.w_shaper, self.w_shaper_modes, self.w_shaper_tol):
+            w.on_update(lambda _e: self._shaper_changed())
+
+    def _build_ghost(self):
+        """The unshaped run's link and payload: translucent, in their own frame (their own hub angle)."""
+        sc, rig = self.scene, self.rig
+        s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
+        self.ghost_frame = sc.add_frame("/ghost", show_axes=False, visible=False)
+        self._sent[(id(self.ghost_frame), "visible")] = False
+        self.ghost_link = sc.add_mesh_simple(
+            "/ghost/link", geo.link_prism(s, np.zeros_like(s), geo.LINK_DRAWN_THICKNESS * rig.L,
+                                          geo.LINK_DRAWN_HEIGHT * rig.L),
+            geo.link_prism_faces(s.size), color=GHOST_COLOR, opacity=GHOST_OPACITY, side="double", flat_shading=True)
+        drawn, _ = geo.payload_sizes(rig)
+        self.ghost_payload = sc.add_box("/ghost/payload", color=GHOST_COLOR, dimensions=drawn, opacity=GHOST_OPACITY,
+                                        position=(rig.L, 0, 0))
+        sc.add_label("/ghost/payload/label", "unshaped", position=(0.0, 0.0, -0.03), anchor="top-center",
+                     font_screen_scale=0.8)
+
+    def _ghost_max_deflection(self) -> float:
+        ghost = self.ghost_run
+        return float(np.max(np.abs(ghost.frame_v))) if ghost is not None and ghost.frame_v.size else 0.0
+
+    def _draw_ghost(self, t: float, magnification: float):
+        """The unshaped run at time t, drawn like the main link (inside draw()'s atomic block)."""
+        ghost = self.ghost_run
+        if ghost is None or not ghost.frame_t.size:
+            return
+        rig = ghost.result.rig
+        s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
+        theta, v, slope = geo.run_state(ghost.frame_t, ghost.frame_theta, ghost.frame_s, ghost.frame_v, t, s)
+        pose = geo.link_pose(rig, s, v, slope, magnification)
+        self.ghost_frame.wxyz = _rot_z(theta)
+        self.ghost_link.vertices = pose.vertices
+        self.ghost_payload.position = tuple(pose.payload_position)
+        self.ghost_payload.wxyz = _rot_z(pose.payload_angle)
+
+    def _show_run(self, run):
+        """A new run as the animated one: the time slider's range, the live plot's series, the tension scale."""
+        self.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
+        r = run.result
+        step = max(1, int(math.ceil(r.time_s.size / RUN_PLOT_POINTS)))
+        self._run_plot = (r.time_s[::step].copy(), 1e3 * r.tip_m[::step], r.tension1_N[::step].copy(),
+                          r.tension2_N[::step].copy())
+        self.T_max = max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)), 1e-3)
+        self._send(self.legend, "content", geo.tension_legend_html(self.T_max))
+        self._send_live(0.0)
+
+    def _shaper_changed(self):
+        self._send(self.w_shaper_tol, "visible", self.w_shaper.value == "EI")
+        if self._applying:              # a bulk copy of the teacher's settings: its recompute asks for shaping
+            return
+        self._share_if_teacher()
+        self._request_shaping()
+
+    def _request_shaping(self):
+        """Shape (or unshape) in this browser's worker; coalesced. Nothing at all while no shaper is picked."""
+        with self.lock:
+            if self.w_shaper.value == "none" and self.shaped is None and self.shaping_error is None \
+                    and self.sensitivity_key is None:
+                return
+            if self._shaping_busy:
+                self._shaping_pending = True
+                return
+            self._shaping_busy = True
+        threading.Thread(target=self._shaping_worker, name="cablelink-shaping", daemon=True).start()
+
+    def _shaping_worker(self):
+        try:
+            while not self.closed:
+                try:
+                    self._shape_once()
+                except Exception as err:            # shown beside the picker, never a dead page
+                    log.warning("shaping failed", exc_info=True)
+                    self._shaping_message(f"⚠️ **shaping failed**: {err}")
+                with self.lock:
+                    if not self._shaping_pending:
+                        return
+                    self._shaping_pending = False
+        finally:
+            with self.lock:
+                self._shaping_busy = self._shaping_pending = False
+
+    def _shaping_message(self, text: str, error: bool = True):
+        with self.lock:
+            self.shaping_error = text if error else None
+        self._send(self.shaper_note, "content", text)
+
+    def _unshape(self, note: str):
+        """No shaped pair shown: the ghost and the residual hidden, the main link back to the unshaped run."""
+        with self.lock:
+            pair, self.shaped, self.shaped_key, self.ghost_run = self.shaped, None, None, None
+            was_shown = pair is not None and self.run is pair.shaped
+            if was_shown:
+                self.run_key = None         # the explorer's own unshaped run is simulated again
+        with self.client.atomic():
+            self._send(self.ghost_frame, "visible", False)
+            self._send(self.residual_md, "visible", False)
+            self._send(self.sens_fig, "visible", False)
+        self.sensitivity_key = None
+        self._shaping_message(note, error=note is not SHAPER_INTRO and not note.startswith("ℹ️"))
+        if was_shown:
+            self.recompute()
+
+    def _shape_once(self):
+        with self.lock:
+            self.shapings += 1
+            run_key = self.run_key
+        label = self.w_shaper.value
+        kind = geo.SHAPER_CHOICES.get(label)
+        if kind is None:
+            self._unshape(SHAPER_INTRO)
+            return
+        if run_key is None or run_key[3] != "manoeuvre":
+            self._unshape(f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** (Lesson tab) "
+                          "to see it shaped and unshaped.")
+            return
+        rig, scenario, zeta = run_key[0], run_key[1], run_key[2]
+        try:
+            modes = shaper_modes_of(self.w_shaper_modes.value)
+        except ParameterError as err:
+            self._unshape(f"⚠️ **{err.name}**: {err.reason}")
+            return
+        tol = float(self.w_shaper_tol.value) if kind == "ei" else None
+        key = (run_key, kind, modes, tol)
+        pair = self.shaped if self.shaped_key == key else None
+        if pair is None:
+            self._shaping_message(f"computing the {label} shaped and unshaped moves ...", error=False)
+            try:
+                pair = _shaped_pair(rig, scenario, kind, modes, tol, zeta)
+            except ParameterError as err:
+                hint = (f" (the explorer simulates {RUN_DURATION_S:g} s: fewer modes shaped, or ZV, is shorter)"
+                        if err.name == "duration" else "")
+                self._unshape(f"⚠️ **{err.name}**: {err.reason}{hint}")
+                return
+        with self.lock:
+            if self.closed or self.run_key != run_key:      # a newer rig: its recompute asks again
+                return
+            installed = self.run is pair.shaped
+            self.shaped, self.shaped_key, self.ghost_run = pair, key, pair.unshaped
+            if not installed:
+                self.run, self.t = pair.shaped, 0.0
+        if not installed:
+            self._show_run(pair.shaped)
+        self._update_magnification()
+        drawn, _ = geo.payload_sizes(pair.unshaped.result.rig)
+        with self.client.atomic():
+            self._send(self.ghost_payload, "dimensions", drawn)
+            self._send(self.ghost_frame, "visible", True)
+            self._send(self.residual_md, "content",
+                       geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))
+            self._send(self.residual_md, "visible", True)
+        self._shaping_message(f"{label} shaper on the manoeuvre ({modes} mode{'s' if modes != 1 else ''}).",
+                              error=False)
+        if not self.playing:
+            self.draw(self.t, force_status=True)
+        with self.lock:
+            if self._shaping_pending:       # newer controls wait: the curve is for them
+                return
+        skey = (rig, scenario, zeta, kind, modes, tol)
+        if skey == self.sensitivity_key:
+            return
+        self._shaping_message(f"{label} shaper on the manoeuvre; computing its sensitivity curve ...", error=False)
+        curve = _sensitivity_curve(rig, scenario, kind, modes, tol, zeta)
+        with self.lock:
+            if self.closed or self.shaped_key != key or self._shaping_pending:
+                return
+        fig = geo.sensitivity_figure(curve)
+        with self.client.atomic():
+            self.sens_fig.figure = fig
+            self._send(self.sens_fig, "visible", True)
+        self.sensitivity_key = skey
+        self._shaping_message(f"{label} shaper on the manoeuvre ({modes} mode{'s' if modes != 1 else ''}); "
+                              "sensitivity: the design frequencies scaled by 1 + delta.", error=False)
 
 
 def newtons(T: float) -> str:

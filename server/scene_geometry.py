@@ -387,3 +387,112 @@ def frequency_figure(answer: dict, cables_on: bool, height: int = 210) -> Figure
         legend=dict(x=0.01, y=0.99, font=dict(size=9), bgcolor="rgba(255,255,255,0.6)"),
     )
     return FigureJSON(dict(data=traces, layout=layout))
+
+
+# ----------------------------------------------------------------------------- a run's drawn link (issue 12)
+
+@dataclass(frozen=True)
+class LinkPose:
+    """One drawn frame of a link: the prism's vertices, its tip and the payload's pose (rig frame) [m, rad]."""
+
+    vertices: np.ndarray            # (4 n, 3) float32, :func:`link_prism` of the magnified curve
+    tip: np.ndarray                 # (3,) float32, the drawn tip (L, M v(L), 0)
+    payload_position: np.ndarray    # (3,) float32, the payload box's centre
+    payload_angle: float            # the box's rotation about z [rad]: the drawn tip slope
+
+
+def link_pose(rig: Rig, s: np.ndarray, v: np.ndarray, slope: float, magnification: float) -> LinkPose:
+    """The drawn link and payload for a real deflection ``v(s)`` [m] and tip slope ``slope`` [-].
+
+    The deflection is drawn ``magnification`` times; the payload's centre sits beyond the drawn tip
+    along the drawn tip tangent, at the offset e plus half its drawn depth (:func:`payload_sizes`).
+    """
+    vd = magnification * np.asarray(v, float)
+    verts = link_prism(s, vd, LINK_DRAWN_THICKNESS * rig.L, LINK_DRAWN_HEIGHT * rig.L)
+    tip = np.array([s[-1], vd[-1], 0.0], np.float32)
+    angle = math.atan(magnification * slope)
+    drawn, _ = payload_sizes(rig)
+    box = tip + np.array([math.cos(angle), math.sin(angle), 0.0], np.float32) * (rig.e + drawn[0] / 2)
+    return LinkPose(verts, tip, box.astype(np.float32), angle)
+
+
+def frame_index(frame_t: np.ndarray, t: float) -> int:
+    """The index of a run's link-shape frame shown at animation time ``t`` [s] (the first at or after t)."""
+    return int(min(max(int(np.searchsorted(frame_t, t)), 0), frame_t.size - 1))
+
+
+def run_state(frame_t, frame_theta, frame_s, frame_v, t: float, s: np.ndarray):
+    """(hub angle [rad], v(s) [m], tip slope v'(L) [-]) of a simulated run at animation time ``t``.
+
+    ``frame_v`` (frames, stations) is the simulator's deflection at the stations ``frame_s``; it is
+    drawn at the stations ``s`` by linear interpolation, and the tip slope is the last chord's.
+    """
+    i = frame_index(frame_t, t)
+    v = np.interp(s, frame_s, frame_v[i])
+    slope = float((v[-1] - v[-2]) / (s[-1] - s[-2]))
+    return float(frame_theta[i]), v, slope
+
+
+# ----------------------------------------------------------------------------- input shaping (issue 12)
+
+#: the shaper picker's choices (label shown -> solver.shaping's kind; None: no shaper)
+SHAPER_CHOICES = {"none": None, "ZV": "zv", "ZVD": "zvd", "EI": "ei"}
+
+
+def _mm(x_m: float) -> str:
+    return f"{1e3 * x_m:.4g} mm"
+
+
+def _pct(ratio) -> str:
+    return "n/a (no unshaped residual)" if ratio is None else f"{100 * ratio:.4g} %"
+
+
+def shaping_residual_markdown(shaper: dict, residual: dict, time_penalty_s: float) -> str:
+    """The residual vibration after the move, shaped against unshaped, as the explorer's panel shows it.
+
+    ``shaper``, ``residual`` and ``time_penalty_s`` are :class:`server.sim_adapter.ShapedRuns`'s
+    (``residual['shaped' | 'unshaped']['tip_peak_m' | 'tip_rms_m']`` [m] over the same window after
+    each move's end, ``residual['ratio']['tip_peak' | 'tip_rms']`` shaped/unshaped). Numbers to four
+    significant digits.
+    """
+    sh, un, ratio = residual["shaped"], residual["unshaped"], residual["ratio"]
+    kind = str(shaper["kind"]).upper()
+    n = len(shaper["times_s"])
+    window = float(sh["window_s"])
+    return (f"**{kind}, {shaper['modes']} mode{'s' if shaper['modes'] != 1 else ''}**: {n} impulses over "
+            f"{time_penalty_s:.4g} s (the shaped move ends {time_penalty_s:.4g} s later).\n\n"
+            f"Residual tip vibration over {window:.4g} s after each move's end:\n\n"
+            f"| tip | shaped | unshaped | ratio |\n|---|---|---|---|\n"
+            f"| peak | {_mm(sh['tip_peak_m'])} | {_mm(un['tip_peak_m'])} | {_pct(ratio['tip_peak'])} |\n"
+            f"| rms | {_mm(sh['tip_rms_m'])} | {_mm(un['tip_rms_m'])} | {_pct(ratio['tip_rms'])} |\n\n"
+            f"Solid link: shaped; translucent: unshaped.")
+
+
+def sensitivity_figure(curve: dict, height: int = 210) -> FigureJSON:
+    """The sensitivity plot: residual vibration against the design-frequency error (plotly JSON).
+
+    ``curve`` is :func:`server.sim_adapter.shaped_sensitivity`'s answer: ``delta`` (the design
+    frequencies scaled by 1 + delta), ``residual_pct`` (the simulator's residual tip envelope, % of
+    the unshaped move's) and ``closed_form_pct`` ((S2) of the first mode alone, the linear
+    single-mode limit), drawn dashed for comparison.
+    """
+    x = [round(100 * d, 6) for d in curve["delta"]]
+    kind = str(curve["kind"]).upper()
+    modes = int(curve["modes"])
+    traces = [
+        dict(type="scatter", x=x, y=[round(v, 6) for v in curve["residual_pct"]], mode="lines",
+             name="simulator (all modes)", line=dict(color="#dc3c14", width=2.5)),
+        dict(type="scatter", x=x, y=[round(v, 6) for v in curve["closed_form_pct"]], mode="lines",
+             name="(S2), mode 1 alone", line=dict(color="#285aaa", width=1.5, dash="dash")),
+    ]
+    layout = dict(
+        template="none", height=height, margin=dict(l=40, r=8, t=30, b=34),
+        title=dict(text=f"{kind} ({modes} mode{'s' if modes != 1 else ''}): residual vs design-frequency error",
+                   font=dict(size=11), x=0.01),
+        xaxis=dict(title=dict(text="design frequency error delta [%]", font=dict(size=10)), range=[min(x), max(x)],
+                   zeroline=True),
+        yaxis=dict(title=dict(text="residual [% of unshaped]", font=dict(size=10)), rangemode="tozero",
+                   tickfont=dict(size=9)),
+        legend=dict(x=0.3, y=0.99, font=dict(size=9), bgcolor="rgba(255,255,255,0.6)"),
+    )
+    return FigureJSON(dict(data=traces, layout=layout))

@@ -17,6 +17,8 @@ OPTIONS = tuple(p for p in inspect.signature(_simulate).parameters
                 if p not in ("rig", "model", "manoeuvre", "q0", "qd0", "duration", "fs", "zeta"))
 #: the simulated time when a request gives none [s] (the simulator's own default)
 DEFAULT_DURATION_S = inspect.signature(_simulate).parameters["duration"].default
+#: the modes of the simulator's modal model when a request gives none (the simulator's own default)
+DEFAULT_MODES = inspect.signature(_simulate).parameters["modes"].default
 
 
 @dataclass(frozen=True)
@@ -100,7 +102,7 @@ def shaped_runs(rig: Rig, *, scenario=None, shaper: str = "zvd", shaper_modes: i
         if k not in OPTIONS:
             raise ParameterError(k, f"unknown simulation option (known: {', '.join(OPTIONS)})")
     manoeuvre, zeta = _shaping_settings(scenario, zeta)
-    modes = options.get("modes", inspect.signature(_simulate).parameters["modes"].default)
+    modes = options.get("modes", DEFAULT_MODES)
     tol = None if shaper_tolerance_pct is None else shaper_tolerance_pct / 100.0
     design = design_shaper(rig, shaper, shaper_modes, zeta=zeta, tolerance=tol, model_modes=modes)
     kwargs = dict(options, zeta=zeta, frame_fps=frame_fps, duration=DEFAULT_DURATION_S if duration is None else duration)

@@ -85,6 +85,7 @@ CABLE_POINTS = 12
 CAMERA_SHARE_HZ = 10.0
 
 LINK_COLOR = (40, 90, 200)
+PAYLOAD_COLOR = (235, 150, 20)
 MASS_COLOR = (20, 150, 60)
 HINGE_COLOR = (200, 30, 170)
 SLACK_COLOR = np.array(geo.SLACK_COLOR, np.uint8)
@@ -419,11 +420,11 @@ HINTS.update({
 })
 #: the explorer's modal model has this many modes (the simulator's default): the largest "modes shaped" offered
 SHAPER_MODEL_MODES = sim_adapter.DEFAULT_MODES
-SHAPER_INTRO = ("Pick a shaper: the manoeuvre (Lesson tab, show = manoeuvre) is run shaped and unshaped on this rig; "
+SHAPER_INTRO = ("Pick a shaper: the manoeuvre (show = manoeuvre) is run shaped and unshaped on this rig; "
                 "the shaped link is drawn solid, the unshaped one translucent, and the residual vibration and the "
                 "sensitivity to a design-frequency error are shown here.")
-GHOST_OPACITY = 0.3
-GHOST_COLOR = (120, 120, 160)
+#: the unshaped run's link and payload: the main ones' colours, translucent (the same rig, ghosted)
+GHOST_OPACITY = 0.35
 
 
 @lru_cache(maxsize=8)
@@ -533,6 +534,7 @@ class ClientExplorer:
             self.t0_note = gui.add_markdown("")
             self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=r.mp, hint=H["mp"])
             self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
+            self._build_shaping_gui()
             buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
                                            hint=f"{H['play']} Step: {H['step']} Reset all: {H['reset']}")
             self.w_buttons = buttons
@@ -580,8 +582,6 @@ class ClientExplorer:
             self.located_note = gui.add_markdown(
                 "Frequencies: the exact segmented solver. Mode shapes: drawn from the FE model. "
                 "The manoeuvre simulation does not model located effects yet.")
-        with tabs.add_tab("Shaping", viser.Icon.WAVE_SINE):
-            self._build_shaping_gui()
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
                                                 hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")
@@ -1141,7 +1141,7 @@ class ClientExplorer:
             "/rig/link", geo.link_prism(s, np.zeros_like(s), geo.LINK_DRAWN_THICKNESS * rig.L, geo.LINK_DRAWN_HEIGHT * rig.L),
             geo.link_prism_faces(s.size), color=LINK_COLOR, side="double", flat_shading=True)
         drawn, _ = geo.payload_sizes(rig)
-        self.payload = sc.add_box("/rig/payload", color=(235, 150, 20), dimensions=drawn, position=(rig.L, 0, 0))
+        self.payload = sc.add_box("/rig/payload", color=PAYLOAD_COLOR, dimensions=drawn, position=(rig.L, 0, 0))
         self.payload_label = sc.add_label("/rig/payload/label", geo.payload_label(rig), position=(0.0, 0.0, 0.04),
                                           anchor="bottom-center", font_screen_scale=0.8)
         self.mass = sc.add_icosphere("/rig/mass", radius=0.018, color=MASS_COLOR, visible=False)
@@ -1338,7 +1338,13 @@ class ClientExplorer:
         self.shapings = 0               # shaping computations actually run (a flood of events coalesced)
 
     def _build_shaping_gui(self):
+        """A folder under "show" (closed, one line; a sixth tab would wrap the tab bar onto two lines)."""
         gui, H = self.gui, HINTS
+        self.shaping_folder = gui.add_folder("input shaping", expand_by_default=False)
+        with self.shaping_folder:
+            self._build_shaping_controls(gui, H)
+
+    def _build_shaping_controls(self, gui, H):
         self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none", hint=H["shaper"])
         self.w_shaper_modes = gui.add_number("modes shaped", 2, min=1, max=SHAPER_MODEL_MODES, step=1,
                                              hint=H["shaper_modes"])
@@ -1362,9 +1368,9 @@ class ClientExplorer:
         self.ghost_link = sc.add_mesh_simple(
             "/ghost/link", geo.link_prism(s, np.zeros_like(s), geo.LINK_DRAWN_THICKNESS * rig.L,
                                           geo.LINK_DRAWN_HEIGHT * rig.L),
-            geo.link_prism_faces(s.size), color=GHOST_COLOR, opacity=GHOST_OPACITY, side="double", flat_shading=True)
+            geo.link_prism_faces(s.size), color=LINK_COLOR, opacity=GHOST_OPACITY, side="double", flat_shading=True)
         drawn, _ = geo.payload_sizes(rig)
-        self.ghost_payload = sc.add_box("/ghost/payload", color=GHOST_COLOR, dimensions=drawn, opacity=GHOST_OPACITY,
+        self.ghost_payload = sc.add_box("/ghost/payload", color=PAYLOAD_COLOR, dimensions=drawn, opacity=GHOST_OPACITY,
                                         position=(rig.L, 0, 0))
         sc.add_label("/ghost/payload/label", "unshaped", position=(0.0, 0.0, -0.03), anchor="top-center",
                      font_screen_scale=0.8)
@@ -1464,7 +1470,7 @@ class ClientExplorer:
             self._unshape(SHAPER_INTRO)
             return
         if run_key is None or run_key[3] != "manoeuvre":
-            self._unshape(f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** (Lesson tab) "
+            self._unshape(f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
                           "to see it shaped and unshaped.")
             return
         rig, scenario, zeta = run_key[0], run_key[1], run_key[2]

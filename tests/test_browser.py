@@ -583,6 +583,79 @@ def test_located_effects_sliders_exact_frequencies_and_the_simulators_message(se
         pg.page.close()
 
 
+
+def _rotate_z(points: np.ndarray, wxyz) -> np.ndarray:
+    """Points of a frame rotated about z by the frame's quaternion (as the scene sends it)."""
+    w, _, _, z = (float(c) for c in wxyz)
+    c, s = math.cos(2 * math.atan2(z, w)), math.sin(2 * math.atan2(z, w))
+    out = np.array(points, float)
+    out[:, 0], out[:, 1] = c * points[:, 0] - s * points[:, 1], s * points[:, 0] + c * points[:, 1]
+    return out
+
+
+def test_shaper_picker_draws_the_unshaped_link_the_residual_and_the_sensitivity(servers, browser):
+    """Issue 12: ZVD picked in the page's "input shaping" folder: a second, translucent link (the unshaped run) is rendered
+    apart from the shaped one during the move, the residual's numbers are in the page, and the sensitivity
+    figure (61 design errors) is in the panel."""
+    pg, e = open_explorer(servers, browser, (1280, 720))
+    try:
+        pg.close_notifications()
+        wait_framed(pg, e)
+        pg.page.get_by_text("input shaping", exact=True).click()        # the Lesson tab's folder, closed at first
+        pg.page.click(f'[id="{e.w_shaper._impl.uuid}"]')
+        pg.page.get_by_role("option", name="ZVD", exact=True).click()
+        pg.wait_text(r"Residual tip vibration", timeout=60)
+        assert e.shaped is not None and e.shaped.shaper["kind"] == "zvd" and e.ghost_frame.visible
+        # the residual text: the pair's numbers (shaped, unshaped, ratio) as the page shows them
+        res = e.shaped.residual
+        for name, key in (("peak", "tip_peak"), ("rms", "tip_rms")):
+            m = re.search(rf"{name}\s+([0-9.e+-]+) mm\s+([0-9.e+-]+) mm\s+([0-9.e+-]+) %", pg.text())
+            assert m, pg.text()
+            assert float(m.group(1)) == pytest.approx(1e3 * res["shaped"][f"{key}_m"], rel=5e-4)
+            assert float(m.group(2)) == pytest.approx(1e3 * res["unshaped"][f"{key}_m"], rel=5e-4)
+            assert float(m.group(3)) == pytest.approx(100 * res["ratio"][key], rel=5e-4)
+        # the sensitivity figure in the page: plotly's data of 61 points, low at delta = 0
+        end = time.time() + 60
+        sens = []
+        while time.time() < end and not sens:
+            sens = [p for p in pg.plots() if p and p[0] and len(p[0]) == 61]
+            time.sleep(0.1)
+        assert sens, "the sensitivity figure never appeared"
+        y = np.asarray(sens[0][0], float)
+        assert y[30] < 0.3 * min(y[0], y[-1])
+        # the second link, rendered: paused where the two hub angles differ most (during the move)
+        pg.button("pause")
+        end = time.time() + 5
+        while time.time() < end and e.playing:
+            time.sleep(0.05)
+        sh, un = e.shaped.shaped, e.shaped.unshaped
+        i = int(np.argmax(np.abs(un.frame_theta - sh.frame_theta)))
+        assert abs(un.frame_theta[i] - sh.frame_theta[i]) > 0.2          # apart by more than 11 degrees
+        with e.lock:
+            e.t = float(sh.frame_t[i])
+        e.draw(e.t, force_status=True)
+        time.sleep(1.2)
+        img = pg.canvas_image()
+        h, w = img.shape[:2]
+        stations = slice(10, 31)                     # the outer two thirds: away from the hub, where both meet
+
+        def looks(handle, frame):
+            c = np.asarray(handle.vertices, float).reshape(-1, 4, 3).mean(axis=1)[stations]
+            uv = project(e.client.camera, _rotate_z(c, frame.wxyz), w, h)
+            return np.array([img[int(round(v)), int(round(u))] for u, v in uv if 0 <= u < w and 0 <= v < h])
+
+        ghost, link = looks(e.ghost_link, e.ghost_frame), looks(e.link, e.frame)
+        print(f"ghost pixels {ghost.mean(axis=0).round()} (spread {np.ptp(ghost, axis=1).mean():.0f}), "
+              f"link {link.mean(axis=0).round()}")
+        assert ghost.shape[0] >= 15 and link.shape[0] >= 15
+        # drawn: tinted (not the white ground, the grey grid or black text), paler than the solid link
+        assert np.mean(np.ptp(ghost, axis=1) > 25) > 0.8
+        assert ghost.mean() > link.mean() + 30
+        shot(pg.page, "shaping.png")
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.page.close()
+
 def test_teacher_code_follower_follows_play_and_time_wrong_code_refused(servers, browser):
     hub = servers["scene"]
     a_pg, a = open_explorer(servers, browser, (1024, 768))

@@ -13,7 +13,9 @@
    the shaper designed from the model and run on a rig whose frequencies are the measured ones
    (the model rig with the design frequencies scaled by model/measured, mode by mode).
 
-    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_shaping.py [--repeat 15] [--calibration]
+4. ``--explorer``: the 3D explorer's shaper picker, one shaped pair and its sensitivity curve.
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_shaping.py [--repeat 15] [--calibration] [--explorer]
 """
 from __future__ import annotations
 
@@ -92,6 +94,33 @@ def bench_sweep(rig):
               + (f"[{band.min():+.0f}, {band.max():+.0f}] %" if band.size else "none"))
 
 
+def bench_explorer(repeat):
+    """The 3D explorer's shaper picker: one shaped pair (server.sim_adapter.shaped_runs at the explorer's
+    RUN_DURATION_S, RUN_FS and FPS: design, shaped and unshaped runs, residuals) and its sensitivity curve,
+    on the scenario tang2021-steel with its own damping (the picker's default rig)."""
+    from cablelink.server import scene, sim_adapter
+
+    zeta = scene._default_zeta("tang2021-steel")
+    rig = scene.load_scenario("tang2021-steel", allow_path=False).rig
+    kw = dict(scenario="tang2021-steel", zeta=zeta, fs=scene.RUN_FS, duration=scene.RUN_DURATION_S,
+              frame_fps=scene.FPS)
+    print(f"4. the explorer's shaper picker (tang2021-steel, zeta {zeta:g}, {scene.RUN_DURATION_S:g} s at "
+          f"{scene.RUN_FS:g} Hz, {scene.FPS:g} frames/s), median of {repeat}")
+    for kind, modes in SHAPERS:
+        sim_adapter.shaped_runs(rig, shaper=kind, shaper_modes=modes, **kw)          # the EI design's cache
+        wall, cpu = [], []
+        for _ in range(repeat):
+            c0, t0 = time.process_time(), time.perf_counter()
+            pair = sim_adapter.shaped_runs(rig, shaper=kind, shaper_modes=modes, **kw)
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+        print(f"   {kind.upper():3s} {modes} modes: shaped pair {_median_ms(wall):.0f} ms (CPU {_median_ms(cpu):.0f} ms); "
+              f"residual tip peak {100 * pair.residual['ratio']['tip_peak']:.2f} % of the unshaped")
+        c0, t0 = time.process_time(), time.perf_counter()
+        sim_adapter.shaped_sensitivity(rig, scenario="tang2021-steel", shaper=kind, shaper_modes=modes, zeta=zeta)
+        print(f"       sensitivity curve (61 deltas): {time.perf_counter() - t0:.2f} s (CPU {time.process_time() - c0:.2f} s)")
+
+
 def _ratio_row(truth, shapers, **kw):
     return [100 * compare(truth, sh, **kw).ratios["tip_amplitude"] for sh in shapers]
 
@@ -149,10 +178,13 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--calibration", action="store_true", help="also the figures of what calibration buys (slow)")
     ap.add_argument("--no-timing", action="store_true", help="only the calibration figures")
+    ap.add_argument("--explorer", action="store_true", help="only the 3D explorer's shaper picker (pair and curve)")
     a = ap.parse_args(argv)
     rig = Rig()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    if not a.no_timing:
+    if a.explorer:
+        bench_explorer(a.repeat)
+    elif not a.no_timing:
         bench_design_and_run(rig, a.repeat)
         bench_sweep(rig)
     if a.calibration:

@@ -898,7 +898,8 @@ class ClientExplorer:
             self.w_consistent.value = False
             self.w_zeta.value = _default_zeta(DEFAULT_SCENARIO)
             self.w_point.value = self.w_hinge.value = False
-            self.w_shaper.value = "none"
+            self.w_shaper.value, self.w_shaper_modes.value = "none", 2
+            self.w_shaper_tol.value = 100 * DEFAULT_EI_TOLERANCE
         finally:
             with self.lock:
                 self._applying = False
@@ -1444,8 +1445,9 @@ class ClientExplorer:
             self.shaping_error = text if error else None
         self._send(self.shaper_note, "content", text)
 
-    def _unshape(self, note: str):
-        """No shaped pair shown: the ghost and the residual hidden, the main link back to the unshaped run."""
+    def _unshape(self, note: str, error: bool = True):
+        """No shaped pair shown: the ghost and the residual hidden, the main link back to the unshaped run;
+        ``note`` beside the picker (``error``: why the pair cannot be run)."""
         with self.lock:
             pair, self.shaped, self.shaped_key, self.ghost_run = self.shaped, None, None, None
             was_shown = pair is not None and self.run is pair.shaped
@@ -1456,7 +1458,7 @@ class ClientExplorer:
             self._send(self.residual_md, "visible", False)
             self._send(self.sens_fig, "visible", False)
         self.sensitivity_key = None
-        self._shaping_message(note, error=note is not SHAPER_INTRO and not note.startswith("ℹ️"))
+        self._shaping_message(note, error=error)
         if was_shown:
             self.recompute()
 
@@ -1467,11 +1469,11 @@ class ClientExplorer:
         label = self.w_shaper.value
         kind = geo.SHAPER_CHOICES.get(label)
         if kind is None:
-            self._unshape(SHAPER_INTRO)
+            self._unshape(SHAPER_INTRO, error=False)
             return
         if run_key is None or run_key[3] != "manoeuvre":
             self._unshape(f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
-                          "to see it shaped and unshaped.")
+                          "to see it shaped and unshaped.", error=False)
             return
         rig, scenario, zeta = run_key[0], run_key[1], run_key[2]
         try:

@@ -465,7 +465,7 @@ def shaping_residual_markdown(shaper: dict, residual: dict, time_penalty_s: floa
             f"| tip | shaped | unshaped | ratio |\n|---|---|---|---|\n"
             f"| peak | {_mm(sh['tip_peak_m'])} | {_mm(un['tip_peak_m'])} | {_pct(ratio['tip_peak'])} |\n"
             f"| rms | {_mm(sh['tip_rms_m'])} | {_mm(un['tip_rms_m'])} | {_pct(ratio['tip_rms'])} |\n\n"
-            f"Solid link: shaped; translucent: unshaped.")
+            f"Solid link and the live plot: shaped; translucent link: unshaped.")
 
 
 def sensitivity_figure(curve: dict, height: int = 210) -> FigureJSON:

@@ -189,11 +189,19 @@ def test_picker_is_cheap_coalesced_and_off_the_callback(explorer):
     assert e.shapings < 8
     assert e.shaped is not None and e.shaped.shaper["modes"] == 3 and e.shaped.shaper["kind"] == "zv"
     assert e.run is e.shaped.shaped and e.ghost_run is e.shaped.unshaped
+    assert e.run.result.options["manoeuvre"]["shaper"]["modes"] == 3
     # EI: its tolerance control appears and is used
     e.w_shaper.value = "EI"
     e.w_shaper_tol.value = 10.0
     settle(e)
     assert e.w_shaper_tol.visible and e.shaped.shaper["tolerance_pct"] == pytest.approx(10.0)
+    # reset all: no shaper, the unshaped run animated again
+    e.reset_all()
+    settle(e)
+    assert e.w_shaper.value == "none" and not e.w_shaper_tol.visible and e.w_shaper_modes.value == 2
+    assert e.shaped is None and e.ghost_run is None and not e.ghost_frame.visible
+    assert e.run is not None and e.run.frame_theta[-1] == pytest.approx(math.pi / 2, rel=1e-6)
+    assert "shaper" not in e.run.result.options["manoeuvre"]
 
 
 def test_every_picker_control_has_a_hint_and_follows_the_teacher(explorer):

@@ -30,8 +30,8 @@ import math
 import threading
 import time
 import warnings
-from concurrent.futures import ThreadPoolExecutor
-from functools import lru_cache
+from collections import OrderedDict
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 import viser
@@ -427,20 +427,62 @@ SHAPER_INTRO = ("Pick a shaper: the manoeuvre (show = manoeuvre) is run shaped a
 GHOST_OPACITY = 0.35
 
 
-@lru_cache(maxsize=8)
-def _shaped_pair(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float):
-    """The shaped and unshaped runs of one rig and shaper (:func:`sim_adapter.shaped_runs`), shared by the
-    browsers (a class following its teacher asks the same pair thirty times)."""
+class OnceEach:
+    """``fn(*key)`` computed once per key for all the browsers, also when they ask at the same moment.
+
+    A class following its teacher asks for the same shaped pair and curve thirty times at once: the
+    first caller computes, the others wait for its answer (a plain cache would let all thirty compute).
+    The last ``size`` answers are kept; an exception reaches every waiter and is not kept.
+    """
+
+    def __init__(self, fn, size: int):
+        self.fn, self.size = fn, size
+        self.calls = 0                  # computations actually run
+        self._lock = threading.Lock()
+        self._answers: OrderedDict = OrderedDict()      # key -> Future
+
+    def __call__(self, *key):
+        with self._lock:
+            future = self._answers.get(key)
+            owner = future is None
+            if owner:
+                future = self._answers[key] = Future()
+                self.calls += 1
+                while len(self._answers) > self.size:
+                    self._answers.popitem(last=False)
+            else:
+                self._answers.move_to_end(key)
+        if owner:
+            try:
+                future.set_result(self.fn(*key))
+            except BaseException as err:
+                future.set_exception(err)
+                with self._lock:
+                    if self._answers.get(key) is future:
+                        del self._answers[key]
+        return future.result()
+
+    def cache_clear(self):
+        with self._lock:
+            self._answers.clear()
+
+
+def _compute_pair(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float):
+    """The shaped and unshaped runs of one rig and shaper (:func:`sim_adapter.shaped_runs`) at the explorer's
+    duration, output rate and frame rate."""
     return sim_adapter.shaped_runs(rig, scenario=scenario, shaper=kind, shaper_modes=modes,
                                    shaper_tolerance_pct=tolerance_pct, zeta=zeta, fs=RUN_FS, duration=RUN_DURATION_S,
                                    frame_fps=FPS)
 
 
-@lru_cache(maxsize=16)
-def _sensitivity_curve(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float) -> dict:
-    """The sensitivity curve (:func:`sim_adapter.shaped_sensitivity`, delta -30..+30 %), shared by the browsers."""
+def _compute_curve(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float) -> dict:
+    """The sensitivity curve (:func:`sim_adapter.shaped_sensitivity`, delta -30..+30 %)."""
     return sim_adapter.shaped_sensitivity(rig, scenario=scenario, shaper=kind, shaper_modes=modes,
                                           shaper_tolerance_pct=tolerance_pct, zeta=zeta)
+
+
+_shaped_pair = OnceEach(_compute_pair, 8)
+_sensitivity_curve = OnceEach(_compute_curve, 16)
 
 
 def shaper_modes_of(value) -> int:

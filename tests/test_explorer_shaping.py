@@ -210,3 +210,41 @@ def test_every_picker_control_has_a_hint_and_follows_the_teacher(explorer):
     for w in (e.w_shaper, e.w_shaper_modes, e.w_shaper_tol):
         assert w.hint and len(w.hint) > 20
     assert {"w_shaper", "w_shaper_modes", "w_shaper_tol"} <= set(ClientExplorer.SHARED)
+
+
+def test_browsers_asking_the_same_pair_at_once_compute_it_once():
+    """A class following its teacher: thirty browsers ask for the same pair at the same moment."""
+    import threading
+
+    from cablelink.server.scene import OnceEach
+    from cablelink.solver.parameters import ParameterError
+
+    started, release = threading.Event(), threading.Event()
+
+    def slow(a, b):
+        started.set()
+        release.wait(10)
+        if a < 0:
+            raise ParameterError("shaper_modes", "must be from 1 to 4")
+        return {"sum": a + b}
+
+    once = OnceEach(slow, size=2)
+    answers = []
+    threads = [threading.Thread(target=lambda: answers.append(once(1, 2))) for _ in range(30)]
+    for t in threads:
+        t.start()
+    assert started.wait(10)
+    time.sleep(0.2)
+    release.set()
+    for t in threads:
+        t.join(10)
+    assert once.calls == 1 and len(answers) == 30 and all(a is answers[0] for a in answers)
+    assert once(1, 2) is answers[0] and once.calls == 1
+    with pytest.raises(ParameterError):                     # an error reaches the caller and is not kept
+        once(-1, 0)
+    with pytest.raises(ParameterError):
+        once(-1, 0)
+    assert once.calls == 3
+    once(2, 2), once(3, 3)                                   # the last two kept: (1, 2) computed again
+    once(1, 2)
+    assert once.calls == 6

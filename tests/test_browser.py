@@ -634,6 +634,7 @@ def test_shaper_picker_draws_the_unshaped_link_the_residual_and_the_sensitivity(
         with e.lock:
             e.t = float(sh.frame_t[i])
         e.draw(e.t, force_status=True)
+        wait_framed(pg, e)                           # the pixels are found with the camera the browser reports
         time.sleep(1.2)
         img = pg.canvas_image()
         h, w = img.shape[:2]

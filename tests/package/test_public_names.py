@@ -1,0 +1,26 @@
+"""The Python names docs/conventions.md promises to scripts (its "The Python package" section) import."""
+from __future__ import annotations
+
+import importlib
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def promised_names() -> list[tuple[str, str]]:
+    text = (ROOT / "docs" / "conventions.md").read_text()
+    section = text.split("### The Python package", 1)[1].split("\n#", 1)[0]
+    names = section.split("The Python names a script may use", 1)[1]
+    pairs = []
+    # "`A`, `B` (`cablelink.x.y`...)": every backticked name before a parenthesised module
+    for group, module in re.findall(r"((?:`\w+`(?:,\s*|\s+))+)\(`(cablelink\.[\w.]+)`", names):
+        pairs += [(module, name) for name in re.findall(r"`(\w+)`", group)]
+    return pairs
+
+
+def test_every_promised_name_imports():
+    pairs = promised_names()
+    assert len(pairs) >= 15, pairs        # the section lists them all: a broken parse must not pass
+    missing = [f"{m}.{n}" for m, n in pairs if not hasattr(importlib.import_module(m), n)]
+    assert not missing, missing

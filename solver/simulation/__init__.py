@@ -122,9 +122,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .manoeuvre import Manoeuvre
-from .mode_shapes import mode_shapes, refuse_located_effects
-from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
+from ..manoeuvre import Manoeuvre
+from ..mode_shapes import mode_shapes, refuse_located_effects
+from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
 
 __all__ = ["simulate", "SimulationResult", "ModalModel", "backbone", "CSV_COLUMNS", "DEFAULT_ZETA",
            "free_vibration_frequency", "scenario_settings"]
@@ -142,7 +142,7 @@ DEFAULT_ZETA = 0.052
 def scenario_settings(tables: dict | None, **manoeuvre_overrides):
     """``(manoeuvre, zeta)`` from a scenario's ``[manoeuvre]`` and ``[damping]`` tables
     (``Scenario.tables``); overrides that are not None win; defaults: the paper's manoeuvre, DEFAULT_ZETA."""
-    from .manoeuvre import manoeuvre_from_table
+    from ..manoeuvre import manoeuvre_from_table
 
     tables = tables or {}
     damping = tables.get("damping") or {}

@@ -86,7 +86,8 @@ import numpy as np
 from .frequencies import natural_frequencies
 from .manoeuvre import Manoeuvre
 from .parameters import ParameterError, Rig
-from .simulation import DEFAULT_ZETA, ModalModel, SimulationResult, _zeta_array, simulate
+from .simulation import DEFAULT_ZETA, ModalModel, SimulationResult, simulate
+from .simulation.damping import zeta_array
 
 __all__ = ["SHAPERS", "DEFAULT_EI_TOLERANCE", "MAX_SHAPER_MODES", "Shaper", "ShapedManoeuvre", "mode_shaper",
            "convolve", "design_shaper", "percentage_vibration", "residual", "compare", "Comparison",
@@ -300,7 +301,7 @@ def design_shaper(rig: Rig, kind: str = "zvd", modes: int = 1, *, zeta=DEFAULT_Z
     f = f * scale
     if not np.all(np.isfinite(f) & (f > 0)):
         raise ParameterError("design_scale", "the design frequencies must be finite and > 0")
-    z = _zeta_array(zeta, modes)
+    z = zeta_array(zeta, modes)
     seq = None
     for fi, zi in zip(f, z):
         one = mode_shaper(kind, fi, zi, vtol)

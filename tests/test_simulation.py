@@ -285,7 +285,7 @@ def test_fast_integrator_is_the_general_one(kw, monkeypatch):
 
     With the swaps of T0 = 0 cut like the general integrator does (``_KINK`` off) the steps are the same;
     taken through (the default) the answer moves by far less than the error of the 20 ms step (~1e-3)."""
-    import cablelink.solver.simulation as sim
+    import cablelink.solver.simulation.run as sim
 
     kw = dict(kw)
     rig = kw.pop("rig", STEEL)

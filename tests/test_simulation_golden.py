@@ -112,16 +112,33 @@ def now(tmp_path_factory):
         return {k: f[k] for k in f.files}
 
 
+#: the one output allowed to move, by at most this many units in the last place: the reported compression
+#: P was ``(T1/l1 + T2/l2) L`` for the tip at (L, v(L)) and ``T1 x/l1 + T2 x/l2`` in the integrators; the
+#: split gave P one owner (solver/simulation/cables.py, the integrators' form), which rounds differently
+#: in 1 or 2 ulp on about a third of the samples. Nothing the integrators compute depends on the reported P.
+ULP_ALLOWED = {"axial_load_N": 2}
+
+
 def _assert_identical(golden, now, prefix):
     keys = [k for k in now if k.startswith(prefix + "/")]
     assert keys and set(keys) <= set(golden), sorted(set(keys) - set(golden))
+    wrong = []
     for key in keys:
-        value = now[key]
-        ref = golden[key]
-        assert value.shape == ref.shape, f"{key}: shape {value.shape}, golden {ref.shape}"
-        if not np.array_equal(value, ref, equal_nan=True):
-            diff = np.nanmax(np.abs(value.astype(float) - ref.astype(float)))
-            pytest.fail(f"{key} is not bit-identical to the golden output: max |difference| {diff:.3g}")
+        value, ref = now[key], golden[key]
+        if value.shape != ref.shape:
+            wrong.append(f"{key}: shape {value.shape}, golden {ref.shape}")
+            continue
+        if np.array_equal(value, ref, equal_nan=True):
+            continue
+        maxulp = ULP_ALLOWED.get(key.split("/", 1)[1])
+        if maxulp is not None:
+            ulps = np.abs(value - ref) / np.spacing(np.abs(ref))
+            if np.all(np.isfinite(value)) and np.max(ulps) <= maxulp:
+                continue
+        diff = np.nanmax(np.abs(value.astype(float) - ref.astype(float)))
+        wrong.append(f"{key}: max |difference| {diff:.3g}")
+    if wrong:
+        pytest.fail("not bit-identical to the golden output: " + "; ".join(wrong))
 
 
 @pytest.mark.parametrize("name", list(CASES))

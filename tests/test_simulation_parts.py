@@ -1,4 +1,4 @@
-"""Parts of the time simulator (solver/simulation.py) tested alone, against what they did not compute.
+"""Parts of the time simulator (solver/simulation/) tested alone, against what they did not compute.
 
 * the exponential integrator's phi functions against ``scipy.linalg.expm`` of the augmented matrix;
 * the event locator's cubic Hermite root against cubics whose root is known (Hermite reproduces them);
@@ -18,7 +18,9 @@ from scipy.linalg import expm
 
 from cablelink.solver.manoeuvre import Manoeuvre
 from cablelink.solver.parameters import Rig, rig_tip_spring_and_axial_load
-from cablelink.solver.simulation import ModalModel, _hermite_root, _phis, simulate
+from cablelink.solver.simulation import ModalModel, simulate
+from cablelink.solver.simulation.events import hermite_root as _hermite_root
+from cablelink.solver.simulation.phi import phis as _phis
 
 STEEL = Rig()
 
@@ -139,7 +141,7 @@ def test_linearised_cable_spring_is_the_hessian_of_the_cable_energy(foreshorteni
                 H[i, j] = (E(ei + ej) - E(ei - ej) - E(-ei + ej) + E(-ei - ej)) / (4 * h * h)
         return H
     H = (4 * hessian(5e-6) - hessian(1e-5)) / 3          # Richardson: the O(h^2) of the differences removed
-    K = model._K_regime(2)
+    K = model.cable_hessian(2)
     np.testing.assert_allclose(K, H, rtol=1e-5, atol=1e-6 * np.max(np.abs(K)))
     if not foreshortening:
         K_tip, _ = rig_tip_spring_and_axial_load(rig)

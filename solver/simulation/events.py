@@ -1,0 +1,82 @@
+"""Taut/slack switches: locating them in a step, the states after them.
+
+A switch of cable i is a zero of its switching function: the tension before clipping
+``g_i = T0 + k (l_i - l0)`` (:mod:`.cables`) with T0 > 0, or with T0 = 0 and the tip at
+(L, v(L)) ``-v(L)`` and ``v(L)`` (both cables are slack exactly at v(L) = 0 and swap there: cable 1,
+anchored at +D, is taut for v(L) < 0). Over a step of length tau the integrator knows each
+function's values and rates at both ends; the switch is the first root of their cubic Hermite
+interpolant (:func:`hermite_root`), the step is cut there (or, T0 = 0 in the hold, taken through).
+"""
+from __future__ import annotations
+
+from ..parameters import ParameterError
+
+
+def diverged(t: float) -> ParameterError:
+    """The error of a run whose tip went beyond the link's length at time ``t`` [s]."""
+    return ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): the cables' "
+                          "compression buckles the link in this small-deflection model; lower k or T0, or leave "
+                          "the compression out (axial_softening off)")
+
+
+def swap_states(g1, g2, yd):
+    """Cable states after a T0 = 0 swap with the tip at (L, v(L)): the cables swap where v(L) = 0,
+    both at once, to the side v(L) is heading (cable 1 taut for v(L) < 0); at the step's start
+    (``yd`` None) the tensions before clipping at the step's end decide."""
+    return [g1 > 0, g2 > 0] if yd is None else [yd < 0, yd > 0]
+
+
+def switched(taut, new, t, events):
+    """``new`` cable states, each change at time ``t`` appended to ``events`` as ``(t, cable, taut)``."""
+    for j in (0, 1):
+        if new[j] != taut[j]:
+            events.append((t, j + 1, new[j]))
+    return new
+
+
+def first_switch(ends, taut, tau):
+    """``(offset, cable)`` of the earliest taut/slack switch in a step of length ``tau``; ``ends`` per
+    cable ``(g_start, g_end, g'_start, g'_end)`` (tension before clipping), ``taut`` the states at the start."""
+    best = None
+    for i, (ga, gb, va, vb) in enumerate(ends):
+        if (gb > 0) == taut[i]:
+            continue
+        root = hermite_root(ga, gb, va, vb, tau) if (ga > 0) != (gb > 0) else 0.0
+        if best is None or root < best[0]:
+            best = (root, i)
+    return best
+
+
+def hermite_root(ga, gb, va, vb, tau):
+    """First root in [0, tau] of the cubic Hermite interpolant of g (values ga, gb, slopes va, vb).
+
+    With ``u = s/tau``, ``m_a = va tau``, ``m_b = vb tau`` the interpolant is
+    ``g(u) = ga + m_a u + (3 (gb - ga) - 2 m_a - m_b) u^2 + (2 (ga - gb) + m_a + m_b) u^3``; its root is
+    found by Newton's method kept inside a bracket that halves when a step leaves it (from the
+    secant's root), converged to 1e-14 of the step. Returns the offset s [s] (tau for u = 1).
+    """
+    ma, mb = va * tau, vb * tau
+    c0, c1 = ga, ma
+    c2 = 3 * (gb - ga) - 2 * ma - mb
+    c3 = 2 * (ga - gb) + ma + mb
+    lo, hi = 0.0, 1.0                     # g(lo) on ga's side, g(hi) on gb's side
+    u = ga / (ga - gb) if ga != gb else 0.5
+    for _ in range(30):
+        f = ((c3 * u + c2) * u + c1) * u + c0
+        if f == 0.0:
+            break
+        if (f > 0) == (ga > 0):
+            lo = u
+        else:
+            hi = u
+        df = (3 * c3 * u + 2 * c2) * u + c1
+        un = u - f / df if df != 0 else 0.5 * (lo + hi)
+        # converged first: a Newton step that lands on the bracket's end it just moved is the root,
+        # not a reason to bisect away from it (that cost up to 1e-8 tau)
+        if abs(un - u) < 1e-14:
+            u = min(max(un, lo), hi)
+            break
+        if not lo < un < hi:
+            un = 0.5 * (lo + hi)
+        u = un
+    return float(min(max(u, 0.0), 1.0) * tau)

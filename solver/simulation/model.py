@@ -1,0 +1,188 @@
+"""The modal model of a rig: the equations of motion in the rig's own modes.
+
+Equations of motion
+-------------------
+From the paper's energies (Eqs. 3-11) with the hub angle theta(t) prescribed.
+A point of the link is at ``T(theta) (s, v)``, the payload centre at
+``T(theta) (L + e, w)`` with ``w = v(L) + e v'(L)``. The kinetic energy is
+
+    T = rho/2 int [theta'^2 v^2 + (v_t + theta' s)^2] ds
+        + mp/2 [theta'^2 w^2 + (w_t + theta' (L + e))^2] + Jp/2 (theta' + v'_t(L))^2,
+
+and the Euler-Lagrange equation of the link is
+
+    EI v'''' + rho (v_tt + s theta'' - v theta'^2) = 0.
+
+**Sign of the rotating-frame term.** ``d/dt dT/dv_t = rho (v_tt + s theta'')``
+and ``dT/dv = + rho theta'^2 v``, so the term enters as ``- rho v theta'^2``:
+the centrifugal acceleration ``theta'^2 r`` of a point pushes it *away* from
+the link's axis, a softening. Eq. 22 prints ``+ v theta'^2``; that is a sign
+slip (it would make the spin a stiffening of the transverse motion with no
+axial force to cause it). We use the Euler-Lagrange sign, ``- v theta'^2``.
+The *centrifugal stiffening* of a rotating beam is a different, second-order
+effect: the axial tension ``N(s) = theta'^2 [rho (L^2 - s^2)/2 + mp (L + e)]``
+acting through the foreshortening, potential ``1/2 int N v'^2``; it is
+offered as ``centrifugal=True`` (off by default, as in the paper).
+
+With ``v = sum Psi_i q_i`` in the mass-normalised modes of
+:func:`cablelink.solver.mode_shapes.mode_shapes` (of the rig as given, so with cables
+the modes already carry the linearised cable spring and the pretension's
+compression and the linear frequencies are exact for any number of modes)::
+
+    q'' + C q' + K_b q + dVc/dq = - theta'' b + theta'^2 (S - c G_c) q
+
+* ``b_i = int rho s Psi_i + mp (L + e) W_i + Jp Psi_i'(L)`` (``W_i = Psi_i(L) + e Psi_i'(L)``),
+  the inertial forcing ``rho s theta''`` and the payload's share;
+* ``S = I - Jp Psi'(L) Psi'(L)^T`` (the payload's rotation has no ``theta'^2`` term);
+* ``K_b = diag(omega^2) - K_lin`` the bending (and hub spring) stiffness,
+  ``K_lin`` the cables' linearisation the modes carry;
+* ``G_c = int N(s)/theta'^2 Psi_i' Psi_j'``, ``c = 1`` with ``centrifugal``;
+* ``C = diag(2 zeta_i omega_i)`` (:mod:`.damping`);
+* ``dVc/dq`` the cables as they are (:mod:`.cables`): the transverse pull at the tip
+  ``-(T1 (y - D)/l1 + T2 (y + D)/l2) a`` and, with ``axial_softening`` (default), the compression
+  ``P G q``, ``G_ij = int Psi_i' Psi_j' ds``, ``P = sum T_i L/l_i``. On the paper's manoeuvre it changes
+  the peak tip deflection by +3.0 % (docs/conventions.md: about 3 %). ``P G q`` with a P that depends on
+  the state is not a potential force: this model does not conserve energy exactly (see
+  notes/issue-3-simulation.md). Its potential form, ``foreshortening=True``, puts the foreshortened tip
+  ``x = L - 1/2 q^T G q`` in the cable lengths (then ``P = sum T_i x/l_i``, from ``Vc = sum T_i^2/(2k)``);
+  it changes the peak by +9 % and makes both cables slack in a band around v(L) = 0 (experimental, see
+  the notes). With ``axial_softening=False`` the model is the paper's (exactly conservative); P is still
+  reported.
+
+The integrals are Gauss-Legendre (16 points a panel, a panel per half wavelength of the highest mode
+and four more): exact to rounding for the smooth mode shapes.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..mode_shapes import mode_shapes, refuse_located_effects
+from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
+from .cables import cable_arrays, cable_energy, linearised_spring, rest_length
+from .damping import DEFAULT_ZETA, zeta_array
+from .products import mm
+
+_LEGGAUSS16 = np.polynomial.legendre.leggauss(16)
+
+
+def quadrature(L: float, n_panels: int):
+    """Nodes s [m] and weights [m] of 16-point Gauss-Legendre on ``n_panels`` equal panels of [0, L]."""
+    x, w = _LEGGAUSS16
+    edges = np.linspace(0.0, L, n_panels + 1)
+    h = np.diff(edges)
+    s = (0.5 * h[:, None] * (x + 1) + edges[:-1, None]).ravel()
+    wt = (0.5 * h[:, None] * w).ravel()
+    return s, wt
+
+
+class ModalModel:
+    """Precomputed modal quantities of one rig (see the module docstring).
+
+    Attributes: ``n`` modes, ``omega`` [rad/s], ``zeta``, the tip's mode values ``a = Psi(L)`` and
+    slopes ``r = Psi'(L)``, the forcing ``b``, ``G``, ``Gc``, ``S``, ``K_lin``, ``K_b``, ``C``, ``l0`` [m].
+    Its regimes (:meth:`regime`) and link-shape bases (:meth:`shape_basis`) are computed once, when
+    first asked, and kept: derived quantities of the model, never the state of a run.
+    """
+
+    def __init__(self, rig: Rig, modes: int = 8, *, zeta=DEFAULT_ZETA, axial_softening: bool = True,
+                 centrifugal: bool = False, rotating_frame: bool = True, foreshortening: bool = False):
+        if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)):
+            raise ParameterError("modes", f"must be an integer, got {modes!r}")
+        if not 1 <= int(modes) <= 60:
+            raise ParameterError("modes", f"must be from 1 to 60, got {modes}")
+        n = self.n = int(modes)
+        self.rig = rig
+        self.foreshortening = bool(foreshortening)
+        self.axial_softening = bool(axial_softening) or self.foreshortening
+        self.centrifugal = bool(centrifugal)
+        self.rotating_frame = bool(rotating_frame)
+        refuse_located_effects(rig)         # its modal couplings below assume a uniform link
+        self.shapes = ms = mode_shapes(rig, n)
+        self.omega = ms.omega.copy()
+        self.zeta = zeta_array(zeta, n)
+        L, e = rig.L, rig.e
+        s, wt = quadrature(L, int(np.ceil(np.max(ms.lam) / np.pi)) + 4)
+        psi, dpsi = ms(s), ms(s, 1)
+        a, r = ms.tip()
+        self.a, self.r = a, r
+        W = a + e * r
+        self.b = psi @ (rig.rho * s * wt) + rig.mp * (L + e) * W + rig.Jp * r
+        self.G = (dpsi * wt) @ dpsi.T
+        Ns = rig.rho * (L**2 - s**2) / 2 + rig.mp * (L + e)
+        self.Gc = (dpsi * (Ns * wt)) @ dpsi.T
+        self.S = np.eye(n) - rig.Jp * np.outer(r, r)
+        # the cables' linearisation the modes carry (docs/conventions.md cable_pretension)
+        K_tip, P0 = rig_tip_spring_and_axial_load(rig)
+        self.K_lin = K_tip * np.outer(a, a) - P0 * self.G
+        self.K_b = np.diag(self.omega**2) - self.K_lin
+        self.C = np.diag(2 * self.zeta * self.omega)
+        self.cables = bool(rig.cables)
+        self.l0 = rest_length(L, rig.D)
+        self._regimes = {}
+        self._shape_bases = {}
+
+    @property
+    def spin_matrix(self) -> np.ndarray:
+        """``S - c G_c`` (zero without the rotating-frame term): the coefficient of theta'^2 q."""
+        n = self.n
+        return (self.S if self.rotating_frame else np.zeros((n, n))) - (self.Gc if self.centrifugal else 0.0)
+
+    # ---------------------------------------------------------------- cables
+    def cable_state(self, q):
+        """Tip (x, y), lengths, unclipped tensions g and tensions T for q (n,) or (N, n) (:mod:`.cables`)."""
+        q = np.asarray(q, float)
+        rig = self.rig
+        y = mm(q, self.a) if q.ndim == 2 else q @ self.a
+        x = rig.L - 0.5 * np.sum((q @ self.G) * q, axis=-1) if self.foreshortening else np.full_like(y, rig.L)
+        d1, d2, l1, l2, g1, g2, T1, T2 = cable_arrays(x, y, rig.D, rig.T0, rig.k, self.l0)
+        if not self.cables:
+            g1 = g2 = np.full_like(y, -1.0)
+            T1, T2 = np.maximum(g1, 0.0), np.maximum(g2, 0.0)
+        return x, y, l1, l2, g1, g2, T1, T2
+
+    def cable_energy(self, q):
+        """Energy [J] of the cables beyond the rest state for q (n,) or (N, n)."""
+        x, y, l1, l2, g1, g2, T1, T2 = self.cable_state(q)
+        if not self.cables:
+            return np.zeros_like(y)
+        return cable_energy(T1, T2, l1, l2, self.rig.k, self.rig.T0, self.l0)
+
+    def energy(self, q, qd):
+        """Link + payload + cables energy [J] in the rotating frame (conserved with the hub held, zeta = 0)."""
+        q, qd = np.atleast_2d(q), np.atleast_2d(qd)
+        kin = 0.5 * np.sum(qd * qd, axis=1)
+        strain = 0.5 * np.sum((q @ self.K_b) * q, axis=1)
+        return kin + strain + self.cable_energy(q)
+
+    def cable_spring(self, count: int) -> tuple[float, float]:
+        """``(kappa, mu)`` of the linearised cable spring with ``count`` cables taut (:mod:`.cables`)."""
+        rig = self.rig
+        return linearised_spring(self.cables, rig.k, rig.D, rig.L, rig.T0, self.l0, count, self.axial_softening)
+
+    def cable_hessian(self, count: int) -> np.ndarray:
+        """Hessian ``kappa a a^T - mu G`` of the cables' energy at q = 0 with ``count`` cables taut (each adds the same)."""
+        K = np.zeros((self.n, self.n))
+        if not self.cables or count == 0:
+            return K
+        kappa, mu = self.cable_spring(count)
+        K += kappa * np.outer(self.a, self.a)
+        if self.axial_softening:
+            K -= mu * self.G
+        return K
+
+    def regime(self, count: int):
+        """The linear part with ``count`` cables taut (:class:`.regimes.Regime`), built once."""
+        reg = self._regimes.get(count)
+        if reg is None:
+            from .regimes import Regime
+
+            reg = self._regimes[count] = Regime(self, count)
+        return reg
+
+    def shape_basis(self, npts: int):
+        """``(s, Psi(s))``: ``npts`` equally spaced points of the link [m] and the modes there (n, npts)."""
+        basis = self._shape_bases.get(npts)
+        if basis is None:
+            s = np.linspace(0.0, self.rig.L, npts)
+            basis = self._shape_bases[npts] = (s, self.shapes(s))
+        return basis

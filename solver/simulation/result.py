@@ -1,0 +1,118 @@
+"""What :func:`~cablelink.solver.simulation.simulate` answers: the records, the CSV and JSON of docs/conventions.md.
+
+``tip_m`` is the tip deflection v(L, t) [m] in the rotating frame, ``d_rtp_m`` the payload centre's
+distance from its rigid-link place (signed as v(L)), ``tension1_N`` the cable anchored at (0, +D),
+``axial_load_N`` the cables' compression P of the link (:mod:`.cables`).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from typing import TYPE_CHECKING
+
+from ..parameters import Rig
+
+if TYPE_CHECKING:
+    from .model import ModalModel
+
+#: the CSV's columns (docs/conventions.md, ``cablelink simulate --csv``)
+CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
+
+
+@dataclass
+class SimulationResult:
+    """Outputs of :func:`~cablelink.solver.simulation.simulate` (SI units; ``tip_m`` in the rotating frame)."""
+
+    rig: Rig
+    options: dict
+    time_s: np.ndarray
+    theta_rad: np.ndarray
+    tip_m: np.ndarray
+    d_rtp_m: np.ndarray
+    tension1_N: np.ndarray
+    tension2_N: np.ndarray
+    axial_load_N: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    frames: dict
+    modal_frequencies_hz: np.ndarray
+    events: list = field(default_factory=list)
+    steps: int = 0
+    model: ModalModel | None = None
+
+    @property
+    def energy_J(self) -> np.ndarray:
+        """Link + payload + cables energy [J] at the output samples (rotating frame)."""
+        e = self.__dict__.get("_energy")
+        if e is None:
+            e = self.__dict__["_energy"] = self.model.energy(self.q, self.qd)
+        return e
+
+    def to_csv_rows(self):
+        """Header and rows of the CSV of CONVENTIONS.md."""
+        cols = [self.time_s, self.theta_rad, self.tip_m, self.d_rtp_m, self.tension1_N, self.tension2_N]
+        return list(CSV_COLUMNS), np.column_stack(cols)
+
+    def to_csv(self) -> str:
+        header, rows = self.to_csv_rows()
+        lines = [",".join(header)]
+        lines += [",".join(f"{v:.10g}" for v in row) for row in rows]
+        return "\n".join(lines) + "\n"
+
+    def summary(self) -> dict:
+        man_end = self.options.get("manoeuvre", {}).get("end", 0.0)
+        free = self.time_s >= man_end
+        f_free = free_vibration_frequency(self.time_s[free], self.tip_m[free])
+        return {
+            "peak_tip_m": float(np.max(np.abs(self.tip_m))) if self.tip_m.size else 0.0,
+            "peak_d_rtp_m": float(np.max(np.abs(self.d_rtp_m))) if self.d_rtp_m.size else 0.0,
+            "peak_tension1_N": float(np.max(self.tension1_N)) if self.tip_m.size else 0.0,
+            "peak_tension2_N": float(np.max(self.tension2_N)) if self.tip_m.size else 0.0,
+            "free_vibration_hz": f_free,
+            "modal_frequencies_hz": self.modal_frequencies_hz.tolist(),
+            "switch_events": len(self.events),
+            "steps": self.steps,
+        }
+
+    def to_json(self, *, frames: bool = True) -> dict:
+        out = {
+            "params": self.rig.to_dict(),
+            "options": self.options,
+            "summary": self.summary(),
+            "columns": list(CSV_COLUMNS),
+            "time_s": self.time_s.tolist(),
+            "theta_rad": self.theta_rad.tolist(),
+            "tip_m": self.tip_m.tolist(),
+            "d_rtp_m": self.d_rtp_m.tolist(),
+            "tension1_N": self.tension1_N.tolist(),
+            "tension2_N": self.tension2_N.tolist(),
+            "axial_load_N": self.axial_load_N.tolist(),
+        }
+        if frames:
+            out["frames"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.frames.items()}
+        return out
+
+    def to_json_text(self, **kw) -> str:
+        return json.dumps(self.to_json(**kw), allow_nan=False)
+
+
+def free_vibration_frequency(t, y) -> float | None:
+    """Dominant frequency [Hz] of a record: Hann-windowed, zero-padded FFT peak, parabolic interpolation."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    if t.size < 16:
+        return None
+    y = y - np.mean(y)
+    if not np.any(y):
+        return None
+    w = np.hanning(y.size)
+    nfft = 1 << int(np.ceil(np.log2(16 * y.size)))
+    A = np.abs(np.fft.rfft(y * w, nfft))
+    i = int(np.argmax(A[1:-1])) + 1
+    a, b, c = np.log(A[i - 1:i + 2] + 1e-300)
+    shift = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
+    dt = (t[-1] - t[0]) / (t.size - 1)
+    return float((i + shift) / (nfft * dt))
+

@@ -1,0 +1,169 @@
+"""The default step choice: 20 ms, and h/2^j while the hub moves if the estimated error asks for it.
+
+The remainder's error grows fast with the compression near the link's buckling load (a 0.5 s
+quintic: 36 % of the peak at 20 ms), so with the default ``max_step`` the step is 20 ms / 2^j from
+the start of the motion to a time t_fine, both chosen by step doubling (:func:`choose_steps`) for an
+estimated 0.2 % of the peak tip deflection; the paper's manoeuvre keeps 20 ms. The step is of second
+order: a run's error is about a third of its difference from the run at twice its step.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..manoeuvre import Manoeuvre
+from ..parameters import ParameterError
+from .schedule import DEFAULT_STEP
+
+#: the default step's target: estimated error of the tip deflection (and of the free vibration's
+#: amplitude after the motion) as a fraction of the peak tip deflection
+STEP_TOL = 2e-3
+#: the finest step while the hub moves that the default step choice goes down to (h / 2^7)
+MIN_MOVE_STEP = DEFAULT_STEP / 128
+
+
+def record_states(model, rec):
+    """(times, states z (len, 2n)) at the starts of the step records of either integrator."""
+    if isinstance(rec, dict):
+        return rec["t"], rec["X"][:, :2 * model.n]
+    rt, rtau, keys, regs, ETA, RC = rec
+    Z = np.empty((rt.size, 2 * model.n))
+    for key in np.unique(keys):
+        sel = keys == key
+        Z[sel] = (ETA[sel] @ regs[int(key)].V.T).real
+    return rt, Z
+
+
+def step_error(model, fine, coarse, lo, *his, shift=0.0):
+    """Estimated error of the run ``fine`` from the run ``coarse`` at twice its step, over [lo, hi].
+
+    At the coarse run's records in [lo, hi] (times + ``shift``) the difference of the tip
+    deflection, and of the free vibration's tip amplitude bound
+    ``sum_i |a_i| sqrt(dq_i^2 + (dq'_i / w_i)^2)`` at the last of them; over 3 (the step is of
+    second order: the fine run's error is about a third of the difference). Absolute [m]; one
+    value for each hi given.
+    """
+    n = model.n
+    tf, Zf = record_states(model, fine)
+    tc, Zc = record_states(model, coarse)
+    tc = tc + shift
+    sel = np.flatnonzero((tc >= lo - 1e-9) & (tc <= max(his) + 1e-9))
+    j = np.clip(np.searchsorted(tf, tc[sel] - 1e-9), 0, tf.size - 1)
+    ok = np.abs(tf[j] - tc[sel]) < 1e-9
+    sel, j = sel[ok], j[ok]
+    out = []
+    if sel.size:
+        a = model.a
+        dZ = Zc[sel] - Zf[j]
+        dy = np.abs(dZ[:, :n] @ a)
+        tcs = tc[sel]
+    for hi in his:
+        k = int(np.searchsorted(tcs, hi + 1e-9)) if sel.size else 0
+        if k == 0:
+            out.append(0.0)
+            continue
+        amp = np.sqrt(dZ[k - 1, :n] ** 2 + (dZ[k - 1, n:] / np.maximum(model.omega, 1e-12)) ** 2) @ np.abs(a)
+        out.append(max(float(np.max(dy[:k])), float(amp)) / 3.0)
+    return out[0] if len(out) == 1 else out
+
+
+def peak_tip(model, rec, lo, hi):
+    t, Z = record_states(model, rec)
+    inside = (t >= lo - 1e-9) & (t <= hi + 1e-9)
+    return float(np.max(np.abs(Z[inside, :model.n] @ model.a))) if inside.any() else 0.0
+
+
+def choose_steps(model, man, z0, duration, h, integrate):
+    """The default steps: h, and h / 2^j from the start of the motion to t_fine; by step doubling.
+
+    ``integrate(man, z0, t_end, h, h_fine, t_fine, states_only=False) -> (records, events)``. The error of a run
+    is estimated against a run at twice its step (:func:`step_error`), in two parts: the
+    fine phase [start, t_fine] (the motion, to begin with), at most 3/4 of ``STEP_TOL``,
+    and the free vibration after it at h: from the state at t_fine, one period of the first
+    mode (two with damping below 0.046) at h against 2 h, the difference x 2/3 (measured: after a fast manoeuvre the 20 ms
+    step's error in the free vibration is made in the first period and then stays, at 1.5-2
+    times this difference's third; the 40 ms run is not yet in the second-order range); what
+    the second period adds is taken for each period of the rest, falling as the first mode's
+    amplitude (all of it without damping).
+    Their sum at most ``STEP_TOL``. Too large: the fine step is divided by 2^j (4^j >=
+    estimate / tolerance, second order), or, if the free vibration's part is more than half,
+    the fine phase is extended (its length after the motion doubled, plus the period) at a
+    step below h. Errors as fractions of the peak |v(L)| in the motion.
+    Returns ``(h_fine, t_fine, records, events, estimate)`` of the full run.
+    """
+    start = man.start
+    t_f = min(duration, man.end)
+    w1 = float(model.omega[0])
+    window = min(5.0, 2 * h * max(1, math.ceil(math.pi / (w1 * h) - 1e-9)))      # the period, in 2 h steps
+    rho = math.exp(-float(model.zeta[0]) * w1 * window)
+    hold = Manoeuvre(profile="hold")
+    diverged = []
+
+    def attempt(*args):
+        """A run, or None where it diverges (a step too long can make the compression buckle the link)."""
+        try:
+            return integrate(*args)
+        except ParameterError as exc:
+            diverged.append(exc)
+            return None
+
+    hf = h
+    full = attempt(man, z0, duration, h, h, t_f)          # the first guess: h throughout
+    cand, coarse = full, None
+    while True:
+        peak = peak_tip(model, cand[0], start, t_f) if cand is not None else math.inf
+        if peak <= 0.0:
+            est_f = est_t = 0.0
+            break
+        if coarse is None and cand is not None:
+            coarse = attempt(man, z0, t_f, h, 2 * hf, t_f, True)
+        est_f = math.inf if coarse is None or cand is None else step_error(model, cand[0], coarse[0], start, t_f) / peak
+        est_t = 0.0
+        if est_f <= 0.75 * STEP_TOL and t_f < duration - 1e-9:
+            # the free vibration after the fine phase at h: from the state at t_f, h against 2 h
+            tt, Z = record_states(model, cand[0])
+            i = int(np.argmin(np.abs(tt - t_f)))
+            rest = duration - t_f
+            # (a second period to see the error grow only with little damping: with the default 0.052
+            # the error after one, two or three periods was the same, measured for nine manoeuvres)
+            w2 = min((2 if rho > 0.75 else 1) * window, rest)
+            try:
+                c2 = integrate(hold, Z[i], w2, 2 * h, 2 * h, 0.0, True)
+                on_grid = abs(t_f / h - round(t_f / h)) < 1e-7 and cand is full and hf == h
+                f2 = full if on_grid else integrate(hold, Z[i], w2, h, h, 0.0, True)
+                t0 = t_f if on_grid else 0.0
+                e1, e2 = step_error(model, f2[0], c2[0], t0, t0 + min(window, rest), t0 + w2, shift=t0)
+                # the error made in the second period, for the rest of the run: falling with the
+                # amplitude, exp(-zeta_1 w_1 t), a factor rho a period (rho = 1 without damping)
+                periods = max(0.0, (rest - w2) / window) if w2 > window * (1 + 1e-9) else 0.0
+                extra = 0.0
+                if periods > 0 and e2 > e1:
+                    extra = (e2 - e1) * (periods if rho >= 1.0 else rho * (1 - rho ** periods) / (1 - rho))
+                est_t = 2.0 * (e2 + extra) / peak
+            except ParameterError:
+                est_t = math.inf
+            if est_f + est_t > STEP_TOL and est_t > 0.5 * STEP_TOL:
+                t_f = min(duration, man.end + 2 * (t_f - man.end) + window)
+                if hf >= h:
+                    hf = h / 2
+                cand, coarse, full = attempt(man, z0, t_f, h, hf, t_f, True), None, None
+                continue
+        if est_f <= 0.75 * STEP_TOL and est_f + est_t <= STEP_TOL:
+            break
+        if hf <= MIN_MOVE_STEP * (1 + 1e-9):
+            if cand is None:
+                raise diverged[-1]
+            raise ParameterError("max_step", f"the default step cannot resolve this manoeuvre (estimated error "
+                                 f"{100 * est_f:.2g} % of the peak tip deflection at a {1e3 * hf:.3g} ms step): the "
+                                 "cables' compression is near the link's buckling load; give a max_step to run it "
+                                 "anyway, or a slower or smaller manoeuvre")
+        j = 1 if not math.isfinite(est_f) else max(1, math.ceil(0.5 * math.log2(est_f / (0.75 * STEP_TOL))))
+        hn = max(hf / 2 ** j, MIN_MOVE_STEP)
+        prev = cand
+        cand, full = attempt(man, z0, t_f, h, hn, t_f, True), None
+        coarse = prev if abs(2 * hn - hf) < 1e-12 else None
+        hf = hn
+    if full is None:
+        full = integrate(man, z0, duration, h, hf, t_f)
+    return hf, t_f, full[0], full[1], est_f + est_t

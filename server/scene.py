@@ -39,6 +39,7 @@ from cablelink.solver.frequencies import analyse
 from cablelink.solver.mode_shapes import mode_shapes
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
+from cablelink.solver.simulation.cables import cables_at, rest_length
 
 from . import scene_geometry as geo
 from . import sim_adapter
@@ -1289,12 +1290,10 @@ def newtons(T: float) -> str:
 def cable_tensions(rig: Rig, tip_v: float) -> tuple[float, float]:
     """Tensions [N] of the cables anchored at (0, +D) and (0, -D) for a real tip deflection (no magnification).
 
-    Each cable's length from its anchor (0, +-D) to the tip (L, v): l = sqrt(L^2 + (v -+ D)^2), the
-    tension T0 + k (l - l0) while positive (a cable cannot push).
+    The simulator's cable law (:mod:`cablelink.solver.simulation.cables`): each cable's length from its
+    anchor (0, +-D) to the tip (L, v), the tension T0 + k (l - l0) while positive (a cable cannot push).
     """
     if not rig.cables:
         return 0.0, 0.0
-    l0 = math.hypot(rig.L, rig.D)
-    l1 = math.hypot(rig.L, tip_v - rig.D)
-    l2 = math.hypot(rig.L, tip_v + rig.D)
-    return max(0.0, rig.T0 + rig.k * (l1 - l0)), max(0.0, rig.T0 + rig.k * (l2 - l0))
+    *_, T1, T2 = cables_at(rig.L, float(tip_v), rig.D, rig.T0, rig.k, rest_length(rig.L, rig.D))
+    return T1, T2

@@ -177,3 +177,169 @@ def test_energy_drift_is_second_order_in_the_step():
     rates = np.log2(np.array(drifts[:-1]) / drifts[1:])
     assert np.all((rates > 1.8) & (rates < 2.3)), (drifts, rates)
     assert drifts[0] < 1e-7
+
+
+# ------------------------------------------------------------------------- the integrators alone
+def _duhamel(t, omega, zeta, b, man):
+    """Closed form of ``q'' + 2 zeta omega q' + omega^2 q = -b theta''(t)`` from rest: the convolution with the
+    impulse response ``exp(-zeta omega t) sin(omega_d t)/omega_d`` (and its rate), by adaptive quadrature."""
+    wd = omega * math.sqrt(1 - zeta**2)
+    acc = lambda s: float(man(s)[2])
+    q, qd = [], []
+    for ti in t:
+        hi = min(ti, man.end)
+        if hi <= man.start:
+            q.append(0.0), qd.append(0.0)
+            continue
+        g = lambda s: math.exp(-zeta * omega * (ti - s)) * math.sin(wd * (ti - s)) / wd * acc(s)
+        gd = lambda s: math.exp(-zeta * omega * (ti - s)) * (math.cos(wd * (ti - s))
+                                                            - zeta * omega / wd * math.sin(wd * (ti - s))) * acc(s)
+        q.append(-b * quad(g, man.start, hi, epsabs=0.0, epsrel=1e-11, limit=200)[0])
+        qd.append(-b * quad(gd, man.start, hi, epsabs=0.0, epsrel=1e-11, limit=200)[0])
+    return np.array(q), np.array(qd)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.05])
+@pytest.mark.parametrize("integrator", ["fast", "etd"])
+def test_integrator_alone_is_exact_for_one_mode_driven_by_the_quintic(integrator, zeta):
+    """One mode, no cables, no rotating-frame terms: ``q'' + 2 zeta omega q' + omega^2 q = -b theta''``, the
+    remainder is 0 and the quintic's theta'' is cubic, so ETD2RK (the linear part by the phi functions, the
+    forcing from its Taylor polynomial) is exact at any step: records and dense output equal the Duhamel
+    integral to rounding, at a coarse 50 ms step through the motion and the free vibration after it."""
+    from cablelink.solver.simulation.dense import dense_eigen, dense_real
+    from cablelink.solver.simulation.etd import EigenbasisETD2
+    from cablelink.solver.simulation.fast import RealETD2
+
+    rig = STEEL.replace(cables=False)
+    model = ModalModel(rig, 1, zeta=zeta, rotating_frame=False)
+    man = Manoeuvre(move_time=0.8, start=0.13)              # (starts and ends off the step grid)
+    omega, b = float(model.omega[0]), float(model.b[0])
+    t_end, h = 2.0, 0.05
+    z0 = np.zeros(2)
+    t_query = np.linspace(0.0, t_end, 57)
+    if integrator == "fast":
+        rec, events = RealETD2(model, man).run(z0, t_end, h)
+        t_rec, Z_rec = rec["t"], rec["X"][:, :2]
+        Z = dense_real(model, rec, t_query)
+    else:
+        rec, events = EigenbasisETD2(model, man).run(z0, t_end, h)
+        t_rec = rec[0]
+        Z_rec = np.array([(rec[3][int(key)].V @ eta).real for key, eta in zip(rec[2], rec[4])])
+        Z = dense_eigen(model, rec, t_query)
+    assert not events and t_rec[-1] == pytest.approx(t_end)
+    assert np.any(np.isclose(t_rec, man.start)) and np.any(np.isclose(t_rec, man.end))   # steps cut there
+    q_ref, qd_ref = _duhamel(t_rec, omega, zeta, b, man)
+    scale_q, scale_qd = np.max(np.abs(q_ref)), np.max(np.abs(qd_ref))
+    np.testing.assert_allclose(Z_rec[:, 0], q_ref, rtol=0, atol=1e-9 * scale_q)
+    np.testing.assert_allclose(Z_rec[:, 1], qd_ref, rtol=0, atol=1e-9 * scale_qd)
+    q_ref, qd_ref = _duhamel(t_query, omega, zeta, b, man)
+    np.testing.assert_allclose(Z[:, 0], q_ref, rtol=0, atol=1e-9 * scale_q)
+    np.testing.assert_allclose(Z[:, 1], qd_ref, rtol=0, atol=1e-9 * scale_qd)
+
+
+def test_a_model_passed_in_answers_as_a_fresh_one():
+    """No state of a run is left on the caller's model: reused for a default-step run, again, then a fixed
+    step, it answers bit for bit what a new model answers, and it gains no attribute."""
+    rig = STEEL.replace(T0=0.3)
+    model = ModalModel(rig, 6)
+    attributes = set(vars(model))
+    runs = [dict(duration=2.0), dict(duration=2.0), dict(duration=2.0, max_step=0.01),
+            dict(duration=1.0, manoeuvre=Manoeuvre(profile="hold"), initial_tip=1e-3)]
+    for kw in runs:
+        reused, fresh = simulate(rig, modes=6, model=model, **kw), simulate(rig, modes=6, **kw)
+        for name in ("tip_m", "tension1_N", "tension2_N", "q", "qd"):
+            assert np.array_equal(getattr(reused, name), getattr(fresh, name)), (kw, name)
+        assert reused.steps == fresh.steps and reused.events == fresh.events
+    assert set(vars(model)) == attributes
+
+
+# ------------------------------------------------------------------------------- the step schedule
+@pytest.mark.parametrize("h_move", [0.02, 0.02 / 8])
+def test_steps_stay_on_their_grid_and_never_straddle_a_boundary(h_move):
+    """Walking the schedule from 0 to t_end: every step ends on its phase's grid (j h, or j h_move while the
+    hub moves until t_fine) or on a boundary, none crosses the motion's start, end, t_fine or t_end."""
+    from cablelink.solver.simulation.schedule import next_step, step_phases
+
+    man = Manoeuvre(move_time=0.77, start=0.013)
+    h, t_end = 0.02, 1.5
+    hm, t_fine, boundaries = step_phases(man, t_end, h, h_move, 1.1)
+    assert boundaries == [man.start, man.end, 1.1, t_end]
+    t, bi, taus = 0.0, 0, []
+    while t < t_end - 1e-12:
+        while boundaries[bi] <= t + 1e-12:
+            bi += 1
+        hs, tau = next_step(man, t, boundaries[bi], h, hm, t_fine)
+        assert hs == (hm if man.start <= t < t_fine - 1e-12 else h)
+        assert 0 < tau <= hs + 1e-15
+        end = t + tau
+        assert not any(t + 1e-12 < b < end - 1e-12 for b in boundaries), (t, end)
+        on_grid = abs(end / hs - round(end / hs)) < 1e-7
+        assert on_grid or min(abs(end - b) for b in boundaries) < 1e-12, (t, end)
+        taus.append(tau)
+        t = end
+    assert t == pytest.approx(t_end, abs=1e-12)
+    assert taus.count(hm) > 0.9 * (t_fine - man.start) / hm      # the fine phase is taken at h_move
+
+
+# ---------------------------------------------------------------------------------- cable scalars
+@pytest.mark.parametrize("k", [3700.0, 0.0])
+def test_cable_pull_and_compression_are_the_gradient_of_the_cable_energy(k):
+    """The transverse pull and the compression (the forces the integrators apply) are the derivatives of the
+    cables' energy ``sum (T_i^2 - T0^2)/(2k)`` (``T0 (l1 + l2 - 2 l0)`` at k = 0) along y and x: central
+    differences of the energy, with one cable slack, both taut, and the tip foreshortened."""
+    from cablelink.solver.simulation.cables import cable_energy, cables_at, compression, rest_length, transverse_pull
+
+    L, D, T0 = 0.6, 0.1, 0.5
+    l0 = rest_length(L, D)
+
+    def energy(x, y):
+        d1, d2, l1, l2, g1, g2, T1, T2 = cables_at(x, y, D, T0, k, l0)
+        return cable_energy(T1, T2, l1, l2, k, T0, l0)
+
+    checked = 0
+    for x in (L, L - 2e-4):
+        for y in (-3e-2, -4e-3, -1e-5, 0.0, 2e-5, 6e-3, 5e-2):
+            d1, d2, l1, l2, g1, g2, T1, T2 = cables_at(x, y, D, T0, k, l0)
+            e = 1e-7
+            if min(abs(g1), abs(g2)) < 2 * k * e + 1e-9:        # a cable's kink inside the difference
+                continue
+            dVdy = (energy(x, y + e) - energy(x, y - e)) / (2 * e)
+            dVdx = (energy(x + e, y) - energy(x - e, y)) / (2 * e)
+            scale = max(T1 + T2, 1e-3)
+            assert transverse_pull(T1, T2, d1, d2, l1, l2) == pytest.approx(dVdy, abs=1e-6 * scale)
+            assert compression(T1, T2, l1, l2, x) == pytest.approx(dVdx, abs=1e-6 * scale)
+            checked += 1
+    assert checked >= 10
+
+
+def test_cable_scalars_and_their_array_twin_agree_bit_for_bit():
+    from cablelink.solver.simulation.cables import cable_arrays, cables_at, rest_length
+
+    L, D, T0, k = 0.6, 0.1, 0.3, 3700.0
+    l0 = rest_length(L, D)
+    rng = np.random.default_rng(5)
+    y = np.concatenate([rng.normal(0, 0.01, 40), [0.0, -D, D, 1e-12]])
+    x = L - np.abs(rng.normal(0, 1e-4, y.size))
+    arrays = cable_arrays(x, y, D, T0, k, l0)
+    for i in range(y.size):
+        scalars = cables_at(float(x[i]), float(y[i]), D, T0, k, l0)
+        assert [float(a[i]) for a in arrays] == list(scalars), i
+
+
+@pytest.mark.parametrize("T0", [0.0, 0.7])
+def test_linearised_cable_spring_is_the_frequency_solvers(T0):
+    """kappa, mu of the simulator's regimes against the frequency solver's tip spring and compression
+    (parameters.tip_spring_and_axial_load; with T0 = 0 one cable taut, Eq. 6 and no compression)."""
+    from cablelink.solver.parameters import paper_cable_spring
+    from cablelink.solver.simulation.cables import linearised_spring, rest_length
+
+    rig = STEEL.replace(T0=T0)
+    count = 2 if T0 > 0 else 1
+    kappa, mu = linearised_spring(True, rig.k, rig.D, rig.L, rig.T0, rest_length(rig.L, rig.D), count)
+    K_tip, P0 = rig_tip_spring_and_axial_load(rig)
+    assert kappa == pytest.approx(K_tip, rel=1e-13) and mu == pytest.approx(P0, rel=1e-13, abs=0.0)
+    if T0 == 0:
+        assert kappa == pytest.approx(paper_cable_spring(rig), rel=1e-13)
+    assert linearised_spring(True, rig.k, rig.D, rig.L, rig.T0, rest_length(rig.L, rig.D), count,
+                             axial_softening=False)[1] == 0.0
+    assert linearised_spring(False, rig.k, rig.D, rig.L, rig.T0, rest_length(rig.L, rig.D), count) == (0.0, 0.0)

@@ -253,7 +253,7 @@ class EigenbasisETD2:
         C[0] = nu0
         record(t, 0.0, reg, eta, C)
         k_ = nrec
-        return (R_t[:k_], R_tau[:k_], R_key[:k_], dict(model._regimes), R_eta[:k_], R_C[:k_]), events
+        return (R_t[:k_], R_tau[:k_], R_key[:k_], model.built_regimes(), R_eta[:k_], R_C[:k_]), events
 
 
 def integrate_etd(model, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None):

@@ -400,7 +400,7 @@ class RealETD2:
             jump = Fa / (Rtau[ki][:, None] - r) + F0 / r
             kd = {"index": ki, "root": r[:, 0], "jump": jump}
         return {"t": Rt, "tau": Rtau, "key": np.array(rec_key), "X": RX, "slope": RS, "kinks": kd,
-                "regimes": dict(self.model._regimes), "h": h, "h_move": h_move}
+                "regimes": self.model.built_regimes(), "h": h, "h_move": h_move}
 
 
 def integrate_fast(model, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None, states_only=False, *,

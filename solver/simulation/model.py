@@ -61,6 +61,7 @@ from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
 from .cables import cable_arrays, cable_energy, linearised_spring, rest_length
 from .damping import DEFAULT_ZETA, zeta_array
 from .products import mm
+from .regimes import Regime
 
 _LEGGAUSS16 = np.polynomial.legendre.leggauss(16)
 
@@ -174,10 +175,12 @@ class ModalModel:
         """The linear part with ``count`` cables taut (:class:`.regimes.Regime`), built once."""
         reg = self._regimes.get(count)
         if reg is None:
-            from .regimes import Regime
-
             reg = self._regimes[count] = Regime(self, count)
         return reg
+
+    def built_regimes(self) -> dict:
+        """The regimes built so far, by count of taut cables (a copy: the records of a run keep theirs)."""
+        return dict(self._regimes)
 
     def shape_basis(self, npts: int):
         """``(s, Psi(s))``: ``npts`` equally spaced points of the link [m] and the modes there (n, npts)."""

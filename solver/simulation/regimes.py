@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .propagators import RealPropagators
+
 
 class Regime:
     """The eigenbasis of the linear part with ``count`` cables taut, and the maps of eta the integrators use.
@@ -61,7 +63,5 @@ class Regime:
         """The propagators in real coordinates (:class:`.propagators.RealPropagators`), built when first asked."""
         r = self._real
         if r is None:
-            from .propagators import RealPropagators
-
             r = self._real = RealPropagators(self)
         return r

@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-
-from typing import TYPE_CHECKING
 
 from ..parameters import Rig
 
@@ -52,7 +51,7 @@ class SimulationResult:
         return e
 
     def to_csv_rows(self):
-        """Header and rows of the CSV of CONVENTIONS.md."""
+        """Header and rows of the CSV of docs/conventions.md."""
         cols = [self.time_s, self.theta_rad, self.tip_m, self.d_rtp_m, self.tension1_N, self.tension2_N]
         return list(CSV_COLUMNS), np.column_stack(cols)
 

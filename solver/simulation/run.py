@@ -47,6 +47,7 @@ def scenario_settings(tables: dict | None, **manoeuvre_overrides):
 
 
 def check_positive(name, value, *, allow_zero=False):
+    """``value`` as a float if it is a finite number > 0 (>= 0 with ``allow_zero``), else a ParameterError naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ParameterError(name, f"must be a number, got {value!r}")
     value = float(value)
@@ -80,7 +81,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     zeta : float or sequence
         Modal damping ratios, in [0, 1).
     axial_softening : bool
-        Geometric softening by the cables' compression (CONVENTIONS.md), default on.
+        Geometric softening by the cables' compression (docs/conventions.md), default on.
     centrifugal : bool
         Centrifugal stiffening of the rotating beam (default off).
     rotating_frame : bool
@@ -88,7 +89,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     foreshortening : bool
         Cable lengths from the foreshortened tip ``x = L - 1/2 int v'^2``
         (the potential form of the softening, exactly conservative; default
-        off: the tip at ``(L, v(L))`` as CONVENTIONS.md states).
+        off: the tip at ``(L, v(L))`` as docs/conventions.md states).
     drive : {"angle", "torque"}
         Prescribed hub angle, or a motor torque on Jm (feed-forward + PD servo
         ``servo = (kp [N m/rad], kd [N m s/rad])``, default a 20 Hz servo on the rigid inertia).

@@ -40,7 +40,7 @@ class RealETD2:
     ``prefetch``: step lengths whose propagators are computed together with the first one asked
     (the default step choice asks for h and 2 h). ``cut_swaps``: cut the T0 = 0 swaps in the hold as
     the reference does, instead of taking them through the step (for the comparison with it).
-    One instance, one run (it keeps the run's step constants).
+    One instance, one run (it keeps the run's records and step constants).
     """
 
     def __init__(self, model, man: Manoeuvre, *, prefetch=(), cut_swaps: bool = False):
@@ -176,30 +176,22 @@ class RealETD2:
         """
         model, man = self.model, self.man
         h_move, t_fine, boundaries = step_phases(man, t_end, h, h_move, t_fine)
-        n, m, iy, id_ = self.n, self.m, self.iy, self.id_
-        L, D, k, T0, l0 = self.L, self.D, self.k, self.T0, self.l0
-        soft, cables, track, lim_g = self.soft, self.cables, self.track, self.lim_g
-        moving_man = man.moving
+        id_, cables, lim_g = self.id_, self.cables, self.lim_g
         m_start, m_end = man.start, man.end
-        accel = man.acceleration_derivatives
-        gamma_at, scalars, switching = self.gamma_at, self.scalars, self.switching
-        evaluate_z, kinked_step, general_step = self.evaluate_z, self.kinked_step, self.general_step
-        const_cache, pec_mats, prefetch = self.const_cache, self.pec_mats, self.prefetch
-
-        one = not track and cables              # T0 = 0: one cable taut, the one on the far side of v(L)
-        U4, U3 = np.empty(4 * m), np.empty(3 * m)             # a regular step's products, overwritten each step
-        U4v, U3v = U4.reshape(4, m), U3.reshape(3, m)
-        c4, c3 = np.ones(4), np.ones(3)                       # its coefficients (1, alpha, beta, gamma)
-        rec_t, rec_tau, rec_key, rec_X = [], [], [], []
-        kinks = {}                            # record index -> (offset of the swap, state at the step's end)
-        slopes = {}                           # record index -> slope, for the steps with an end evaluation
+        # the run's records (lists: appended to step by step)
+        self.rec_t, self.rec_tau, self.rec_key, self.rec_X = rec_t, rec_tau, rec_key, rec_X = [], [], [], []
+        self.kinks = {}                       # record index -> (offset of the swap, state at the step's end)
+        self.slopes = slopes = {}             # record index -> slope, for the steps with an end evaluation
+        self.events = []
+        m = self.m
+        self._U4, self._U3 = np.empty(4 * m), np.empty(3 * m)  # a regular step's products, overwritten each step
+        self._c4, self._c3 = np.ones(4), np.ones(3)           # its coefficients (1, alpha, beta, gamma)
 
         reg = model.regime(self.lin_key(0))
-        _, v0 = evaluate_z(reg, z0, 0.0)
+        _, v0 = self.evaluate_z(reg, z0, 0.0)
         reg = model.regime(self.lin_key(int(v0[2] > 0) + int(v0[3] > 0)))
-        X, (y0, yd0, g1, g2) = evaluate_z(reg, z0, 0.0)
+        X, (y0, yd0, g1, g2) = self.evaluate_z(reg, z0, 0.0)
         taut = [g1 > 0, g2 > 0]
-        events = []
         t = 0.0
         bi = 0
         guard = 0
@@ -207,123 +199,24 @@ class RealETD2:
             while boundaries[bi] <= t + 1e-12:
                 bi += 1
             b = boundaries[bi]
-            moving = moving_man and m_start <= t < m_end
+            moving = man.moving and m_start <= t < m_end
             hs, tau = next_step(man, t, b, h, h_move, t_fine)
             if tau == hs:
-                # ---- regular steps on the grid: one product, scalar cables, one combination each
-                pm = pec_mats.get((reg.count, hs))
-                if pm is None:
-                    M = reg.real.pec(hs, prefetch)
-                    pm = pec_mats[(reg.count, hs)] = (M, M[:3 * m])
-                M, M3 = pm
-                key = reg.count
-                j = round(t / hs)
-                kappa, mu = reg.kappa, reg.mu
-                t1, t2 = taut
-                cut = None
-                blim = b - 1e-9
-                kink_ok = one and not moving and not self.cut_swaps
-                while True:
-                    tj = j * hs
-                    tn = tj + hs
-                    if moving:
-                        X[id_:] = accel(tj)
-                        gam = gamma_at(tn)
-                    else:
-                        gam = 0.0
-                    if gam:
-                        U = M.dot(X, out=U4)
-                    else:
-                        U = M3.dot(X, out=U3)
-                    ya = U.item(iy)
-                    if one:
-                        if ya != 0.0:
-                            d1, d2, l1, l2, g1n, g2n, T1, T2 = cables_at(L, ya, D, T0, k, l0)
-                            alpha = kappa * ya - transverse_pull(T1, T2, d1, d2, l1, l2)
-                            beta = (compression(T1, T2, l1, l2, L) - mu) if soft else 0.0
-                        else:                   # v(L) = 0: no cable stretched, no remainder
-                            alpha = beta = 0.0
-                        if not abs(ya) < L:
-                            raise diverged(tj)
-                        if (ya < 0.0) != t1 or (ya > 0.0) != t2:
-                            yda = U.item(iy + 1)
-                            if kink_ok:
-                                # T0 = 0 in the hold: the remainder is 0 where v(L) = 0 (no cable stretched, no
-                                # compression), so the step takes it piecewise linear through 0 at the located
-                                # swap: no cut (see kinked_step); else (grazing, edge cases) cut as in general
-                                y_s, yd_s = X.item(iy), X.item(iy + 1)
-                                if (y_s > 0.0) != (ya > 0.0) and (y_s < 0.0) != (ya < 0.0):
-                                    root = hermite_root(y_s, ya, yd_s, yda, hs)
-                                    if 1e-6 * hs < root < (1 - 1e-6) * hs:
-                                        u = root / hs
-                                        ma, mb = yd_s * hs, yda * hs
-                                        rate = ma + (6 * (ya - y_s) - 4 * ma - 2 * mb) * u \
-                                            + 3 * (2 * (y_s - ya) + ma + mb) * u * u
-                                        X_n, yk = kinked_step(reg, X, root, hs) if rate != 0.0 else (None, 0.0)
-                                        if yk != 0.0 and (yk > 0.0) == (rate > 0.0):
-                                            if not abs(yk) < L:
-                                                raise diverged(tj)
-                                            n1, n2_ = rate < 0.0, rate > 0.0
-                                            if n1 != t1:
-                                                events.append((tj + root, 1, n1))
-                                            if n2_ != t2:
-                                                events.append((tj + root, 2, n2_))
-                                            t1, t2 = n1, n2_
-                                            kinks[len(rec_t)] = (root, X_n)
-                                            rec_t.append(tj)
-                                            rec_X.append(X)
-                                            X = X_n
-                                            j += 1
-                                            if tn + hs > blim and abs(b - tn - hs) >= 1e-12:
-                                                break
-                                            continue
-                            cut = (tj, ya, yda, -ya, ya)
-                            break
-                    elif cables:
-                        d1, d2, l1, l2, g1n, g2n, T1, T2 = cables_at(L, ya, D, T0, k, l0)
-                        alpha = kappa * ya - transverse_pull(T1, T2, d1, d2, l1, l2)
-                        beta = (compression(T1, T2, l1, l2, L) - mu) if soft else 0.0
-                        if not (abs(g1n) < lim_g and abs(g2n) < lim_g):
-                            raise diverged(tj)
-                        if (g1n > 0) != t1 or (g2n > 0) != t2:
-                            cut = (tj, ya, U.item(iy + 1), g1n, g2n)
-                            break
-                    else:
-                        alpha = beta = 0.0
-                    rec_t.append(tj)
-                    rec_X.append(X)
-                    if gam:
-                        c4[1] = alpha
-                        c4[2] = beta
-                        c4[3] = gam
-                        X = c4.dot(U4v)
-                    else:
-                        c3[1] = alpha
-                        c3[2] = beta
-                        X = c3.dot(U3v)
-                    j += 1
-                    # the next step is regular if it ends on the grid before the next boundary (the ends of
-                    # the motion and of the simulation are boundaries)
-                    if tn + hs > blim and abs(b - tn - hs) >= 1e-12:
-                        break
-                taut = [t1, t2]
-                nreg = len(rec_t) - len(rec_tau)
-                rec_tau.extend([hs] * nreg)
-                rec_key.extend([key] * nreg)
+                X, taut, t_next, cut = self.regular_steps(reg, X, t, hs, b, moving, taut)
                 if cut is None:
-                    t = j * hs
+                    t = t_next
                     guard = 0
                     continue
                 t, ya, yda, g1n, g2n = cut
-                gb = switching(ya, yda, g1n, g2n)
+                gb = self.switching(ya, yda, g1n, g2n)
             else:
                 # ---- a step off the grid (after a switch, or to a boundary of the motion)
                 if moving:
                     X = X.copy()
-                    X[id_:] = accel(t)
-                X_n, (ya, yda, g1n, g2n), slope = general_step(reg, X, t, tau, self.consts(reg, tau, moving))
+                    X[id_:] = man.acceleration_derivatives(t)
+                X_n, (ya, yda, g1n, g2n), slope = self.general_step(reg, X, t, tau, self.consts(reg, tau, moving))
                 if cables:
-                    gb = switching(ya, yda, g1n, g2n)
+                    gb = self.switching(ya, yda, g1n, g2n)
                     if not (abs(gb[0]) < lim_g and abs(gb[1]) < lim_g):
                         raise diverged(t)
                 if not cables or ((gb[0] > 0) == taut[0] and (gb[1] > 0) == taut[1]):
@@ -333,54 +226,184 @@ class RealETD2:
                     X = X_n
                     guard = 0
                     continue
-            # ---- a switch inside the step [t, t + tau] from X: locate it, cut the step there
-            y_s, yd_s = X[iy:iy + 2].tolist()
-            _, _, g1s, g2s = scalars(reg, y_s)
-            ga = switching(y_s, yd_s, g1s, g2s)
-            root, i = first_switch(((ga[0], gb[0], ga[2], gb[2]), (ga[1], gb[1], ga[3], gb[3])), taut, tau)
-            if root > 1e-10:
-                t_e = t + root
-                # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go
-                rem = hs * math.floor(t_e / hs + 1e-7) + hs - t_e
-                taus = [root] + ([rem] if rem > 0 and not track else [])
-                cs = reg.real.step_consts(taus, forcing=moving)
-                const_cache.clear()
-                for ii, tt in enumerate(taus):
-                    const_cache[(reg.count, tt)] = cs[ii]
-                X_e, (_, yde, _, _), slope = general_step(reg, X, t, root, cs[0])
-                slopes[len(rec_t)] = (reg, slope)
-                rec_t.append(t); rec_tau.append(root); rec_key.append(reg.count); rec_X.append(X)
-                t = t_e
+            reg, X, t, taut, cut_there = self.cut_at_switch(reg, X, t, tau, hs, moving, taut, gb)
+            if cut_there:
                 guard = 0
             else:
-                X_e = None
-                yde = yd_s
-                # X is about to be re-evaluated: the regular step that ended here keeps its own slope
-                last = len(rec_t) - 1
-                if last >= 0 and last not in slopes and rec_tau[last] > 0:
-                    slopes[last] = (None, (X[2 * n:3 * n] - rec_X[last][2 * n:3 * n]) / rec_tau[last])
                 guard += 1
                 if guard > 100:
                     raise RuntimeError("taut/slack switching does not settle")
-            if track:
-                taut = switched(taut, [taut[j] != (j == i) for j in (0, 1)], t, events)   # cable i flips
-            else:
-                taut = switched(taut, swap_states(gb[0], gb[1], None if root <= 1e-10 else yde), t, events)
-            new_reg = model.regime(self.lin_key(taut[0] + taut[1]))
-            if X_e is None or new_reg is not reg:
-                # the remainder at the switch, in the (new) regime (the cut step's end evaluation otherwise)
-                reg = new_reg
-                X, _ = evaluate_z(reg, (X if X_e is None else X_e)[:2 * n], t)
-            else:
-                X = X_e
         rec_t.append(t); rec_tau.append(0.0); rec_key.append(reg.count); rec_X.append(X)
-        return self._records(rec_t, rec_tau, rec_key, rec_X, slopes, kinks, h, h_move, states_only), events
+        return self._records(h, h_move, states_only), self.events
 
-    def _records(self, rec_t, rec_tau, rec_key, rec_X, slopes, kinks, h, h_move, states_only):
+    def regular_steps(self, reg, X, t, hs, b, moving, taut):
+        """Regular steps of length hs on the grid from t, until the next would pass the boundary b or a
+        cable switches: ``(X, taut, t after the last step, cut)``; ``cut = (t, y, y', g1, g2)`` of the step
+        in which a switch was found (not taken; with T0 = 0 in the hold a swap is taken through the step).
+
+        Each step is one product ``M X`` (:meth:`.propagators.RealPropagators.pec`), the cables at the
+        predictor's y in scalar arithmetic (:mod:`.cables`), and one combination with (1, alpha, beta, gamma).
+        """
+        m, iy, id_ = self.m, self.iy, self.id_
+        L, D, k, T0, l0 = self.L, self.D, self.k, self.T0, self.l0
+        soft, cables, lim_g = self.soft, self.cables, self.lim_g
+        accel, gamma_at, kinked_step = self.man.acceleration_derivatives, self.gamma_at, self.kinked_step
+        rec_t, rec_X, events, kinks = self.rec_t, self.rec_X, self.events, self.kinks
+        U4, U3, c4, c3 = self._U4, self._U3, self._c4, self._c3
+        U4v, U3v = U4.reshape(4, m), U3.reshape(3, m)
+        one = not self.track and cables          # T0 = 0: one cable taut, the one on the far side of v(L)
+        pm = self.pec_mats.get((reg.count, hs))
+        if pm is None:
+            M = reg.real.pec(hs, self.prefetch)
+            pm = self.pec_mats[(reg.count, hs)] = (M, M[:3 * m])
+        M, M3 = pm
+        j = round(t / hs)
+        kappa, mu = reg.kappa, reg.mu
+        t1, t2 = taut
+        cut = None
+        blim = b - 1e-9
+        kink_ok = one and not moving and not self.cut_swaps
+        n0 = len(rec_t)
+        while True:
+            tj = j * hs
+            tn = tj + hs
+            if moving:
+                X[id_:] = accel(tj)
+                gam = gamma_at(tn)
+            else:
+                gam = 0.0
+            if gam:
+                U = M.dot(X, out=U4)
+            else:
+                U = M3.dot(X, out=U3)
+            ya = U.item(iy)
+            if one:
+                if ya != 0.0:
+                    d1, d2, l1, l2, g1n, g2n, T1, T2 = cables_at(L, ya, D, T0, k, l0)
+                    alpha = kappa * ya - transverse_pull(T1, T2, d1, d2, l1, l2)
+                    beta = (compression(T1, T2, l1, l2, L) - mu) if soft else 0.0
+                else:                   # v(L) = 0: no cable stretched, no remainder
+                    alpha = beta = 0.0
+                if not abs(ya) < L:
+                    raise diverged(tj)
+                if (ya < 0.0) != t1 or (ya > 0.0) != t2:
+                    yda = U.item(iy + 1)
+                    if kink_ok:
+                        # T0 = 0 in the hold: the remainder is 0 where v(L) = 0 (no cable stretched, no
+                        # compression), so the step takes it piecewise linear through 0 at the located
+                        # swap: no cut (see kinked_step); else (grazing, edge cases) cut as in general
+                        y_s, yd_s = X.item(iy), X.item(iy + 1)
+                        if (y_s > 0.0) != (ya > 0.0) and (y_s < 0.0) != (ya < 0.0):
+                            root = hermite_root(y_s, ya, yd_s, yda, hs)
+                            if 1e-6 * hs < root < (1 - 1e-6) * hs:
+                                u = root / hs
+                                ma, mb = yd_s * hs, yda * hs
+                                rate = ma + (6 * (ya - y_s) - 4 * ma - 2 * mb) * u \
+                                    + 3 * (2 * (y_s - ya) + ma + mb) * u * u
+                                X_n, yk = kinked_step(reg, X, root, hs) if rate != 0.0 else (None, 0.0)
+                                if yk != 0.0 and (yk > 0.0) == (rate > 0.0):
+                                    if not abs(yk) < L:
+                                        raise diverged(tj)
+                                    n1, n2_ = rate < 0.0, rate > 0.0
+                                    if n1 != t1:
+                                        events.append((tj + root, 1, n1))
+                                    if n2_ != t2:
+                                        events.append((tj + root, 2, n2_))
+                                    t1, t2 = n1, n2_
+                                    kinks[len(rec_t)] = (root, X_n)
+                                    rec_t.append(tj)
+                                    rec_X.append(X)
+                                    X = X_n
+                                    j += 1
+                                    if tn + hs > blim and abs(b - tn - hs) >= 1e-12:
+                                        break
+                                    continue
+                    cut = (tj, ya, yda, -ya, ya)
+                    break
+            elif cables:
+                d1, d2, l1, l2, g1n, g2n, T1, T2 = cables_at(L, ya, D, T0, k, l0)
+                alpha = kappa * ya - transverse_pull(T1, T2, d1, d2, l1, l2)
+                beta = (compression(T1, T2, l1, l2, L) - mu) if soft else 0.0
+                if not (abs(g1n) < lim_g and abs(g2n) < lim_g):
+                    raise diverged(tj)
+                if (g1n > 0) != t1 or (g2n > 0) != t2:
+                    cut = (tj, ya, U.item(iy + 1), g1n, g2n)
+                    break
+            else:
+                alpha = beta = 0.0
+            rec_t.append(tj)
+            rec_X.append(X)
+            if gam:
+                c4[1] = alpha
+                c4[2] = beta
+                c4[3] = gam
+                X = c4.dot(U4v)
+            else:
+                c3[1] = alpha
+                c3[2] = beta
+                X = c3.dot(U3v)
+            j += 1
+            # the next step is regular if it ends on the grid before the next boundary (the ends of
+            # the motion and of the simulation are boundaries)
+            if tn + hs > blim and abs(b - tn - hs) >= 1e-12:
+                break
+        nreg = len(rec_t) - n0
+        self.rec_tau.extend([hs] * nreg)
+        self.rec_key.extend([reg.count] * nreg)
+        return X, [t1, t2], j * hs, cut
+
+    def cut_at_switch(self, reg, X, t, tau, hs, moving, taut, gb):
+        """A switch inside the step [t, t + tau] from X (``gb``: the switching functions at its end):
+        locate it, cut the step there, switch the cable states and the regime.
+
+        Returns ``(regime, X, t, taut, cut)`` at the switch; ``cut`` False when the switch is at t
+        itself (no step taken: the state is re-evaluated in the new states).
+        """
+        n, iy = self.n, self.iy
+        rec_t, rec_tau, rec_key, rec_X, slopes = self.rec_t, self.rec_tau, self.rec_key, self.rec_X, self.slopes
+        y_s, yd_s = X[iy:iy + 2].tolist()
+        _, _, g1s, g2s = self.scalars(reg, y_s)
+        ga = self.switching(y_s, yd_s, g1s, g2s)
+        root, i = first_switch(((ga[0], gb[0], ga[2], gb[2]), (ga[1], gb[1], ga[3], gb[3])), taut, tau)
+        if root > 1e-10:
+            t_e = t + root
+            # the constants of the cut step and (T0 = 0: same regime) of the remainder to the grid, in one go
+            rem = hs * math.floor(t_e / hs + 1e-7) + hs - t_e
+            taus = [root] + ([rem] if rem > 0 and not self.track else [])
+            cs = reg.real.step_consts(taus, forcing=moving)
+            self.const_cache.clear()
+            for ii, tt in enumerate(taus):
+                self.const_cache[(reg.count, tt)] = cs[ii]
+            X_e, (_, yde, _, _), slope = self.general_step(reg, X, t, root, cs[0])
+            slopes[len(rec_t)] = (reg, slope)
+            rec_t.append(t); rec_tau.append(root); rec_key.append(reg.count); rec_X.append(X)
+            t = t_e
+        else:
+            X_e = None
+            yde = yd_s
+            # X is about to be re-evaluated: the regular step that ended here keeps its own slope
+            last = len(rec_t) - 1
+            if last >= 0 and last not in slopes and rec_tau[last] > 0:
+                slopes[last] = (None, (X[2 * n:3 * n] - rec_X[last][2 * n:3 * n]) / rec_tau[last])
+        if self.track:
+            taut = switched(taut, [taut[j] != (j == i) for j in (0, 1)], t, self.events)   # cable i flips
+        else:
+            taut = switched(taut, swap_states(gb[0], gb[1], None if root <= 1e-10 else yde), t, self.events)
+        new_reg = self.model.regime(self.lin_key(taut[0] + taut[1]))
+        if X_e is None or new_reg is not reg:
+            # the remainder at the switch, in the (new) regime (the cut step's end evaluation otherwise)
+            reg = new_reg
+            X, _ = self.evaluate_z(reg, (X if X_e is None else X_e)[:2 * n], t)
+        else:
+            X = X_e
+        return reg, X, t, taut, X_e is not None
+
+    def _records(self, h, h_move, states_only):
         """The run's records as arrays, with the remainder's slope over each step."""
         n = self.n
-        RX = np.array(rec_X)
-        Rt = np.array(rec_t)
+        rec_tau, rec_key, slopes, kinks = self.rec_tau, self.rec_key, self.slopes, self.kinks
+        RX = np.array(self.rec_X)
+        Rt = np.array(self.rec_t)
         if states_only:
             return {"t": Rt, "X": RX}
         Rtau = np.array(rec_tau)

@@ -39,6 +39,7 @@ from cablelink.solver.frequencies import analyse
 from cablelink.solver.mode_shapes import mode_shapes
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
+from cablelink.solver.simulation import DEFAULT_ZETA
 from cablelink.solver.simulation.cables import cables_at, rest_length
 
 from . import scene_geometry as geo
@@ -95,7 +96,7 @@ def _default_zeta(scenario: str = DEFAULT_SCENARIO) -> float:
     try:
         z = sim_adapter.scenario_zeta(scenario)
     except ParameterError:
-        z = 0.02
+        z = DEFAULT_ZETA
     z = z[0] if isinstance(z, (list, tuple)) else z
     return float(min(max(z, 0.0), 0.2))
 

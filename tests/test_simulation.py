@@ -229,6 +229,18 @@ def test_torque_drive_tracks_the_profile():
     assert np.max(np.abs(res.tip_m)) == pytest.approx(peak, rel=0.2)
 
 
+def test_torque_drive_without_the_rotating_frame_term_tracks_the_angle_drive():
+    """The spin matrix has one owner (ModalModel.spin_matrix): the torque drive took ``0.0 @ q`` without the
+    rotating-frame term (a ValueError) before the split. With a stiff servo the hub follows the profile and
+    the tip the angle drive's (measured 0.42 % of the peak apart; the term itself is 0.24 % here, so this
+    checks the drive runs and tracks, not the term's absence)."""
+    servo = (4e3, 60.0)
+    res = simulate(STEEL, duration=1.5, drive="torque", servo=servo, fs=200.0, modes=4, rotating_frame=False)
+    ang = simulate(STEEL, duration=1.5, fs=200.0, modes=4, rotating_frame=False)
+    assert np.max(np.abs(res.theta_rad - ang.theta_rad)) < 1e-2 * math.pi / 2
+    assert np.max(np.abs(res.tip_m - ang.tip_m)) < 0.02 * np.max(np.abs(ang.tip_m))
+
+
 def test_centrifugal_option_is_small_for_this_manoeuvre():
     a = simulate(STEEL, duration=2.0)
     b = simulate(STEEL, duration=2.0, centrifugal=True)

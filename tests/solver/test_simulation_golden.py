@@ -1,6 +1,6 @@
 """Golden outputs of the time simulator: the split of solver/simulation.py into a package moves code, not numbers.
 
-``tests/data/simulation_golden.npz`` holds, at full precision, what ``simulate`` (and ``backbone``) answered
+``tests/solver/data/simulation_golden.npz`` holds, at full precision, what ``simulate`` (and ``backbone``) answered
 for eight manoeuvres on the code as it was before the split (commit of this file). Every array must come
 back bit-identical (``np.array_equal``): a reordered sum, a formula written in another shape, a cache that
 changes a step would show. This is a regression guard, not a physics check (the physics is checked in
@@ -167,4 +167,4 @@ if __name__ == "__main__":
         np.savez_compressed(DATA, fingerprint=_fingerprint(), **golden_outputs())
         print(f"wrote {DATA} ({DATA.stat().st_size / 1024:.0f} KiB)")
     else:
-        sys.exit("usage: test_simulation_golden.py --write   (regenerates tests/data/simulation_golden.npz)")
+        sys.exit("usage: test_simulation_golden.py --write   (regenerates tests/solver/data/simulation_golden.npz)")

@@ -85,6 +85,12 @@ HINGE_COLOR = (200, 30, 170)
 SLACK_COLOR = np.array(geo.SLACK_COLOR, np.uint8)
 
 
+def _cable_colors(rgb) -> np.ndarray:
+    """A drawn cable's colours, one per vertex (CABLE_POINTS - 1 segments of 2 points), never one uniform colour:
+    viser 1.1's client keeps a line's first shader (with or without vertex colours) once it has drawn it."""
+    return np.tile(np.asarray(rgb, np.uint8), (CABLE_POINTS - 1, 2, 1))
+
+
 def _rot_z(angle: float) -> np.ndarray:
     return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
 
@@ -1096,10 +1102,12 @@ class ClientExplorer:
                                           anchor="bottom-center", font_screen_scale=0.8)
         self.mass = sc.add_icosphere("/rig/mass", radius=0.018, color=MASS_COLOR, visible=False)
         self.hinge = sc.add_cylinder("/rig/hinge", radius=0.016, height=0.07, color=HINGE_COLOR, visible=False)
-        self.cable1 = sc.add_line_segments("/rig/cable1", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32), colors=SLACK_COLOR,
-                                           thickness=0.006)
-        self.cable2 = sc.add_line_segments("/rig/cable2", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32), colors=SLACK_COLOR,
-                                           thickness=0.006)
+        # per-vertex colours from the start, as every frame sends them: a line that viser 1.1's client drew once
+        # with a uniform colour ignores the per-vertex colours sent later (drawn white-grey, "taut" or not)
+        self.cable1 = sc.add_line_segments("/rig/cable1", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32),
+                                           colors=_cable_colors(SLACK_COLOR), thickness=0.006)
+        self.cable2 = sc.add_line_segments("/rig/cable2", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32),
+                                           colors=_cable_colors(SLACK_COLOR), thickness=0.006)
         self.t1_label = sc.add_label("/rig/t1", "", position=(0.3, 0.1, 0.02), anchor="bottom-center")
         self.t2_label = sc.add_label("/rig/t2", "", position=(0.3, -0.1, 0.02), anchor="top-center")
         self.mag_label = sc.add_label("/mag", "", position=(-0.1, -0.12, 0.0), anchor="top-left")
@@ -1227,7 +1235,7 @@ class ClientExplorer:
                 color = tuple(int(c) for c in (geo.tension_color(T, self.T_max) if taut else SLACK_COLOR))
                 if self._sent.get((id(cable), "rgb")) != color:
                     self._sent[(id(cable), "rgb")] = color
-                    cable.colors = np.tile(np.array(color, np.uint8), (CABLE_POINTS - 1, 2, 1))
+                    cable.colors = _cable_colors(color)
                 self._send(cable, "thickness", 0.012 if taut else 0.005)
             for label, anchor, text in ((self.t1_label, a1, texts[0]), (self.t2_label, a2, texts[1])):
                 self._send(label, "visible", bool(rig.cables))

@@ -343,6 +343,23 @@ def rendered_cables(pg: Page, e):
     return before, (cable_look(img, e, 0), cable_look(img, e, 1)), img
 
 
+def paused_cables_match_their_labels(pg: Page, e) -> None:
+    """Paused at a frame of the run with cable 1 taut and cable 2 slack, then at one the other way round
+    (reached by the page's step button): each time the rendered looks are the page's status."""
+    run = e.run
+    taut1 = np.flatnonzero((run.frame_T1 > 0.3) & (run.frame_T2 == 0))
+    taut2 = np.flatnonzero((run.frame_T2 > 0.3) & (run.frame_T1 == 0))
+    assert taut1.size and taut2.size
+    for i in (taut1[taut1.size // 2], taut2[taut2.size // 2]):
+        with e.lock:
+            e.t = float(run.frame_t[i]) - 1.0 / 30.0 + 1e-6
+        pg.button("step")                     # the page's step: one frame on, to frame i
+        time.sleep(1.2)
+        states, looks, _ = rendered_cables(pg, e)     # paused: nothing changes during the screenshot
+        assert "paused" in pg.text()
+        assert states == looks and looks[0] != looks[1], (states, looks, e.t)
+
+
 # ----------------------------------------------------------------------------- tests
 
 def test_explorer_loads_with_link_payload_two_cables(servers, browser):
@@ -403,10 +420,6 @@ def test_one_screen_slider_and_plot_and_a_rig_that_fills_the_view(servers, brows
         pg.page.close()
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "flaky in the full suite (2 of 3 full runs on 2026-12-16): at times not one of ~60 playing moments "
-    "agrees between the page's status and the projected pixels, while the same test alone passes 8/8; "
-    "the cause is not found yet (issue 15's notes). Kept running so that a pass is seen."))
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
 def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, browser, size):
     pg, e = open_explorer(servers, browser, size)
@@ -443,19 +456,34 @@ def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, 
         assert differ >= 1 and agree >= 0.7 * samples
         # paused (the page's button), at moments of the run where one cable is taut and the other slack
         pg.button("pause")
-        run = e.run
-        taut1 = np.flatnonzero((run.frame_T1 > 0.3) & (run.frame_T2 == 0))
-        taut2 = np.flatnonzero((run.frame_T2 > 0.3) & (run.frame_T1 == 0))
-        assert taut1.size and taut2.size
-        for i in (taut1[taut1.size // 2], taut2[taut2.size // 2]):
-            with e.lock:
-                e.t = float(run.frame_t[i]) - 1.0 / 30.0 + 1e-6
-            pg.button("step")                     # the page's step: one frame on, to frame i
-            time.sleep(1.2)
-            states, looks, _ = rendered_cables(pg, e)     # paused: nothing changes during the screenshot
-            assert "paused" in pg.text()
-            assert states == looks and looks[0] != looks[1], (states, looks, e.t)
+        paused_cables_match_their_labels(pg, e)
         shot(pg.page, "manoeuvre.png" if size == (1280, 720) else f"manoeuvre-{size[0]}x{size[1]}.png")
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.page.close()
+
+
+def test_cable_colours_show_when_the_scene_was_drawn_before_the_first_frame(servers, browser, monkeypatch):
+    """A page that draws the scene before the explorer's first frame (a page loaded fast, from the browser's
+    cache): the cables' colours of the later frames still show. The cause of the flaky colour test above in
+    full runs: viser 1.1's client keeps the shader a line was first drawn with, so cables created with a
+    uniform grey and drawn once ignored the per-vertex colours of every later frame (both drawn white-grey)."""
+    from cablelink.server.scene import ClientExplorer
+    draw, first_frame = ClientExplorer.draw, threading.Event()
+
+    def held(self, t, force_status=False):          # no frame until the page has drawn the scene as created
+        if first_frame.is_set():
+            return draw(self, t, force_status)
+
+    monkeypatch.setattr(ClientExplorer, "draw", held)
+    pg, e = open_explorer(servers, browser, (1024, 768))
+    try:
+        pg.close_notifications()
+        wait_framed(pg, e)
+        time.sleep(1.0)
+        first_frame.set()
+        pg.button("pause")
+        paused_cables_match_their_labels(pg, e)
         assert pg.errors == [], pg.errors
     finally:
         pg.page.close()

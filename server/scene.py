@@ -31,6 +31,8 @@ import threading
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+from pathlib import Path
 
 import numpy as np
 import viser
@@ -83,6 +85,23 @@ LINK_COLOR = (40, 90, 200)
 MASS_COLOR = (20, 150, 60)
 HINGE_COLOR = (200, 30, 170)
 SLACK_COLOR = np.array(geo.SLACK_COLOR, np.uint8)
+
+
+#: the page script that draws each plotly figure one call at a time (viser's plot component does not wait for a
+#: draw before the next one or a purge: plotly.js's "_redrawFromAutoMarginCount" page error); shipped with the pages
+PLOTLY_SERIAL_JS = Path(__file__).resolve().parent.parent / "static" / "plotly-serial.js"
+
+
+@cache
+def _plotly_serial_source() -> str:
+    return PLOTLY_SERIAL_JS.read_text(encoding="utf-8")
+
+
+def _serialise_plotly(gui) -> None:
+    """Run static/plotly-serial.js in this browser's page before its first figure (viser 1.1 has no public call
+    for a page script: this is the message it sends plotly.min.js with; the script wraps Plotly when it is set)."""
+    from viser import _messages
+    gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=_plotly_serial_source()))
 
 
 def _cable_colors(rgb) -> np.ndarray:
@@ -474,6 +493,7 @@ class ClientExplorer:
         # created with the default rig's figure: each re-render of a plotly element in viser's client
         # can race a pending plotly redraw (a page error "_redrawFromAutoMarginCount"), so no empty first figure
         first = geo.frequency_figure(analyse(self.rig, N_MODES).to_json(), bool(self.rig.cables))
+        _serialise_plotly(gui)
         self.fig = gui.add_plotly(first, config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT)
         self._sent[(id(self.fig), "json")] = first.to_json()
         self.status = gui.add_markdown("")

@@ -108,25 +108,15 @@ def plain(raw: bytes) -> bytes:
     return zstandard.ZstdDecompressor().decompressobj().decompress(raw[start:])
 
 
-#: plotly.js's own race when viser replaces a figure during its auto-margin redraw (seen in 1 of 3 full
-#: runs on 2026-12-16, test_two_pages_keep_separate_settings): a known defect of the explorer's figure
-#: updates, not yet fixed; counted apart so that every other page error still fails the tests
-KNOWN_PLOTLY_RACE = "_redrawFromAutoMarginCount"
-
-
 class Page:
     """A page with its console errors, its requests leaving the machine and its websocket frames recorded."""
-
-    def _error(self, text: str) -> None:
-        (self.plotly_races if KNOWN_PLOTLY_RACE in text else self.errors).append(text)
 
     def __init__(self, browser, url, size=(1400, 900)):
         self.page = browser.new_page(viewport={"width": size[0], "height": size[1]})
         self.size = size
         self.errors = []
-        self.plotly_races = []          # KNOWN_PLOTLY_RACE, counted apart (see there)
-        self.page.on("console", lambda m: self._error(m.text) if m.type == "error" else None)
-        self.page.on("pageerror", lambda e: self._error(str(e)))
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.outside = []          # every request that would leave this machine (offline classroom)
         self.page.on("request", lambda r: self.outside.append(r.url)
                      if not r.url.startswith(("http://127.0.0.1", "ws://127.0.0.1", "data:", "blob:")) else None)
@@ -484,6 +474,41 @@ def test_cable_colours_show_when_the_scene_was_drawn_before_the_first_frame(serv
         first_frame.set()
         pg.button("pause")
         paused_cables_match_their_labels(pg, e)
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.page.close()
+
+
+def test_a_figure_purged_during_its_draw_is_no_page_error(servers, browser):
+    """viser's plot component purges a figure when it unmounts, without waiting for its draw: plotly.js's draw
+    then ends on a purged figure ("Cannot read properties of undefined (reading '_redrawFromAutoMarginCount')",
+    1 in 3 full runs). The explorer's page draws each figure one call at a time (static/plotly-serial.js):
+    here the explorer's own figure is drawn into a new div with the page's Plotly, as viser calls it, and
+    purged in the same task (without the script: that page error, every time), then drawn and updated twice
+    at once (only the last update drawn, and drawn)."""
+    pg, e = open_explorer(servers, browser, (1280, 720))
+    try:
+        drawn = pg.page.evaluate("""async () => {
+            const src = document.querySelector('.js-plotly-plot');
+            const div = document.createElement('div');
+            document.body.appendChild(div);
+            Plotly.react(div, src.data, {...src.layout, width: 365, height: 200});
+            Plotly.purge(div);                            // viser's unmount, during the draw
+            div.remove();
+            await new Promise(r => setTimeout(r, 500));
+            const two = document.createElement('div');
+            document.body.appendChild(two);
+            const y = (k) => src.data.map(t => ({...t, y: t.y.map(v => v * k)}));
+            Plotly.react(two, y(1), {...src.layout, width: 365, height: 200});
+            Plotly.react(two, y(2), {...src.layout, width: 365, height: 200});
+            await Plotly.react(two, y(3), {...src.layout, width: 365, height: 200});
+            const out = [two.data[0].y[0], src.data[0].y[0]];
+            Plotly.purge(two);
+            two.remove();
+            return out;
+        }""")
+        time.sleep(0.5)
+        assert drawn[0] == pytest.approx(3 * drawn[1], rel=1e-12)     # the last update is the one drawn
         assert pg.errors == [], pg.errors
     finally:
         pg.page.close()

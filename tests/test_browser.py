@@ -423,10 +423,10 @@ def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, 
         # test had left the layout otherwise (the colours then never matched the projection)
         e.w_speed.value = 0.2
         assert abs(float(e.w_speed.value) - 0.2) < 1e-9
-        # playing: the page's status and the rendered cables at the same moment. A pass in which not one
-        # moment agrees is the projection, not the colours (seen in some full runs at 1024x768, never alone: the
-        # browser's camera not yet where the server believes it): the camera is settled and it is sampled
-        # again, once; the agreement asked of the pass that counts is unchanged.
+        # playing: the page's status and the rendered cables at the same moment. A pass with no moment that
+        # agrees (under heavy load, at times no screenshot without a swap in 12 s) is sampled again, once, the
+        # camera settled first; the agreement asked of the pass that counts is unchanged. (The full runs' 0 of
+        # ~60 was the cables drawn white-grey: see test_cable_colours_show_when_the_scene_was_drawn_before...)
         for attempt in range(2):
             differ = agree = samples = 0
             end = time.time() + 12

@@ -32,6 +32,8 @@ import time
 import warnings
 from collections import OrderedDict
 from concurrent.futures import Future, ThreadPoolExecutor
+from functools import cache
+from pathlib import Path
 
 import numpy as np
 import viser
@@ -91,6 +93,29 @@ PAYLOAD_COLOR = (235, 150, 20)
 MASS_COLOR = (20, 150, 60)
 HINGE_COLOR = (200, 30, 170)
 SLACK_COLOR = np.array(geo.SLACK_COLOR, np.uint8)
+
+
+#: the page script that draws each plotly figure one call at a time (viser's plot component does not wait for a
+#: draw before the next one or a purge: plotly.js's "_redrawFromAutoMarginCount" page error); shipped with the pages
+PLOTLY_SERIAL_JS = Path(__file__).resolve().parent.parent / "static" / "plotly-serial.js"
+
+
+@cache
+def _plotly_serial_source() -> str:
+    return PLOTLY_SERIAL_JS.read_text(encoding="utf-8")
+
+
+def _serialise_plotly(gui) -> None:
+    """Run static/plotly-serial.js in this browser's page before its first figure (viser 1.1 has no public call
+    for a page script: this is the message it sends plotly.min.js with; the script wraps Plotly when it is set)."""
+    from viser import _messages
+    gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=_plotly_serial_source()))
+
+
+def _cable_colors(rgb) -> np.ndarray:
+    """A drawn cable's colours, one per vertex (CABLE_POINTS - 1 segments of 2 points), never one uniform colour:
+    viser 1.1's client keeps a line's first shader (with or without vertex colours) once it has drawn it."""
+    return np.tile(np.asarray(rgb, np.uint8), (CABLE_POINTS - 1, 2, 1))
 
 
 def _rot_z(angle: float) -> np.ndarray:
@@ -566,6 +591,7 @@ class ClientExplorer:
         # created with the default rig's figure: each re-render of a plotly element in viser's client
         # can race a pending plotly redraw (a page error "_redrawFromAutoMarginCount"), so no empty first figure
         first = geo.frequency_figure(analyse(self.rig, N_MODES).to_json(), bool(self.rig.cables))
+        _serialise_plotly(gui)
         self.fig = gui.add_plotly(first, config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT)
         self._sent[(id(self.fig), "json")] = first.to_json()
         self.status = gui.add_markdown("")
@@ -1191,10 +1217,12 @@ class ClientExplorer:
                                           anchor="bottom-center", font_screen_scale=0.8)
         self.mass = sc.add_icosphere("/rig/mass", radius=0.018, color=MASS_COLOR, visible=False)
         self.hinge = sc.add_cylinder("/rig/hinge", radius=0.016, height=0.07, color=HINGE_COLOR, visible=False)
-        self.cable1 = sc.add_line_segments("/rig/cable1", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32), colors=SLACK_COLOR,
-                                           thickness=0.006)
-        self.cable2 = sc.add_line_segments("/rig/cable2", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32), colors=SLACK_COLOR,
-                                           thickness=0.006)
+        # per-vertex colours from the start, as every frame sends them: a line that viser 1.1's client drew once
+        # with a uniform colour ignores the per-vertex colours sent later (drawn white-grey, "taut" or not)
+        self.cable1 = sc.add_line_segments("/rig/cable1", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32),
+                                           colors=_cable_colors(SLACK_COLOR), thickness=0.006)
+        self.cable2 = sc.add_line_segments("/rig/cable2", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32),
+                                           colors=_cable_colors(SLACK_COLOR), thickness=0.006)
         self.t1_label = sc.add_label("/rig/t1", "", position=(0.3, 0.1, 0.02), anchor="bottom-center")
         self.t2_label = sc.add_label("/rig/t2", "", position=(0.3, -0.1, 0.02), anchor="top-center")
         self.mag_label = sc.add_label("/mag", "", position=(-0.1, -0.12, 0.0), anchor="top-left")
@@ -1319,7 +1347,7 @@ class ClientExplorer:
                 color = tuple(int(c) for c in (geo.tension_color(T, self.T_max) if taut else SLACK_COLOR))
                 if self._sent.get((id(cable), "rgb")) != color:
                     self._sent[(id(cable), "rgb")] = color
-                    cable.colors = np.tile(np.array(color, np.uint8), (CABLE_POINTS - 1, 2, 1))
+                    cable.colors = _cable_colors(color)
                 self._send(cable, "thickness", 0.012 if taut else 0.005)
             for label, anchor, text in ((self.t1_label, a1, texts[0]), (self.t2_label, a2, texts[1])):
                 self._send(label, "visible", bool(rig.cables))

@@ -108,25 +108,15 @@ def plain(raw: bytes) -> bytes:
     return zstandard.ZstdDecompressor().decompressobj().decompress(raw[start:])
 
 
-#: plotly.js's own race when viser replaces a figure during its auto-margin redraw (seen in 1 of 3 full
-#: runs on 2026-12-16, test_two_pages_keep_separate_settings): a known defect of the explorer's figure
-#: updates, not yet fixed; counted apart so that every other page error still fails the tests
-KNOWN_PLOTLY_RACE = "_redrawFromAutoMarginCount"
-
-
 class Page:
     """A page with its console errors, its requests leaving the machine and its websocket frames recorded."""
-
-    def _error(self, text: str) -> None:
-        (self.plotly_races if KNOWN_PLOTLY_RACE in text else self.errors).append(text)
 
     def __init__(self, browser, url, size=(1400, 900)):
         self.page = browser.new_page(viewport={"width": size[0], "height": size[1]})
         self.size = size
         self.errors = []
-        self.plotly_races = []          # KNOWN_PLOTLY_RACE, counted apart (see there)
-        self.page.on("console", lambda m: self._error(m.text) if m.type == "error" else None)
-        self.page.on("pageerror", lambda e: self._error(str(e)))
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.outside = []          # every request that would leave this machine (offline classroom)
         self.page.on("request", lambda r: self.outside.append(r.url)
                      if not r.url.startswith(("http://127.0.0.1", "ws://127.0.0.1", "data:", "blob:")) else None)
@@ -343,6 +333,23 @@ def rendered_cables(pg: Page, e):
     return before, (cable_look(img, e, 0), cable_look(img, e, 1)), img
 
 
+def paused_cables_match_their_labels(pg: Page, e) -> None:
+    """Paused at a frame of the run with cable 1 taut and cable 2 slack, then at one the other way round
+    (reached by the page's step button): each time the rendered looks are the page's status."""
+    run = e.run
+    taut1 = np.flatnonzero((run.frame_T1 > 0.3) & (run.frame_T2 == 0))
+    taut2 = np.flatnonzero((run.frame_T2 > 0.3) & (run.frame_T1 == 0))
+    assert taut1.size and taut2.size
+    for i in (taut1[taut1.size // 2], taut2[taut2.size // 2]):
+        with e.lock:
+            e.t = float(run.frame_t[i]) - 1.0 / 30.0 + 1e-6
+        pg.button("step")                     # the page's step: one frame on, to frame i
+        time.sleep(1.2)
+        states, looks, _ = rendered_cables(pg, e)     # paused: nothing changes during the screenshot
+        assert "paused" in pg.text()
+        assert states == looks and looks[0] != looks[1], (states, looks, e.t)
+
+
 # ----------------------------------------------------------------------------- tests
 
 def test_explorer_loads_with_link_payload_two_cables(servers, browser):
@@ -403,10 +410,6 @@ def test_one_screen_slider_and_plot_and_a_rig_that_fills_the_view(servers, brows
         pg.page.close()
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "flaky in the full suite (2 of 3 full runs on 2026-12-16): at times not one of ~60 playing moments "
-    "agrees between the page's status and the projected pixels, while the same test alone passes 8/8; "
-    "the cause is not found yet (issue 15's notes). Kept running so that a pass is seen."))
 @pytest.mark.parametrize("size", SIZES, ids=lambda s: f"{s[0]}x{s[1]}")
 def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, browser, size):
     pg, e = open_explorer(servers, browser, size)
@@ -420,10 +423,10 @@ def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, 
         # test had left the layout otherwise (the colours then never matched the projection)
         e.w_speed.value = 0.2
         assert abs(float(e.w_speed.value) - 0.2) < 1e-9
-        # playing: the page's status and the rendered cables at the same moment. A pass in which not one
-        # moment agrees is the projection, not the colours (seen in some full runs at 1024x768, never alone: the
-        # browser's camera not yet where the server believes it): the camera is settled and it is sampled
-        # again, once; the agreement asked of the pass that counts is unchanged.
+        # playing: the page's status and the rendered cables at the same moment. A pass with no moment that
+        # agrees (under heavy load, at times no screenshot without a swap in 12 s) is sampled again, once, the
+        # camera settled first; the agreement asked of the pass that counts is unchanged. (The full runs' 0 of
+        # ~60 was the cables drawn white-grey: see test_cable_colours_show_when_the_scene_was_drawn_before...)
         for attempt in range(2):
             differ = agree = samples = 0
             end = time.time() + 12
@@ -443,19 +446,69 @@ def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, 
         assert differ >= 1 and agree >= 0.7 * samples
         # paused (the page's button), at moments of the run where one cable is taut and the other slack
         pg.button("pause")
-        run = e.run
-        taut1 = np.flatnonzero((run.frame_T1 > 0.3) & (run.frame_T2 == 0))
-        taut2 = np.flatnonzero((run.frame_T2 > 0.3) & (run.frame_T1 == 0))
-        assert taut1.size and taut2.size
-        for i in (taut1[taut1.size // 2], taut2[taut2.size // 2]):
-            with e.lock:
-                e.t = float(run.frame_t[i]) - 1.0 / 30.0 + 1e-6
-            pg.button("step")                     # the page's step: one frame on, to frame i
-            time.sleep(1.2)
-            states, looks, _ = rendered_cables(pg, e)     # paused: nothing changes during the screenshot
-            assert "paused" in pg.text()
-            assert states == looks and looks[0] != looks[1], (states, looks, e.t)
+        paused_cables_match_their_labels(pg, e)
         shot(pg.page, "manoeuvre.png" if size == (1280, 720) else f"manoeuvre-{size[0]}x{size[1]}.png")
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.page.close()
+
+
+def test_cable_colours_show_when_the_scene_was_drawn_before_the_first_frame(servers, browser, monkeypatch):
+    """A page that draws the scene before the explorer's first frame (a page loaded fast, from the browser's
+    cache): the cables' colours of the later frames still show. The cause of the flaky colour test above in
+    full runs: viser 1.1's client keeps the shader a line was first drawn with, so cables created with a
+    uniform grey and drawn once ignored the per-vertex colours of every later frame (both drawn white-grey)."""
+    from cablelink.server.scene import ClientExplorer
+    draw, first_frame = ClientExplorer.draw, threading.Event()
+
+    def held(self, t, force_status=False):          # no frame until the page has drawn the scene as created
+        if first_frame.is_set():
+            return draw(self, t, force_status)
+
+    monkeypatch.setattr(ClientExplorer, "draw", held)
+    pg, e = open_explorer(servers, browser, (1024, 768))
+    try:
+        pg.close_notifications()
+        wait_framed(pg, e)
+        time.sleep(1.0)
+        first_frame.set()
+        pg.button("pause")
+        paused_cables_match_their_labels(pg, e)
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.page.close()
+
+
+def test_a_figure_purged_during_its_draw_is_no_page_error(servers, browser):
+    """viser's plot component purges a figure when it unmounts, without waiting for its draw: plotly.js's draw
+    then ends on a purged figure ("Cannot read properties of undefined (reading '_redrawFromAutoMarginCount')",
+    1 in 3 full runs). The explorer's page draws each figure one call at a time (static/plotly-serial.js):
+    here the explorer's own figure is drawn into a new div with the page's Plotly, as viser calls it, and
+    purged in the same task (without the script: that page error, every time), then drawn and updated twice
+    at once (only the last update drawn, and drawn)."""
+    pg, e = open_explorer(servers, browser, (1280, 720))
+    try:
+        drawn = pg.page.evaluate("""async () => {
+            const src = document.querySelector('.js-plotly-plot');
+            const div = document.createElement('div');
+            document.body.appendChild(div);
+            Plotly.react(div, src.data, {...src.layout, width: 365, height: 200});
+            Plotly.purge(div);                            // viser's unmount, during the draw
+            div.remove();
+            await new Promise(r => setTimeout(r, 500));
+            const two = document.createElement('div');
+            document.body.appendChild(two);
+            const y = (k) => src.data.map(t => ({...t, y: t.y.map(v => v * k)}));
+            Plotly.react(two, y(1), {...src.layout, width: 365, height: 200});
+            Plotly.react(two, y(2), {...src.layout, width: 365, height: 200});
+            await Plotly.react(two, y(3), {...src.layout, width: 365, height: 200});
+            const out = [two.data[0].y[0], src.data[0].y[0]];
+            Plotly.purge(two);
+            two.remove();
+            return out;
+        }""")
+        time.sleep(0.5)
+        assert drawn[0] == pytest.approx(3 * drawn[1], rel=1e-12)     # the last update is the one drawn
         assert pg.errors == [], pg.errors
     finally:
         pg.page.close()

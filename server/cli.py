@@ -1,8 +1,10 @@
 """The ``cablelink`` command line (CONVENTIONS.md).
 
-Each command lives in ``server/commands/NAME.py`` with ``add_parser(sub)``
-and ``run(args) -> int``. Bad input exits with status 2 and one line that
-names the parameter or file and what is wrong, never a traceback.
+Each command lives in ``server/commands/NAME.py`` with ``add_arguments(parser)``
+and ``run(args) -> int``; its one-line help is in :data:`COMMANDS`. Only the
+command that runs is imported (``cablelink --help`` imports none), so a
+command pays only for its own imports. Bad input exits with status 2 and one
+line that names the parameter or file and what is wrong, never a traceback.
 """
 from __future__ import annotations
 
@@ -13,7 +15,15 @@ import sys
 
 from cablelink.solver.parameters import ParameterError
 
-COMMANDS = ("freq", "sweep", "simulate", "shape", "calibrate", "serve")
+#: each command's one-line help (``cablelink --help``), in the order listed
+COMMANDS = {
+    "freq": "natural frequencies with and without cables (Eq. 35)",
+    "sweep": "frequencies and chi over a range of one parameter",
+    "simulate": "time simulation: manoeuvre, free vibration, cable tensions (Figs. 8-11)",
+    "shape": "input shapers (ZV, ZVD, EI) from the model: design, residual vibration, robustness",
+    "calibrate": "identify measured records and trace the residual to the missing effect",
+    "serve": "REST API + static pages (--port) and the 3D explorer (--viser-port)",
+}
 
 
 class UsageError(Exception):
@@ -25,12 +35,23 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(message)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or with ``only`` the options of that command alone (the others
+    by name and help: their modules are not imported; ``only=""`` imports none)."""
     parser = _Parser(prog="cablelink", description="Single-link flexible manipulator with two cables (Tang et al. 2021)")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in COMMANDS:
-        importlib.import_module(f"cablelink.server.commands.{name}").add_parser(sub)
+    for name, summary in COMMANDS.items():
+        p = sub.add_parser(name, help=summary)
+        if only is None or name == only:
+            importlib.import_module(f"cablelink.server.commands.{name}").add_arguments(p)
     return parser
+
+
+def command_of(argv: list[str]) -> str:
+    """The command ``argv`` names (its first word that is not an option), "" if none: the one
+    module :func:`main` imports. The top-level parser has no option taking a value, so the first
+    such word is the command."""
+    return next((a for a in argv if not a.startswith("-")), "")
 
 
 class Terminated(BaseException):
@@ -48,7 +69,8 @@ def main(argv=None) -> int:
         except ValueError:              # not the main thread (a test calling main): leave it
             pass
     try:
-        args = build_parser().parse_args(argv)
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args = build_parser(only=command_of(argv)).parse_args(argv)
         return int(args.run(args) or 0)
     except UsageError as err:
         print(f"cablelink: error: {err}", file=sys.stderr)

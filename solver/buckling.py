@@ -23,6 +23,7 @@ import numpy as np
 
 from .frequency_equation import P_CLAMPED_PINNED, Groups, SolverError, _hub_weights, determinant_scalar, eigen_count
 from .parameters import Rig, tip_spring_and_axial_load
+from .roots import brent_root
 
 __all__ = ["critical_load", "buckling_pretension", "buckling_pretension_layout"]
 
@@ -47,7 +48,7 @@ def _unstable(pkh):
 def _first_root(data_at, upper, grid=24):
     """Smallest t in (0, upper] where the static stiffness of ``data_at(t) = (p, Kt, kh)`` loses
     definiteness: the first sign change of the static determinant on a grid, accepted when the
-    count is 0 at its lower end and positive at its upper end, refined by brentq."""
+    count is 0 at its lower end and positive at its upper end, refined by Brent's method (solver/roots.py)."""
     ts = upper * np.arange(1, grid + 1) / grid
     prev_t, prev_f = 0.0, None
     for t in ts:
@@ -55,9 +56,7 @@ def _first_root(data_at, upper, grid=24):
         if prev_f is not None and f != 0 and (f < 0) != (prev_f < 0):
             if not _unstable(data_at(prev_t)) and _unstable(data_at(t)):
                 try:
-                    from scipy.optimize import brentq   # (here: the command line starts without scipy.optimize)
-
-                    return brentq(lambda x: _static_determinant(*data_at(x)), prev_t, t, xtol=1e-300, rtol=8.9e-16)
+                    return brent_root(lambda x: _static_determinant(*data_at(x)), prev_t, t, xtol=1e-300, rtol=8.9e-16)
                 except ValueError:
                     return _bisect_count(data_at, prev_t, t)
             break
@@ -152,9 +151,7 @@ def _critical_pretension_layout(rig: Rig, layout):
     f_lo, f_hi = (static_det(lo) if lo > 0 else 0.0), static_det(hi)
     if f_lo != 0 and f_hi != 0 and (f_lo < 0) != (f_hi < 0):
         try:
-            from scipy.optimize import brentq
-
-            T0 = brentq(static_det, lo, hi, xtol=1e-300, rtol=8.9e-16)
+            T0 = brent_root(static_det, lo, hi, xtol=1e-300, rtol=8.9e-16)
             return T0, 2.0 * T0 * L / l
         except ValueError:
             pass
@@ -175,7 +172,7 @@ def buckling_pretension_layout(rig: Rig, layout=None) -> tuple[float, float]:
     ``layout`` (:class:`solver.link_layout.LinkLayout`). The first pretension at which the static
     stiffness (the Wittrick-Williams count at w = 0 of :func:`solver.segmented.layout_count`, on a
     grid of 48 pretensions up to the clamped-pinned bound of the stiffest segment) loses
-    definiteness, refined on the static determinant of the segmented link (brentq). Point masses
+    definiteness, refined on the static determinant of the segmented link (Brent's method). Point masses
     and rho do not enter; cached on the stiffness data and the layout."""
     stiff = rig.replace(mp=0.0, Jp=0.0, m_s=0.0, J_s=0.0, Jm=0.0, e=0.0, T0=0.0, cables=True)
     return _critical_pretension_layout(stiff, layout)

@@ -739,11 +739,11 @@ def _refine_scalar(det, lo, f_lo, hi, f_hi, maxiter=100):
         b, fb = c, fc
         if abs(b - a) <= 2.0 * tol:
             return b if abs(fb) <= abs(fa) else a
-    # not converged (values near overflow): brentq on what is left of the bracket
-    from scipy.optimize import brentq
+    # not converged (values near overflow): Brent's method on what is left of the bracket
+    from .roots import brent_root
 
     try:
-        return brentq(det, min(a, b), max(a, b), xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
+        return brent_root(det, min(a, b), max(a, b), xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
     except (ValueError, RuntimeError):
         raise SolverError("params", _NO_DIGITS) from None
 

@@ -12,8 +12,8 @@ from cablelink.solver.records import load_manifest
 from .common import add_json_option, emit_json, table, write_atomic
 
 
-def add_parser(sub):
-    p = sub.add_parser("calibrate", help="identify measured records and trace the residual to the missing effect")
+def add_arguments(p):
+    """The options of ``cablelink calibrate`` (its one-line help is in server/cli.py)."""
     p.add_argument("manifest", metavar="MANIFEST", help="measurement manifest (TOML)")
     p.add_argument("--effects", default="auto", metavar="auto|NAME,...",
                    help=f"candidate effects (default auto: {', '.join(EFFECT_NAMES)})")

@@ -7,8 +7,8 @@ from cablelink.solver.parameters import ParameterError
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table
 
 
-def add_parser(sub):
-    p = sub.add_parser("freq", help="natural frequencies with and without cables (Eq. 35)")
+def add_arguments(p):
+    """The options of ``cablelink freq`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     p.add_argument("--modes", type=int, default=5, metavar="N", help="number of modes (1-200, default 5)")
     add_json_option(p)

@@ -11,8 +11,8 @@ import sys
 import socket
 
 
-def add_parser(sub):
-    p = sub.add_parser("serve", help="REST API + static pages (--port) and the 3D explorer (--viser-port)")
+def add_arguments(p):
+    """The options of ``cablelink serve`` (its one-line help is in server/cli.py)."""
     p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1; 0.0.0.0 in a container)")
     p.add_argument("--port", type=int, default=8000, help="HTTP port of the API and pages (default 8000)")
     p.add_argument("--viser-port", type=int, default=8080, help="port of the 3D explorer (default 8080)")

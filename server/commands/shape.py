@@ -15,8 +15,8 @@ from .simulate import _finite, add_shaper_options, manoeuvre_and_zeta, shaper_to
 MAX_DELTA_NUM = 1001
 
 
-def add_parser(sub):
-    p = sub.add_parser("shape", help="input shapers (ZV, ZVD, EI) from the model: design, residual vibration, robustness")
+def add_arguments(p):
+    """The options of ``cablelink shape`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     add_shaper_options(p, metavar="LIST", default=",".join(SHAPERS),
                        help_kind=f"shapers, separated by commas ({', '.join(SHAPERS)}; default all)")

@@ -12,8 +12,8 @@ from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulat
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 
 
-def add_parser(sub):
-    p = sub.add_parser("simulate", help="time simulation: manoeuvre, free vibration, cable tensions (Figs. 8-11)")
+def add_arguments(p):
+    """The options of ``cablelink simulate`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     p.add_argument("--duration", type=float, default=6.0, metavar="T", help="simulated time [s] (default 6)")
     p.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="output sample rate [Hz] (default 1000)")

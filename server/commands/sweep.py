@@ -14,8 +14,8 @@ from .freq import check_modes
 SWEEP_POINTS_MAX = 1_000_000
 
 
-def add_parser(sub):
-    p = sub.add_parser("sweep", help="frequencies and chi over a range of one parameter")
+def add_arguments(p):
+    """The options of ``cablelink sweep`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     p.add_argument("--param", required=True, help=f"parameter to vary ({', '.join(SWEEP_PARAMETERS)})")
     p.add_argument("--start", type=float, required=True)

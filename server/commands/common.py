@@ -1,7 +1,6 @@
 """Options and output shared by the commands: --scenario, --set, --json, tables."""
 from __future__ import annotations
 
-import json
 import os
 import sys
 import tempfile
@@ -10,7 +9,7 @@ from pathlib import Path
 from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, Rig
 from cablelink.solver.scenario import rig_from
 
-from ..json_safe import json_safe
+from ..json_safe import json_text
 
 _EXTRA = ("material",)
 
@@ -84,7 +83,7 @@ def emit_json(args, answer: dict) -> bool:
     """Write the answer where --json says; True if it went to standard output."""
     if not args.json:
         return False
-    text = json.dumps(json_safe(answer), indent=2, allow_nan=False)
+    text = json_text(answer)
     if args.json == "-":
         sys.stdout.write(text + "\n")
         return True

@@ -94,7 +94,7 @@ def _default_zeta(scenario: str = DEFAULT_SCENARIO) -> float:
     try:
         z = sim_adapter.scenario_zeta(scenario)
     except ParameterError:
-        z = 0.02
+        z = sim_adapter.scenario_zeta(None)      # the simulator's default, its one owner
     z = z[0] if isinstance(z, (list, tuple)) else z
     return float(min(max(z, 0.0), 0.2))
 

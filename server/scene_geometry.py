@@ -24,7 +24,8 @@ import numpy as np
 from scipy.linalg import eigh
 
 from cablelink.solver.fem import assemble
-from cablelink.solver.parameters import MATERIALS, PAPER_EI_STEEL, Rig
+from cablelink.solver.frames import rotation
+from cablelink.solver.parameters import MATERIALS, Rig, cable_taut, paper_material, paper_modulus
 
 #: the drawn deflection aimed at by the automatic magnification, as a fraction of L
 DRAWN_DEFLECTION_FRACTION = 0.15
@@ -50,14 +51,13 @@ def scenario_material(base: Rig) -> tuple[str, float, float]:
     """(material name, E [Pa], density [kg/m^3]) a scenario's link is made of.
 
     The paper's scenarios keep the steel section and scale EI with E (EI = 0.1775 N m^2 x E/207 GPa):
-    the material is the one whose E gives the scenario's EI to 1e-9; a scenario with another section
+    the material is the one whose E gives the scenario's EI (:func:`solver.parameters.paper_material`); a scenario with another section
     is ``"custom"`` with the E that section would have under the paper's scaling and steel's density.
     """
-    implied_E = base.EI / PAPER_EI_STEEL * STEEL.E
-    for name, m in MATERIALS.items():
-        if abs(m.E - implied_E) <= 1e-9 * m.E:
-            return name, m.E, m.density
-    return "custom", implied_E, STEEL.density
+    name = paper_material(base.EI)
+    if name is not None:
+        return name, MATERIALS[name].E, MATERIALS[name].density
+    return "custom", paper_modulus(base.EI), STEEL.density
 
 
 def material_rig(base: Rig, material: str, E_custom: float, density_custom: float, scale_rho: bool) -> Rig:
@@ -214,7 +214,7 @@ def tension_legend_html(T_max: float) -> str:
 
 def is_taut(rig: Rig, T: float) -> bool:
     """A cable is taut when the rig has cables and its tension is positive (the one rule for label and colour)."""
-    return bool(rig.cables) and T > 1e-9
+    return bool(rig.cables) and cable_taut(T)
 
 
 # ----------------------------------------------------------------------------- camera
@@ -228,8 +228,7 @@ def rig_outline(rig: Rig, theta_max: float) -> np.ndarray:
                       [reach, -0.15 * rig.L]])
     pts = []
     for th in np.linspace(0.0, theta_max, 7):
-        c, s = math.cos(th), math.sin(th)
-        pts.append(local @ np.array([[c, s], [-s, c]]))
+        pts.append(local @ rotation(th).T)          # each row (x, y) turned with the hub
     return np.concatenate(pts)
 
 

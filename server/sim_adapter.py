@@ -8,10 +8,11 @@ import numpy as np
 
 from cablelink.solver.parameters import ParameterError, Rig
 from cablelink.solver.scenario import load_scenario
-from cablelink.solver.simulation import SimulationResult, scenario_settings
+from cablelink.solver.simulation import CSV_COLUMNS, SimulationResult, scenario_settings
 from cablelink.solver.simulation import simulate as _simulate
 
-COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
+#: the simulator's CSV columns (docs/conventions.md), the API answer's series
+COLUMNS = CSV_COLUMNS
 #: simulate()'s keywords a request may set as options (the rest are the adapter's own or internal)
 OPTIONS = tuple(p for p in inspect.signature(_simulate).parameters
                 if p not in ("rig", "model", "manoeuvre", "q0", "qd0", "duration", "fs", "zeta"))
@@ -39,7 +40,7 @@ class Run:
 
 
 def scenario_zeta(scenario: str | None):
-    """The scenario's [damping] zeta, or the simulator's default."""
+    """The scenario's [damping] zeta, or the simulator's default (``scenario`` None: the default alone)."""
     tables = load_scenario(scenario, allow_path=False).tables if scenario else {}
     return scenario_settings(tables)[1]
 

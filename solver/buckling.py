@@ -22,7 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from .frequency_equation import P_CLAMPED_PINNED, Groups, SolverError, _hub_weights, determinant_scalar, eigen_count
-from .parameters import Rig, tip_spring_and_axial_load
+from .parameters import Rig, stiffness_group, tip_spring_and_axial_load
 from .roots import brent_root
 
 __all__ = ["critical_load", "buckling_pretension", "buckling_pretension_layout"]
@@ -86,7 +86,7 @@ def _critical_p(Kt, kh):
 
 def critical_load(rig: Rig, tip_spring: float = 0.0) -> float:
     """Buckling load P_cr [N] of the link with a fixed transverse tip spring [N/m]."""
-    p = _critical_p(tip_spring * rig.L**3 / rig.EI, rig.k_hub * rig.L / rig.EI)
+    p = _critical_p(stiffness_group(tip_spring, rig.L, rig.EI), rig.k_hub * rig.L / rig.EI)
     return p * rig.EI / rig.L**2
 
 
@@ -98,7 +98,7 @@ def _critical_pretension(EI, L, k, D, k_hub):
 
     def data_at(T0):
         K_tip, P = tip_spring_and_axial_load(1.0, k, D, L, T0)
-        return float(P) * L * L / EI, float(K_tip) * L**3 / EI, kh
+        return float(P) * L * L / EI, stiffness_group(float(K_tip), L, EI), kh
 
     T_upper = _P_UPPER * EI / L**2 * l / (2.0 * L)
     T0 = _first_root(data_at, T_upper)
@@ -126,7 +126,7 @@ def _critical_pretension_layout(rig: Rig, layout):
 
     def groups(T0):                   # (p, Kt, kh, Mp, Gamma, eps): the masses do not enter at w = 0
         K_tip, P = tip_spring_and_axial_load(1.0, rig.k, rig.D, L, T0)
-        return (float(P) * L * L / EI, float(K_tip) * L**3 / EI, kh, 0.0, 0.0, 0.0)
+        return (float(P) * L * L / EI, stiffness_group(float(K_tip), L, EI), kh, 0.0, 0.0, 0.0)
 
     def static_det(T0):
         return _scalar_layout_determinant(groups(T0), pieces)(0.0)
@@ -139,7 +139,7 @@ def _critical_pretension_layout(rig: Rig, layout):
     ts = T_upper * np.arange(1, 49) / 48
     K_tip, P = tip_spring_and_axial_load(1.0, rig.k, rig.D, L, ts)
     n = ts.size
-    grid = LayoutGroups(Groups(p=P * L * L / EI, Kt=K_tip * L**3 / EI, kh=np.full(n, kh), Mp=np.zeros(n),
+    grid = LayoutGroups(Groups(p=P * L * L / EI, Kt=stiffness_group(K_tip, L, EI), kh=np.full(n, kh), Mp=np.zeros(n),
                                Gamma=np.zeros(n), eps=np.zeros(n), omega_scale=np.ones(n)),
                         *(np.broadcast_to(np.asarray(getattr(LG, name)), (n, LG.n_pieces - (name in "MGc")))
                           for name in ("h", "f", "r", "M", "G", "c")))

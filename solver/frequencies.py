@@ -23,7 +23,7 @@ import numpy as np
 from .buckling import buckling_pretension, buckling_pretension_layout
 from .frequency_equation import (BucklingError, Groups, _check_modes, check_stable, eigenvalues, eigenvalues_scalar,
                                  scalar_groups)
-from .parameters import PARAMETER_NAMES, ParameterError, Rig, nondimensional
+from .parameters import GROUP_PARAMETER, PARAMETER_NAMES, ParameterError, Rig, nondimensional, physical_of_group
 from .segmented import layout_eigenvalues, layout_eigenvalues_scalar, layout_groups
 
 __all__ = [
@@ -31,7 +31,8 @@ __all__ = [
     "sweep", "SweepAnswer", "SWEEP_PARAMETERS", "NONDIMENSIONAL_PARAMETERS", "natural_frequencies_many",
 ]
 
-NONDIMENSIONAL_PARAMETERS = ("Mp", "Gamma_p", "K")
+#: the Eq. 39 groups a sweep may vary (solver.parameters owns them)
+NONDIMENSIONAL_PARAMETERS = tuple(GROUP_PARAMETER)
 SWEEP_PARAMETERS = tuple(n for n in PARAMETER_NAMES if n != "cables") + NONDIMENSIONAL_PARAMETERS
 
 
@@ -173,12 +174,8 @@ class SweepAnswer:
 def _physical_values(rig: Rig, param: str, values: np.ndarray) -> dict:
     """Arrays of every physical parameter for the sweep of ``param``."""
     arrays = {n: np.full(values.shape, float(getattr(rig, n))) for n in PARAMETER_NAMES if n != "cables"}
-    if param == "Mp":
-        arrays["mp"] = values * rig.rho * rig.L
-    elif param == "Gamma_p":
-        arrays["Jp"] = values * rig.rho * rig.L**3
-    elif param == "K":
-        arrays["k"] = values * rig.EI / rig.L**3
+    if param in GROUP_PARAMETER:
+        arrays[GROUP_PARAMETER[param]] = physical_of_group(param, values, rig)
     else:
         arrays[param] = values
     return arrays

@@ -46,7 +46,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .parameters import ParameterError, Rig, rig_tip_spring_and_axial_load, tip_spring_and_axial_load
+from .parameters import (ParameterError, Rig, inertia_group, mass_group, rig_tip_spring_and_axial_load, stiffness_group,
+                         tip_spring_and_axial_load)
 
 __all__ = [
     "Groups", "BucklingError", "groups_of", "wavenumbers", "determinant", "eigen_count",
@@ -98,8 +99,8 @@ class Groups:
         shape = np.broadcast_shapes(EI.shape, np.shape(K_tip))
         b = lambda x: np.broadcast_to(np.asarray(x, float), shape).ravel().copy()
         return cls(
-            p=b(P * L**2 / EI), Kt=b(K_tip * L**3 / EI), kh=b(k_hub * L / EI),
-            Mp=b(mp / (rho * L)), Gamma=b(Jp / (rho * L**3)), eps=b(e / L),
+            p=b(P * L**2 / EI), Kt=b(stiffness_group(K_tip, L, EI)), kh=b(k_hub * L / EI),
+            Mp=b(mass_group(mp, rho, L)), Gamma=b(inertia_group(Jp, rho, L)), eps=b(e / L),
             omega_scale=b(np.sqrt(EI / (rho * L**4))),
         )
 
@@ -114,8 +115,8 @@ def groups_of(rig: Rig, *, cables: bool | None = None) -> Groups:
 def scalar_groups(rig: Rig) -> tuple:
     """The groups of one rig as floats, in the order of :class:`Groups`' fields."""
     K_tip, P = rig_tip_spring_and_axial_load(rig)
-    return (P * rig.L**2 / rig.EI, K_tip * rig.L**3 / rig.EI, rig.k_hub * rig.L / rig.EI,
-            rig.mp / (rig.rho * rig.L), rig.Jp / (rig.rho * rig.L**3), rig.e / rig.L,
+    return (P * rig.L**2 / rig.EI, stiffness_group(K_tip, rig.L, rig.EI), rig.k_hub * rig.L / rig.EI,
+            mass_group(rig.mp, rig.rho, rig.L), inertia_group(rig.Jp, rig.rho, rig.L), rig.e / rig.L,
             math.sqrt(rig.EI / (rig.rho * rig.L**4)))
 
 

@@ -17,7 +17,8 @@ __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
     "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
-    "rig_tip_spring_and_axial_load",
+    "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
+    "cable_taut", "mass_group", "inertia_group", "stiffness_group", "physical_of_group", "GROUP_PARAMETER",
 ]
 
 
@@ -53,6 +54,27 @@ MATERIALS: dict[str, Material] = {
 }
 #: Table 1's bending stiffness belongs to steel; the paper scales it by E/E_steel.
 PAPER_EI_STEEL = 0.1775
+#: a rig "follows the paper's scaling" for a material when its EI is that material's to this relative error
+PAPER_EI_RTOL = 1e-6
+
+
+def paper_EI(E: float) -> float:
+    """The paper's EI scaling (Tables 2 and 4): Table 1's steel section with Young's modulus ``E`` [Pa],
+    ``EI = 0.1775 N m^2 x E/E_steel`` [N m^2], rho kept. The one place this scaling is written."""
+    return PAPER_EI_STEEL * E / MATERIALS["steel"].E
+
+
+def paper_modulus(EI: float) -> float:
+    """The inverse of :func:`paper_EI`: the modulus E [Pa] that ``EI`` [N m^2] implies under the scaling."""
+    return EI / PAPER_EI_STEEL * MATERIALS["steel"].E
+
+
+def paper_material(EI: float) -> str | None:
+    """The material whose :func:`paper_EI` is ``EI`` (to :data:`PAPER_EI_RTOL`), None if none is."""
+    for name, m in MATERIALS.items():
+        if abs(EI / paper_EI(m.E) - 1.0) < PAPER_EI_RTOL:
+            return name
+    return None
 
 
 def check_number(name, value, *, positive=False, nonnegative=False, allow_inf=False) -> float:
@@ -69,6 +91,24 @@ def check_number(name, value, *, positive=False, nonnegative=False, allow_inf=Fa
     if nonnegative and not value >= 0:
         raise ParameterError(name, f"must be >= 0, got {value:g}")
     return value
+
+
+# Eq. 39's groups (one place each; Rig checks them, the frequency equation and the sweep use them)
+def mass_group(m, rho, L):
+    """Eq. 39's ``Mp = m/(rho L)``: a mass [kg] against the link's (floats or arrays)."""
+    return m / (rho * L)
+
+
+def inertia_group(J, rho, L):
+    """Eq. 39's ``Gamma_p = J/(rho L^3)``: a rotary inertia [kg m^2] against the link's (floats or arrays)."""
+    return J / (rho * L**3)
+
+
+def stiffness_group(k, L, EI):
+    """Eq. 39's ``K = k L^3/EI``: a transverse spring [N/m] against the link's bending stiffness (floats or
+    arrays; also the cables' linearised tip spring, ``Kt`` of the frequency equation)."""
+    return k * L**3 / EI
+
 
 
 @dataclass(frozen=True)
@@ -146,8 +186,8 @@ class Rig:
             rule = _RULES[f.name]
             object.__setattr__(self, f.name, check_number(f.name, value, **rule))
         scaled = {
-            "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: self.mp / (self.rho * self.L),
-            "Jp": lambda: self.Jp / (self.rho * self.L**3), "k": lambda: self.k * self.L**3 / self.EI,
+            "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: mass_group(self.mp, self.rho, self.L),
+            "Jp": lambda: inertia_group(self.Jp, self.rho, self.L), "k": lambda: stiffness_group(self.k, self.L, self.EI),
             "e": lambda: self.e / self.L,
         }
         for name, group in scaled.items():    # e.g. L = 5e-324: finite, but the scaled problem is not
@@ -162,7 +202,8 @@ class Rig:
             s = getattr(self, station)
             if not 0.0 <= s <= self.L:
                 raise ParameterError(station, f"must be within the link, 0 <= {station} <= L = {self.L:g} m, got {s:g}")
-        scaled_located = {"m_s": lambda: self.m_s / (self.rho * self.L), "J_s": lambda: self.J_s / (self.rho * self.L**3)}
+        scaled_located = {"m_s": lambda: mass_group(self.m_s, self.rho, self.L),
+                          "J_s": lambda: inertia_group(self.J_s, self.rho, self.L)}
         for name, group in scaled_located.items():
             try:
                 value = group()
@@ -247,7 +288,7 @@ def with_material(rig: Rig, material: str, *, paper_scaling: bool = True) -> Rig
         raise ParameterError("material", f"unknown material {material!r} (known: {', '.join(MATERIALS)})") from None
     if not paper_scaling:
         raise ParameterError("material", "use rectangular_section() for a consistent link")
-    return rig.replace(EI=PAPER_EI_STEEL * m.E / MATERIALS["steel"].E)
+    return rig.replace(EI=paper_EI(m.E))
 
 
 def rectangular_section(material: Material | str, width: float, thickness: float) -> dict:
@@ -265,18 +306,40 @@ def circular_section(material: Material | str, diameter: float) -> dict:
     return {"EI": m.E * math.pi * d**4 / 64.0, "rho": m.density * math.pi * d**2 / 4.0}
 
 
+#: Eq. 39's groups and the Rig parameter each one scales
+GROUP_PARAMETER = {"Mp": "mp", "Gamma_p": "Jp", "K": "k"}
+
+
 def nondimensional(rig: Rig) -> dict:
     """Eq. 39: Mp = mp/(rho L), Gamma_p = Jp/(rho L^3), K = k L^3/EI."""
     return {
-        "Mp": rig.mp / (rig.rho * rig.L),
-        "Gamma_p": rig.Jp / (rig.rho * rig.L**3),
-        "K": rig.k * rig.L**3 / rig.EI,
+        "Mp": mass_group(rig.mp, rig.rho, rig.L),
+        "Gamma_p": inertia_group(rig.Jp, rig.rho, rig.L),
+        "K": stiffness_group(rig.k, rig.L, rig.EI),
     }
+
+
+def physical_of_group(name: str, value, rig: Rig):
+    """The inverse of Eq. 39: the value of ``GROUP_PARAMETER[name]`` that gives the group ``value``
+    (floats or arrays) with the rest of ``rig`` held (a sweep over Mp, Gamma_p or K)."""
+    if name == "Mp":
+        return value * rig.rho * rig.L
+    if name == "Gamma_p":
+        return value * rig.rho * rig.L**3
+    if name == "K":
+        return value * rig.EI / rig.L**3
+    raise ParameterError("param", f"not an Eq. 39 group: {name!r} (known: {', '.join(GROUP_PARAMETER)})")
 
 
 def paper_cable_spring(rig: Rig) -> float:
     """Eq. 6: the tip spring of the one taut cable, k D^2/(D^2 + L^2) [N/m]."""
     return rig.k * rig.D**2 / (rig.D**2 + rig.L**2)
+
+
+def cable_taut(tension):
+    """The one taut predicate: a cable is taut when its tension by the cable law, ``T0 + k (l - l0)``
+    before clipping at 0, is positive (a slack cable's clipped tension is exactly 0). Floats or arrays."""
+    return tension > 0
 
 
 def tip_spring_and_axial_load(cables, k, D, L, T0):

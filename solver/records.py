@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .parameters import INF_IS_NONE, MATERIALS, PAPER_EI_STEEL, PARAMETER_NAMES, ParameterError, Rig
+from .parameters import INF_IS_NONE, MATERIALS, PARAMETER_NAMES, ParameterError, Rig, check_number, paper_material
 from .scenario import _NAME as _SCENARIO_NAME
 from .identification import QUANTITIES
 from .timebase import TimeBase, check_time_base, fit_time_base
@@ -153,15 +153,6 @@ def _confined(base: Path, rel: str, where: str, confine: bool) -> Path:
     return full
 
 
-def _number(where, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(where, f"must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ParameterError(where, f"must be finite, got {value}")
-    return value
-
-
 def _check_params(table, where: str) -> dict:
     if not isinstance(table, dict):
         raise ParameterError(where, "must be a table of parameters")
@@ -174,16 +165,13 @@ def _check_params(table, where: str) -> dict:
         if key in INF_IS_NONE and (value is None or (isinstance(value, str) and value.lower() == "inf")):
             out[key] = math.inf
             continue
-        out[key] = _number(f"{where}.{key}", value)
+        out[key] = check_number(f"{where}.{key}", value)
     return out
 
 
 def infer_material(rig: Rig) -> str | None:
     """The material of the paper's EI scaling (EI = 0.1775 E/207 GPa), if the rig follows it."""
-    for name, m in MATERIALS.items():
-        if abs(rig.EI / (PAPER_EI_STEEL * m.E / MATERIALS["steel"].E) - 1.0) < 1e-6:
-            return name
-    return None
+    return paper_material(rig.EI)
 
 
 # --------------------------------------------------------------------------
@@ -219,6 +207,10 @@ def _read_text(path: Path, label: str) -> str:
         return path.read_bytes().decode("utf-8-sig")
 
 
+#: the columns a CSV record must have (docs/conventions.md), time and tip displacement; others are ignored
+RECORD_COLUMNS = ("time_s", "tip_m")
+
+
 def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(time_s, tip_m)`` of a CSV record; problems name ``label:LINE``."""
     path = Path(path)
@@ -234,10 +226,10 @@ def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
             break
     if header is None:
         raise ParameterError(label, "is empty (expected a header row with time_s and tip_m)")
-    for col in ("time_s", "tip_m"):
+    for col in RECORD_COLUMNS:
         if col not in header:
             raise ParameterError(f"{label}:{line}", f"missing column {col} (columns: {', '.join(header) or 'none'})")
-    it, iy = header.index("time_s"), header.index("tip_m")
+    it, iy = (header.index(col) for col in RECORD_COLUMNS)
     t, y = [], []
     for row in rows:
         ln = rows.line_num
@@ -245,7 +237,7 @@ def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
             continue
         if len(row) <= max(it, iy):
             raise ParameterError(f"{label}:{ln}", f"has {len(row)} columns, the header has {len(header)}")
-        for col, i, out in (("time_s", it, t), ("tip_m", iy, y)):
+        for col, i, out in zip(RECORD_COLUMNS, (it, iy), (t, y)):
             cell = row[i].strip()
             try:
                 v = float(cell)
@@ -593,7 +585,7 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
     floor = None
     if "model_floor_pct" in data:
         from .calibration import check_model_floor
-        floor = check_model_floor(_number(f"{label}:model_floor_pct", data["model_floor_pct"]),
+        floor = check_model_floor(check_number(f"{label}:model_floor_pct", data["model_floor_pct"]),
                                   f"{label}:model_floor_pct")
     return Manifest(path=Path(path) if path else None, title=str(data.get("title", label)), scenario=scenario,
                     records=tuple(records), params=common, model_floor_pct=floor)
@@ -607,8 +599,8 @@ def _record_options(r, where: str, t: np.ndarray) -> dict:
     step = float(t[-1] - t[0]) / max(t.size - 1, 1)
     t0, t1 = float(t[0]), float(t[-1])
     span = f"the record spans {t0:.6g} to {t1:.6g} s"
-    ts = _number(f"{where}.t_start", r["t_start"]) if "t_start" in r else None
-    te = _number(f"{where}.t_end", r["t_end"]) if "t_end" in r else None
+    ts = check_number(f"{where}.t_start", r["t_start"]) if "t_start" in r else None
+    te = check_number(f"{where}.t_end", r["t_end"]) if "t_end" in r else None
     if ts is not None and not (t0 - 0.5 * step <= ts < t1):
         raise ParameterError(f"{where}.t_start", f"{ts:.6g} s is outside the record ({span})")
     if te is not None and not (t0 < te <= t1 + 0.5 * step):
@@ -618,8 +610,8 @@ def _record_options(r, where: str, t: np.ndarray) -> dict:
         raise ParameterError(f"{where}.t_end" if te is not None else f"{where}.t_start",
                              f"window {lo:.6g} to {hi:.6g} s holds fewer than 16 samples ({span})")
     nyquist = 0.5 / step
-    fmin = _number(f"{where}.fmin", r["fmin"]) if "fmin" in r else None
-    fmax = _number(f"{where}.fmax", r["fmax"]) if "fmax" in r else None
+    fmin = check_number(f"{where}.fmin", r["fmin"]) if "fmin" in r else None
+    fmax = check_number(f"{where}.fmax", r["fmax"]) if "fmax" in r else None
     if fmin is not None and not 0 <= fmin < nyquist:
         raise ParameterError(f"{where}.fmin", f"must be from 0 to the Nyquist frequency {nyquist:.6g} Hz, got {fmin:g}")
     if fmax is not None and not 0 < fmax <= nyquist:
@@ -637,14 +629,14 @@ def _list_record(r, where, name, rig, material, i, list_se_pct=DEFAULT_LIST_SE_P
     f = r["frequencies_hz"]
     if not isinstance(f, list) or not f:
         raise ParameterError(f"{where}.frequencies_hz", "must be a non-empty list of frequencies [Hz]")
-    f = [_number(f"{where}.frequencies_hz[{j}]", v) for j, v in enumerate(f)]
+    f = [check_number(f"{where}.frequencies_hz[{j}]", v) for j, v in enumerate(f)]
     if any(v <= 0 for v in f):
         raise ParameterError(f"{where}.frequencies_hz", "frequencies must be > 0")
     if "frequencies_se_hz" in r:
         se = r["frequencies_se_hz"]
         if not isinstance(se, list) or len(se) != len(f):
             raise ParameterError(f"{where}.frequencies_se_hz", f"must be a list of {len(f)} standard errors")
-        se = [_number(f"{where}.frequencies_se_hz[{j}]", v) for j, v in enumerate(se)]
+        se = [check_number(f"{where}.frequencies_se_hz[{j}]", v) for j, v in enumerate(se)]
         if any(v <= 0 for v in se):
             raise ParameterError(f"{where}.frequencies_se_hz", "standard errors must be > 0")
     else:
@@ -654,7 +646,7 @@ def _list_record(r, where, name, rig, material, i, list_se_pct=DEFAULT_LIST_SE_P
         z = r["damping_ratio"]
         if not isinstance(z, list) or len(z) != len(f):
             raise ParameterError(f"{where}.damping_ratio", f"must be a list of {len(f)} damping ratios")
-        zeta = tuple(_number(f"{where}.damping_ratio[{j}]", v) for j, v in enumerate(z))
+        zeta = tuple(check_number(f"{where}.damping_ratio[{j}]", v) for j, v in enumerate(z))
     return Record(name=name, rig=rig, source="frequencies_hz", frequencies_hz=tuple(f), frequencies_se_hz=tuple(se),
                   damping_ratio=zeta, material=material, index=i)
 

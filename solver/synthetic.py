@@ -24,6 +24,7 @@ from scipy.linalg import eigh
 from .buckling import buckling_pretension
 from .fem import assemble
 from .parameters import MATERIALS, PAPER_EI_STEEL, Rig
+from .records import RECORD_COLUMNS
 
 __all__ = ["free_decay", "generate_set", "SyntheticSet", "HIDDEN_EFFECTS", "write_csv", "write_uff", "write_lvm",
            "tip_response", "instrument_record", "nonlinear_decay"]
@@ -76,7 +77,7 @@ def free_decay(rig: Rig, *, duration: float = 12.0, fs: float = 200.0, tap_posit
 
 
 def write_csv(path, t, y, time_format: str = "{:.6f}"):
-    lines = ["time_s,tip_m,laser_status"]
+    lines = [",".join(RECORD_COLUMNS + ("laser_status",))]         # an extra column, as a laser logger writes
     lines += [f"{time_format.format(a)},{b:.9e},ok" for a, b in zip(t, y)]
     Path(path).write_text("\n".join(lines) + "\n")
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from cablelink.solver.manoeuvre import PROFILES
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError, check_number
 from cablelink.solver.scenario import load_scenario
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, SHAPERS, compare, design_shaper
 from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
@@ -64,9 +64,8 @@ def _zeta(text):
 
 
 def _finite(name, value):
-    if value is not None and not math.isfinite(value):
-        raise ParameterError(name, f"must be finite, got {value}")
-    return value
+    """An optional option's value, checked finite (solver.parameters.check_number names it)."""
+    return value if value is None else check_number(name, value)
 
 
 def manoeuvre_and_zeta(args):

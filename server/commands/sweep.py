@@ -6,7 +6,7 @@ import sys
 import numpy as np
 
 from cablelink.solver.frequencies import SWEEP_PARAMETERS, sweep
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError, check_number
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table
 from .freq import check_modes
@@ -31,8 +31,7 @@ def run(args) -> int:
     if not 1 <= args.num <= SWEEP_POINTS_MAX:
         raise ParameterError("--num", f"must be from 1 to {SWEEP_POINTS_MAX}, got {args.num}")
     for name in ("start", "stop"):
-        if not np.isfinite(getattr(args, name)):
-            raise ParameterError(f"--{name}", "must be finite")
+        check_number(f"--{name}", getattr(args, name))
     rig = rig_of(args)
     values = np.linspace(args.start, args.stop, args.num)
     bar = None

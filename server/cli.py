@@ -13,7 +13,7 @@ import importlib
 import signal
 import sys
 
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.errors import ParameterError     # (not solver.parameters: --help loads no numpy)
 
 #: each command's one-line help (``cablelink --help``), in the order listed
 COMMANDS = {

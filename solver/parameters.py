@@ -13,6 +13,8 @@ import math
 import numpy as np
 from dataclasses import dataclass, fields
 
+from .errors import ParameterError
+
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
     "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
@@ -20,22 +22,6 @@ __all__ = [
     "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
     "cable_taut", "mass_group", "inertia_group", "stiffness_group", "physical_of_group", "GROUP_PARAMETER",
 ]
-
-
-class ParameterError(ValueError):
-    """A parameter is missing, unknown or outside its domain.
-
-    ``name`` is the parameter's CONVENTIONS.md name, so front ends can report
-    the field (CLI message, API 422 ``loc``).
-    """
-
-    def __init__(self, name: str, reason: str):
-        self.name = name
-        self.reason = reason
-        super().__init__(f"{name}: {reason}")
-
-    def __reduce__(self):   # keep name and reason across processes (the API's worker pool)
-        return (self.__class__, (self.name, self.reason))
 
 
 @dataclass(frozen=True)

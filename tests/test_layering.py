@@ -31,12 +31,12 @@ def test_the_command_line_parser_loads_no_scipy_optimize_stats_or_server_framewo
 
 
 def test_help_imports_no_command_and_freq_no_scipy():
-    """`cablelink --help` imports no command's module; `cablelink freq` loads no scipy at all (its one
+    """`cablelink --help` imports no command's module, nor numpy; `cablelink freq` loads no scipy at all (its one
     root, the buckling pretension, is solver/roots.py's) and none of the other commands' solvers."""
     run = "import cablelink.server.cli as cli, contextlib, io\nwith contextlib.redirect_stdout(io.StringIO()):\n    {}"
     helped = _loaded_after(run.format("try:\n        cli.main(['--help'])\n    except SystemExit:\n        pass"))
     assert not any(m.startswith("cablelink.server.commands.") for m in helped)
-    assert "cablelink.solver.frequencies" not in helped
+    assert "cablelink.solver.frequencies" not in helped and "numpy" not in helped
     freq = _loaded_after(run.format("assert cli.main(['freq', '--scenario', 'tang2021-steel']) == 0"))
     assert "cablelink.solver.frequencies" in freq          # (the probe did run the command)
     for heavy in ("scipy", "cablelink.solver.simulation", "cablelink.solver.shaping", "cablelink.solver.calibration",

@@ -44,10 +44,11 @@ PAPER_EI_STEEL = 0.1775
 PAPER_EI_RTOL = 1e-6
 
 
-def paper_EI(E: float) -> float:
-    """The paper's EI scaling (Tables 2 and 4): Table 1's steel section with Young's modulus ``E`` [Pa],
-    ``EI = 0.1775 N m^2 x E/E_steel`` [N m^2], rho kept. The one place this scaling is written."""
-    return PAPER_EI_STEEL * E / MATERIALS["steel"].E
+def paper_EI(E: float, steel_EI: float = PAPER_EI_STEEL) -> float:
+    """The paper's EI scaling (Tables 2 and 4): a steel section of bending stiffness ``steel_EI``
+    [N m^2] (Table 1's by default) made of a material of Young's modulus ``E`` [Pa], rho kept:
+    ``EI = steel_EI x E/E_steel`` [N m^2]. The one place this scaling is written."""
+    return steel_EI * E / MATERIALS["steel"].E
 
 
 def paper_modulus(EI: float) -> float:

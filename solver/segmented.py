@@ -74,7 +74,7 @@ from .frequency_equation import (
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
 from .link_layout import LinkLayout, check_layout_matches, layout_of
-from .parameters import ParameterError, Rig
+from .parameters import ParameterError, Rig, inertia_group, mass_group
 
 __all__ = ["LayoutGroups", "layout_groups", "layout_determinant", "layout_count", "layout_eigenvalues",
            "layout_eigenvalues_scalar", "pieces_of", "junction_state", "global_determinant",
@@ -103,8 +103,8 @@ def pieces_of(layout: LinkLayout, EI_ref: float, rho_ref: float) -> tuple:
         h.append(length / L)
         f.append(seg.EI / EI_ref)
         r.append(seg.rho / rho_ref)
-    M = [m / (rho_ref * L) for _, m, _, _ in junctions]
-    G = [J / (rho_ref * L**3) for _, _, J, _ in junctions]
+    M = [mass_group(m, rho_ref, L) for _, m, _, _ in junctions]          # Eq. 39, with the reference rho
+    G = [inertia_group(J, rho_ref, L) for _, _, J, _ in junctions]
     c = [0.0 if math.isinf(k) else EI_ref / (k * L) for _, _, _, k in junctions]
     return tuple(h), tuple(f), tuple(r), tuple(M), tuple(G), tuple(c)
 

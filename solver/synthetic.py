@@ -23,7 +23,7 @@ from scipy.linalg import eigh
 
 from .buckling import buckling_pretension
 from .fem import assemble
-from .parameters import MATERIALS, PAPER_EI_STEEL, Rig
+from .parameters import MATERIALS, PAPER_EI_STEEL, Rig, paper_EI
 from .records import RECORD_COLUMNS
 
 __all__ = ["free_decay", "generate_set", "SyntheticSet", "HIDDEN_EFFECTS", "write_csv", "write_uff", "write_lvm",
@@ -212,7 +212,7 @@ def generate_set(folder, effect: str = "none", *, seed=None, materials=("steel",
     records = []
     declared_rigs = []
     for mat in materials:
-        EI = EI_steel * MATERIALS[mat].E / MATERIALS["steel"].E
+        EI = paper_EI(MATERIALS[mat].E, EI_steel)
         for c in cables:
             declared_rigs.append((mat, c, Rig(**common, EI=EI, cables=c)))
     hidden = dict(value) if value is not None else _hidden(effect, rng, [r for *_, r in declared_rigs])

@@ -185,6 +185,9 @@ def _physical_values(rig: Rig, param: str, values: np.ndarray) -> dict:
 _GROUP_PARAMS = ("EI", "rho", "L", "mp", "Jp", "D", "k", "k_hub", "T0", "e")
 #: located effects: a sweep over one of them goes through the segmented link
 _LOCATED = ("m_s", "J_s", "s_m", "k_s", "s_k")
+#: what only the cables feel: without cables, every value of one of them is the same configuration
+#: (each configuration is solved on its own, so its one solve gives every row to the last bit)
+_CABLES_ONLY = ("k", "D", "T0", "K")
 
 
 def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
@@ -210,6 +213,7 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
     out = {False: np.empty((values.size, modes)), True: np.empty((values.size, modes))}
     total = values.size
     located = bool(rig.has_located_effects) or param in _LOCATED
+    cables_only = param in _CABLES_ONLY and not located
     for start in range(0, total, chunk):
         sl = slice(start, min(start + chunk, total))
         for cables in (False, True):
@@ -219,6 +223,11 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
                     out[cables][sl] = natural_frequencies_many(rigs, modes)
                 except ParameterError as err:          # named by the swept parameter, as the plain sweep
                     raise type(err)(param, err.reason if err.name == param else f"{err.name}: {err.reason}") from None
+                continue
+            if cables_only and not cables:
+                if start == 0:      # one solve serves every row: without cables they are one configuration
+                    G = Groups.from_arrays(cables=0.0, **{n: v[:1] for n, v in phys.items() if n in _GROUP_PARAMS})
+                    out[False][:] = eigenvalues(G, modes) ** 2 * G.omega_scale[:, None] / (2 * math.pi)
                 continue
             G = Groups.from_arrays(cables=float(cables), **{n: v[sl] for n, v in phys.items() if n in _GROUP_PARAMS})
             stable = check_stable(G)

@@ -78,3 +78,19 @@ def test_eigenvalues_vector_and_scalar_forms_agree(seed):
         vector = feq.eigenvalues(G, 8)[0]
         scalar = np.array(feq.eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, 8))
         np.testing.assert_allclose(scalar, vector, rtol=1e-13)
+
+
+@pytest.mark.parametrize("param, lo, hi", [("k", 0.0, 9e3), ("D", 0.01, 0.3), ("T0", 0.0, 0.8), ("K", 1.0, 60.0)])
+def test_a_cable_sweep_solves_the_cable_free_link_once_and_gives_each_row_as_solved_alone(param, lo, hi):
+    """A sweep over what only the cables feel solves the link without cables once (solver.frequencies):
+    every row equals the batch solve of all the sweep's configurations, to the last bit."""
+    from cablelink.solver.frequencies import _GROUP_PARAMS, _physical_values, sweep
+
+    rig = PAPER_RIG.replace(mp=0.07, Jp=1e-3, k_hub=80.0, e=0.02)
+    values = np.linspace(lo, hi, 257)
+    answer = sweep(rig, param, values, 4, chunk=100)
+    phys = _physical_values(rig, param, values)
+    G = Groups.from_arrays(cables=0.0, **{n: v for n, v in phys.items() if n in _GROUP_PARAMS})
+    batch = feq.eigenvalues(G, 4) ** 2 * G.omega_scale[:, None] / (2 * math.pi)
+    assert np.array_equal(np.array(answer.without_cables_hz), batch)
+    assert np.ptp(np.array(answer.with_cables_hz)[:, 0]) > 0          # (the cables' side does vary)

@@ -53,6 +53,12 @@ def _write(obj: Any, newline: str, out: list) -> None:
         if numbers is not None:
             out.append("[" + inner + numbers + newline + "]")
             return
+        if all(type(row) is list and row for row in obj):       # a table (a sweep's rows): one join
+            deeper = inner + "  "
+            rows = [_numbers(row, "," + deeper) for row in obj]
+            if None not in rows:
+                out.append("[" + inner + ("," + inner).join(["[" + deeper + r + inner + "]" for r in rows]) + newline + "]")
+                return
         out.append("[" + inner)
         for i, value in enumerate(obj):
             if i:

@@ -27,6 +27,7 @@ CASES = {
               "ints": np.arange(3), "scalar": np.int64(4), "with nan": np.array([1.0, np.nan]), "t": (1.0, (2.0, 3))},
     "keys not strings": {"outer": {1: 2.0, 2.5: [1.0]}, "list of dicts": [{"a": 1.0}, {"b": [2.0, "s"]}]},
     "top-level list": [[1.0, 2.0], [3.0, math.nan]],
+    "table with text": {"rows": [[1.0, 2.0], ["a", 3.0], [True]], "ragged": [[1.0], [2.0, 3, -math.inf]]},
     "scalar": 2.5,
 }
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import signal
 import sys
 
@@ -54,6 +55,24 @@ def command_of(argv: list[str]) -> str:
     return next((a for a in argv if not a.startswith("-")), "")
 
 
+#: commands whose linear algebra is many small matrices run with one BLAS thread unless the user set one:
+#: OpenBLAS's threads only contend there (benchmarks/bench_cli_start.py; on 2 busy cores the bare numpy
+#: import took 0.165 s instead of 0.100 s, ``simulate --modes 40`` 1.7 s instead of 0.34 s), while
+#: ``calibrate``'s larger problems gain from them (7.6 s against 10.9 s) and ``serve`` lives long
+ONE_BLAS_THREAD = ("freq", "sweep", "simulate", "shape")
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def pin_blas_threads(command: str) -> bool:
+    """One BLAS thread for ``command`` if it is in :data:`ONE_BLAS_THREAD`, numpy is not loaded yet (the
+    variables are read when it loads) and the user set none of :data:`BLAS_THREAD_VARIABLES`."""
+    if command not in ONE_BLAS_THREAD or "numpy" in sys.modules or any(v in os.environ for v in BLAS_THREAD_VARIABLES):
+        return False
+    for name in BLAS_THREAD_VARIABLES:
+        os.environ[name] = "1"
+    return True
+
+
 class Terminated(BaseException):
     """SIGTERM (``docker stop``, a job scheduler): unwound like Ctrl-C, so temporary files are removed."""
 
@@ -70,7 +89,9 @@ def main(argv=None) -> int:
             pass
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
-        args = build_parser(only=command_of(argv)).parse_args(argv)
+        command = command_of(argv)
+        pin_blas_threads(command)
+        args = build_parser(only=command).parse_args(argv)
         return int(args.run(args) or 0)
     except UsageError as err:
         print(f"cablelink: error: {err}", file=sys.stderr)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -42,3 +43,21 @@ def test_help_imports_no_command_and_freq_no_scipy():
     for heavy in ("scipy", "cablelink.solver.simulation", "cablelink.solver.shaping", "cablelink.solver.calibration",
                   "cablelink.solver.records", "cablelink.server.commands.simulate", "tqdm"):
         assert not any(m == heavy or m.startswith(heavy + ".") for m in freq), heavy
+
+
+def _blas_variable_after(argv: list, env: dict) -> str:
+    probe = ("import contextlib, io, os, sys\nimport cablelink.server.cli as cli\n"
+             "with contextlib.redirect_stdout(io.StringIO()):\n"
+             f"    cli.main({argv!r})\n"
+             "print(os.environ.get('OPENBLAS_NUM_THREADS'), 'numpy' in sys.modules)")
+    clean = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    r = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=120, check=True,
+                       env={**clean, **env})
+    return r.stdout.split()[-2:]
+
+
+def test_freq_pins_one_blas_thread_unless_the_user_chose():
+    """`freq` sets one BLAS thread before numpy loads; a user's setting wins; `calibrate` keeps the threads."""
+    assert _blas_variable_after(["freq"], {}) == ["1", "True"]
+    assert _blas_variable_after(["freq"], {"OMP_NUM_THREADS": "2"}) == ["None", "True"]      # the user's choice kept
+    assert _blas_variable_after(["calibrate", "/nonexistent.toml"], {}) == ["None", "True"]

@@ -56,9 +56,11 @@ def command_of(argv: list[str]) -> str:
 
 
 #: commands whose linear algebra is many small matrices run with one BLAS thread unless the user set one:
-#: OpenBLAS's threads only contend there (benchmarks/bench_cli_start.py; on 2 busy cores the bare numpy
-#: import took 0.165 s instead of 0.100 s, ``simulate --modes 40`` 1.7 s instead of 0.34 s), while
-#: ``calibrate``'s larger problems gain from them (7.6 s against 10.9 s) and ``serve`` lives long
+#: OpenBLAS's threads only contend there. Measured 2026-12-16 on the 2 cores (medians): while other work
+#: kept them busy (load 3.5-5), the bare numpy import took 0.165 s with its threads against 0.100 s with
+#: one, ``simulate --modes 40`` 1.7 s against 0.34 s; on the quiet machine (load 1.1) both were equal.
+#: ``calibrate`` keeps the threads (busy: 7.6 s with them against 10.9 s; quiet: 5.96 against 5.82 s),
+#: and so does ``serve``, whose processes live long
 ONE_BLAS_THREAD = ("freq", "sweep", "simulate", "shape")
 BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 

@@ -207,6 +207,18 @@ def _read_text(path: Path, label: str) -> str:
         return path.read_bytes().decode("utf-8-sig")
 
 
+def cell_number(cell: str, where: str, what: str = "", *, text: str | None = None) -> float:
+    """A finite number from a record file's cell (``text``, the cell as Python reads it, default the cell),
+    or a ParameterError naming ``where`` (``label:LINE``) and ``what`` (a column's name and a space)."""
+    try:
+        value = float(cell if text is None else text)
+    except ValueError:
+        raise ParameterError(where, f"{what}is not a number: {cell!r}") from None
+    if not math.isfinite(value):
+        raise ParameterError(where, f"{what}is {cell} (NaN or infinite)")
+    return value
+
+
 #: the columns a CSV record must have (docs/conventions.md), time and tip displacement; others are ignored
 RECORD_COLUMNS = ("time_s", "tip_m")
 
@@ -238,14 +250,7 @@ def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
         if len(row) <= max(it, iy):
             raise ParameterError(f"{label}:{ln}", f"has {len(row)} columns, the header has {len(header)}")
         for col, i, out in zip(RECORD_COLUMNS, (it, iy), (t, y)):
-            cell = row[i].strip()
-            try:
-                v = float(cell)
-            except ValueError:
-                raise ParameterError(f"{label}:{ln}", f"{col} is not a number: {cell!r}") from None
-            if not math.isfinite(v):
-                raise ParameterError(f"{label}:{ln}", f"{col} is {cell} (NaN or infinite)")
-            out.append(v)
+            out.append(cell_number(row[i].strip(), f"{label}:{ln}", f"{col} "))
         if len(t) > MAX_SAMPLES:
             raise ParameterError(label, f"has more than {MAX_SAMPLES} samples")
     t, y = np.asarray(t), np.asarray(y)
@@ -387,13 +392,7 @@ def read_lvm_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
 
     def num(cell, where):
         cell = cell.strip()
-        try:
-            v = float(cell.replace(dec, ".") if dec != "." else cell)
-        except ValueError:
-            raise ParameterError(where, f"is not a number: {cell!r}") from None
-        if not math.isfinite(v):
-            raise ParameterError(where, f"is {cell} (NaN or infinite)")
-        return v
+        return cell_number(cell, where, text=cell.replace(dec, ".") if dec != "." else cell)
 
     has_x = names and names[0] == "X_Value"
     if not has_x and x_columns != "no":

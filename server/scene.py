@@ -127,7 +127,7 @@ def _default_zeta(scenario: str = DEFAULT_SCENARIO) -> float:
     try:
         z = sim_adapter.scenario_zeta(scenario)
     except ParameterError:
-        z = DEFAULT_ZETA
+        z = DEFAULT_ZETA                         # the simulator's default, its one owner
     z = z[0] if isinstance(z, (list, tuple)) else z
     return float(min(max(z, 0.0), 0.2))
 

@@ -8,6 +8,7 @@ from cablelink.solver.manoeuvre import PROFILES
 from cablelink.solver.parameters import ParameterError
 from cablelink.solver.shaping import SHAPERS, sensitivity_rows, study
 from cablelink.solver.simulation import DEFAULT_ZETA
+from cablelink.solver.simulation.result import csv_text
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 from .simulate import _finite, add_shaper_options, manoeuvre_and_zeta, shaper_tolerance
@@ -15,8 +16,8 @@ from .simulate import _finite, add_shaper_options, manoeuvre_and_zeta, shaper_to
 MAX_DELTA_NUM = 1001
 
 
-def add_parser(sub):
-    p = sub.add_parser("shape", help="input shapers (ZV, ZVD, EI) from the model: design, residual vibration, robustness")
+def add_arguments(p):
+    """The options of ``cablelink shape`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     add_shaper_options(p, metavar="LIST", default=",".join(SHAPERS),
                        help_kind=f"shapers, separated by commas ({', '.join(SHAPERS)}; default all)")
@@ -77,7 +78,7 @@ def run(args) -> int:
                    max_step=args.max_step)
     if args.csv:
         header, rows = sensitivity_rows(answer)
-        write_atomic(args.csv, "\n".join([",".join(header)] + [",".join(f"{v:.10g}" for v in r) for r in rows]) + "\n")
+        write_atomic(args.csv, csv_text(header, rows))
     if args.html:
         from ..reports.shaping import shaping_report
         write_atomic(args.html, shaping_report(answer, title=f"cablelink shape: {args.scenario or 'Table 1 rig'}"))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from cablelink.solver.manoeuvre import PROFILES
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError, check_number
 from cablelink.solver.scenario import load_scenario
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, SHAPERS, compare, design_shaper
 from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
@@ -12,8 +12,8 @@ from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulat
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
 
 
-def add_parser(sub):
-    p = sub.add_parser("simulate", help="time simulation: manoeuvre, free vibration, cable tensions (Figs. 8-11)")
+def add_arguments(p):
+    """The options of ``cablelink simulate`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     p.add_argument("--duration", type=float, default=6.0, metavar="T", help="simulated time [s] (default 6)")
     p.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="output sample rate [Hz] (default 1000)")
@@ -64,9 +64,8 @@ def _zeta(text):
 
 
 def _finite(name, value):
-    if value is not None and not math.isfinite(value):
-        raise ParameterError(name, f"must be finite, got {value}")
-    return value
+    """An optional option's value, checked finite (solver.parameters.check_number names it)."""
+    return value if value is None else check_number(name, value)
 
 
 def manoeuvre_and_zeta(args):

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 
 from cablelink.solver.frequencies import SWEEP_PARAMETERS, sweep
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError, check_number
 
 from .common import add_json_option, add_rig_options, emit_json, rig_of, table
 from .freq import check_modes
@@ -14,8 +14,8 @@ from .freq import check_modes
 SWEEP_POINTS_MAX = 1_000_000
 
 
-def add_parser(sub):
-    p = sub.add_parser("sweep", help="frequencies and chi over a range of one parameter")
+def add_arguments(p):
+    """The options of ``cablelink sweep`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
     p.add_argument("--param", required=True, help=f"parameter to vary ({', '.join(SWEEP_PARAMETERS)})")
     p.add_argument("--start", type=float, required=True)
@@ -31,8 +31,7 @@ def run(args) -> int:
     if not 1 <= args.num <= SWEEP_POINTS_MAX:
         raise ParameterError("--num", f"must be from 1 to {SWEEP_POINTS_MAX}, got {args.num}")
     for name in ("start", "stop"):
-        if not np.isfinite(getattr(args, name)):
-            raise ParameterError(f"--{name}", "must be finite")
+        check_number(f"--{name}", getattr(args, name))
     rig = rig_of(args)
     values = np.linspace(args.start, args.stop, args.num)
     bar = None

@@ -18,6 +18,14 @@ if TYPE_CHECKING:
     from .model import ModalModel
 
 #: the CSV's columns (docs/conventions.md, ``cablelink simulate --csv``)
+def csv_text(header, rows) -> str:
+    """A CSV of the project's output files (docs/conventions.md): a header line, then numbers to 10
+    significant digits (``%.10g``), one row per line."""
+    lines = [",".join(header)]
+    lines += [",".join(f"{v:.10g}" for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
 
 
@@ -56,10 +64,7 @@ class SimulationResult:
         return list(CSV_COLUMNS), np.column_stack(cols)
 
     def to_csv(self) -> str:
-        header, rows = self.to_csv_rows()
-        lines = [",".join(header)]
-        lines += [",".join(f"{v:.10g}" for v in row) for row in rows]
-        return "\n".join(lines) + "\n"
+        return csv_text(*self.to_csv_rows())
 
     def summary(self) -> dict:
         man_end = self.options.get("manoeuvre", {}).get("end", 0.0)

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..frames import to_fixed
 from ..manoeuvre import Manoeuvre
 from ..parameters import ParameterError, Rig
 from .cables import compression
@@ -212,11 +213,9 @@ def _frames(model, q, theta, t, npts):
     rig = model.rig
     s, psi = model.shape_basis(npts)             # (npts,), (n, npts)
     v = q @ psi                                  # (frames, npts)
-    c, sn = np.cos(theta)[:, None], np.sin(theta)[:, None]
-    X = s[None, :] * c - v * sn
-    Y = s[None, :] * sn + v * c
+    X, Y = to_fixed(s[None, :], v, theta[:, None])
     x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
-    anchor1 = np.column_stack([-rig.D * np.sin(theta), rig.D * np.cos(theta)])
+    anchor1 = np.column_stack(to_fixed(0.0, rig.D, theta))
     return {"time_s": t, "s_m": s, "theta_rad": theta, "v_m": v, "x_m": X, "y_m": Y,
             "tip_xy_m": np.column_stack([X[:, -1], Y[:, -1]]), "anchor1_xy_m": anchor1, "anchor2_xy_m": -anchor1,
             "tension1_N": T1, "tension2_N": T2}

@@ -14,9 +14,11 @@ from ..parameters import ParameterError
 
 def diverged(t: float) -> ParameterError:
     """The error of a run whose tip went beyond the link's length at time ``t`` [s]."""
-    return ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): the cables' "
-                          "compression buckles the link in this small-deflection model; lower k or T0, or leave "
-                          "the compression out (axial_softening off)")
+    return ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): in this "
+                          "small-deflection model the cables' compression P G q either buckles the link or, not "
+                          "being a potential force, feeds the vibration energy every cycle until it grows without "
+                          "bound (flutter, also with the hub held); lower k, T0 or the deflection, or leave the "
+                          "compression out (axial_softening off)")
 
 
 def swap_states(g1, g2, yd):

@@ -24,7 +24,7 @@ from .model import ModalModel
 from .products import mm
 from .result import SimulationResult
 from .schedule import DEFAULT_STEP
-from .step_choice import choose_steps
+from .step_choice import choose_hold_step, choose_steps, record_states
 from .torque import integrate_torque, servo_gains
 
 #: test switches of :func:`simulate`: the general integrator for the tip at (L, v(L)) too (the
@@ -98,7 +98,11 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         and from the start of the motion a step h / 2^j for as long as needed to keep the
         estimated error of the tip deflection within 0.2 % of its peak (step doubling, see
         :func:`.step_choice.choose_steps`; ``options["move_step"]``, ``["fine_step_until"]``,
-        ``["step_error_estimate"]``); a ParameterError if even 20/128 ms does not.
+        ``["step_error_estimate"]``); a ParameterError if even 20/128 ms does not. With the hub held
+        throughout (an initial deflection's free vibration) the whole run's step is 20 ms / 2^j by
+        the same estimate over all of it (:func:`.step_choice.choose_hold_step`; ``options["max_step"]``
+        is the step taken). ``options["energy_gain"]``: the largest rise of the energy with the hub
+        held (:func:`held_energy_gain`), the compression's non-potential work.
     initial_tip, q0, qd0 :
         Initial deflection: mode 1 scaled to a tip deflection [m], or modal
         coordinates and velocities.
@@ -138,6 +142,8 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         raise ParameterError("q0", "must be finite")
     # an explicit max_step is the step throughout; the default: 20 ms, finer while the hub moves if needed
     auto = max_step is None and drive == "angle" and manoeuvre.moving and manoeuvre.start < duration
+    # the hub held throughout: the default step for the whole free vibration, by step doubling
+    auto_hold = max_step is None and drive == "angle" and not auto and bool(np.any(z0))
     h_move = h
 
     options = {"duration": duration, "fs": fs, "modes": n, "manoeuvre": {**manoeuvre.to_dict(), "end": manoeuvre.end},
@@ -161,6 +167,14 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
             options["move_step"] = h_move
             options["fine_step_until"] = t_fine
             options["step_error_estimate"] = est
+        elif auto_hold:
+            h, rec, events, est = choose_hold_step(
+                model, duration, h,
+                lambda hh, part: (integrate_etd(model, manoeuvre, z0, duration, hh, hh) if general
+                                  else integrate_fast(model, manoeuvre, z0, duration, hh, hh, states_only=part,
+                                                      cut_swaps=cut_swaps)))
+            options["max_step"] = options["move_step"] = h
+            options["step_error_estimate"] = est
         elif general:
             rec, events = integrate_etd(model, manoeuvre, z0, duration, h, h_move)
         else:
@@ -175,6 +189,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
             nsteps = len(rec["t"]) - 1
         theta_out = manoeuvre.theta(t_out)
         theta_fr = manoeuvre.theta(t_frames)
+        options["energy_gain"] = held_energy_gain(model, rec, manoeuvre.end if manoeuvre.moving else 0.0)
     else:
         kp, kd = servo
         sol, events, nsteps = integrate_torque(model, manoeuvre, z0, duration, h, kp, kd)
@@ -205,6 +220,27 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
                             q=q, qd=qd, frames=frames,
                             modal_frequencies_hz=model.omega / (2 * np.pi), events=events, steps=nsteps,
                             model=model)
+
+
+def held_energy_gain(model, rec, t_held: float) -> float | None:
+    """The largest rise of the energy with the hub held, as a fraction of its value when the hold begins.
+
+    From ``t_held`` (the end of the motion; 0 for a hold) the link + payload + cables energy
+    (:meth:`.model.ModalModel.energy`, rotating frame, theta' = 0) can only fall with damping and stays
+    constant without: a rise is the work of the cables' compression ``P G q``, which is not a potential
+    force (:mod:`.model`; the paper's model, ``axial_softening=False``, keeps the energy to 1e-6), or,
+    up to about the step's error estimate, the integration's. Evaluated at the integrator's step records
+    from ``t_held`` on; None if the hub is never held or the energy there is 0 (a run from rest).
+    """
+    t, Z = record_states(model, rec)
+    held = t >= t_held - 1e-9
+    if np.count_nonzero(held) < 2:
+        return None
+    n = model.n
+    E = model.energy(Z[held, :n], Z[held, n:])
+    if not E[0] > 0.0:
+        return None
+    return float(np.max(E) / E[0] - 1.0)
 
 
 def _frames(model, q, theta, t, npts):

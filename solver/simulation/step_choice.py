@@ -167,3 +167,65 @@ def choose_steps(model, man, z0, duration, h, integrate):
     if full is None:
         full = integrate(man, z0, duration, h, hf, t_f)
     return hf, t_f, full[0], full[1], est_f + est_t
+
+
+#: the finest step the default step choice goes down to with the hub held throughout (h / 2^7)
+MIN_HOLD_STEP = DEFAULT_STEP / 128
+
+
+def choose_hold_step(model, duration, h, integrate):
+    """The default step of a run with the hub held throughout: h / 2^j for all of it, by step doubling.
+
+    The run is a free vibration from an initial deflection (``initial_tip``, ``q0``, :func:`.backbone`).
+    :func:`choose_steps` refines only the hub motion and extrapolates the error of the free vibration
+    after it from its first periods; with the hub held there is no motion, and the error of a free
+    vibration through the cables' switches (the remainder's kinks, one cable slack each half cycle
+    with T0 > 0) and the compression's work (``P G q``: not a potential force, it can feed the motion
+    energy every cycle, a flutter that the step's error can speed up or slow down) grows over the run.
+    So the whole run at the step is compared with the whole run at twice it (:func:`step_error`: the
+    tip deflection at the coarse run's records and the free vibration's amplitude bound at the end,
+    over 3) and the step halved (4^j >= estimate / tolerance, second order) until the estimate is at
+    most ``STEP_TOL`` of the peak |v(L)|. Measured before this check (20 ms throughout): steel with
+    cables, T0 = 0.3 N, 4 modes, 3 mm, zeta 0: 24 mm of tip against 6 mm for 1 ms steps after 0.5 s.
+
+    ``integrate(h, states_only) -> (records, events)`` runs the whole hold at step h; a run that
+    diverges (``ParameterError``) has an infinite error estimate. Returns ``(h, records, events,
+    estimate)``; a ParameterError naming ``max_step`` if even ``MIN_HOLD_STEP`` misses the tolerance,
+    or the divergence itself if every step down to it diverges (then the model's motion grows without
+    bound, a converged answer, not the step's).
+    """
+    diverged = []
+
+    def attempt(step, states_only):
+        try:
+            return integrate(step, states_only)
+        except ParameterError as exc:
+            diverged.append(exc)
+            return None
+
+    hh = h
+    fine, coarse = attempt(hh, False), attempt(2 * hh, True)
+    while True:
+        peak = peak_tip(model, fine[0], 0.0, duration) if fine is not None else math.inf
+        if peak <= 0.0:
+            est = 0.0
+            break
+        est = math.inf if fine is None or coarse is None else step_error(model, fine[0], coarse[0], 0.0,
+                                                                         duration) / peak
+        if est <= STEP_TOL:
+            break
+        if hh <= MIN_HOLD_STEP * (1 + 1e-9):
+            if fine is None:
+                raise diverged[-1]
+            raise ParameterError("max_step", f"the default step cannot resolve this free vibration (estimated "
+                                 f"error {100 * est:.2g} % of the peak tip deflection at a {1e3 * hh:.3g} ms step): "
+                                 "the cables' switches and compression make it too stiff for the step doubling; "
+                                 "give a max_step to run it anyway (its error is then not estimated), or a "
+                                 "smaller deflection")
+        j = 1 if not math.isfinite(est) else max(1, math.ceil(0.5 * math.log2(est / STEP_TOL)))
+        hn = max(hh / 2 ** j, MIN_HOLD_STEP)
+        prev = fine
+        fine = attempt(hn, False)
+        coarse = prev if abs(2 * hn - hh) < 1e-12 else attempt(2 * hn, True)
+        hh = hn
+    return hh, fine[0], fine[1], est

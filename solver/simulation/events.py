@@ -82,3 +82,30 @@ def hermite_root(ga, gb, va, vb, tau):
             un = 0.5 * (lo + hi)
         u = un
     return float(min(max(u, 0.0), 1.0) * tau)
+
+
+def hermite_excursions(ga, gb, va, vb, tau):
+    """Steps whose cubic Hermite interpolant of g (arrays: values ga, gb, slopes va, vb, lengths tau)
+    leaves the side both ends are on: a double crossing inside the step (a cable slack, or taut, for
+    less than a step), which :func:`first_switch` does not see (it looks for a switch only where g's
+    sign at the end differs from the state). Boolean array.
+
+    The interpolant of :func:`hermite_root`, ``g(u) = c0 + c1 u + c2 u^2 + c3 u^3``, has its extrema in
+    (0, 1) at the roots of ``3 c3 u^2 + 2 c2 u + c1``; an excursion is an extremum there of the other sign.
+    """
+    import numpy as np
+
+    ga, gb, va, vb, tau = (np.asarray(v, float) for v in (ga, gb, va, vb, tau))
+    ma, mb = va * tau, vb * tau
+    c1, c2, c3 = ma, 3 * (gb - ga) - 2 * ma - mb, 2 * (ga - gb) + ma + mb
+    same = ga * gb > 0
+    out = np.zeros(ga.shape, bool)
+    A, B, C = 3 * c3, 2 * c2, c1
+    disc = B * B - 4 * A * C
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        for u in ((-B + sq) / (2 * A), (-B - sq) / (2 * A), -C / B):
+            inside = same & np.isfinite(u) & (u > 0) & (u < 1) & (disc >= 0)
+            g = ((c3 * u + c2) * u + c1) * u + ga
+            out |= inside & (g * ga < 0)
+    return out

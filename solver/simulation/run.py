@@ -24,7 +24,7 @@ from .model import ModalModel
 from .products import mm
 from .result import SimulationResult
 from .schedule import DEFAULT_STEP
-from .step_choice import choose_hold_step, choose_steps, record_states
+from .step_choice import choose_hold_step, choose_steps, held_energy_gain
 from .torque import integrate_torque, servo_gains
 
 #: test switches of :func:`simulate`: the general integrator for the tip at (L, v(L)) too (the
@@ -102,7 +102,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         throughout (an initial deflection's free vibration) the whole run's step is 20 ms / 2^j by
         the same estimate over all of it (:func:`.step_choice.choose_hold_step`; ``options["max_step"]``
         is the step taken). ``options["energy_gain"]``: the largest rise of the energy with the hub
-        held (:func:`held_energy_gain`), the compression's non-potential work.
+        held (:func:`.step_choice.held_energy_gain`), the compression's non-potential work.
     initial_tip, q0, qd0 :
         Initial deflection: mode 1 scaled to a tip deflection [m], or modal
         coordinates and velocities.
@@ -220,27 +220,6 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
                             q=q, qd=qd, frames=frames,
                             modal_frequencies_hz=model.omega / (2 * np.pi), events=events, steps=nsteps,
                             model=model)
-
-
-def held_energy_gain(model, rec, t_held: float) -> float | None:
-    """The largest rise of the energy with the hub held, as a fraction of its value when the hold begins.
-
-    From ``t_held`` (the end of the motion; 0 for a hold) the link + payload + cables energy
-    (:meth:`.model.ModalModel.energy`, rotating frame, theta' = 0) can only fall with damping and stays
-    constant without: a rise is the work of the cables' compression ``P G q``, which is not a potential
-    force (:mod:`.model`; the paper's model, ``axial_softening=False``, keeps the energy to 1e-6), or,
-    up to about the step's error estimate, the integration's. Evaluated at the integrator's step records
-    from ``t_held`` on; None if the hub is never held or the energy there is 0 (a run from rest).
-    """
-    t, Z = record_states(model, rec)
-    held = t >= t_held - 1e-9
-    if np.count_nonzero(held) < 2:
-        return None
-    n = model.n
-    E = model.energy(Z[held, :n], Z[held, n:])
-    if not E[0] > 0.0:
-        return None
-    return float(np.max(E) / E[0] - 1.0)
 
 
 def _frames(model, q, theta, t, npts):

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..manoeuvre import Manoeuvre
 from ..parameters import ParameterError
+from .events import hermite_excursions
 from .schedule import DEFAULT_STEP
 
 #: the default step's target: estimated error of the tip deflection (and of the free vibration's
@@ -21,6 +22,9 @@ from .schedule import DEFAULT_STEP
 STEP_TOL = 2e-3
 #: the finest step while the hub moves that the default step choice goes down to (h / 2^7)
 MIN_MOVE_STEP = DEFAULT_STEP / 128
+#: the energy gain with the hub held (:func:`held_energy_gain`) above which the free vibration's error is
+#: estimated over all of it, not extrapolated from its first periods
+GROWTH_GAIN = 1e-3
 
 
 def record_states(model, rec):
@@ -35,14 +39,16 @@ def record_states(model, rec):
     return rt, Z
 
 
-def step_error(model, fine, coarse, lo, *his, shift=0.0):
+def step_error(model, fine, coarse, lo, *his, shift=0.0, envelope=False):
     """Estimated error of the run ``fine`` from the run ``coarse`` at twice its step, over [lo, hi].
 
     At the coarse run's records in [lo, hi] (times + ``shift``) the difference of the tip
     deflection, and of the free vibration's tip amplitude bound
     ``sum_i |a_i| sqrt(dq_i^2 + (dq'_i / w_i)^2)`` at the last of them; over 3 (the step is of
     second order: the fine run's error is about a third of the difference). Absolute [m]; one
-    value for each hi given.
+    value for each hi given. With ``envelope`` the amplitude bound at every one of those records, not
+    only the last (a free vibration's difference oscillates at the modes' frequencies, and records
+    2 h apart sample the 8.5 Hz mode 3 times a period: its peaks fall between them).
     """
     n = model.n
     tf, Zf = record_states(model, fine)
@@ -63,9 +69,31 @@ def step_error(model, fine, coarse, lo, *his, shift=0.0):
         if k == 0:
             out.append(0.0)
             continue
-        amp = np.sqrt(dZ[k - 1, :n] ** 2 + (dZ[k - 1, n:] / np.maximum(model.omega, 1e-12)) ** 2) @ np.abs(a)
+        rows = slice(0, k) if envelope else slice(k - 1, k)
+        amp = np.max(np.sqrt(dZ[rows, :n] ** 2 + (dZ[rows, n:] / np.maximum(model.omega, 1e-12)) ** 2) @ np.abs(a))
         out.append(max(float(np.max(dy[:k])), float(amp)) / 3.0)
     return out[0] if len(out) == 1 else out
+
+
+def held_energy_gain(model, rec, t_held: float) -> float | None:
+    """The largest rise of the energy with the hub held, as a fraction of its value when the hold begins.
+
+    From ``t_held`` (the end of the motion; 0 for a hold) the link + payload + cables energy
+    (:meth:`.model.ModalModel.energy`, rotating frame, theta' = 0) can only fall with damping and stays
+    constant without: a rise is the work of the cables' compression ``P G q``, which is not a potential
+    force (:mod:`.model`; the paper's model, ``axial_softening=False``, keeps the energy to 1e-6), or,
+    up to about the step's error estimate, the integration's. Evaluated at the integrator's step records
+    from ``t_held`` on; None if the hub is never held or the energy there is 0 (a run from rest).
+    """
+    t, Z = record_states(model, rec)
+    held = t >= t_held - 1e-9
+    if np.count_nonzero(held) < 2:
+        return None
+    n = model.n
+    E = model.energy(Z[held, :n], Z[held, n:])
+    if not E[0] > 0.0:
+        return None
+    return float(np.max(E) / E[0] - 1.0)
 
 
 def peak_tip(model, rec, lo, hi):
@@ -89,7 +117,12 @@ def choose_steps(model, man, z0, duration, h, integrate):
     Their sum at most ``STEP_TOL``. Too large: the fine step is divided by 2^j (4^j >=
     estimate / tolerance, second order), or, if the free vibration's part is more than half,
     the fine phase is extended (its length after the motion doubled, plus the period) at a
-    step below h. Errors as fractions of the peak |v(L)| in the motion.
+    step below h. Errors as fractions of the peak |v(L)| in the motion. Two blind spots of that
+    estimate are checked as well: a free vibration that gains energy (:func:`held_energy_gain` above
+    ``GROWTH_GAIN``: the compression's work, the error grows with the motion, not per period) is
+    compared at h and 2 h over all of it; a switch the records show their integrator missed
+    (:func:`excursion_times`: a cable slack for less than a step, missed at 2 h too) makes the fine
+    phase too coarse, or, after it, extends the fine phase to the end.
     Returns ``(h_fine, t_fine, records, events, estimate)`` of the full run.
     """
     start = man.start
@@ -108,8 +141,21 @@ def choose_steps(model, man, z0, duration, h, integrate):
             diverged.append(exc)
             return None
 
+    kept = {}
+
+    def missed(rec, lo, hi):
+        """Whether the run's records miss a switch (:func:`excursion_times`) starting in [lo, hi]."""
+        entry = kept.get(id(rec))
+        if entry is None:
+            entry = kept[id(rec)] = (rec, excursion_times(model, rec))      # (the records kept: ids stay unique)
+        times = entry[1]
+        return bool(np.any((times >= lo - 1e-9) & (times <= hi + 1e-9)))
+
     hf = h
     full = attempt(man, z0, duration, h, h, t_f)          # the first guess: h throughout
+    # a free vibration that gains energy (the compression's work, :func:`held_energy_gain`) makes the
+    # step's error grow with it, faster than per period: then the rest is compared at h and 2 h in full
+    grows = full is not None and t_f < duration and (held_energy_gain(model, full[0], t_f) or 0.0) > GROWTH_GAIN
     cand, coarse = full, None
     while True:
         peak = peak_tip(model, cand[0], start, t_f) if cand is not None else math.inf
@@ -119,6 +165,8 @@ def choose_steps(model, man, z0, duration, h, integrate):
         if coarse is None and cand is not None:
             coarse = attempt(man, z0, t_f, h, 2 * hf, t_f, True)
         est_f = math.inf if coarse is None or cand is None else step_error(model, cand[0], coarse[0], start, t_f) / peak
+        if math.isfinite(est_f) and missed(cand[0], start, t_f):
+            est_f = math.inf                # a switch the step misses (and twice it as well): finer
         est_t = 0.0
         if est_f <= 0.75 * STEP_TOL and t_f < duration - 1e-9:
             # the free vibration after the fine phase at h: from the state at t_f, h against 2 h
@@ -127,7 +175,7 @@ def choose_steps(model, man, z0, duration, h, integrate):
             rest = duration - t_f
             # (a second period to see the error grow only with little damping: with the default 0.052
             # the error after one, two or three periods was the same, measured for nine manoeuvres)
-            w2 = min((2 if rho > 0.75 else 1) * window, rest)
+            w2 = rest if grows else min((2 if rho > 0.75 else 1) * window, rest)
             try:
                 c2 = integrate(hold, Z[i], w2, 2 * h, 2 * h, 0.0, True)
                 on_grid = abs(t_f / h - round(t_f / h)) < 1e-7 and cand is full and hf == h
@@ -141,6 +189,8 @@ def choose_steps(model, man, z0, duration, h, integrate):
                 if periods > 0 and e2 > e1:
                     extra = (e2 - e1) * (periods if rho >= 1.0 else rho * (1 - rho ** periods) / (1 - rho))
                 est_t = 2.0 * (e2 + extra) / peak
+                if missed(f2[0], t0, t0 + w2) or (cand is full and missed(full[0], t_f, duration)):
+                    est_t = math.inf
             except ParameterError:
                 est_t = math.inf
             if est_f + est_t > STEP_TOL and est_t > 0.5 * STEP_TOL:
@@ -150,14 +200,26 @@ def choose_steps(model, man, z0, duration, h, integrate):
                 cand, coarse, full = attempt(man, z0, t_f, h, hf, t_f, True), None, None
                 continue
         if est_f <= 0.75 * STEP_TOL and est_f + est_t <= STEP_TOL:
+            if full is None:
+                full = integrate(man, z0, duration, h, hf, t_f)
+            if t_f < duration - 1e-9 and missed(full[0], t_f, duration):
+                # a switch of the free vibration at h that its first periods did not show: fine to the end
+                t_f = duration
+                hf = min(hf, h / 2)
+                cand, coarse, full = attempt(man, z0, t_f, h, hf, t_f, True), None, None
+                continue
             break
         if hf <= MIN_MOVE_STEP * (1 + 1e-9):
             if cand is None:
                 raise diverged[-1]
             raise ParameterError("max_step", f"the default step cannot resolve this manoeuvre (estimated error "
-                                 f"{100 * est_f:.2g} % of the peak tip deflection at a {1e3 * hf:.3g} ms step): the "
-                                 "cables' compression is near the link's buckling load; give a max_step to run it "
-                                 "anyway, or a slower or smaller manoeuvre")
+                                 f"{100 * (est_f + est_t):.2g} % of the peak tip deflection at a {1e3 * hf:.3g} ms "
+                                 "step): " + ("the free vibration after it gains energy from the cables' "
+                                 "compression (P G q is not a potential force), and the step's error with it; "
+                                 "give damping, or a max_step to run it anyway, or leave the compression out "
+                                 "(axial_softening off)" if grows else "the cables' compression "
+                                 "is near the link's buckling load; give a max_step to run it anyway, or a slower "
+                                 "or smaller manoeuvre"))
         j = 1 if not math.isfinite(est_f) else max(1, math.ceil(0.5 * math.log2(est_f / (0.75 * STEP_TOL))))
         hn = max(hf / 2 ** j, MIN_MOVE_STEP)
         prev = cand
@@ -185,8 +247,12 @@ def choose_hold_step(model, duration, h, integrate):
     So the whole run at the step is compared with the whole run at twice it (:func:`step_error`: the
     tip deflection at the coarse run's records and the free vibration's amplitude bound at the end,
     over 3) and the step halved (4^j >= estimate / tolerance, second order) until the estimate is at
-    most ``STEP_TOL`` of the peak |v(L)|. Measured before this check (20 ms throughout): steel with
-    cables, T0 = 0.3 N, 4 modes, 3 mm, zeta 0: 24 mm of tip against 6 mm for 1 ms steps after 0.5 s.
+    most ``STEP_TOL`` of the peak |v(L)|; the difference's amplitude bound is taken at every record
+    (``envelope``). A run whose records show a switch its integrator missed (:func:`excursion_times`)
+    is too coarse whatever the estimate. Measured before this check (20 ms throughout, against 0.25 ms):
+    T0 = 0.3 N, 4 modes, 2 mm, zeta 0: 39 % of the peak off within 1 s; 3 mm (:func:`.backbone`'s
+    case): diverged at 2.6 s instead of 1.05 s; 120 holds and manoeuvres
+    (tests/solver/test_simulation_growth.py): up to 108 %, now at most 0.2 %.
 
     ``integrate(h, states_only) -> (records, events)`` runs the whole hold at step h; a run that
     diverges (``ParameterError``) has an infinite error estimate. Returns ``(h, records, events,
@@ -211,7 +277,9 @@ def choose_hold_step(model, duration, h, integrate):
             est = 0.0
             break
         est = math.inf if fine is None or coarse is None else step_error(model, fine[0], coarse[0], 0.0,
-                                                                         duration) / peak
+                                                                         duration, envelope=True) / peak
+        if math.isfinite(est) and excursion_times(model, fine[0]).size:
+            est = math.inf                  # a switch the step misses (and twice it as well): finer
         if est <= STEP_TOL:
             break
         if hh <= MIN_HOLD_STEP * (1 + 1e-9):
@@ -229,3 +297,30 @@ def choose_hold_step(model, duration, h, integrate):
         coarse = prev if abs(2 * hn - hh) < 1e-12 else attempt(2 * hn, True)
         hh = hn
     return hh, fine[0], fine[1], est
+
+
+def excursion_times(model, rec):
+    """Start times [s] of the steps of a run's records with a taut/slack excursion their integrator did not
+    locate (:func:`.events.hermite_excursions` of each cable's tension before clipping, its values and
+    rates at the records; the tip at (L, v(L)), or foreshortened). Step doubling is blind to them when
+    the run at twice the step misses the same excursion (measured: T0 = 1 N, 4 modes, zeta 0, the paper's
+    manoeuvre: cable 2 slack from 0.202 to 0.221 s, located at 10 ms and below, missed at 20 and 40 ms,
+    whose runs agree: estimate 0.05-0.07 %, error 0.37 % of the peak)."""
+    t, Z = record_states(model, rec)
+    if not model.cables or t.size < 2:
+        return np.empty(0)
+    n = model.n
+    q, qd = Z[:, :n], Z[:, n:]
+    x, y, l1, l2, g1, g2, T1, T2 = model.cable_state(q)
+    yd = qd @ model.a
+    xd = -np.sum((q @ model.G) * qd, axis=1) if model.foreshortening else 0.0
+    k, D = model.rig.k, model.rig.D
+    dts = np.diff(t)
+    found = np.zeros(dts.size, bool)
+    for g, d, ll in ((g1, y - D, l1), (g2, y + D, l2)):
+        gd = k * (x * xd + d * yd) / ll
+        # a step cut at a switch ends on g = 0 (to rounding): not an excursion
+        scale = max(float(np.max(np.abs(g))), 1e-300)
+        clear = (np.abs(g[:-1]) > 1e-9 * scale) & (np.abs(g[1:]) > 1e-9 * scale) & (dts > 0)
+        found |= clear & hermite_excursions(g[:-1], g[1:], gd[:-1], gd[1:], dts)
+    return t[:-1][found]

@@ -12,6 +12,13 @@ records numpy's and scipy's versions and the machine; elsewhere the test is skip
 Regenerate only for an intended change of the numbers, and say so in the commit::
 
     .venv/bin/python tests/test_simulation_golden.py --write
+
+Changed since the split, on purpose, only these entries (the other arrays kept as recorded, the 2-ulp
+``axial_load_N`` included): ``backbone/*`` and ``steel_hold_initial_tip/step_options``, by the default
+step choice of a hold (solver/simulation/step_choice.py ``choose_hold_step``; it was 20 ms unchecked):
+the backbone's 1 mm point was 2.6 % off in amplitude and 0.13 % in frequency against 0.25 ms steps
+(1.70024 -> 1.74643 mm, 2.65411 -> 2.65075 Hz; 0.25 ms: 1.74611 mm, 2.65073 Hz); the hold case keeps
+its 20 ms step and its arrays, its options now carry the step's error estimate (nan -> 0.00193).
 """
 from __future__ import annotations
 

@@ -90,22 +90,27 @@ def hermite_excursions(ga, gb, va, vb, tau):
     less than a step), which :func:`first_switch` does not see (it looks for a switch only where g's
     sign at the end differs from the state). Boolean array.
 
-    The interpolant of :func:`hermite_root`, ``g(u) = c0 + c1 u + c2 u^2 + c3 u^3``, has its extrema in
-    (0, 1) at the roots of ``3 c3 u^2 + 2 c2 u + c1``; an excursion is an extremum there of the other sign.
+    The interpolant of :func:`hermite_root`, ``g(u) = ga + c1 u + c2 u^2 + c3 u^3``, has its extrema in
+    (0, 1) at the roots of ``3 c3 u^2 + 2 c2 u + c1``; an excursion is an extremum there of the other
+    sign. Only steps with ``|ga| < |c1| + |c2| + |c3|`` can have one (the bound of ``g - ga`` on [0, 1]).
     """
     import numpy as np
 
-    ga, gb, va, vb, tau = (np.asarray(v, float) for v in (ga, gb, va, vb, tau))
+    ga, gb, va, vb, tau = np.broadcast_arrays(*(np.asarray(v, float) for v in (ga, gb, va, vb, tau)))
     ma, mb = va * tau, vb * tau
-    c1, c2, c3 = ma, 3 * (gb - ga) - 2 * ma - mb, 2 * (ga - gb) + ma + mb
-    same = ga * gb > 0
+    c2, c3 = 3 * (gb - ga) - 2 * ma - mb, 2 * (ga - gb) + ma + mb
     out = np.zeros(ga.shape, bool)
-    A, B, C = 3 * c3, 2 * c2, c1
-    disc = B * B - 4 * A * C
+    maybe = np.flatnonzero((ga * gb > 0) & (np.abs(ga) < np.abs(ma) + np.abs(c2) + np.abs(c3)))
+    if maybe.size == 0:
+        return out
+    g0, c1, c2, c3 = ga.ravel()[maybe], ma.ravel()[maybe], c2.ravel()[maybe], c3.ravel()[maybe]
+    A, B = 3 * c3, 2 * c2
+    disc = B * B - 4 * A * c1
+    hit = np.zeros(maybe.size, bool)
     with np.errstate(divide="ignore", invalid="ignore"):
         sq = np.sqrt(np.maximum(disc, 0.0))
-        for u in ((-B + sq) / (2 * A), (-B - sq) / (2 * A), -C / B):
-            inside = same & np.isfinite(u) & (u > 0) & (u < 1) & (disc >= 0)
-            g = ((c3 * u + c2) * u + c1) * u + ga
-            out |= inside & (g * ga < 0)
+        for u in ((-B + sq) / (2 * A), (-B - sq) / (2 * A), -c1 / B):     # (the last: A = 0, a quadratic)
+            inside = np.isfinite(u) & (u > 0) & (u < 1) & (disc >= 0)
+            hit |= inside & ((((c3 * u + c2) * u + c1) * u + g0) * g0 < 0)
+    out.ravel()[maybe[hit]] = True
     return out

@@ -158,7 +158,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         cut_swaps = not _KINK
         if auto:
             # the steps the default step choice will ask for first (h and 2 h): their propagators in one go
-            h_move, t_fine, rec, events, est = choose_steps(
+            h_move, t_fine, rec, events, est, energy_gain = choose_steps(
                 model, manoeuvre, z0, duration, h,
                 lambda man, z, t_end, hh, hf, tf, part=False: (
                     integrate_etd(model, man, z, t_end, hh, hf, tf) if general
@@ -189,7 +189,8 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
             nsteps = len(rec["t"]) - 1
         theta_out = manoeuvre.theta(t_out)
         theta_fr = manoeuvre.theta(t_frames)
-        options["energy_gain"] = held_energy_gain(model, rec, manoeuvre.end if manoeuvre.moving else 0.0)
+        options["energy_gain"] = (energy_gain if auto else
+                                  held_energy_gain(model, rec, manoeuvre.end if manoeuvre.moving else 0.0))
     else:
         kp, kd = servo
         sol, events, nsteps = integrate_torque(model, manoeuvre, z0, duration, h, kp, kd)

@@ -123,7 +123,8 @@ def choose_steps(model, man, z0, duration, h, integrate):
     compared at h and 2 h over all of it; a switch the records show their integrator missed
     (:func:`excursion_times`: a cable slack for less than a step, missed at 2 h too) makes the fine
     phase too coarse, or, after it, extends the fine phase to the end.
-    Returns ``(h_fine, t_fine, records, events, estimate)`` of the full run.
+    Returns ``(h_fine, t_fine, records, events, estimate, energy_gain)`` of the full run
+    (:func:`held_energy_gain` from the end of the motion).
     """
     start = man.start
     t_f = min(duration, man.end)
@@ -155,7 +156,9 @@ def choose_steps(model, man, z0, duration, h, integrate):
     full = attempt(man, z0, duration, h, h, t_f)          # the first guess: h throughout
     # a free vibration that gains energy (the compression's work, :func:`held_energy_gain`) makes the
     # step's error grow with it, faster than per period: then the rest is compared at h and 2 h in full
-    grows = full is not None and t_f < duration and (held_energy_gain(model, full[0], t_f) or 0.0) > GROWTH_GAIN
+    first = full
+    gain_first = held_energy_gain(model, full[0], t_f) if full is not None and t_f < duration else None
+    grows = (gain_first or 0.0) > GROWTH_GAIN
     cand, coarse = full, None
     while True:
         peak = peak_tip(model, cand[0], start, t_f) if cand is not None else math.inf
@@ -228,7 +231,8 @@ def choose_steps(model, man, z0, duration, h, integrate):
         hf = hn
     if full is None:
         full = integrate(man, z0, duration, h, hf, t_f)
-    return hf, t_f, full[0], full[1], est_f + est_t
+    gain = gain_first if full is first else held_energy_gain(model, full[0], man.end)
+    return hf, t_f, full[0], full[1], est_f + est_t, gain
 
 
 #: the finest step the default step choice goes down to with the hub held throughout (h / 2^7)
@@ -316,11 +320,11 @@ def excursion_times(model, rec):
     xd = -np.sum((q @ model.G) * qd, axis=1) if model.foreshortening else 0.0
     k, D = model.rig.k, model.rig.D
     dts = np.diff(t)
-    found = np.zeros(dts.size, bool)
-    for g, d, ll in ((g1, y - D, l1), (g2, y + D, l2)):
-        gd = k * (x * xd + d * yd) / ll
-        # a step cut at a switch ends on g = 0 (to rounding): not an excursion
-        scale = max(float(np.max(np.abs(g))), 1e-300)
-        clear = (np.abs(g[:-1]) > 1e-9 * scale) & (np.abs(g[1:]) > 1e-9 * scale) & (dts > 0)
-        found |= clear & hermite_excursions(g[:-1], g[1:], gd[:-1], gd[1:], dts)
-    return t[:-1][found]
+    g = np.stack([g1, g2])
+    gd = k * (x * xd + np.stack([y - D, y + D]) * yd) / np.stack([l1, l2])
+    # a step cut at a switch ends on g = 0 (to rounding): not an excursion
+    ag = np.abs(g)
+    tiny = 1e-9 * max(float(np.max(ag)), 1e-300)
+    clear = (ag[:, :-1] > tiny) & (ag[:, 1:] > tiny) & (dts > 0)
+    found = clear & hermite_excursions(g[:, :-1], g[:, 1:], gd[:, :-1], gd[:, 1:], dts)
+    return t[:-1][found.any(axis=0)]

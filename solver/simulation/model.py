@@ -43,10 +43,10 @@ compression and the linear frequencies are exact for any number of modes)::
   ``P G q``, ``G_ij = int Psi_i' Psi_j' ds``, ``P = sum T_i L/l_i``. On the paper's manoeuvre it changes
   the peak tip deflection by +3.0 % (docs/conventions.md: about 3 %). ``P G q`` with a P that depends on
   the state is not a potential force: this model does not conserve energy exactly (see
-  notes/issue-3-simulation.md). Its potential form, ``foreshortening=True``, puts the foreshortened tip
+  docs/validation.md, the time simulator's known limit). Its potential form, ``foreshortening=True``, puts the foreshortened tip
   ``x = L - 1/2 q^T G q`` in the cable lengths (then ``P = sum T_i x/l_i``, from ``Vc = sum T_i^2/(2k)``);
   it changes the peak by +9 % and makes both cables slack in a band around v(L) = 0 (experimental, see
-  the notes). With ``axial_softening=False`` the model is the paper's (exactly conservative); P is still
+  the same section). With ``axial_softening=False`` the model is the paper's (exactly conservative); P is still
   reported.
 
 The integrals are Gauss-Legendre (16 points a panel, a panel per half wavelength of the highest mode

@@ -1,6 +1,6 @@
 """Identification benchmark: plain FFT peak (the paper's method) vs ours vs the Cramer-Rao bound.
 
-The case of /work/shared/notes/reference-figures.md: three modes (2.724,
+The case of tests/solver/data/reference-figures.md: three modes (2.724,
 6.935, 14.38 Hz; damping 0.02, 0.01, 0.005; amplitudes 1, 0.2, 0.05 mm),
 200 Hz, white noise at 40 and 20 dB, 50 noise seeds, 10 s and 2 s records, a
 laser offset of 50 mm. Relative errors, median / 95th percentile pooled over

@@ -2,7 +2,7 @@
 
 The truth is what solver.synthetic kept out of the manifest (FE model, not the
 exact solver the calibration fits with); the paper's model values are those
-of /work/shared/notes/reference-figures.md (four independent methods).
+of tests/solver/data/reference-figures.md (four independent methods).
 """
 from __future__ import annotations
 

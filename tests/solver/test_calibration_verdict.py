@@ -6,7 +6,7 @@ The truth is never the exact solver the calibration fits with: FE records
 manifest does not declare, some of them outside the calibration's library
 (a tapered link, a weak band: FE layouts the exact solver cannot even
 represent); the paper's experiment is its published frequencies against its
-published model values (/work/shared/notes/reference-figures.md).
+published model values (tests/solver/data/reference-figures.md).
 """
 from __future__ import annotations
 

@@ -109,9 +109,9 @@ from typing import Callable
 
 import numpy as np
 
-from .buckling import buckling_pretension
-from .frequencies import natural_frequencies, natural_frequencies_many
-from .parameters import MATERIALS, ParameterError, Rig, check_number
+from ..buckling import buckling_pretension
+from ..frequencies import natural_frequencies, natural_frequencies_many
+from ..parameters import MATERIALS, ParameterError, Rig, check_number
 
 __all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "MeasuredRecord", "calibrate", "calibrate_manifest",
            "measured_records", "match_modes", "ALPHA", "DEFAULT_MODEL_FLOOR_PCT", "MATCH_TOL", "check_model_floor",
@@ -155,8 +155,8 @@ def measured_records(manifest, progress: Callable | None = None) -> list[Measure
     (``fmin``, ``fmax``) and ``max_modes`` go to the identification
     (:attr:`solver.records.Record.identify_options`).
     """
-    from .identification import identify
-    from .records import infer_material
+    from ..identification import identify
+    from ..records import infer_material
 
     out = []
     n = len(manifest.records)
@@ -1308,7 +1308,7 @@ def calibrate_manifest(path, effects="auto", *, confine: bool = True, progress: 
     :data:`DEFAULT_MODEL_FLOOR_PCT`. Returns the JSON-ready answer, or ``(answer, measured_records)``
     with ``return_records``.
     """
-    from .records import DEFAULT_LIST_SE_PCT, load_manifest
+    from ..records import DEFAULT_LIST_SE_PCT, load_manifest
 
     manifest = load_manifest(path, confine=confine, list_se_pct=list_se_pct or DEFAULT_LIST_SE_PCT)
     recs = measured_records(manifest, progress)

@@ -109,9 +109,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..buckling import buckling_pretension
 from ..frequencies import natural_frequencies, natural_frequencies_many
-from ..parameters import MATERIALS, ParameterError, Rig, check_number
+from ..parameters import ParameterError
+from .effects import EFFECT_NAMES, EFFECTS, Effect, is_located, parse_effects
+from .matching import MATCH_TOL, match_all, match_modes
+from .measured import MeasuredRecord, measured_records, record_band
+from .observations import DEFAULT_MODEL_FLOOR_PCT, Obs, check_model_floor, n_model_modes, observations
+from .pairs import Combined, pair_combinations, pair_starts
 
 __all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "MeasuredRecord", "calibrate", "calibrate_manifest",
            "measured_records", "match_modes", "ALPHA", "DEFAULT_MODEL_FLOOR_PCT", "MATCH_TOL", "check_model_floor",
@@ -119,380 +123,6 @@ __all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "MeasuredRecord", "calibrate", "
 
 ALPHA = 0.01
 _PENALTY = 1e6
-#: default relative model-error floor [%] added to every frequency's standard error (justified above)
-DEFAULT_MODEL_FLOOR_PCT = 0.05
-#: a component stays unmatched when no model mode is within a factor exp(MATCH_TOL) (justified above)
-MATCH_TOL = math.log(1.5)
-#: a located effect is paired with this many best single candidates (the others are paired with every other)
-PAIR_POOL = 4
-
-
-# --------------------------------------------------------------------------
-# measured data
-
-
-@dataclass
-class MeasuredRecord:
-    name: str
-    rig: Rig
-    freqs: np.ndarray          # structural modes, ascending [Hz]
-    se: np.ndarray             # their standard errors [Hz]
-    zeta: np.ndarray           # damping ratios (NaN if unknown)
-    material: str | None = None
-    source: str = ""
-    harmonics_hz: list = field(default_factory=list)
-    identification: object = None
-    time_s: np.ndarray | None = None
-    tip_m: np.ndarray | None = None
-    band_hz: tuple | None = None       # (fmin, fmax) the identification searched [Hz]
-    interference_hz: list = field(default_factory=list)   # undamped lines flagged (mains hum), not modes
-
-
-def measured_records(manifest, progress: Callable | None = None) -> list[MeasuredRecord]:
-    """Identify every record of a :class:`solver.records.Manifest` (frequency lists as given).
-
-    A file record's ``quantity``, window (``t_start``, ``t_end``), band
-    (``fmin``, ``fmax``) and ``max_modes`` go to the identification
-    (:attr:`solver.records.Record.identify_options`).
-    """
-    from ..identification import identify
-    from ..records import infer_material
-
-    out = []
-    n = len(manifest.records)
-    for i, rec in enumerate(manifest.records):
-        if progress:
-            progress(f"identifying {rec.name}", i / max(n, 1) * 0.3)
-        material = rec.material or infer_material(rec.rig)
-        if rec.has_samples:
-            sub = None
-            if progress:
-                def sub(stage, frac, i=i, name=rec.name):
-                    progress(f"identifying {name}: {stage}", (i + frac) / max(n, 1) * 0.3)
-            ident = identify(rec.time_s, rec.tip_m, label=rec.source, progress=sub, **rec.identify_options)
-            modes = ident.structural
-            if not modes:
-                raise ParameterError(rec.source, "no mode found in the record (signal below the noise?)")
-            out.append(MeasuredRecord(
-                name=rec.name, rig=rec.rig, freqs=np.array([m.frequency_hz for m in modes]),
-                se=np.array([max(m.frequency_se_hz, 1e-9 * m.frequency_hz) for m in modes]),
-                zeta=np.array([m.damping_ratio for m in modes]), material=material, source=rec.source,
-                harmonics_hz=[m.frequency_hz for m in ident.harmonics], identification=ident,
-                time_s=rec.time_s, tip_m=rec.tip_m, band_hz=tuple(ident.band_hz),
-                interference_hz=[m.frequency_hz for m in ident.interference]))
-        else:
-            f = np.array(rec.frequencies_hz, float)
-            order = np.argsort(f)
-            z = np.array(rec.damping_ratio, float)[order] if rec.damping_ratio else np.full(f.size, np.nan)
-            out.append(MeasuredRecord(name=rec.name, rig=rec.rig, freqs=f[order],
-                                      se=np.array(rec.frequencies_se_hz, float)[order], zeta=z,
-                                      material=material, source=rec.source))
-    return out
-
-
-def match_modes(measured: np.ndarray, model: np.ndarray, tol: float | None = None) -> np.ndarray:
-    """Index of the model mode matched to each measured mode (one-to-one); -1 when unmatched.
-
-    The assignment minimises the sum of ``|ln(f_measured/f_model)|``. With
-    ``tol`` each measured mode may instead stay unmatched at the cost ``tol``
-    (a dummy column per measured mode), so no component is matched to a
-    model mode more than a factor ``exp(tol)`` away; without it every
-    measured mode is matched (needs ``model.size >= measured.size``).
-    """
-    measured, model = np.asarray(measured, float), np.asarray(model, float)
-    cost = np.abs(np.log(measured[:, None] / model[None, :]))
-    if tol is not None:
-        dummy = np.full((measured.size, measured.size), 1e9)
-        np.fill_diagonal(dummy, tol)
-        cost = np.hstack([cost, dummy])
-    from scipy.optimize import linear_sum_assignment   # scipy imported when used: a fast command line
-
-    rows, cols = linear_sum_assignment(cost)
-    out = np.full(measured.size, -1, int)
-    out[rows] = np.where(cols < model.size, cols, -1)
-    return out
-
-
-# --------------------------------------------------------------------------
-# effects
-
-
-@dataclass(frozen=True)
-class Effect:
-    """A term the declared model lacks, with parameters shared by all records.
-
-    ``to_phys(x, recs)`` maps internal coordinates (log of positive
-    quantities) to named parameters; ``apply(rig, phys, rec)`` the rig with it.
-    """
-
-    name: str
-    params: tuple
-    physics: str
-    applies: Callable
-    bounds: Callable            # recs -> (lo, hi) arrays, internal
-    grid: Callable              # recs -> list of internal start vectors
-    to_phys: Callable           # (x, recs) -> dict
-    from_phys: Callable         # (dict, recs) -> x
-    apply: Callable             # (rig, phys, rec) -> rig
-    log_params: tuple = ()      # names fitted in log space (for the uncertainty)
-    station: str | None = None  # a located effect's station parameter [m]: scanned along the link
-
-
-def _any_cables(recs):
-    return any(r.rig.cables for r in recs)
-
-
-def _log_effect(name, pname, physics, lo, hi, apply, applies=lambda recs: True, n_grid=9):
-    lo_f, hi_f = lo, hi
-    return Effect(
-        name=name, params=(pname,), physics=physics, applies=applies,
-        bounds=lambda recs: (np.array([math.log(lo_f(recs))]), np.array([math.log(hi_f(recs))])),
-        grid=lambda recs: [np.array([v]) for v in np.linspace(math.log(lo_f(recs)), math.log(hi_f(recs)), n_grid + 2)[1:-1]],
-        to_phys=lambda x, recs: {pname: float(math.exp(x[0]))},
-        from_phys=lambda d, recs: np.array([math.log(d[pname])]),
-        apply=apply, log_params=(pname,))
-
-
-def _t0_max(recs):
-    return 0.995 * min(buckling_pretension(r.rig.replace(T0=0.0))[0] for r in recs if r.rig.cables)
-
-
-def _material(rec):
-    return rec.material
-
-
-def _density_applies(recs):
-    mats = {r.material for r in recs}
-    rhos = {round(r.rig.rho, 12) for r in recs}
-    return None not in mats and len(mats) > 1 and len(rhos) == 1
-
-
-def _density_apply(rig, phys, rec):
-    return rig.replace(rho=rig.rho * MATERIALS[rec.material].density / MATERIALS["steel"].density)
-
-
-EFFECTS: dict[str, Effect] = {}
-
-
-def _register(e: Effect):
-    EFFECTS[e.name] = e
-
-
-_register(_log_effect(
-    "hub_compliance", "k_hub",
-    "the link root turns on a torsional spring k_hub in the hub (clamp, set screw, shaft): every mode drops, "
-    "the fundamental of a stiff link most",
-    lambda recs: 0.05 * min(r.rig.EI / r.rig.L for r in recs),
-    lambda recs: 1e4 * max(r.rig.EI / r.rig.L for r in recs),
-    lambda rig, ph, rec: rig.replace(k_hub=ph["k_hub"]), n_grid=12))
-_register(Effect(
-    name="cable_pretension", params=("T0",),
-    physics="both cables carry T0 at rest: both stay taut (the tip spring doubles and grows with T0) and their "
-            "pull compresses the link (geometric softening); only records with cables change",
-    applies=_any_cables,
-    bounds=lambda recs: (np.array([1e-6]), np.array([_t0_max(recs)])),
-    grid=lambda recs: [np.array([f * _t0_max(recs)]) for f in (0.02, 0.1, 0.25, 0.4, 0.55, 0.7, 0.85, 0.95)],
-    to_phys=lambda x, recs: {"T0": float(x[0])},
-    from_phys=lambda d, recs: np.array([d["T0"]]),
-    apply=lambda rig, ph, rec: rig.replace(T0=ph["T0"]) if rig.cables else rig))
-_register(Effect(
-    name="payload_offset", params=("e",),
-    physics="the payload's centre of mass sits a distance e beyond the tip along the tip tangent: its "
-            "rotary inertia about the tip grows by mp e^2 and couples tip rotation to translation",
-    applies=lambda recs: any(r.rig.mp > 0 for r in recs),
-    bounds=lambda recs: (np.array([-0.15 * min(r.rig.L for r in recs)]), np.array([0.5 * min(r.rig.L for r in recs)])),
-    grid=lambda recs: [np.array([v * min(r.rig.L for r in recs)]) for v in (-0.12, -0.08, -0.04, -0.01, 0.01, 0.04, 0.08, 0.15, 0.3, 0.45)],
-    to_phys=lambda x, recs: {"e": float(x[0])},
-    from_phys=lambda d, recs: np.array([d["e"]]),
-    apply=lambda rig, ph, rec: rig.replace(e=ph["e"])))
-_register(_log_effect(
-    "payload_inertia", "Jp",
-    "the payload's moment of inertia is not the declared one (the same payload on every record): the "
-    "fundamental depends on Gamma_p = Jp/(rho L^3) most",
-    lambda recs: 1e-4 * max(max(r.rig.Jp for r in recs), max(r.rig.mp * r.rig.L**2 for r in recs) * 1e-2, 1e-9),
-    lambda recs: 10.0 * max(max(r.rig.Jp for r in recs), 1e-6) + 1e-6,
-    lambda rig, ph, rec: rig.replace(Jp=ph["Jp"]), n_grid=12))
-_register(_log_effect(
-    "cable_stiffness", "k",
-    "the cables' axial stiffness is not the declared one (the same cables on every record): only records "
-    "with cables change, mostly their second mode",
-    lambda recs: 1e-3 * max(r.rig.k for r in recs) + 1e-3,
-    lambda recs: 100.0 * max(r.rig.k for r in recs) + 1.0,
-    lambda rig, ph, rec: rig.replace(k=ph["k"]), applies=_any_cables, n_grid=10))
-_register(_log_effect(
-    "link_stiffness", "EI_factor",
-    "every link's bending stiffness is EI_factor times the declared one (modulus or thickness): frequencies "
-    "of bending-dominated modes scale with sqrt(EI)",
-    lambda recs: 0.2, lambda recs: 5.0,
-    lambda rig, ph, rec: rig.replace(EI=rig.EI * ph["EI_factor"]), n_grid=8))
-_register(_log_effect(
-    "link_density", "rho_factor",
-    "every link's mass per length is rho_factor times the declared one",
-    lambda recs: 0.2, lambda recs: 5.0,
-    lambda rig, ph, rec: rig.replace(rho=rig.rho * ph["rho_factor"]), n_grid=8))
-_register(Effect(
-    name="material_density", params=(),
-    physics="the declared rho is the same for every material (the paper's choice); a link of the same section "
-            "made of copper or aluminium has its own density (steel 7850, copper 8960, aluminium 2700 kg/m^3)",
-    applies=_density_applies,
-    bounds=lambda recs: (np.zeros(0), np.zeros(0)), grid=lambda recs: [np.zeros(0)],
-    to_phys=lambda x, recs: {}, from_phys=lambda d, recs: np.zeros(0),
-    apply=_density_apply))
-
-def _link_length(recs):
-    return min(r.rig.L for r in recs)
-
-
-def _link_mass(recs):
-    return min(r.rig.rho * r.rig.L for r in recs)
-
-
-def _located_effect(name, amp, station, physics, lo, hi, apply):
-    """A located effect: amplitude ``amp`` (fitted in log space) at the station ``station`` [m]."""
-    return Effect(
-        name=name, params=(amp, station), physics=physics, applies=lambda recs: True,
-        bounds=lambda recs: (np.array([math.log(lo(recs)), 0.0]), np.array([math.log(hi(recs)), _link_length(recs)])),
-        grid=lambda recs: [np.array([a, f * _link_length(recs)])
-                           for a in np.linspace(math.log(lo(recs)), math.log(hi(recs)), 5)[1:-1]
-                           for f in (0.25, 0.5, 0.75, 1.0)],
-        to_phys=lambda x, recs: {amp: float(math.exp(x[0])), station: float(x[1])},
-        from_phys=lambda d, recs: np.array([math.log(d[amp]), d[station]]),
-        apply=apply, log_params=(amp,), station=station)
-
-
-_register(_located_effect(
-    "point_mass", "m_s", "s_m",
-    "a point mass m_s at the station s_m from the hub (a sensor, a clamp, a fitting): it lowers most the modes "
-    "that move much at s_m and leaves alone a mode with its node there",
-    lambda recs: 1e-4 * _link_mass(recs), lambda recs: 2.0 * _link_mass(recs),
-    lambda rig, ph, rec: rig.replace(m_s=ph["m_s"], s_m=min(ph["s_m"], rig.L))))
-_register(_located_effect(
-    "hinge", "k_s", "s_k",
-    "a rotational hinge of stiffness k_s at the station s_k (a crack, a loose joint; at s_k = 0 it is the hub's "
-    "compliance): it lowers most the modes that bend much at s_k",
-    lambda recs: 0.05 * min(r.rig.EI / r.rig.L for r in recs),
-    lambda recs: 1e4 * max(r.rig.EI / r.rig.L for r in recs),
-    lambda rig, ph, rec: rig.replace(k_s=ph["k_s"], s_k=min(ph["s_k"], rig.L))))
-
-EFFECT_NAMES = tuple(EFFECTS)
-REQUIRED_EFFECTS = ("hub_compliance", "cable_pretension", "payload_offset")
-
-
-class _Combined:
-    """Several effects applied in turn, parameters concatenated."""
-
-    station = None
-
-    def __init__(self, effects):
-        self.effects = tuple(effects)
-        self.name = "+".join(e.name for e in self.effects)
-        self.params = tuple(p for e in self.effects for p in e.params)
-        self.sizes = [len(e.params) for e in self.effects]
-
-    def split(self, x):
-        out, i = [], 0
-        for s in self.sizes:
-            out.append(x[i:i + s])
-            i += s
-        return out
-
-    def applies(self, recs):
-        return all(e.applies(recs) for e in self.effects)
-
-    def bounds(self, recs):
-        b = [e.bounds(recs) for e in self.effects]
-        return np.concatenate([x[0] for x in b]), np.concatenate([x[1] for x in b])
-
-    def to_phys(self, x, recs):
-        d = {}
-        for e, xi in zip(self.effects, self.split(x)):
-            d.update(e.to_phys(xi, recs))
-        return d
-
-    def apply(self, rig, phys, rec):
-        for e in self.effects:
-            rig = e.apply(rig, phys, rec)
-        return rig
-
-    @property
-    def log_params(self):
-        return tuple(p for e in self.effects for p in e.log_params)
-
-
-# --------------------------------------------------------------------------
-# observations: the matched components, their standard errors and the floor
-
-
-def check_model_floor(value, name: str = "model_floor_pct") -> float:
-    """The relative model-error floor [%] as a float in [0, 100), or a ParameterError naming ``name``."""
-    if isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            raise ParameterError(name, f"must be a number (a relative floor in %), got {value!r}") from None
-    value = check_number(name, value)
-    if not 0.0 <= value < 100.0:
-        raise ParameterError(name, f"must be between 0 and 100 %, got {value:g}")
-    return value
-
-
-def record_band(rec) -> tuple[float, float]:
-    """The band [Hz] in which a record's modes were sought: ``rec.band_hz`` (manifest ``fmin``/``fmax``),
-    else the identification's default (0 to 0.45 fs, :func:`solver.identification.identify`), else all."""
-    band = getattr(rec, "band_hz", None)
-    if band is not None:
-        return float(band[0]), float(band[1])
-    ident = rec.identification
-    if ident is not None:
-        return 0.0, 0.45 * float(ident.fs)
-    return 0.0, math.inf
-
-
-@dataclass
-class _Obs:
-    """The components of one record the model can explain (matched at the declared model)."""
-
-    rec: MeasuredRecord
-    keep: np.ndarray            # indices into rec.freqs
-    freqs: np.ndarray
-    sigma: np.ndarray           # sqrt(se^2 + (floor f)^2) [Hz]
-
-    @property
-    def rig(self):
-        return self.rec.rig
-
-    @property
-    def material(self):
-        return self.rec.material
-
-    @property
-    def name(self):
-        return self.rec.name
-
-
-def _n_model_modes(rec: MeasuredRecord) -> int:
-    """Model modes to compute: three beyond the components, and enough to reach past the highest one."""
-    return int(rec.freqs.size + 3)
-
-
-def _observations(recs, floor_pct):
-    """Split every record's components into matched ones (fitted) and unmatched ones (not explained by the
-    model): the assignment at the declared model with the tolerance :data:`MATCH_TOL`."""
-    obs = []
-    for r in recs:
-        n = _n_model_modes(r)
-        try:
-            model = natural_frequencies(r.rig, n)
-        except ParameterError:
-            model = None
-        if model is None:
-            keep = np.arange(r.freqs.size)
-        else:
-            j = match_modes(r.freqs, model, MATCH_TOL)
-            keep = np.flatnonzero(j >= 0)
-        f, se = r.freqs[keep], r.se[keep]
-        obs.append(_Obs(rec=r, keep=keep, freqs=f, sigma=np.sqrt(se**2 + (floor_pct / 100.0 * f) ** 2)))
-    return obs
 
 
 # --------------------------------------------------------------------------
@@ -505,10 +135,6 @@ def _model(recs, effect, phys, n_modes):
         rig = effect.apply(rec.rig, phys, rec) if effect is not None else rec.rig
         out.append(natural_frequencies(rig, n))
     return out
-
-
-def _match_all(recs, model):
-    return [match_modes(r.freqs, m) if r.freqs.size else np.zeros(0, int) for r, m in zip(recs, model)]
 
 
 def _residual(recs, model, matches):
@@ -559,10 +185,6 @@ class Fit:
         return _errors_pct(recs, self.model, self.matches)
 
 
-def _n_modes(recs):
-    return [_n_model_modes(r.rec) for r in recs]
-
-
 def _evaluator(recs, effect, n_modes):
     n = int(sum(r.freqs.size for r in recs))
 
@@ -573,7 +195,7 @@ def _evaluator(recs, effect, n_modes):
         except ParameterError:
             return None, None, phys
         if matches is None:
-            matches = _match_all(recs, model)
+            matches = match_all(recs, model)
         return _residual(recs, model, matches), (model, matches), phys
 
     return evaluate, n
@@ -637,7 +259,7 @@ def _fit(recs, effect, n_modes, starts=None) -> Fit:
             return Fit(effect.name, effect.params, phys, np.zeros(0), math.inf, n, 0, [], [], {}, ok=False,
                        note="not computable", effect=effect)
         return Fit(effect.name, effect.params, phys, np.zeros(0), float(r @ r), n, 0, mm[0], mm[1], {}, effect=effect)
-    if _is_located(effect):
+    if is_located(effect):
         # a pair with a located effect: every start at once on the vectorised solver, the best refined
         X0 = np.clip(np.array(list(starts if starts is not None else effect.grid(recs)), float), lo, hi)
         R, _ = _batch_residuals(recs, effect, X0, n_modes)
@@ -736,11 +358,6 @@ def _at_bound(effect, x, lo, hi) -> bool:
     return bool(np.any(pinned & amp))
 
 
-def _is_located(effect) -> bool:
-    return bool(getattr(effect, "station", None)) or any(getattr(e, "station", None)
-                                                          for e in getattr(effect, "effects", ()))
-
-
 def _refine_batch(recs, effect, n_modes, X0, lo, hi, max_iter: int = 40) -> list[Fit]:
     """Levenberg-Marquardt from every row of ``X0`` at once, on the vectorised solver.
 
@@ -808,7 +425,7 @@ def _refine_batch(recs, effect, n_modes, X0, lo, hi, max_iter: int = 40) -> list
             fits.append(Fit(effect.name, effect.params, phys, X[i], math.inf, n, p, [], [], {}, ok=False,
                             note="diverged", effect=effect))
             continue
-        model = _model(recs, effect, phys, n_modes) if not _is_located(effect) else None
+        model = _model(recs, effect, phys, n_modes) if not is_located(effect) else None
         if model is None:
             F = [_frequencies_many([effect.apply(r.rig, phys, r)], nm)[0] for r, nm in zip(recs, n_modes)]
             model = F
@@ -943,18 +560,6 @@ def _noise_ratio(fit: Fit) -> float:
     return math.sqrt(fit.chi2 / max(fit.dof, 1))
 
 
-def _parse_effects(effects):
-    if effects in (None, "auto"):
-        return list(EFFECT_NAMES)
-    if effects == "none" or effects == ["none"]:
-        return []
-    names = [effects] if isinstance(effects, str) else list(effects)
-    for nm in names:
-        if nm not in EFFECTS:
-            raise ParameterError("--effects", f"unknown effect {nm!r} (known: auto, {', '.join(EFFECT_NAMES)})")
-    return names
-
-
 def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable | None = None,
               pairs: bool = True, model_floor_pct: float | None = None) -> dict:
     """The calibration answer (docs/conventions.md, ``cablelink calibrate`` JSON) for measured records.
@@ -965,15 +570,15 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     if not recs:
         raise ParameterError("records", "no records")
     floor = check_model_floor(DEFAULT_MODEL_FLOOR_PCT if model_floor_pct is None else model_floor_pct)
-    names = _parse_effects(effects)
-    obs = _observations(recs, floor)
-    n_modes = _n_modes(obs)
+    names = parse_effects(effects)
+    obs = observations(recs, floor)
+    n_modes = n_model_modes(obs)
     n = int(sum(o.freqs.size for o in obs))
     if n == 0:
         raise ParameterError("records", "no identified component is within a factor "
                                         f"{math.exp(MATCH_TOL):.2g} of a model mode")
     model0 = _model(obs, None, {}, n_modes)
-    matches0 = _match_all(obs, model0)
+    matches0 = match_all(obs, model0)
     r0 = _residual(obs, model0, matches0)
     none = Fit("none", (), {}, np.zeros(0), float(r0 @ r0), n, 0, model0, matches0, {})
     candidates = [EFFECTS[nm] for nm in names if EFFECTS[nm].applies(obs)]
@@ -988,19 +593,14 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     if pairs and len(ok) > 1 and not _explained(ok[0]):
         # one effect is not enough: every pair of the effects without a station, and each located effect
         # with the best PAIR_POOL others; started from the singles' solutions
-        plain = [f for f in ok if not _is_located(f.effect)]
-        combos = list(combinations(plain, 2))
-        for f in ok:
-            if _is_located(f.effect):
-                combos += [(f, g) for g in ok[:PAIR_POOL] if g is not f and (g, f) not in combos]
-        combos = [(a, b) for a, b in combos if a.p + b.p < n]
+        combos = pair_combinations(ok, n)
         for j, (a, b) in enumerate(combos):
-            c = _Combined([a.effect, b.effect])
+            c = Combined([a.effect, b.effect])
             if not c.applies(obs):
                 continue
             if progress:
                 progress(f"fitting {c.name}", 0.8 + 0.15 * j / max(len(combos), 1))
-            pair_fits.append(_fit(obs, c, n_modes, starts=_pair_starts(obs, a, b)))
+            pair_fits.append(_fit(obs, c, n_modes, starts=pair_starts(obs, a, b)))
     ok_pairs = sorted([f for f in pair_fits if f.ok and f.p < n], key=lambda f: f.bic)
     m = len(ok) + len(ok_pairs)             # the one candidate count of the flag and the decision
     eligible = [f for f in ok if not f.note]
@@ -1020,16 +620,6 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     ranked = sorted(ok + ok_pairs, key=lambda f: f.bic)
     failed = [f for f in fits + pair_fits if not f.ok]
     return _answer(obs, none, chosen, ranked, failed, skipped, m, floor)
-
-
-def _pair_starts(recs, a: Fit, b: Fit):
-    """Starts of a pair: each single's solution (and its other minima) against the other's grid and solution."""
-    def options(f):
-        xs = [f.x] + [g.x for g in f.minima[1:]]
-        if not getattr(f.effect, "station", None):
-            xs += list(f.effect.grid(recs))[::2]
-        return xs
-    return [np.concatenate([xa, xb]) for xa in options(a) for xb in options(b)]
 
 
 def _stats(err):
@@ -1053,7 +643,7 @@ def _headline(explained, chosen: Fit, best: Fit, rms_best, floor) -> str:
     return f"not explained: {who} leaves {rms_best:.3g} % rms, {_noise_ratio(best):.3g} times the noise"
 
 
-def _full(rec_obs: _Obs, values, size):
+def _full(rec_obs: Obs, values, size):
     """Per-component list (all components of the record), None where unmatched."""
     out = [None] * size
     for i, v in zip(rec_obs.keep, values):

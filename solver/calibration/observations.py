@@ -1,0 +1,99 @@
+r"""The observations a fit sees: every record's matched components, their weights and the model-error floor.
+
+Weights and the model-error floor
+---------------------------------
+Every residual is ``(f_model - f)/sigma`` with ``sigma = sqrt(se^2 + (floor
+f)^2)``: the identification's standard error ``se`` and a relative
+**model-error floor** (``--model-floor-pct``, manifest ``model_floor_pct``,
+default :data:`DEFAULT_MODEL_FLOOR_PCT` = 0.05 %). Why 0.05 %: the exact
+solver agrees with the FE model that makes the synthetic data to about 1e-7
+(and to 8.5e-7 on mode 5 with 60 elements), so the solver needs no floor;
+the identification's standard errors are honest (on six generated 4-record
+sets, one per in-library effect, the true effect's chi2 with ``se`` alone
+was 22.5, 7.1, 26.1, 19.7, 13.4, 13.7 for 15-18 dof; the relative ``se`` is
+0.007-0.014 % median, 0.08-0.16 % at worst), so the floor is not for the
+noise; it is for what a linear Euler-Bernoulli model of a real rig misses
+even when the right effect is in it: a slack-prone (bilinear) cable biases
+a one-mode fit by -0.045 % (reference figures), so 0.05 %. Effects outside
+the library leave 1.4-2.6 % rms (the issue's FE sets) and 2.3-5.9 % in the
+tests here, 40-120 times this floor plus the noise.
+
+The components a record's declared model cannot match (:func:`.matching.match_modes`
+with :data:`.matching.MATCH_TOL`) are left out here, once, at the declared model.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..frequencies import natural_frequencies
+from ..parameters import ParameterError, check_number
+from .matching import MATCH_TOL, match_modes
+from .measured import MeasuredRecord
+
+__all__ = ["DEFAULT_MODEL_FLOOR_PCT", "check_model_floor", "Obs", "observations", "n_model_modes"]
+
+#: default relative model-error floor [%] added to every frequency's standard error (justified above)
+DEFAULT_MODEL_FLOOR_PCT = 0.05
+
+
+def check_model_floor(value, name: str = "model_floor_pct") -> float:
+    """The relative model-error floor [%] as a float in [0, 100), or a ParameterError naming ``name``."""
+    if isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            raise ParameterError(name, f"must be a number (a relative floor in %), got {value!r}") from None
+    value = check_number(name, value)
+    if not 0.0 <= value < 100.0:
+        raise ParameterError(name, f"must be between 0 and 100 %, got {value:g}")
+    return value
+
+
+@dataclass
+class Obs:
+    """The components of one record the model can explain (matched at the declared model)."""
+
+    rec: MeasuredRecord
+    keep: np.ndarray            # indices into rec.freqs
+    freqs: np.ndarray
+    sigma: np.ndarray           # sqrt(se^2 + (floor f)^2) [Hz]
+
+    @property
+    def rig(self):
+        return self.rec.rig
+
+    @property
+    def material(self):
+        return self.rec.material
+
+
+def _model_modes(rec: MeasuredRecord) -> int:
+    """Model modes to compute for a record: three beyond its components."""
+    return int(rec.freqs.size + 3)
+
+
+def n_model_modes(obs: list[Obs]) -> list[int]:
+    """Model modes to compute for every record's observations."""
+    return [_model_modes(o.rec) for o in obs]
+
+
+def observations(recs: list[MeasuredRecord], floor_pct: float) -> list[Obs]:
+    """Split every record's components into matched ones (fitted) and unmatched ones (not explained by the
+    model): the assignment at the declared model with the tolerance :data:`.matching.MATCH_TOL`."""
+    obs = []
+    for r in recs:
+        n = _model_modes(r)
+        try:
+            model = natural_frequencies(r.rig, n)
+        except ParameterError:
+            model = None
+        if model is None:
+            keep = np.arange(r.freqs.size)
+        else:
+            j = match_modes(r.freqs, model, MATCH_TOL)
+            keep = np.flatnonzero(j >= 0)
+        f, se = r.freqs[keep], r.se[keep]
+        obs.append(Obs(rec=r, keep=keep, freqs=f, sigma=np.sqrt(se**2 + (floor_pct / 100.0 * f) ** 2)))
+    return obs

@@ -1,0 +1,83 @@
+"""Pairs of effects: tried only when the best single effect does not explain the data.
+
+Every pair of the effects without a station, and each located effect with each
+of the best :data:`PAIR_POOL` = 4 singles (a located pair costs a batch of starts
+on the vectorised solver, so not every pair of it), started from the singles'
+solutions (:func:`pair_starts`). How a pair is chosen over a single is the
+decision's (:func:`.verdict.choose`).
+"""
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+
+from .effects import is_located
+
+__all__ = ["PAIR_POOL", "Combined", "pair_combinations", "pair_starts"]
+
+#: a located effect is paired with this many best single candidates (the others are paired with every other)
+PAIR_POOL = 4
+
+
+class Combined:
+    """Several effects applied in turn, parameters concatenated (the interface of :class:`.effects.Effect`)."""
+
+    station = None
+
+    def __init__(self, effects):
+        self.effects = tuple(effects)
+        self.name = "+".join(e.name for e in self.effects)
+        self.params = tuple(p for e in self.effects for p in e.params)
+        self.sizes = [len(e.params) for e in self.effects]
+
+    def split(self, x):
+        out, i = [], 0
+        for s in self.sizes:
+            out.append(x[i:i + s])
+            i += s
+        return out
+
+    def applies(self, recs):
+        return all(e.applies(recs) for e in self.effects)
+
+    def bounds(self, recs):
+        b = [e.bounds(recs) for e in self.effects]
+        return np.concatenate([x[0] for x in b]), np.concatenate([x[1] for x in b])
+
+    def to_phys(self, x, recs):
+        d = {}
+        for e, xi in zip(self.effects, self.split(x)):
+            d.update(e.to_phys(xi, recs))
+        return d
+
+    def apply(self, rig, phys, rec):
+        for e in self.effects:
+            rig = e.apply(rig, phys, rec)
+        return rig
+
+    @property
+    def log_params(self):
+        return tuple(p for e in self.effects for p in e.log_params)
+
+
+def pair_combinations(ok: list, n: int) -> list[tuple]:
+    """The pairs of single fits to try, from the singles ``ok`` ranked by BIC: every pair of the effects without a
+    station, each located effect with the best :data:`PAIR_POOL` others; only pairs with fewer parameters than
+    the ``n`` components."""
+    plain = [f for f in ok if not is_located(f.effect)]
+    combos = list(combinations(plain, 2))
+    for f in ok:
+        if is_located(f.effect):
+            combos += [(f, g) for g in ok[:PAIR_POOL] if g is not f and (g, f) not in combos]
+    return [(a, b) for a, b in combos if a.p + b.p < n]
+
+
+def pair_starts(recs, a, b) -> list[np.ndarray]:
+    """Starts of a pair: each single's solution (and its other minima) against the other's grid and solution."""
+    def options(f):
+        xs = [f.x] + [g.x for g in f.minima[1:]]
+        if not getattr(f.effect, "station", None):
+            xs += list(f.effect.grid(recs))[::2]
+        return xs
+    return [np.concatenate([xa, xb]) for xa in options(a) for xb in options(b)]

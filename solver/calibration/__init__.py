@@ -103,461 +103,26 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
 from itertools import combinations
 from typing import Callable
 
 import numpy as np
 
-from ..frequencies import natural_frequencies, natural_frequencies_many
+from ..frequencies import natural_frequencies
 from ..parameters import ParameterError
-from .effects import EFFECT_NAMES, EFFECTS, Effect, is_located, parse_effects
+from .candidate import fit_candidate
+from .effects import EFFECT_NAMES, EFFECTS, Effect, parse_effects
+from .fit import Fit, model_frequencies, residual
+from .located import MIRROR_NOTE
 from .matching import MATCH_TOL, match_all, match_modes
 from .measured import MeasuredRecord, measured_records, record_band
-from .observations import DEFAULT_MODEL_FLOOR_PCT, Obs, check_model_floor, n_model_modes, observations
-from .pairs import Combined, pair_combinations, pair_starts
+from .observations import DEFAULT_MODEL_FLOOR_PCT, Obs, check_model_floor, n_components, n_model_modes, observations
+from .pairs import fit_pairs
+from .verdict import ALPHA, choose, describe, explained, goodness_of_fit, headline, noise_ratio, significant
 
 __all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "MeasuredRecord", "calibrate", "calibrate_manifest",
            "measured_records", "match_modes", "ALPHA", "DEFAULT_MODEL_FLOOR_PCT", "MATCH_TOL", "check_model_floor",
            "goodness_of_fit", "measure_next", "record_band"]
-
-ALPHA = 0.01
-_PENALTY = 1e6
-
-
-# --------------------------------------------------------------------------
-# fitting
-
-
-def _model(recs, effect, phys, n_modes):
-    out = []
-    for rec, n in zip(recs, n_modes):
-        rig = effect.apply(rec.rig, phys, rec) if effect is not None else rec.rig
-        out.append(natural_frequencies(rig, n))
-    return out
-
-
-def _residual(recs, model, matches):
-    return np.concatenate([(m[j] - r.freqs) / r.sigma for r, m, j in zip(recs, model, matches)])
-
-
-def _errors_pct(recs, model, matches):
-    return np.concatenate([100.0 * (m[j] - r.freqs) / r.freqs for r, m, j in zip(recs, model, matches)])
-
-
-@dataclass
-class Fit:
-    name: str
-    params: tuple
-    phys: dict
-    x: np.ndarray
-    chi2: float
-    n: int
-    p: int
-    model: list
-    matches: list
-    uncertainty: dict
-    ok: bool = True
-    note: str = ""
-    profile: dict | None = None         # located effects: chi2 over the station
-    minima: list = field(default_factory=list)   # located effects: every separate minimum within the noise
-    effect: object = None
-
-    @property
-    def bic(self):
-        return self.chi2 + self.p * math.log(self.n)
-
-    @property
-    def aicc(self):
-        denom = self.n - self.p - 1
-        return self.chi2 + 2 * self.p + (2 * self.p * (self.p + 1) / denom if denom > 0 else math.inf)
-
-    @property
-    def dof(self):
-        return self.n - self.p
-
-    @property
-    def s2(self):
-        """The variance factor of :func:`_significant` and of the uncertainties: max(1, chi2/dof)."""
-        return max(1.0, self.chi2 / max(self.dof, 1))
-
-    def errors(self, recs):
-        return _errors_pct(recs, self.model, self.matches)
-
-
-def _evaluator(recs, effect, n_modes):
-    n = int(sum(r.freqs.size for r in recs))
-
-    def evaluate(x, matches=None):
-        phys = effect.to_phys(x, recs)
-        try:
-            model = _model(recs, effect, phys, n_modes)
-        except ParameterError:
-            return None, None, phys
-        if matches is None:
-            matches = match_all(recs, model)
-        return _residual(recs, model, matches), (model, matches), phys
-
-    return evaluate, n
-
-
-def _refine(recs, effect, n_modes, x, lo, hi) -> Fit:
-    """Bounded least squares from ``x`` (matching redone at the solution, up to three times)."""
-    evaluate, n = _evaluator(recs, effect, n_modes)
-    p = lo.size
-    res = None
-    for _ in range(3):
-        r, mm, phys = evaluate(x)
-        if r is None:
-            return Fit(effect.name, effect.params, phys, x, math.inf, n, p, [], [], {}, ok=False, note="diverged",
-                       effect=effect)
-        matches = mm[1]
-
-        def fun(xx, matches=matches):
-            r, _, _ = evaluate(xx, matches)
-            return r if r is not None else np.full(n, _PENALTY)
-
-        span = hi - lo
-        from scipy.optimize import least_squares
-
-        res = least_squares(fun, x, bounds=(lo, hi), method="trf", x_scale=np.where(np.isfinite(span), span, 1.0),
-                            xtol=1e-12, ftol=1e-12, gtol=1e-12, diff_step=1e-7, max_nfev=200)
-        x = res.x
-        r, mm, phys = evaluate(x)
-        if r is None:
-            return Fit(effect.name, effect.params, phys, x, math.inf, n, p, [], [], {}, ok=False, note="diverged",
-                       effect=effect)
-        if all(np.array_equal(a, b) for a, b in zip(mm[1], matches)):
-            break
-    chi2 = float(r @ r)
-    J = res.jac
-    s2 = max(1.0, chi2 / max(n - p, 1))
-    try:
-        cov = s2 * np.linalg.inv(J.T @ J)
-        sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    except np.linalg.LinAlgError:
-        sd = np.full(p, math.inf)
-    unc = {}
-    for name, xi, si in zip(effect.params, x, sd):
-        value = phys[name]
-        unc[name] = float(abs(value) * si) if name in effect.log_params else float(si)
-    glo, ghi = effect.bounds(recs)
-    at_bound = _at_bound(effect, x, glo, ghi)
-    return Fit(effect.name, effect.params, phys, x, chi2, n, p, mm[0], mm[1], unc,
-               note="at a bound of its range" if at_bound else "", effect=effect)
-
-
-def _fit(recs, effect, n_modes, starts=None) -> Fit:
-    if getattr(effect, "station", None):
-        return _fit_located(recs, effect, n_modes)
-    evaluate, n = _evaluator(recs, effect, n_modes)
-    lo, hi = effect.bounds(recs)
-    p = lo.size
-    if p == 0:
-        r, mm, phys = evaluate(np.zeros(0))
-        if r is None:
-            return Fit(effect.name, effect.params, phys, np.zeros(0), math.inf, n, 0, [], [], {}, ok=False,
-                       note="not computable", effect=effect)
-        return Fit(effect.name, effect.params, phys, np.zeros(0), float(r @ r), n, 0, mm[0], mm[1], {}, effect=effect)
-    if is_located(effect):
-        # a pair with a located effect: every start at once on the vectorised solver, the best refined
-        X0 = np.clip(np.array(list(starts if starts is not None else effect.grid(recs)), float), lo, hi)
-        R, _ = _batch_residuals(recs, effect, X0, n_modes)
-        c = np.sum(R**2, axis=1)
-        c[~np.isfinite(c)] = np.inf
-        order = np.argsort(c)[:2]
-        order = order[np.isfinite(c[order])]
-        if order.size == 0:
-            return Fit(effect.name, effect.params, {}, lo, math.inf, n, p, [], [], {}, ok=False,
-                       note="no valid start", effect=effect)
-        fits = _refine_batch(recs, effect, n_modes, X0[order], np.tile(lo, (order.size, 1)),
-                             np.tile(hi, (order.size, 1)))
-        return min(fits, key=lambda f: f.chi2)
-    # global start: the grid
-    best = None
-    for x0 in starts if starts is not None else effect.grid(recs):
-        x0 = np.clip(x0, lo, hi)
-        r, mm, _ = evaluate(x0)
-        if r is not None and (best is None or r @ r < best[0]):
-            best = (float(r @ r), x0)
-    if best is None:
-        return Fit(effect.name, effect.params, {}, lo, math.inf, n, p, [], [], {}, ok=False, note="no valid start",
-                   effect=effect)
-    return _refine(recs, effect, n_modes, best[1], lo, hi)
-
-
-# --------------------------------------------------------------------------
-# located effects: the station scanned along the link, every minimum within the noise kept
-
-#: stations of the scan, as fractions of the link (then refined by least squares)
-STATION_GRID = 31
-#: amplitudes of the scan per station (log-spaced over the effect's range, then refined per station)
-AMPLITUDE_GRID = 9
-
-
-def _frequencies_many(rigs, n_modes: int) -> np.ndarray:
-    """Frequencies [Hz] of many rigs (rows NaN where a rig cannot be solved) on the vectorised solver; a
-    batch refused for one of its rigs is split in halves until the refused rigs are alone."""
-    out = np.full((len(rigs), n_modes), np.nan)
-    if not rigs:
-        return out
-    try:
-        return np.asarray(natural_frequencies_many(rigs, n_modes), float)
-    except ParameterError:
-        if len(rigs) == 1:
-            return out
-    half = len(rigs) // 2
-    out[:half] = _frequencies_many(rigs[:half], n_modes)
-    out[half:] = _frequencies_many(rigs[half:], n_modes)
-    return out
-
-
-def _batch_residuals(recs, effect, X, n_modes, matches=None):
-    """Residual vectors (k, n) of the parameter rows ``X`` (inf where not computable), and the matches.
-
-    Every record's rigs go to the solver in one call (the vectorised path's cost is mostly per call)."""
-    k = X.shape[0]
-    phys = [effect.to_phys(x, recs) for x in X]
-    rigs, bad = [], np.zeros((len(recs), k), bool)
-    for ri, rec in enumerate(recs):
-        for i, ph in enumerate(phys):
-            try:
-                rigs.append(effect.apply(rec.rig, ph, rec))
-            except ParameterError:
-                rigs.append(rec.rig)
-                bad[ri, i] = True
-    top = max(n_modes)
-    F_all = _frequencies_many(rigs, top).reshape(len(recs), k, top)
-    cols, per_rec = [], []
-    for ri, (rec, nm) in enumerate(zip(recs, n_modes)):
-        F = F_all[ri, :, :nm]
-        bad_r = bad[ri] | ~np.all(np.isfinite(F), axis=1)
-        res = np.full((k, rec.freqs.size), np.inf)
-        mt = []
-        for i in range(k):
-            if bad_r[i]:
-                mt.append(None)
-                continue
-            j = matches[i][ri] if matches is not None and matches[i] is not None else match_modes(rec.freqs, F[i])
-            mt.append(j)
-            res[i] = (F[i][j] - rec.freqs) / rec.sigma
-        cols.append(res)
-        per_rec.append(mt)
-    R = np.hstack(cols) if cols else np.zeros((k, 0))
-    per_row = [None if any(per_rec[ri][i] is None for ri in range(len(recs))) else
-               [per_rec[ri][i] for ri in range(len(recs))] for i in range(k)]
-    return R, per_row
-
-
-def _at_bound(effect, x, lo, hi) -> bool:
-    """A parameter pinned at a bound of its physical range (a station at the hub or the tip is not: it is
-    a place on the link like any other)."""
-    stations = {e.station for e in getattr(effect, "effects", (effect,)) if getattr(e, "station", None)}
-    amp = np.array([name not in stations for name in effect.params], bool)
-    pinned = (np.abs(x - lo) < 1e-9 * np.maximum(1, np.abs(lo))) | (np.abs(x - hi) < 1e-9 * np.maximum(1, np.abs(hi)))
-    return bool(np.any(pinned & amp))
-
-
-def _refine_batch(recs, effect, n_modes, X0, lo, hi, max_iter: int = 40) -> list[Fit]:
-    """Levenberg-Marquardt from every row of ``X0`` at once, on the vectorised solver.
-
-    Each iteration evaluates, in one batch, every trial point and its
-    forward-difference neighbours (so an accepted step brings its Jacobian);
-    Marquardt's diagonal scaling, steps clipped to the box ``[lo, hi]`` (rows
-    of bounds, one per start); the matching is redone at every trial point.
-    The uncertainty is ``s^2 (J^T J)^-1`` as in :func:`_refine`.
-    """
-    X = np.clip(np.array(X0, float), lo, hi)
-    k, p = X.shape
-    n = int(sum(r.freqs.size for r in recs))
-    h = 1e-6 * np.maximum(1.0, np.abs(X))
-
-    def jac_batch(Xt, hh):
-        """Residuals at the rows of Xt, their forward-difference Jacobians (matches held), the matches."""
-        m = len(Xt)
-        shifted = np.vstack([Xt + np.eye(p)[q] * hh[:, q:q + 1] for q in range(p)])
-        # one solver call for the points and their neighbours (a neighbour 1e-6 away is matched alike
-        # except at a crossing of two modes, where the step is then refused)
-        R, matches = _batch_residuals(recs, effect, np.vstack([Xt, shifted]), n_modes)
-        R0, Rs = R[:m], R[m:]
-        J = np.stack([(Rs[q * m:(q + 1) * m] - R0) / hh[:, q:q + 1] for q in range(p)], axis=2)
-        J[~np.isfinite(J)] = 0.0
-        return R0, J, matches[:m]
-
-    R, J, M = jac_batch(X, h)
-    chi2 = np.sum(R**2, axis=1)
-    chi2[~np.isfinite(chi2)] = np.inf
-    mu = np.full(k, 1e-3)
-    active = np.isfinite(chi2)
-    for _ in range(max_iter):
-        if not active.any():
-            break
-        Xt = X.copy()
-        for i in np.flatnonzero(active):
-            A = J[i].T @ J[i]
-            g = J[i].T @ R[i]
-            D = np.diag(np.maximum(np.diag(A), 1e-30))
-            try:
-                d = -np.linalg.solve(A + mu[i] * D, g)
-            except np.linalg.LinAlgError:
-                d = -g / np.maximum(np.diag(D), 1e-30)
-            Xt[i] = np.clip(X[i] + d, lo[i], hi[i])
-        idx = np.flatnonzero(active)
-        Rt, Jt, Mt = jac_batch(Xt[idx], h[idx])
-        ct = np.sum(Rt**2, axis=1)
-        ct[~np.isfinite(ct)] = np.inf
-        for a, i in enumerate(idx):
-            if ct[a] < chi2[i]:
-                converged = chi2[i] - ct[a] <= 1e-10 * max(chi2[i], 1e-300)
-                X[i], R[i], J[i], M[i], chi2[i] = Xt[i], Rt[a], Jt[a], Mt[a], ct[a]
-                mu[i] = max(mu[i] / 3.0, 1e-12)
-                if converged:
-                    active[i] = False
-            else:
-                mu[i] *= 4.0
-                if mu[i] > 1e8:
-                    active[i] = False
-    fits = []
-    glo, ghi = effect.bounds(recs)
-    for i in range(k):
-        phys = effect.to_phys(X[i], recs)
-        if not np.isfinite(chi2[i]):
-            fits.append(Fit(effect.name, effect.params, phys, X[i], math.inf, n, p, [], [], {}, ok=False,
-                            note="diverged", effect=effect))
-            continue
-        model = _model(recs, effect, phys, n_modes) if not is_located(effect) else None
-        if model is None:
-            F = [_frequencies_many([effect.apply(r.rig, phys, r)], nm)[0] for r, nm in zip(recs, n_modes)]
-            model = F
-        s2 = max(1.0, chi2[i] / max(n - p, 1))
-        try:
-            sd = np.sqrt(np.maximum(np.diag(s2 * np.linalg.inv(J[i].T @ J[i])), 0.0))
-        except np.linalg.LinAlgError:
-            sd = np.full(p, math.inf)
-        unc = {nm: float(abs(phys[nm]) * si) if nm in effect.log_params else float(si)
-               for nm, si in zip(effect.params, sd)}
-        at_bound = _at_bound(effect, X[i], glo, ghi)
-        fits.append(Fit(effect.name, effect.params, phys, X[i].copy(), float(chi2[i]), n, p, model, M[i], unc,
-                        note="at a bound of its range" if at_bound else "", effect=effect))
-    return fits
-
-
-def _profile(recs, effect, n_modes):
-    """chi2 minimised over the amplitude at each station of the scan: (stations, amplitudes x[0], chi2)."""
-    lo, hi = effect.bounds(recs)
-    L = hi[1]
-    stations = np.linspace(0.0, L, STATION_GRID)
-    if effect.name == "point_mass":
-        stations = stations[1:]          # a mass at the clamped root moves nothing
-    amps = np.linspace(lo[0], hi[0], AMPLITUDE_GRID)
-    X = np.array([[a, s] for s in stations for a in amps])
-    R, _ = _batch_residuals(recs, effect, X, n_modes)
-    chi2 = np.sum(R**2, axis=1).reshape(stations.size, amps.size)
-    chi2[~np.isfinite(chi2)] = np.inf
-    x = amps[np.argmin(chi2, axis=1)]
-    best = np.min(chi2, axis=1)
-    # Gauss-Newton in the amplitude at every station at once (forward differences)
-    h = 1e-4
-    for _ in range(2):
-        X0 = np.column_stack([x, stations])
-        R0, m0 = _batch_residuals(recs, effect, X0, n_modes)
-        R1, _ = _batch_residuals(recs, effect, X0 + np.array([h, 0.0]), n_modes, matches=m0)
-        J = (R1 - R0) / h
-        ok = np.all(np.isfinite(R0), axis=1) & np.all(np.isfinite(J), axis=1)
-        step = np.where(ok, -np.sum(np.where(ok[:, None], J * R0, 0.0), axis=1) /
-                        np.maximum(np.sum(np.where(ok[:, None], J * J, 0.0), axis=1), 1e-300), 0.0)
-        x_new = np.clip(x + np.clip(step, -2.0, 2.0), lo[0], hi[0])
-        Rn, _ = _batch_residuals(recs, effect, np.column_stack([x_new, stations]), n_modes)
-        cn = np.sum(Rn**2, axis=1)
-        cn[~np.isfinite(cn)] = np.inf
-        better = cn < best
-        x = np.where(better, x_new, x)
-        best = np.where(better, cn, best)
-    return stations, x, best
-
-
-def _local_minima(values):
-    v = np.asarray(values, float)
-    idx = []
-    for i in range(v.size):
-        left = v[i - 1] if i > 0 else math.inf
-        right = v[i + 1] if i + 1 < v.size else math.inf
-        if np.isfinite(v[i]) and v[i] <= left and v[i] <= right and not (v[i] == left and i > 0):
-            idx.append(i)
-    return idx
-
-
-def _within_noise(best: Fit, other_chi2: float) -> bool:
-    """Two solutions are not told apart by the data when their chi2 differ by less than the chi2(1) quantile
-    at 1 - ALPHA, scaled by the variance factor s^2 of the better."""
-    return other_chi2 - best.chi2 <= best.s2 * _chi2_dist().ppf(1.0 - ALPHA, 1)
-
-
-def _fit_located(recs, effect, n_modes) -> Fit:
-    n = int(sum(r.freqs.size for r in recs))
-    stations, amps, prof = _profile(recs, effect, n_modes)
-    lo, hi = effect.bounds(recs)
-    profile = {"stations_m": stations.tolist(), "chi2": [float(c) if math.isfinite(c) else None for c in prof]}
-    idx = sorted(_local_minima(prof), key=lambda i: prof[i])[:4]
-    if not idx:
-        return Fit(effect.name, effect.params, {}, lo, math.inf, n, lo.size, [], [], {}, ok=False,
-                   note="no valid start", profile=profile, effect=effect)
-    step = stations[1] - stations[0]
-    # each minimum refined in its own neighbourhood of the scan (so two minima stay two)
-    X0 = np.array([[amps[i], stations[i]] for i in idx])
-    LO = np.array([[lo[0], max(lo[1], stations[i] - step)] for i in idx])
-    HI = np.array([[hi[0], min(hi[1], stations[i] + step)] for i in idx])
-    fits = []
-    for f in _refine_batch(recs, effect, n_modes, X0, LO, HI):
-        if f.ok:
-            fits.append(f)
-    if not fits:
-        return Fit(effect.name, effect.params, {}, lo, math.inf, n, lo.size, [], [], {}, ok=False, note="diverged",
-                   profile=profile, effect=effect)
-    fits.sort(key=lambda f: f.chi2)
-    kept = []
-    for f in fits:
-        if _within_noise(fits[0], f.chi2) and all(abs(f.x[1] - g.x[1]) > 0.5 * step for g in kept):
-            kept.append(f)
-    best = kept[0]
-    best.profile = profile
-    best.minima = kept
-    return best
-
-
-# --------------------------------------------------------------------------
-# decision and verdict
-
-
-def _significant(reference: Fit, fit: Fit, m: int) -> bool:
-    """The one significance rule of the flag and of the decision.
-
-    ``fit`` (p parameters) is significantly better than ``reference``
-    (fewer parameters, nested) when ``(chi2_ref - chi2) / s^2`` exceeds the
-    chi2(p - p_ref) quantile at ``1 - ALPHA/m``, ``m`` the number of
-    candidates fitted (Bonferroni) and ``s^2 = max(1, chi2/(n - p))``.
-    """
-    dp = fit.p - reference.p
-    if not fit.ok or dp <= 0 or not math.isfinite(fit.chi2):
-        return False
-    q = _chi2_dist().ppf(1.0 - ALPHA / max(m, 1), dp)
-    return (reference.chi2 - fit.chi2) / fit.s2 > q
-
-
-def goodness_of_fit(fit: Fit, floor_pct: float) -> dict:
-    dof = fit.dof
-    p_value = float(_chi2_dist().sf(fit.chi2, dof)) if dof > 0 and math.isfinite(fit.chi2) else None
-    return {"chi2": fit.chi2, "dof": dof, "p_value": p_value, "floor_pct": floor_pct}
-
-
-def _explained(fit: Fit) -> bool:
-    """Consistent with the noise: the chi2 of the fit is not above its (1 - ALPHA) quantile for n - p dof."""
-    return fit.ok and fit.dof > 0 and math.isfinite(fit.chi2) and float(_chi2_dist().sf(fit.chi2, fit.dof)) >= ALPHA
-
-
-def _noise_ratio(fit: Fit) -> float:
-    """How many times the noise the residual is: sqrt(chi2/dof) (1 when consistent)."""
-    return math.sqrt(fit.chi2 / max(fit.dof, 1))
 
 
 def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable | None = None,
@@ -573,13 +138,13 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     names = parse_effects(effects)
     obs = observations(recs, floor)
     n_modes = n_model_modes(obs)
-    n = int(sum(o.freqs.size for o in obs))
+    n = n_components(obs)
     if n == 0:
         raise ParameterError("records", "no identified component is within a factor "
                                         f"{math.exp(MATCH_TOL):.2g} of a model mode")
-    model0 = _model(obs, None, {}, n_modes)
+    model0 = model_frequencies(obs, None, {}, n_modes)
     matches0 = match_all(obs, model0)
-    r0 = _residual(obs, model0, matches0)
+    r0 = residual(obs, model0, matches0)
     none = Fit("none", (), {}, np.zeros(0), float(r0 @ r0), n, 0, model0, matches0, {})
     candidates = [EFFECTS[nm] for nm in names if EFFECTS[nm].applies(obs)]
     skipped = [nm for nm in names if not EFFECTS[nm].applies(obs)]
@@ -587,34 +152,13 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     for i, eff in enumerate(candidates):
         if progress:
             progress(f"fitting {eff.name}", 0.3 + 0.5 * i / max(len(candidates), 1))
-        fits.append(_fit(obs, eff, n_modes))
+        fits.append(fit_candidate(obs, eff, n_modes))
     ok = sorted([f for f in fits if f.ok and f.p < n], key=lambda f: f.bic)
-    pair_fits = []
-    if pairs and len(ok) > 1 and not _explained(ok[0]):
-        # one effect is not enough: every pair of the effects without a station, and each located effect
-        # with the best PAIR_POOL others; started from the singles' solutions
-        combos = pair_combinations(ok, n)
-        for j, (a, b) in enumerate(combos):
-            c = Combined([a.effect, b.effect])
-            if not c.applies(obs):
-                continue
-            if progress:
-                progress(f"fitting {c.name}", 0.8 + 0.15 * j / max(len(combos), 1))
-            pair_fits.append(_fit(obs, c, n_modes, starts=pair_starts(obs, a, b)))
+    # one effect is not enough: pairs, started from the singles' solutions
+    pair_fits = fit_pairs(obs, ok, n, n_modes, progress) if pairs and len(ok) > 1 and not explained(ok[0]) else []
     ok_pairs = sorted([f for f in pair_fits if f.ok and f.p < n], key=lambda f: f.bic)
     m = len(ok) + len(ok_pairs)             # the one candidate count of the flag and the decision
-    eligible = [f for f in ok if not f.note]
-    chosen = none
-    if eligible and _significant(none, eligible[0], m):
-        chosen = eligible[0]
-    eligible_pairs = [f for f in ok_pairs if not f.note]
-    if eligible_pairs:
-        bp = eligible_pairs[0]
-        # over a single with fewer parameters the pair must be significantly better; with as many (a located
-        # single has two) the lower BIC is the lower chi2 and suffices
-        beats_single = chosen is none or bp.p <= chosen.p or _significant(chosen, bp, m)
-        if bp.bic < chosen.bic and _significant(none, bp, m) and beats_single:
-            chosen = bp
+    chosen = choose(none, ok, ok_pairs, m)
     if progress:
         progress("done", 1.0)
     ranked = sorted(ok + ok_pairs, key=lambda f: f.bic)
@@ -626,21 +170,6 @@ def _stats(err):
     if err.size == 0:
         return {"rms_pct": math.nan, "max_pct": math.nan}
     return {"rms_pct": float(np.sqrt(np.mean(err**2))), "max_pct": float(np.max(np.abs(err)))}
-
-
-def _describe(fit: Fit) -> str:
-    ps = ", ".join(f"{k} = {v:.4g}" for k, v in fit.phys.items())
-    return f"{fit.name} ({ps})" if ps else fit.name
-
-
-def _headline(explained, chosen: Fit, best: Fit, rms_best, floor) -> str:
-    if explained:
-        what = "the declared model" if chosen.name == "none" else _describe(chosen)
-        gof = goodness_of_fit(chosen, floor)
-        return (f"explained: {what} leaves {rms_best:.3g} % rms, consistent with the noise "
-                f"(chi2 = {gof['chi2']:.3g} for {gof['dof']} dof, p = {gof['p_value']:.2g})")
-    who = "the declared model" if best.name == "none" else f"the best candidate {_describe(best)}"
-    return f"not explained: {who} leaves {rms_best:.3g} % rms, {_noise_ratio(best):.3g} times the noise"
 
 
 def _full(rec_obs: Obs, values, size):
@@ -674,18 +203,14 @@ def _minimum_json(recs, f: Fit):
     return {**_named(f), "chi2": f.chi2, "rms_pct": _stats(f.errors(recs))["rms_pct"]}
 
 
-MIRROR_NOTE = ("frequencies alone do not tell these stations apart (a station and its mirror across a mode's node "
-               "change the frequencies alike); a mode shape, or a configuration from measure_next, separates them")
-
-
 def _answer(recs, none, chosen, ranked, failed, skipped, m, floor):
-    explained = _explained(chosen)
-    if explained:
+    is_explained = explained(chosen)
+    if is_explained:
         best = chosen
     else:
         pool = [f for f in ranked if not f.note] or ranked
         best = chosen if chosen is not none else (pool[0] if pool else none)
-    reported = chosen if explained else none          # never the explanation when not explained
+    reported = chosen if is_explained else none          # never the explanation when not explained
     e0 = none.errors(recs)
     e1 = reported.errors(recs)
     eb = best.errors(recs)
@@ -722,7 +247,7 @@ def _answer(recs, none, chosen, ranked, failed, skipped, m, floor):
         c = {"effect": f.name, **_named(f),
              "rms_pct": _stats(f.errors(recs))["rms_pct"], "score": f.bic, "bic": f.bic, "aicc": f.aicc,
              "chi2": f.chi2, "n_parameters": f.p, "p_value": goodness_of_fit(f, floor)["p_value"],
-             "explained": _explained(f), "significant": _significant(none, f, m), "note": f.note}
+             "explained": explained(f), "significant": significant(none, f, m), "note": f.note}
         if f.profile is not None:
             c["profile"] = f.profile
             c["minima"] = [_minimum_json(recs, g) for g in f.minima]
@@ -734,20 +259,20 @@ def _answer(recs, none, chosen, ranked, failed, skipped, m, floor):
     if reported.name != "none":
         physics = "; ".join(EFFECTS[nm].physics for nm in reported.name.split("+"))
     partial = None
-    if not explained and chosen is not none:
+    if not is_explained and chosen is not none:
         partial = {"effect": chosen.name, **_named(chosen),
-                   "rms_pct": _stats(chosen.errors(recs))["rms_pct"], "noise_ratio": _noise_ratio(chosen)}
+                   "rms_pct": _stats(chosen.errors(recs))["rms_pct"], "noise_ratio": noise_ratio(chosen)}
     not_explained_by_model = [{"record": o.rec.name, "frequency_hz": f} for o, rj in zip(recs, records)
                               for f in rj["unmatched_hz"]]
     answer = {
         "effect": reported.name,
         **_named(reported),
-        "explained": bool(explained),
-        "headline": _headline(explained, chosen, best, _stats(eb)["rms_pct"], floor),
-        "goodness_of_fit": goodness_of_fit(reported if explained else best, floor),
+        "explained": bool(is_explained),
+        "headline": headline(is_explained, chosen, best, _stats(eb)["rms_pct"], floor),
+        "goodness_of_fit": goodness_of_fit(reported if is_explained else best, floor),
         "best_candidate": {"effect": best.name, **_named(best),
-                           "rms_pct": _stats(eb)["rms_pct"], "noise_ratio": _noise_ratio(best),
-                           "significant": _significant(none, best, m)},
+                           "rms_pct": _stats(eb)["rms_pct"], "noise_ratio": noise_ratio(best),
+                           "significant": significant(none, best, m)},
         "partial_explanation": partial,
         "error_before": _stats(e0),
         "error_after": _stats(e1),
@@ -768,7 +293,7 @@ def _answer(recs, none, chosen, ranked, failed, skipped, m, floor):
         answer["station_ambiguous"] = len(best.minima) > 1
         if len(best.minima) > 1:
             answer["mirror_note"] = MIRROR_NOTE
-    answer["measure_next"] = measure_next(recs, none, ranked, explained, floor)
+    answer["measure_next"] = measure_next(recs, none, ranked, is_explained, floor)
     return answer
 
 
@@ -793,7 +318,7 @@ def _compared(ranked):
         if f.minima and len(f.minima) > 1:
             out += [(f"{f.name} at {g.phys[f.effect.station]:.3g} m", g) for g in f.minima]
         else:
-            out.append((_describe(f), f))
+            out.append((describe(f), f))
     return out
 
 
@@ -907,10 +432,3 @@ def calibrate_manifest(path, effects="auto", *, confine: bool = True, progress: 
     answer = calibrate(recs, effects, progress=progress, model_floor_pct=model_floor_pct)
     answer["manifest"] = manifest.title
     return (answer, recs) if return_records else answer
-
-
-def _chi2_dist():
-    """scipy.stats.chi2, imported when first needed (scipy.stats alone takes ~0.5 s to import)."""
-    from scipy.stats import chi2
-
-    return chi2

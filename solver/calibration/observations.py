@@ -32,7 +32,7 @@ from ..parameters import ParameterError, check_number
 from .matching import MATCH_TOL, match_modes
 from .measured import MeasuredRecord
 
-__all__ = ["DEFAULT_MODEL_FLOOR_PCT", "check_model_floor", "Obs", "observations", "n_model_modes"]
+__all__ = ["DEFAULT_MODEL_FLOOR_PCT", "check_model_floor", "Obs", "observations", "n_model_modes", "n_components"]
 
 #: default relative model-error floor [%] added to every frequency's standard error (justified above)
 DEFAULT_MODEL_FLOOR_PCT = 0.05
@@ -97,3 +97,8 @@ def observations(recs: list[MeasuredRecord], floor_pct: float) -> list[Obs]:
         f, se = r.freqs[keep], r.se[keep]
         obs.append(Obs(rec=r, keep=keep, freqs=f, sigma=np.sqrt(se**2 + (floor_pct / 100.0 * f) ** 2)))
     return obs
+
+
+def n_components(obs: list[Obs]) -> int:
+    """The number of matched components of all records: the ``n`` of chi2, BIC and the degrees of freedom."""
+    return int(sum(o.freqs.size for o in obs))

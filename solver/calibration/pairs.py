@@ -14,7 +14,7 @@ import numpy as np
 
 from .effects import is_located
 
-__all__ = ["PAIR_POOL", "Combined", "pair_combinations", "pair_starts"]
+__all__ = ["PAIR_POOL", "Combined", "pair_combinations", "pair_starts", "fit_pairs"]
 
 #: a located effect is paired with this many best single candidates (the others are paired with every other)
 PAIR_POOL = 4
@@ -81,3 +81,19 @@ def pair_starts(recs, a, b) -> list[np.ndarray]:
             xs += list(f.effect.grid(recs))[::2]
         return xs
     return [np.concatenate([xa, xb]) for xa in options(a) for xb in options(b)]
+
+
+def fit_pairs(obs, ok: list, n: int, n_modes, progress=None) -> list:
+    """The fits of every pair of :func:`pair_combinations` that applies, started from :func:`pair_starts`."""
+    from .candidate import fit_candidate      # the fit of a candidate fits pairs' parts alike: imported when used
+
+    combos = pair_combinations(ok, n)
+    fits = []
+    for j, (a, b) in enumerate(combos):
+        c = Combined([a.effect, b.effect])
+        if not c.applies(obs):
+            continue
+        if progress:
+            progress(f"fitting {c.name}", 0.8 + 0.15 * j / max(len(combos), 1))
+        fits.append(fit_candidate(obs, c, n_modes, starts=pair_starts(obs, a, b)))
+    return fits

@@ -1,0 +1,136 @@
+r"""Located effects: the station scanned along the link, the chi2 profile, every minimum within the noise kept.
+
+**Located effects** (``point_mass``: ``m_s`` at ``s_m``; ``hinge``: ``k_s`` at
+``s_k``) are scanned: :data:`STATION_GRID` stations along the link, at each
+the amplitude from a log grid (:data:`AMPLITUDE_GRID` points) refined by
+Gauss-Newton, all stations in one call of the vectorised solver. The profile
+``chi2(s)`` (amplitude fitted at each station) is reported (``profile``);
+each of its local minima (at most four) is refined by a batched
+Levenberg-Marquardt (:func:`.batch.refine_batch`) inside its own
+neighbourhood of the scan, and every refined minimum whose chi2 is within
+``s^2 chi2_1(1 - ALPHA)`` of the best is kept (``minima``). Frequencies alone
+often cannot tell a station from its mirror across a mode's node: when
+several minima are kept the answer says so (:data:`MIRROR_NOTE`,
+``station_ambiguous``) and names none of them silently; ``measure_next``
+then lists the measurements that separate them.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .batch import batch_residuals, refine_batch
+from .fit import Fit
+from .observations import n_components
+from .verdict import ALPHA, chi2_dist
+
+__all__ = ["STATION_GRID", "AMPLITUDE_GRID", "MIRROR_NOTE", "fit_located", "fit_located_pair"]
+
+#: stations of the scan, as fractions of the link (then refined by least squares)
+STATION_GRID = 31
+#: amplitudes of the scan per station (log-spaced over the effect's range, then refined per station)
+AMPLITUDE_GRID = 9
+#: at most this many local minima of the profile are refined
+_MAX_MINIMA = 4
+
+MIRROR_NOTE = ("frequencies alone do not tell these stations apart (a station and its mirror across a mode's node "
+               "change the frequencies alike); a mode shape, or a configuration from measure_next, separates them")
+
+
+def _profile(recs, effect, n_modes):
+    """chi2 minimised over the amplitude at each station of the scan: (stations, amplitudes x[0], chi2)."""
+    lo, hi = effect.bounds(recs)
+    L = hi[1]
+    stations = np.linspace(0.0, L, STATION_GRID)
+    if effect.name == "point_mass":
+        stations = stations[1:]          # a mass at the clamped root moves nothing
+    amps = np.linspace(lo[0], hi[0], AMPLITUDE_GRID)
+    X = np.array([[a, s] for s in stations for a in amps])
+    R, _ = batch_residuals(recs, effect, X, n_modes)
+    chi2 = np.sum(R**2, axis=1).reshape(stations.size, amps.size)
+    chi2[~np.isfinite(chi2)] = np.inf
+    x = amps[np.argmin(chi2, axis=1)]
+    best = np.min(chi2, axis=1)
+    # Gauss-Newton in the amplitude at every station at once (forward differences, matches held; a step of at
+    # most 2 in the log amplitude, kept only where it lowers chi2)
+    h = 1e-4
+    for _ in range(2):
+        X0 = np.column_stack([x, stations])
+        R0, m0 = batch_residuals(recs, effect, X0, n_modes)
+        R1, _ = batch_residuals(recs, effect, X0 + np.array([h, 0.0]), n_modes, matches=m0)
+        J = (R1 - R0) / h
+        ok = np.all(np.isfinite(R0), axis=1) & np.all(np.isfinite(J), axis=1)
+        step = np.where(ok, -np.sum(np.where(ok[:, None], J * R0, 0.0), axis=1) /
+                        np.maximum(np.sum(np.where(ok[:, None], J * J, 0.0), axis=1), 1e-300), 0.0)
+        x_new = np.clip(x + np.clip(step, -2.0, 2.0), lo[0], hi[0])
+        Rn, _ = batch_residuals(recs, effect, np.column_stack([x_new, stations]), n_modes)
+        cn = np.sum(Rn**2, axis=1)
+        cn[~np.isfinite(cn)] = np.inf
+        better = cn < best
+        x = np.where(better, x_new, x)
+        best = np.where(better, cn, best)
+    return stations, x, best
+
+
+def _local_minima(values) -> list[int]:
+    """Indices of the finite local minima of a profile (a plateau counted once, at its first point)."""
+    v = np.asarray(values, float)
+    idx = []
+    for i in range(v.size):
+        left = v[i - 1] if i > 0 else math.inf
+        right = v[i + 1] if i + 1 < v.size else math.inf
+        if np.isfinite(v[i]) and v[i] <= left and v[i] <= right and not (v[i] == left and i > 0):
+            idx.append(i)
+    return idx
+
+
+def _within_noise(best: Fit, other_chi2: float) -> bool:
+    """Two solutions are not told apart by the data when their chi2 differ by less than the chi2(1) quantile
+    at 1 - ALPHA, scaled by the variance factor s^2 of the better."""
+    return other_chi2 - best.chi2 <= best.s2 * chi2_dist().ppf(1.0 - ALPHA, 1)
+
+
+def fit_located(recs, effect, n_modes) -> Fit:
+    """A located effect's fit: the best kept minimum, with the ``profile`` and every kept minimum (``minima``)."""
+    n = n_components(recs)
+    stations, amps, prof = _profile(recs, effect, n_modes)
+    lo, hi = effect.bounds(recs)
+    profile = {"stations_m": stations.tolist(), "chi2": [float(c) if math.isfinite(c) else None for c in prof]}
+    idx = sorted(_local_minima(prof), key=lambda i: prof[i])[:_MAX_MINIMA]
+    if not idx:
+        return Fit.failed(effect, n, lo.size, "no valid start", lo, profile=profile)
+    step = stations[1] - stations[0]
+    # each minimum refined in its own neighbourhood of the scan (so two minima stay two)
+    X0 = np.array([[amps[i], stations[i]] for i in idx])
+    LO = np.array([[lo[0], max(lo[1], stations[i] - step)] for i in idx])
+    HI = np.array([[hi[0], min(hi[1], stations[i] + step)] for i in idx])
+    fits = [f for f in refine_batch(recs, effect, n_modes, X0, LO, HI) if f.ok]
+    if not fits:
+        return Fit.failed(effect, n, lo.size, "diverged", lo, profile=profile)
+    fits.sort(key=lambda f: f.chi2)
+    kept = []
+    for f in fits:
+        if _within_noise(fits[0], f.chi2) and all(abs(f.x[1] - g.x[1]) > 0.5 * step for g in kept):
+            kept.append(f)
+    best = kept[0]
+    best.profile = profile
+    best.minima = kept
+    return best
+
+
+def fit_located_pair(recs, effect, n_modes, starts=None) -> Fit:
+    """A pair holding a located effect (:class:`.pairs.Combined`): every start (default the pair's grid) at once
+    on the vectorised solver, the best two refined by :func:`.batch.refine_batch` in the whole range."""
+    n = n_components(recs)
+    lo, hi = effect.bounds(recs)
+    X0 = np.clip(np.array(list(starts if starts is not None else effect.grid(recs)), float), lo, hi)
+    R, _ = batch_residuals(recs, effect, X0, n_modes)
+    c = np.sum(R**2, axis=1)
+    c[~np.isfinite(c)] = np.inf
+    order = np.argsort(c)[:2]
+    order = order[np.isfinite(c[order])]
+    if order.size == 0:
+        return Fit.failed(effect, n, lo.size, "no valid start", lo)
+    fits = refine_batch(recs, effect, n_modes, X0[order], np.tile(lo, (order.size, 1)), np.tile(hi, (order.size, 1)))
+    return min(fits, key=lambda f: f.chi2)

@@ -1,0 +1,137 @@
+r"""What to measure next: the measurements that would separate the best candidates.
+
+:func:`measure_next`: when not explained, when the two best candidates are
+within :data:`SEPARATED_BIC` in BIC, or when the best has mirror minima, the
+model modes a record did not identify and the configurations the manifest
+does not have (cables off or on, the payload off), each with every compared
+candidate's prediction and their smallest difference in expected standard
+errors.
+"""
+from __future__ import annotations
+
+import json
+import math
+from itertools import combinations
+
+import numpy as np
+
+from ..frequencies import natural_frequencies
+from ..parameters import ParameterError
+from .fit import Fit
+from .measured import record_band
+from .verdict import describe
+
+__all__ = ["SEPARATED_BIC", "MEASURE_NEXT_COUNT", "measure_next"]
+
+#: two candidates are "not separated" when their BIC differ by less than this (Kass & Raftery: > 10 is
+#: very strong evidence)
+SEPARATED_BIC = 10.0
+MEASURE_NEXT_COUNT = 6
+
+
+def _compared(ranked):
+    """The alternatives a next measurement should tell apart: the two best candidates and the best single
+    effect besides them (each of the best's mirror minima when it is located)."""
+    pool = [f for f in ranked if not f.note]
+    chosen = pool[:2]
+    singles = [f for f in pool if "+" not in f.name and f not in chosen]
+    chosen += singles[:1]
+    out = []
+    for f in chosen:
+        if f.minima and len(f.minima) > 1:
+            out += [(f"{f.name} at {g.phys[f.effect.station]:.3g} m", g) for g in f.minima]
+        else:
+            out.append((describe(f), f))
+    return out
+
+
+def measure_next(recs, none: Fit, ranked, is_explained: bool, floor: float) -> list[dict]:
+    """Measurements that would separate the best candidates, best first (empty when nothing needs separating).
+
+    Asked for when the verdict is "not explained", when the two best
+    candidates differ by less than :data:`SEPARATED_BIC` in BIC, or when the
+    best is located with several minima. Two kinds: a model mode a record
+    did not identify, and a configuration the manifest does not have (the
+    cables off or on, the payload off). Each gives every candidate's
+    prediction and ``separation_sigma``, the smallest difference between two
+    candidates over the expected standard error ``f sqrt(se_rel^2 +
+    floor^2)``, ``se_rel`` the median relative standard error of the records.
+    """
+    pool = [f for f in ranked if not f.note]
+    ambiguous = bool(pool and len(pool[0].minima) > 1)
+    close = len(pool) > 1 and pool[1].bic - pool[0].bic < SEPARATED_BIC
+    if is_explained and not close and not ambiguous:
+        return []
+    compared = _compared(ranked)
+    if len(compared) < 2:
+        compared = compared + [("the declared model", none)]
+    if len(compared) < 2:
+        return []
+    rel_se = float(np.median(np.concatenate([o.rec.se / o.rec.freqs for o in recs])))
+    rel_sigma = math.sqrt(rel_se**2 + (floor / 100.0) ** 2)
+    items = []
+
+    def add(kind, what, rec_name, rig_change, mode, preds):
+        vals = [v for v in preds.values() if v is not None]
+        if len(vals) < len(preds) or not vals:
+            return
+        sigma = rel_sigma * float(np.mean(vals))
+        diffs = [abs(a - b) for a, b in combinations(vals, 2)]
+        items.append({"kind": kind, "what": what, "record": rec_name, "change": rig_change, "mode": mode,
+                      "predictions_hz": preds, "expected_se_hz": sigma,
+                      "separation_sigma": float(min(diffs) / sigma)})
+
+    # modes a record did not identify (numbered as each candidate's modes)
+    for i, o in enumerate(recs):
+        matched = set()
+        for _, f in compared:
+            matched |= set(int(j) for j in f.matches[i])
+        top = min(len(none.model[i]), max(matched) + 3 if matched else 3)
+        lo_band, hi_band = record_band(o.rec)
+        for j in range(top):
+            if j in matched:
+                continue
+            preds = {label: float(f.model[i][j]) if j < len(f.model[i]) else None for label, f in compared}
+            if not math.isfinite(hi_band):
+                where = "not identified"
+            elif any(v is not None and not lo_band <= v <= hi_band for v in preds.values()):
+                where = f"outside the record's band {lo_band:.4g}-{hi_band:.4g} Hz"
+            else:
+                where = "in the record's band but not identified"
+            add("mode", f"mode {j + 1} of {o.rec.name} ({where})", o.rec.name, {}, j + 1, preds)
+    # configurations not in the manifest
+    have = {json.dumps(o.rig.to_dict(), sort_keys=True) for o in recs}
+    seen = set()
+    for o in recs:
+        variants = [("cables on" if not o.rig.cables else "cables off", {"cables": not o.rig.cables})]
+        if o.rig.mp > 0 or o.rig.Jp > 0:
+            variants.append(("payload off", {"mp": 0.0, "Jp": 0.0, "e": 0.0}))
+        for label, change in variants:
+            try:
+                rig = o.rig.replace(**change)
+            except ParameterError:
+                continue
+            key = json.dumps(rig.to_dict(), sort_keys=True)
+            if key in have or key in seen:
+                continue
+            seen.add(key)
+            preds_modes = {}
+            for name, f in compared:
+                try:
+                    # the candidate's rig, then the change (the payload off takes a payload effect with it)
+                    eff = f.effect
+                    r2 = (eff.apply(o.rig, f.phys, o) if eff is not None else o.rig).replace(**change)
+                    preds_modes[name] = natural_frequencies(r2, 3)
+                except ParameterError:
+                    preds_modes[name] = None
+            for j in range(3):
+                preds = {k: (None if v is None else float(v[j])) for k, v in preds_modes.items()}
+                add("configuration", f"{o.rec.name} with {label}, mode {j + 1}", o.rec.name,
+                    {k: v for k, v in change.items()}, j + 1, preds)
+    # the best-separating mode of each record or configuration, best first
+    best_of = {}
+    for it in items:
+        key = (it["kind"], it["record"], json.dumps(it["change"], sort_keys=True))
+        if key not in best_of or it["separation_sigma"] > best_of[key]["separation_sigma"]:
+            best_of[key] = it
+    return sorted(best_of.values(), key=lambda d: -d["separation_sigma"])[:MEASURE_NEXT_COUNT]

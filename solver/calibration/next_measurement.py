@@ -26,6 +26,7 @@ __all__ = ["SEPARATED_BIC", "MEASURE_NEXT_COUNT", "measure_next"]
 #: two candidates are "not separated" when their BIC differ by less than this (Kass & Raftery: > 10 is
 #: very strong evidence)
 SEPARATED_BIC = 10.0
+#: at most this many measurements are listed (the best-separating mode of each record or configuration)
 MEASURE_NEXT_COUNT = 6
 
 

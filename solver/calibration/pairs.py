@@ -12,6 +12,7 @@ from itertools import combinations
 
 import numpy as np
 
+from .candidate import fit_candidate
 from .effects import is_located
 
 __all__ = ["PAIR_POOL", "Combined", "pair_combinations", "pair_starts", "fit_pairs"]
@@ -85,8 +86,6 @@ def pair_starts(recs, a, b) -> list[np.ndarray]:
 
 def fit_pairs(obs, ok: list, n: int, n_modes, progress=None) -> list:
     """The fits of every pair of :func:`pair_combinations` that applies, started from :func:`pair_starts`."""
-    from .candidate import fit_candidate      # the fit of a candidate fits pairs' parts alike: imported when used
-
     combos = pair_combinations(ok, n)
     fits = []
     for j, (a, b) in enumerate(combos):

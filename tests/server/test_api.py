@@ -304,6 +304,7 @@ def test_browser_leaving_while_its_explorer_is_built_is_not_kept(monkeypatch, fr
     import types
 
     import cablelink.server.scene as scene_mod
+    import cablelink.server.scene.hub as hub_mod         # the registry's module: where _connect finds ClientExplorer
     release, started = threading.Event(), threading.Event()
 
     class SlowExplorer:
@@ -315,7 +316,7 @@ def test_browser_leaving_while_its_explorer_is_built_is_not_kept(monkeypatch, fr
     port = free_port()
     hub = scene_mod.ExplorerServer(host="127.0.0.1", port=port)
     try:
-        monkeypatch.setattr(scene_mod, "ClientExplorer", SlowExplorer)
+        monkeypatch.setattr(hub_mod, "ClientExplorer", SlowExplorer)
         client = types.SimpleNamespace(client_id=12345)
         t = threading.Thread(target=hub._connect, args=(client,))
         t.start()

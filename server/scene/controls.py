@@ -1,0 +1,326 @@
+"""One browser's controls: the GUI built (tabs Lesson, Rig, Located, View, Class), their callbacks, the rig
+they describe, the settings copied to and from the teacher, reset all.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import viser
+
+from cablelink.solver.frequencies import analyse
+from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
+from cablelink.solver.scenario import load_scenario, scenario_names
+from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
+
+from .. import scene_geometry as geo
+from .config import DEFAULT_SCENARIO, N_MODES, PLOT_ASPECT, SHOWS, TRACE_POINTS, default_zeta
+from .figures import _serialise_plotly
+from .hints import HINTS
+
+
+class Controls:
+    """One browser's controls and what they set."""
+
+    def _build_gui(self):
+        gui, H = self.gui, HINTS
+        gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
+        gui.add_markdown("**cablelink**: flexible link with two cables (Tang et al. 2021); hover a control for its meaning.")
+        self.badge = gui.add_markdown("", visible=False)
+        # created with the default rig's figure: each re-render of a plotly element in viser's client
+        # can race a pending plotly redraw (a page error "_redrawFromAutoMarginCount"), so no empty first figure
+        first = geo.frequency_figure(analyse(self.rig, N_MODES).to_json(), bool(self.rig.cables))
+        _serialise_plotly(gui)
+        self.fig = gui.add_plotly(first, config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT)
+        self._sent[(id(self.fig), "json")] = first.to_json()
+        self.status = gui.add_markdown("")
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Lesson", viser.Icon.SCHOOL):
+            self.w_cables = gui.add_checkbox("cables", True, hint=H["cables"])
+            r = self.rig
+            self.w_k = gui.add_slider("k [N/m]", min=0.0, max=20000.0, step=100.0, initial_value=r.k, hint=H["k"])
+            self.w_T0 = gui.add_slider("T0 [N]", min=0.0, max=6.0, step=0.1, initial_value=0.0, hint=H["T0"])
+            self.t0_note = gui.add_markdown("")
+            self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=r.mp, hint=H["mp"])
+            self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
+            self._build_shaping_gui()
+            buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
+                                           hint=f"{H['play']} Step: {H['step']} Reset all: {H['reset']}")
+            self.w_buttons = buttons
+            self.w_play = buttons        # the play/pause label is the group's first option
+            self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=1.0, hint=H["speed"])
+            self.w_scrub = gui.add_slider("time [s]", min=0.0, max=10.0, step=0.01, initial_value=0.0, hint=H["time"])
+            self.legend = gui.add_html(geo.tension_legend_html(1.0))
+            self.live = gui.add_uplot(
+                data=(self.trace_t, self.trace[0], self.trace[1], self.trace[2], np.zeros(TRACE_POINTS)),
+                series=({"label": "t [s]"}, {"label": "tip [mm]", "stroke": "#285aaa", "scale": "mm"},
+                        {"label": "T1 [N]", "stroke": "#dc3c14", "scale": "N"},
+                        {"label": "T2 [N]", "stroke": "#e0a000", "scale": "N"},
+                        {"label": "now", "stroke": "#000000", "width": 1.5, "scale": "now", "points": {"show": False}}),
+                scales={"x": {"time": False}, "now": {"auto": False, "range": (0.0, 1.0)}},
+                axes=({"label": "t [s]"}, {"scale": "mm", "label": "tip [mm]"},
+                      {"scale": "N", "side": 1, "label": "tension [N]", "grid": {"show": False}}),
+                title="tip and cable tensions (line: now)", aspect=2.2)
+        with tabs.add_tab("Rig", viser.Icon.SETTINGS):
+            names = scenario_names() or [DEFAULT_SCENARIO]
+            self.w_scenario = gui.add_dropdown("scenario", names, hint=H["scenario"],
+                                               initial_value=DEFAULT_SCENARIO if DEFAULT_SCENARIO in names else names[0])
+            self.w_material = gui.add_dropdown("material", ("steel", "copper", "aluminium", "custom"),
+                                               initial_value="steel", hint=H["material"])
+            self.w_E = gui.add_number("E [GPa]", 207.0, min=1.0, max=1000.0, step=1.0, visible=False, hint=H["E"])
+            self.w_density = gui.add_number("density [kg/m^3]", 7850.0, min=100.0, max=30000.0, step=10.0,
+                                            visible=False, hint=H["density"])
+            self.w_consistent = gui.add_checkbox("scale rho with density", False, hint=H["scale_rho"])
+            self.w_D = gui.add_slider("D [m]", min=0.0, max=0.3, step=0.01, initial_value=r.D, hint=H["D"])
+            self.w_Jp = gui.add_slider("Jp [kg m^2]", min=0.0, max=0.01, step=1e-6, initial_value=r.Jp, hint=H["Jp"])
+            self.w_e = gui.add_slider("e [m]", min=-0.05, max=0.1, step=0.005, initial_value=0.0, hint=H["e"])
+            self.w_clamped = gui.add_checkbox("clamped hub (k_hub = inf)", True, hint=H["clamped"])
+            self.w_khub = gui.add_slider("log10 k_hub [N m/rad]", min=-1.0, max=4.0, step=0.1, initial_value=2.0,
+                                         disabled=True, hint=H["khub"])
+            self.w_zeta = gui.add_slider("damping zeta", min=0.0, max=0.2, step=0.001, initial_value=default_zeta(),
+                                         hint=H["zeta"])
+            self.rig_note = gui.add_markdown("")
+        with tabs.add_tab("Located", viser.Icon.MAP_PIN):
+            self.w_point = gui.add_checkbox("point mass on the link", False, hint=H["point_mass"])
+            self.w_ms = gui.add_slider("m_s [g]", min=0.5, max=50.0, step=0.5, initial_value=7.0, hint=H["m_s"])
+            self.w_sm = gui.add_slider("s_m [m]", min=0.0, max=r.L, step=0.01, initial_value=0.5 * r.L, hint=H["s_m"])
+            self.w_hinge = gui.add_checkbox("hinge in the link", False, hint=H["hinge"])
+            self.w_ks = gui.add_slider("log10 k_s [N m/rad]", min=-0.5, max=3.0, step=0.1, initial_value=1.0,
+                                       hint=H["k_s"])
+            self.w_sk = gui.add_slider("s_k [m]", min=0.0, max=r.L, step=0.01, initial_value=0.3 * r.L, hint=H["s_k"])
+            self.located_note = gui.add_markdown(
+                "Frequencies: the exact segmented solver. Mode shapes: drawn from the FE model. "
+                "The manoeuvre simulation does not model located effects yet.")
+        with tabs.add_tab("View", viser.Icon.EYE):
+            self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
+                                                hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")
+            self.w_auto_mag = gui.add_checkbox("automatic magnification", True, hint=H["auto_mag"])
+            self.w_mag = gui.add_slider("magnification", min=1.0, max=500.0, step=1.0, initial_value=10.0,
+                                        hint=H["mag"])
+            self.w_amp = gui.add_slider("tip amplitude [mm]", min=0.5, max=30.0, step=0.5, initial_value=5.0,
+                                        hint=H["amp"])
+            self.freq_md = gui.add_markdown("")
+        with tabs.add_tab("Class", viser.Icon.USERS):
+            self.w_code = gui.add_text("teacher code", "", hint=H["code"])
+            self.w_lead = gui.add_button("lead the class", icon=viser.Icon.SCHOOL, hint=H["lead"])
+            self.w_unlead = gui.add_button("stop leading", visible=False, hint=H["unlead"])
+            self.w_follow = gui.add_checkbox("follow the teacher", False, hint=H["follow"])
+            self.w_follow_camera = gui.add_checkbox("follow the teacher's camera too", False, hint=H["follow_camera"])
+            self.class_md = gui.add_markdown("")
+
+        for w in (self.w_k, self.w_D, self.w_mp, self.w_Jp, self.w_T0, self.w_khub, self.w_e, self.w_zeta,
+                  self.w_cables, self.w_clamped, self.w_E, self.w_density, self.w_consistent,
+                  self.w_point, self.w_ms, self.w_sm, self.w_hinge, self.w_ks, self.w_sk):
+            w.on_update(lambda _e: self.recompute())
+        self.w_material.on_update(lambda _e: self._material_changed())
+        self.w_lead.on_click(lambda _e: self._lead())
+        self.w_unlead.on_click(lambda _e: self._unlead())
+        self.w_follow.on_update(lambda _e: self._follow_changed())
+        self.w_follow_camera.on_update(lambda _e: self._follow_changed())
+        self.w_scenario.on_update(lambda _e: self._scenario_changed())
+        self.w_show.on_update(lambda _e: self._show_changed())
+        self.w_buttons.on_click(lambda e: self._button(e.target.value))
+        self.w_views.on_click(lambda e: self.frame_view({"top view": "top", "oblique view": "oblique"}
+                                                        .get(e.target.value, self.view)))
+        self.w_scrub.on_update(lambda e: self._scrubbed(e))
+        self.w_mag.on_update(lambda _e: self._view_changed())
+        self.w_auto_mag.on_update(lambda _e: self._view_changed())
+        self.w_speed.on_update(lambda _e: self._share_if_teacher())
+        self.w_amp.on_update(lambda _e: self._amp_changed())
+
+    #: the controls a follower copies from the teacher (and that are locked while following)
+    SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
+              "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_sm", "w_hinge", "w_ks", "w_sk",
+              "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag", "w_shaper", "w_shaper_modes", "w_shaper_tol")
+
+    def control_values(self) -> dict:
+        return {name: getattr(self, name).value for name in self.SHARED}
+
+    def _set_controls(self, values: dict):
+        """Set many controls with their callbacks muted, then recompute once."""
+        with self.lock:
+            self._applying = True
+        try:
+            if "w_scenario" in values and values["w_scenario"] != self.w_scenario.value:
+                self.w_scenario.value = values["w_scenario"]
+                self._load_scenario_base()
+            for name, value in values.items():
+                if name != "w_scenario":
+                    getattr(self, name).value = value
+            self.w_E.visible = self.w_density.visible = self.w_material.value == "custom"
+        finally:
+            with self.lock:
+                self._applying = False
+        self.recompute()
+
+    def apply_controls(self, values: dict):
+        """Take the teacher's settings: set every control, then recompute once."""
+        if not self.following or self.closed:
+            return
+        self._set_controls(values)
+
+    def _load_scenario_base(self):
+        sc = load_scenario(self.w_scenario.value, allow_path=False)
+        with self.lock:
+            self.base, self.scenario = sc.rig, sc.name
+        return sc
+
+    def _set_scenario_controls(self, r: Rig):
+        """Every rig control to the scenario's values; the material box shows the scenario's material."""
+        material, E, density = geo.scenario_material(r)
+        with self.lock:
+            self._applying = True
+        try:
+            for w, v in ((self.w_k, r.k), (self.w_D, r.D), (self.w_mp, r.mp), (self.w_Jp, r.Jp), (self.w_T0, r.T0),
+                         (self.w_e, r.e)):
+                w.value = float(min(max(v, w.min), w.max))
+            self.w_cables.value = bool(r.cables)
+            self.w_clamped.value = math.isinf(r.k_hub)
+            if not math.isinf(r.k_hub):
+                self.w_khub.value = float(min(max(math.log10(r.k_hub), self.w_khub.min), self.w_khub.max))
+            self.w_material.value = material
+            self.w_E.value, self.w_density.value = E / 1e9, density
+            self.w_E.visible = self.w_density.visible = material == "custom"
+            self.w_sm.max = self.w_sk.max = float(r.L)
+            self.w_point.value = r.m_s > 0
+            if r.m_s > 0:
+                self.w_ms.value = float(min(max(1e3 * r.m_s, self.w_ms.min), self.w_ms.max))
+                self.w_sm.value = float(r.s_m)
+            self.w_hinge.value = not math.isinf(r.k_s)
+            if not math.isinf(r.k_s):
+                self.w_ks.value = float(min(max(math.log10(r.k_s), self.w_ks.min), self.w_ks.max))
+                self.w_sk.value = float(r.s_k)
+        finally:
+            with self.lock:
+                self._applying = False
+
+    def _material_changed(self):
+        custom = self.w_material.value == "custom"
+        self.w_E.visible = self.w_density.visible = custom
+        if not custom and not self._applying:
+            m = MATERIALS[self.w_material.value]
+            with self.lock:
+                self._applying = True
+            try:
+                self.w_E.value, self.w_density.value = m.E / 1e9, m.density
+            finally:
+                with self.lock:
+                    self._applying = False
+        self.recompute()
+
+    def _scenario_changed(self):
+        if self._applying:
+            return
+        try:
+            sc = self._load_scenario_base()
+        except ParameterError as err:
+            self.status.content = f"**scenario**: {err.reason}"
+            return
+        self._set_scenario_controls(sc.rig)
+        self.w_zeta.value = default_zeta(sc.name)
+        self.recompute()
+
+    def _amp_changed(self):
+        if self.w_show.value != "manoeuvre":
+            self.recompute()
+
+    def _show_changed(self):
+        with self.lock:
+            self.t = 0.0
+        self.recompute()
+        with self.lock:
+            self._reset_trace(0.0)
+
+    def _view_changed(self):
+        self._update_magnification()
+        self._share_if_teacher()
+        self._redraw_still()
+
+    def _button(self, which: str):
+        if which in ("pause", "play"):
+            self._set_playing(which == "play")
+            if not self.playing:
+                self.draw(self.t, force_status=True)
+        elif which == "step":
+            self._set_playing(False)
+            with self.lock:
+                self.t = self._wrap(self.t + self.step_size())
+            self.draw(self.t, force_status=True)
+        elif which == "reset all":
+            self.reset_all()
+            return
+        if self.hub is not None and self.hub.teacher is self:
+            self.hub.share_clock(self)
+
+    def reset_all(self):
+        """Every control to the default scenario and view, the animation playing from 0, the camera framed."""
+        if self.following:
+            return
+        sc = load_scenario(DEFAULT_SCENARIO, allow_path=False)
+        with self.lock:
+            self._applying = True
+        try:
+            self.w_scenario.value = DEFAULT_SCENARIO
+            self.w_show.value = SHOWS[0]
+            self.w_speed.value, self.w_amp.value = 1.0, 5.0
+            self.w_auto_mag.value, self.w_mag.value = True, 10.0
+            self.w_consistent.value = False
+            self.w_zeta.value = default_zeta(DEFAULT_SCENARIO)
+            self.w_point.value = self.w_hinge.value = False
+            self.w_shaper.value, self.w_shaper_modes.value = "none", 2
+            self.w_shaper_tol.value = 100 * DEFAULT_EI_TOLERANCE
+        finally:
+            with self.lock:
+                self._applying = False
+                self.base, self.scenario, self.t = sc.rig, sc.name, 0.0
+        self._set_scenario_controls(sc.rig)
+        self._set_playing(True)
+        self.recompute()
+        self.frame_view("top")
+        if self.hub is not None and self.hub.teacher is self:
+            self.hub.share_clock(self)
+
+    def _scrubbed(self, event):
+        if event.client is None:        # our own updates of the slider while playing
+            return
+        with self.lock:
+            self.t = float(self.w_scrub.value)
+        if not self.playing:
+            self.draw(self.t, force_status=True)
+        if self.hub is not None and self.hub.teacher is self:
+            self.hub.share_clock(self)
+
+    def _redraw_still(self):
+        if not self.playing:
+            self.draw(self.t, force_status=True)
+
+    def rig_from_controls(self) -> Rig:
+        """The rig of this browser's controls over the chosen scenario (the material's scaling applied once)."""
+        rig = geo.material_rig(self.base, self.w_material.value, 1e9 * float(self.w_E.value),
+                               float(self.w_density.value), bool(self.w_consistent.value))
+        located = dict(m_s=1e-3 * float(self.w_ms.value), s_m=float(self.w_sm.value)) if self.w_point.value \
+            else dict(m_s=0.0, s_m=0.0)
+        located.update(dict(k_s=10.0 ** float(self.w_ks.value), s_k=float(self.w_sk.value)) if self.w_hinge.value
+                       else dict(k_s=math.inf, s_k=0.0))
+        return rig.replace(
+            k=float(self.w_k.value), D=float(self.w_D.value), mp=float(self.w_mp.value),
+            Jp=float(self.w_Jp.value), cables=bool(self.w_cables.value), T0=float(self.w_T0.value), e=float(self.w_e.value),
+            k_hub=math.inf if self.w_clamped.value else 10.0 ** float(self.w_khub.value), J_s=0.0, **located)
+
+    #: the note beside the controls of each parameter (a refusal is shown where its cause is)
+    def _note_for(self, name: str):
+        if name in ("T0",):
+            return self.t0_note
+        if name in ("m_s", "J_s", "s_m", "k_s", "s_k"):
+            return self.located_note
+        if name in ("k", "mp", "cables"):
+            return self.t0_note
+        return self.rig_note
+
+    def _show_error(self, name: str, text: str):
+        note = self._note_for(name)
+        with self.client.atomic():
+            for other in {self.t0_note, self.located_note, self.rig_note} - {note}:
+                self._send(other, "content", "")
+            self._send(note, "content", f"⚠️ **{name}**: {text}")
+            self._send(self.status, "content", f"⚠️ **{name}**: {text} (see the control)")

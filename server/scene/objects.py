@@ -1,0 +1,272 @@
+"""The scene's objects: ground and scale, hub and bar, the link strip, the payload, the cables and their labels,
+the located-effect markers, the translucent unshaped link; the camera framing and the drawn magnification.
+
+Pure geometry is in :mod:`cablelink.server.scene_geometry`; this module assigns it to one browser's viser handles.
+"""
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+
+import numpy as np
+
+from cablelink.solver.parameters import Rig
+from cablelink.solver.simulation.cables import cables_at, rest_length
+
+from .. import scene_geometry as geo
+from .config import (CABLE_POINTS, HINGE_COLOR, LINK_COLOR, LINK_SEGMENTS, MASS_COLOR, PAYLOAD_COLOR, SLACK_COLOR,
+                     STATUS_HZ, TRACE_HZ)
+
+log = logging.getLogger("cablelink.scene")
+
+#: the unshaped run's link and payload: the main ones' colours, translucent (the same rig, ghosted)
+GHOST_OPACITY = 0.35
+
+
+def _cable_colors(rgb) -> np.ndarray:
+    """A drawn cable's colours, one per vertex (CABLE_POINTS - 1 segments of 2 points), never one uniform colour:
+    viser 1.1's client keeps a line's first shader (with or without vertex colours) once it has drawn it."""
+    return np.tile(np.asarray(rgb, np.uint8), (CABLE_POINTS - 1, 2, 1))
+
+
+def _rot_z(angle: float) -> np.ndarray:
+    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
+
+
+def newtons(T: float) -> str:
+    """A tension for a label: never "taut 0.00 N" (a small tension in mN, below 1 mN said so)."""
+    if T >= 0.1:
+        return f"{T:.2f} N"
+    if T >= 1e-3:
+        return f"{1e3 * T:.0f} mN"
+    return "< 1 mN"
+
+
+def cable_tensions(rig: Rig, tip_v: float) -> tuple[float, float]:
+    """Tensions [N] of the cables anchored at (0, +D) and (0, -D) for a real tip deflection (no magnification).
+
+    The simulator's cable law (:mod:`cablelink.solver.simulation.cables`): each cable's length from its
+    anchor (0, +-D) to the tip (L, v), the tension T0 + k (l - l0) while positive (a cable cannot push).
+    """
+    if not rig.cables:
+        return 0.0, 0.0
+    *_, T1, T2 = cables_at(rig.L, float(tip_v), rig.D, rig.T0, rig.k, rest_length(rig.L, rig.D))
+    return T1, T2
+
+
+class SceneObjects:
+    """One browser's scene: its objects built, drawn at a time, framed by the camera."""
+
+    def _build_scene(self):
+        sc, rig = self.scene, self.rig
+        sc.add_grid("/ground", width=1.6, height=1.6, plane="xy", cell_size=0.1, section_size=0.5,
+                    position=(0.3, 0.3, -0.06), cell_color=(235, 235, 235), section_color=(215, 215, 215))
+        # a 0.5 m scale bar with 0.1 m ticks, beside the link
+        ticks = [[[x, -0.2, -0.055], [x, -0.18, -0.055]] for x in np.arange(0.0, 0.51, 0.1)]
+        sc.add_line_segments("/scale", np.array([[[0.0, -0.19, -0.055], [0.5, -0.19, -0.055]]] + ticks, np.float32),
+                             colors=(30, 30, 30), thickness=0.004)
+        sc.add_label("/scale/label", "0.5 m (grid 0.1 m)", position=(0.25, -0.22, -0.05), anchor="top-center")
+        self.frame = sc.add_frame("/rig", show_axes=False)
+        sc.add_cylinder("/rig/hub", radius=0.035, height=0.05, color=(60, 60, 60), wxyz=(1, 0, 0, 0))
+        sc.add_label("/rig/hub/label", "hub", position=(-0.05, 0.0, 0.03), anchor="center-right")
+        self.bar = sc.add_box("/rig/bar", color=(30, 30, 30), dimensions=(0.02, 0.2, 0.02))
+        s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
+        self.link = sc.add_mesh_simple(
+            "/rig/link", geo.link_prism(s, np.zeros_like(s), geo.LINK_DRAWN_THICKNESS * rig.L, geo.LINK_DRAWN_HEIGHT * rig.L),
+            geo.link_prism_faces(s.size), color=LINK_COLOR, side="double", flat_shading=True)
+        drawn, _ = geo.payload_sizes(rig)
+        self.payload = sc.add_box("/rig/payload", color=PAYLOAD_COLOR, dimensions=drawn, position=(rig.L, 0, 0))
+        self.payload_label = sc.add_label("/rig/payload/label", geo.payload_label(rig), position=(0.0, 0.0, 0.04),
+                                          anchor="bottom-center", font_screen_scale=0.8)
+        self.mass = sc.add_icosphere("/rig/mass", radius=0.018, color=MASS_COLOR, visible=False)
+        self.hinge = sc.add_cylinder("/rig/hinge", radius=0.016, height=0.07, color=HINGE_COLOR, visible=False)
+        # per-vertex colours from the start, as every frame sends them: a line that viser 1.1's client drew once
+        # with a uniform colour ignores the per-vertex colours sent later (drawn white-grey, "taut" or not)
+        self.cable1 = sc.add_line_segments("/rig/cable1", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32),
+                                           colors=_cable_colors(SLACK_COLOR), thickness=0.006)
+        self.cable2 = sc.add_line_segments("/rig/cable2", np.zeros((CABLE_POINTS - 1, 2, 3), np.float32),
+                                           colors=_cable_colors(SLACK_COLOR), thickness=0.006)
+        self.t1_label = sc.add_label("/rig/t1", "", position=(0.3, 0.1, 0.02), anchor="bottom-center")
+        self.t2_label = sc.add_label("/rig/t2", "", position=(0.3, -0.1, 0.02), anchor="top-center")
+        self.mag_label = sc.add_label("/mag", "", position=(-0.1, -0.12, 0.0), anchor="top-left")
+        self.warn_label = sc.add_label("/warning", "", position=(-0.1, 0.55, 0.0), anchor="bottom-left", visible=False)
+
+    def _update_static_scene(self, rig: Rig):
+        """Payload, bar and located-effect markers of a new rig (inside the caller's atomic block)."""
+        drawn, _ = geo.payload_sizes(rig)
+        self._send(self.payload, "dimensions", drawn)
+        self._send(self.payload_label, "text", geo.payload_label(rig))
+        self._send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
+        self._send(self.mass, "visible", rig.m_s > 0)
+        self._send(self.hinge, "visible", not math.isinf(rig.k_s))
+
+    def _build_ghost(self):
+        """The unshaped run's link and payload: translucent, in their own frame (their own hub angle)."""
+        sc, rig = self.scene, self.rig
+        s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
+        self.ghost_frame = sc.add_frame("/ghost", show_axes=False, visible=False)
+        self._sent[(id(self.ghost_frame), "visible")] = False
+        self.ghost_link = sc.add_mesh_simple(
+            "/ghost/link", geo.link_prism(s, np.zeros_like(s), geo.LINK_DRAWN_THICKNESS * rig.L,
+                                          geo.LINK_DRAWN_HEIGHT * rig.L),
+            geo.link_prism_faces(s.size), color=LINK_COLOR, opacity=GHOST_OPACITY, side="double", flat_shading=True)
+        drawn, _ = geo.payload_sizes(rig)
+        self.ghost_payload = sc.add_box("/ghost/payload", color=PAYLOAD_COLOR, dimensions=drawn, opacity=GHOST_OPACITY,
+                                        position=(rig.L, 0, 0))
+        sc.add_label("/ghost/payload/label", "unshaped", position=(0.0, 0.0, -0.03), anchor="top-center",
+                     font_screen_scale=0.8)
+
+    def _ghost_max_deflection(self) -> float:
+        ghost = self.ghost_run
+        return float(np.max(np.abs(ghost.frame_v))) if ghost is not None and ghost.frame_v.size else 0.0
+
+    def _update_magnification(self):
+        """The drawn factor (automatic: the largest drawn deflection 15 % of L) and the real deflection."""
+        rig, run, shapes = self.rig, self.run, self.shapes
+        if run is not None and run.frame_v.size:
+            vmax = max(float(np.max(np.abs(run.frame_v))), self._ghost_max_deflection())
+        elif shapes is not None:
+            s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
+            psi = shapes(s)[self._shown_mode()]
+            ref = psi[-1] if abs(psi[-1]) > 1e-6 * np.max(np.abs(psi)) else np.max(np.abs(psi))
+            vmax = 1e-3 * float(self.w_amp.value) * float(np.max(np.abs(psi)) / abs(ref))
+        else:
+            vmax = 0.0
+        self.max_deflection = vmax
+        self.magnification = (geo.auto_magnification(vmax, rig.L) if self.w_auto_mag.value
+                              else float(self.w_mag.value))
+        self.w_mag.disabled = bool(self.w_auto_mag.value) or self.following
+        mode = "automatic" if self.w_auto_mag.value else "manual"
+        text = (f"deflection drawn x{self.magnification:g} ({mode})" if self.magnification != 1
+                else f"deflection to scale ({mode})")
+        self._send(self.mag_label, "text", text)
+
+    def _theta_max(self) -> float:
+        run = self.run
+        if run is not None and run.frame_theta.size:
+            return float(np.max(np.abs(run.frame_theta)))
+        return math.pi / 2 if self.w_show.value == "manoeuvre" else 0.0
+
+    def frame_view(self, view: str | None = None):
+        """Frame the camera on the rig's swept area, from above ("top") or obliquely."""
+        self.view = view or self.view
+        cam = self.client.camera
+        try:
+            aspect, fov = float(cam.aspect), float(cam.fov)
+        except AssertionError:          # no camera message yet
+            aspect, fov = 1.3, math.radians(60)
+        if not (aspect > 0 and fov > 0):
+            aspect, fov = 1.3, math.radians(60)
+        pose = geo.frame_camera(self.rig, self.view, aspect, fov, self._theta_max())
+        self._framed = (aspect, np.asarray(pose.position, float))
+        try:
+            self.set_camera(pose.position, pose.look_at, pose.up)
+        except Exception:
+            log.debug("camera not set", exc_info=True)
+
+    def _share_pool_frame(self):
+        threading.Thread(target=self.frame_view, name="cablelink-frame", daemon=True).start()
+
+    def set_camera(self, position, look_at, up):
+        with self.client.atomic():
+            self.client.camera.up_direction = up
+            self.client.camera.position = position
+            self.client.camera.look_at = look_at
+
+    def _camera_moved(self):
+        # the first camera messages come before the page has laid out its panel: frame again once the
+        # canvas has its real aspect, unless the user has moved the camera since we framed it
+        cam = self.client.camera
+        try:
+            aspect, position = float(cam.aspect), np.asarray(cam.position, float)
+        except AssertionError:
+            aspect, position = 0.0, None
+        framed = self._framed
+        if framed is not None and position is not None and aspect > 0 and abs(aspect / framed[0] - 1) > 0.03 \
+                and np.allclose(position, framed[1], atol=1e-3):
+            self._share_pool_frame()
+        if self.hub is not None and self.hub.teacher is self:
+            self.hub.share_camera(self)
+
+    def draw(self, t: float, force_status: bool = False):
+        """One frame at time t: link, payload, cables, their labels and colours from one state."""
+        if self.shapes is None:
+            return
+        theta, s, v, slope, tip, T1, T2 = self.state_at(t)
+        rig = self.rig
+        M = self.magnification
+        vd = M * v
+        pose = geo.link_pose(rig, s, v, slope, M)
+        verts, tip_pt, ang, box_pos = pose.vertices, pose.tip, pose.payload_angle, pose.payload_position
+        a1, a2 = np.array([0.0, rig.D, 0.0], np.float32), np.array([0.0, -rig.D, 0.0], np.float32)
+        states, texts = [], []
+        now = time.perf_counter()
+        with self.client.atomic():
+            self.frame.wxyz = _rot_z(theta)
+            self.link.vertices = verts
+            self.payload.position = tuple(box_pos)
+            self.payload.wxyz = _rot_z(ang)
+            self._draw_ghost(t, M)
+            if rig.m_s > 0:
+                self.mass.position = (rig.s_m, float(np.interp(rig.s_m, s, vd)), 0.0)
+            if not math.isinf(rig.k_s):
+                self.hinge.position = (rig.s_k, float(np.interp(rig.s_k, s, vd)), 0.0)
+            for i, (cable, anchor, T) in enumerate(((self.cable1, a1, T1), (self.cable2, a2, T2))):
+                taut = geo.is_taut(rig, T)              # one rule for the colour, the shape and the label
+                state = "taut" if taut else ("slack" if rig.cables else "off")
+                states.append(state)
+                texts.append(f"cable {i + 1}: taut {newtons(T)}" if taut else f"cable {i + 1}: {state}")
+                self._send(cable, "visible", bool(rig.cables))
+                cable.points = geo.cable_polyline(anchor, tip_pt, taut, CABLE_POINTS)
+                color = tuple(int(c) for c in (geo.tension_color(T, self.T_max) if taut else SLACK_COLOR))
+                if self._sent.get((id(cable), "rgb")) != color:
+                    self._sent[(id(cable), "rgb")] = color
+                    cable.colors = _cable_colors(color)
+                self._send(cable, "thickness", 0.012 if taut else 0.005)
+            for label, anchor, text in ((self.t1_label, a1, texts[0]), (self.t2_label, a2, texts[1])):
+                self._send(label, "visible", bool(rig.cables))
+                label.position = tuple((anchor + tip_pt) / 2 + np.array([0, 0.05 * np.sign(anchor[1] or 1), 0.02],
+                                                                        np.float32))
+                self._send(label, "text", text)
+            # the status line is throttled, but never lags a swap: it says what the cables show
+            if force_status or now >= self._next_status or tuple(states) != self.cable_states:
+                self._next_status = now + 1.0 / STATUS_HZ
+                self._send(self.status, "content", self._status_text(t, tip, T1, T2, states))
+                warning = geo.deflection_warning(self.max_deflection, rig.L)
+                self._send(self.warn_label, "visible", warning is not None)
+                if warning:
+                    self._send(self.warn_label, "text", f"⚠ real deflection {1e3 * self.max_deflection:.0f} mm = "
+                               f"{100 * self.max_deflection / rig.L:.0f} % of L: beyond the small-deflection model")
+                if self.playing:
+                    self.w_scrub.value = round(min(t, self.w_scrub.max), 2)
+            if force_status or now >= self._next_trace:
+                self._next_trace = now + 1.0 / TRACE_HZ
+                last = float(self.trace_t[-1])
+                if self.run is None and (t < last - 1e-9 or t > last + 2.0):   # a new show, a scrub back, a jump
+                    self._reset_trace(t)
+                    last = float(self.trace_t[-1])
+                if self.run is None and t > last + 1e-9:
+                    self.trace = np.roll(self.trace, -1, axis=1)
+                    self.trace[:, -1] = (1e3 * tip, T1, T2)
+                    self.trace_t = np.roll(self.trace_t, -1)
+                    self.trace_t[-1] = t
+                self._send_live(t)
+        self.cable_states = tuple(states)
+        self.last_tensions = (T1, T2)
+        self.shown_labels = tuple(texts)
+
+    def _draw_ghost(self, t: float, magnification: float):
+        """The unshaped run at time t, drawn like the main link (inside draw()'s atomic block)."""
+        ghost = self.ghost_run
+        if ghost is None or not ghost.frame_t.size:
+            return
+        rig = ghost.result.rig
+        s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
+        theta, v, slope = geo.run_state(ghost.frame_t, ghost.frame_theta, ghost.frame_s, ghost.frame_v, t, s)
+        pose = geo.link_pose(rig, s, v, slope, magnification)
+        self.ghost_frame.wxyz = _rot_z(theta)
+        self.ghost_link.vertices = pose.vertices
+        self.ghost_payload.position = tuple(pose.payload_position)
+        self.ghost_payload.wxyz = _rot_z(pose.payload_angle)

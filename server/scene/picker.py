@@ -1,0 +1,263 @@
+"""The shaper picker (issue 12): the manoeuvre run shaped and unshaped, its residual and sensitivity curve.
+
+The picker's runs are computed in this browser's own worker thread, coalesced like ``recompute()``:
+one computation at a time, then once more with the latest controls; never in viser's event loop.
+The pairs and curves are computed once for all the browsers (:class:`OnceEach`).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections import OrderedDict
+from concurrent.futures import Future
+
+from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
+
+from .. import scene_geometry as geo
+from .. import sim_adapter
+from .config import FPS, PLOT_ASPECT, RUN_DURATION_S, RUN_FS
+from .hints import HINTS
+
+log = logging.getLogger("cablelink.scene")
+
+
+#: the explorer's modal model has this many modes (the simulator's default): the largest "modes shaped" offered
+SHAPER_MODEL_MODES = sim_adapter.DEFAULT_MODES
+SHAPER_INTRO = ("Pick a shaper: the manoeuvre (show = manoeuvre) is run shaped and unshaped on this rig; "
+                "the shaped link is drawn solid, the unshaped one translucent, and the residual vibration and the "
+                "sensitivity to a design-frequency error are shown here.")
+
+
+class OnceEach:
+    """``fn(*key)`` computed once per key for all the browsers, also when they ask at the same moment.
+
+    A class following its teacher asks for the same shaped pair and curve thirty times at once: the
+    first caller computes, the others wait for its answer (a plain cache would let all thirty compute).
+    The last ``size`` answers are kept; an exception reaches every waiter and is not kept.
+    """
+
+    def __init__(self, fn, size: int):
+        self.fn, self.size = fn, size
+        self.calls = 0                  # computations actually run
+        self._lock = threading.Lock()
+        self._answers: OrderedDict = OrderedDict()      # key -> Future
+
+    def __call__(self, *key):
+        with self._lock:
+            future = self._answers.get(key)
+            owner = future is None
+            if owner:
+                future = self._answers[key] = Future()
+                self.calls += 1
+                while len(self._answers) > self.size:
+                    self._answers.popitem(last=False)
+            else:
+                self._answers.move_to_end(key)
+        if owner:
+            try:
+                future.set_result(self.fn(*key))
+            except BaseException as err:
+                future.set_exception(err)
+                with self._lock:
+                    if self._answers.get(key) is future:
+                        del self._answers[key]
+        return future.result()
+
+    def cache_clear(self):
+        with self._lock:
+            self._answers.clear()
+
+
+def _compute_pair(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float):
+    """The shaped and unshaped runs of one rig and shaper (:func:`sim_adapter.shaped_runs`) at the explorer's
+    duration, output rate and frame rate."""
+    return sim_adapter.shaped_runs(rig, scenario=scenario, shaper=kind, shaper_modes=modes,
+                                   shaper_tolerance_pct=tolerance_pct, zeta=zeta, fs=RUN_FS, duration=RUN_DURATION_S,
+                                   frame_fps=FPS)
+
+
+def _compute_curve(rig: Rig, scenario: str, kind: str, modes: int, tolerance_pct, zeta: float) -> dict:
+    """The sensitivity curve (:func:`sim_adapter.shaped_sensitivity`, delta -30..+30 %)."""
+    return sim_adapter.shaped_sensitivity(rig, scenario=scenario, shaper=kind, shaper_modes=modes,
+                                          shaper_tolerance_pct=tolerance_pct, zeta=zeta)
+
+
+_shaped_pair = OnceEach(_compute_pair, 8)
+_sensitivity_curve = OnceEach(_compute_curve, 16)
+
+
+def shaper_modes_of(value) -> int:
+    """The "modes shaped" control's value as a whole number, or a ParameterError naming ``shaper_modes``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError("shaper_modes", f"must be a whole number, got {value!r}") from None
+    if not math.isfinite(v) or v != int(v):
+        raise ParameterError("shaper_modes", f"must be a whole number, got {value!r}")
+    return int(v)
+
+
+class ShaperPicker:
+    """One browser's shaper picker: its controls, worker, ghost and curve."""
+
+    def _init_shaping_state(self):
+        self.shaped = None              # the ShapedRuns animated now (main link shaped, ghost unshaped), or None
+        self.shaped_key = None          # (run_key, kind, modes, tolerance %) of it
+        self.ghost_run = None           # the unshaped Run drawn translucent, or None
+        self.sensitivity_key = None     # the curve in the panel: (rig, scenario, zeta, kind, modes, tolerance %)
+        self.shaping_error: str | None = None   # the message beside the picker, when the pair cannot be run
+        self._shaping_busy = False
+        self._shaping_pending = False
+        self.shapings = 0               # shaping computations actually run (a flood of events coalesced)
+
+    def _build_shaping_gui(self):
+        """A folder under "show" (closed, one line; a sixth tab would wrap the tab bar onto two lines)."""
+        gui, H = self.gui, HINTS
+        self.shaping_folder = gui.add_folder("input shaping", expand_by_default=False)
+        with self.shaping_folder:
+            self._build_shaping_controls(gui, H)
+
+    def _build_shaping_controls(self, gui, H):
+        self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none", hint=H["shaper"])
+        self.w_shaper_modes = gui.add_number("modes shaped", 2, min=1, max=SHAPER_MODEL_MODES, step=1,
+                                             hint=H["shaper_modes"])
+        self.w_shaper_tol = gui.add_slider("EI tolerance [%]", min=0.5, max=20.0, step=0.5,
+                                           initial_value=100 * DEFAULT_EI_TOLERANCE, visible=False,
+                                           hint=H["shaper_tol"])
+        self.shaper_note = gui.add_markdown(SHAPER_INTRO)
+        self.residual_md = gui.add_markdown("", visible=False)
+        # hidden until its first curve: the client mounts it then, drawn once with the real figure
+        self.sens_fig = gui.add_plotly(geo.FigureJSON(dict(data=[], layout=dict(template="none"))),
+                                       config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT, visible=False)
+        for w in (self.w_shaper, self.w_shaper_modes, self.w_shaper_tol):
+            w.on_update(lambda _e: self._shaper_changed())
+
+    def _shaper_changed(self):
+        self._send(self.w_shaper_tol, "visible", self.w_shaper.value == "EI")
+        if self._applying:              # a bulk copy of the teacher's settings: its recompute asks for shaping
+            return
+        self._share_if_teacher()
+        self._request_shaping()
+
+    def _request_shaping(self):
+        """Shape (or unshape) in this browser's worker; coalesced. Nothing at all while no shaper is picked."""
+        with self.lock:
+            if self.w_shaper.value == "none" and self.shaped is None and self.shaping_error is None \
+                    and self.sensitivity_key is None:
+                return
+            if self._shaping_busy:
+                self._shaping_pending = True
+                return
+            self._shaping_busy = True
+        threading.Thread(target=self._shaping_worker, name="cablelink-shaping", daemon=True).start()
+
+    def _shaping_worker(self):
+        try:
+            while not self.closed:
+                try:
+                    self._shape_once()
+                except Exception as err:            # shown beside the picker, never a dead page
+                    log.warning("shaping failed", exc_info=True)
+                    self._shaping_message(f"⚠️ **shaping failed**: {err}")
+                with self.lock:
+                    if not self._shaping_pending:
+                        return
+                    self._shaping_pending = False
+        finally:
+            with self.lock:
+                self._shaping_busy = self._shaping_pending = False
+
+    def _shaping_message(self, text: str, error: bool = True):
+        with self.lock:
+            self.shaping_error = text if error else None
+        self._send(self.shaper_note, "content", text)
+
+    def _unshape(self, note: str, error: bool = True):
+        """No shaped pair shown: the ghost and the residual hidden, the main link back to the unshaped run;
+        ``note`` beside the picker (``error``: why the pair cannot be run)."""
+        with self.lock:
+            pair, self.shaped, self.shaped_key, self.ghost_run = self.shaped, None, None, None
+            was_shown = pair is not None and self.run is pair.shaped
+            if was_shown:
+                self.run_key = None         # the explorer's own unshaped run is simulated again
+        with self.client.atomic():
+            self._send(self.ghost_frame, "visible", False)
+            self._send(self.residual_md, "visible", False)
+            self._send(self.sens_fig, "visible", False)
+        self.sensitivity_key = None
+        self._shaping_message(note, error=error)
+        if was_shown:
+            self.recompute()
+
+    def _shape_once(self):
+        with self.lock:
+            self.shapings += 1
+            run_key = self.run_key
+        label = self.w_shaper.value
+        kind = geo.SHAPER_CHOICES.get(label)
+        if kind is None:
+            self._unshape(SHAPER_INTRO, error=False)
+            return
+        if run_key is None or run_key[3] != "manoeuvre":
+            self._unshape(f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
+                          "to see it shaped and unshaped.", error=False)
+            return
+        rig, scenario, zeta = run_key[0], run_key[1], run_key[2]
+        try:
+            modes = shaper_modes_of(self.w_shaper_modes.value)
+        except ParameterError as err:
+            self._unshape(f"⚠️ **{err.name}**: {err.reason}")
+            return
+        tol = float(self.w_shaper_tol.value) if kind == "ei" else None
+        key = (run_key, kind, modes, tol)
+        pair = self.shaped if self.shaped_key == key else None
+        if pair is None:
+            self._shaping_message(f"computing the {label} shaped and unshaped moves ...", error=False)
+            try:
+                pair = _shaped_pair(rig, scenario, kind, modes, tol, zeta)
+            except ParameterError as err:
+                hint = (f" (the explorer simulates {RUN_DURATION_S:g} s: fewer modes shaped, or ZV, is shorter)"
+                        if err.name == "duration" else "")
+                self._unshape(f"⚠️ **{err.name}**: {err.reason}{hint}")
+                return
+        with self.lock:
+            if self.closed or self.run_key != run_key:      # a newer rig: its recompute asks again
+                return
+            installed = self.run is pair.shaped
+            self.shaped, self.shaped_key, self.ghost_run = pair, key, pair.unshaped
+            if not installed:
+                self.run, self.t = pair.shaped, 0.0
+        if not installed:
+            self._show_run(pair.shaped)
+        self._update_magnification()
+        drawn, _ = geo.payload_sizes(pair.unshaped.result.rig)
+        with self.client.atomic():
+            self._send(self.ghost_payload, "dimensions", drawn)
+            self._send(self.ghost_frame, "visible", True)
+            self._send(self.residual_md, "content",
+                       geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))
+            self._send(self.residual_md, "visible", True)
+        self._shaping_message(f"{label} shaper on the manoeuvre ({modes} mode{'s' if modes != 1 else ''}).",
+                              error=False)
+        if not self.playing:
+            self.draw(self.t, force_status=True)
+        with self.lock:
+            if self._shaping_pending:       # newer controls wait: the curve is for them
+                return
+        skey = (rig, scenario, zeta, kind, modes, tol)
+        if skey == self.sensitivity_key:
+            return
+        self._shaping_message(f"{label} shaper on the manoeuvre; computing its sensitivity curve ...", error=False)
+        curve = _sensitivity_curve(rig, scenario, kind, modes, tol, zeta)
+        with self.lock:
+            if self.closed or self.shaped_key != key or self._shaping_pending:
+                return
+        fig = geo.sensitivity_figure(curve)
+        with self.client.atomic():
+            self.sens_fig.figure = fig
+            self._send(self.sens_fig, "visible", True)
+        self.sensitivity_key = skey
+        self._shaping_message(f"{label} shaper on the manoeuvre ({modes} mode{'s' if modes != 1 else ''}); "
+                              "sensitivity: the design frequencies scaled by 1 + delta.", error=False)

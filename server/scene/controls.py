@@ -4,6 +4,7 @@ they describe, the settings copied to and from the teacher, reset all.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 import viser
@@ -17,6 +18,89 @@ from .. import scene_geometry as geo
 from .config import DEFAULT_SCENARIO, N_MODES, PLOT_ASPECT, SHOWS, TRACE_POINTS, default_zeta
 from .figures import _serialise_plotly
 from .hints import HINTS
+from .picker import SHAPER_MODES_DEFAULT
+
+#: the view and animation controls' first values, which "reset all" restores too (their one owner)
+VIEW_DEFAULTS = {"w_speed": 1.0, "w_amp": 5.0, "w_auto_mag": True, "w_mag": 10.0, "w_consistent": False}
+#: the controls whose range a scenario's value is clamped to (the rest take the scenario's value as it is)
+CLAMPED = ("w_k", "w_D", "w_mp", "w_Jp", "w_T0", "w_e", "w_khub", "w_ms", "w_ks")
+
+
+def rig_from_values(base: Rig, values: Mapping) -> Rig:
+    """The rig that the controls' values describe over a scenario's rig ``base`` (pure: no browser needed).
+
+    Parameters
+    ----------
+    base : Rig
+        The chosen scenario's rig (its L, EI, rho and the rest the controls do not show).
+    values : mapping
+        Control name (``w_k``, ``w_material``, ...: :attr:`Controls.SHARED`) to its value, in the
+        controls' units: E [GPa], density [kg/m^3], m_s [g], k_hub and k_s as log10 [N m/rad].
+
+    The material's scaling is applied once (:func:`~cablelink.server.scene_geometry.material_rig`:
+    EI with E, rho with the density only when ``w_consistent``); an unticked point mass is
+    m_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf.
+    """
+    v = values
+    rig = geo.material_rig(base, v["w_material"], 1e9 * float(v["w_E"]), float(v["w_density"]), bool(v["w_consistent"]))
+    located = dict(m_s=1e-3 * float(v["w_ms"]), s_m=float(v["w_sm"])) if v["w_point"] else dict(m_s=0.0, s_m=0.0)
+    located.update(dict(k_s=10.0 ** float(v["w_ks"]), s_k=float(v["w_sk"])) if v["w_hinge"]
+                   else dict(k_s=math.inf, s_k=0.0))
+    return rig.replace(
+        k=float(v["w_k"]), D=float(v["w_D"]), mp=float(v["w_mp"]), Jp=float(v["w_Jp"]), cables=bool(v["w_cables"]),
+        T0=float(v["w_T0"]), e=float(v["w_e"]),
+        k_hub=math.inf if v["w_clamped"] else 10.0 ** float(v["w_khub"]), J_s=0.0, **located)
+
+
+def scenario_settings(r: Rig, limits: Mapping) -> dict:
+    """The rig controls' values that show a scenario's rig ``r``, in the order they are set (pure).
+
+    ``limits`` maps each control of :data:`CLAMPED` to its (min, max): a value outside is clamped to
+    the control's range. The material box shows the scenario's material
+    (:func:`~cablelink.server.scene_geometry.scenario_material`); a control of an effect the rig does
+    not have (a hub spring, a point mass, a hinge) keeps its value, only its box is unticked.
+    """
+    def clamp(name: str, value: float) -> float:
+        lo, hi = limits[name]
+        return float(min(max(value, lo), hi))
+
+    material, E, density = geo.scenario_material(r)
+    out = {name: clamp(name, value) for name, value in (("w_k", r.k), ("w_D", r.D), ("w_mp", r.mp), ("w_Jp", r.Jp),
+                                                       ("w_T0", r.T0), ("w_e", r.e))}
+    out["w_cables"] = bool(r.cables)
+    out["w_clamped"] = math.isinf(r.k_hub)
+    if not math.isinf(r.k_hub):
+        out["w_khub"] = clamp("w_khub", math.log10(r.k_hub))
+    out["w_material"] = material
+    out["w_E"], out["w_density"] = E / 1e9, density
+    out["w_point"] = r.m_s > 0
+    if r.m_s > 0:
+        out["w_ms"] = clamp("w_ms", 1e3 * r.m_s)
+        out["w_sm"] = float(r.s_m)
+    out["w_hinge"] = not math.isinf(r.k_s)
+    if not math.isinf(r.k_s):
+        out["w_ks"] = clamp("w_ks", math.log10(r.k_s))
+        out["w_sk"] = float(r.s_k)
+    return out
+
+
+def reset_values() -> dict:
+    """What "reset all" sets, in this order, before the default scenario's rig controls (pure)."""
+    return {"w_scenario": DEFAULT_SCENARIO, "w_show": SHOWS[0], "w_speed": VIEW_DEFAULTS["w_speed"],
+            "w_amp": VIEW_DEFAULTS["w_amp"], "w_auto_mag": VIEW_DEFAULTS["w_auto_mag"], "w_mag": VIEW_DEFAULTS["w_mag"],
+            "w_consistent": VIEW_DEFAULTS["w_consistent"], "w_zeta": default_zeta(DEFAULT_SCENARIO),
+            "w_point": False, "w_hinge": False, "w_shaper": "none", "w_shaper_modes": SHAPER_MODES_DEFAULT,
+            "w_shaper_tol": 100 * DEFAULT_EI_TOLERANCE}
+
+
+def note_for(name: str) -> str:
+    """The note (``t0_note``, ``located_note`` or ``rig_note``) beside the controls of the parameter ``name``:
+    a refusal is shown where its cause is."""
+    if name in ("T0", "k", "mp", "cables"):
+        return "t0_note"
+    if name in ("m_s", "J_s", "s_m", "k_s", "s_k"):
+        return "located_note"
+    return "rig_note"
 
 
 class Controls:
@@ -48,7 +132,8 @@ class Controls:
                                            hint=f"{H['play']} Step: {H['step']} Reset all: {H['reset']}")
             self.w_buttons = buttons
             self.w_play = buttons        # the play/pause label is the group's first option
-            self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=1.0, hint=H["speed"])
+            self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=VIEW_DEFAULTS["w_speed"],
+                                        hint=H["speed"])
             self.w_scrub = gui.add_slider("time [s]", min=0.0, max=10.0, step=0.01, initial_value=0.0, hint=H["time"])
             self.legend = gui.add_html(geo.tension_legend_html(1.0))
             self.live = gui.add_uplot(
@@ -70,7 +155,8 @@ class Controls:
             self.w_E = gui.add_number("E [GPa]", 207.0, min=1.0, max=1000.0, step=1.0, visible=False, hint=H["E"])
             self.w_density = gui.add_number("density [kg/m^3]", 7850.0, min=100.0, max=30000.0, step=10.0,
                                             visible=False, hint=H["density"])
-            self.w_consistent = gui.add_checkbox("scale rho with density", False, hint=H["scale_rho"])
+            self.w_consistent = gui.add_checkbox("scale rho with density", VIEW_DEFAULTS["w_consistent"],
+                                                 hint=H["scale_rho"])
             self.w_D = gui.add_slider("D [m]", min=0.0, max=0.3, step=0.01, initial_value=r.D, hint=H["D"])
             self.w_Jp = gui.add_slider("Jp [kg m^2]", min=0.0, max=0.01, step=1e-6, initial_value=r.Jp, hint=H["Jp"])
             self.w_e = gui.add_slider("e [m]", min=-0.05, max=0.1, step=0.005, initial_value=0.0, hint=H["e"])
@@ -94,10 +180,10 @@ class Controls:
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
                                                 hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")
-            self.w_auto_mag = gui.add_checkbox("automatic magnification", True, hint=H["auto_mag"])
-            self.w_mag = gui.add_slider("magnification", min=1.0, max=500.0, step=1.0, initial_value=10.0,
+            self.w_auto_mag = gui.add_checkbox("automatic magnification", VIEW_DEFAULTS["w_auto_mag"], hint=H["auto_mag"])
+            self.w_mag = gui.add_slider("magnification", min=1.0, max=500.0, step=1.0, initial_value=VIEW_DEFAULTS["w_mag"],
                                         hint=H["mag"])
-            self.w_amp = gui.add_slider("tip amplitude [mm]", min=0.5, max=30.0, step=0.5, initial_value=5.0,
+            self.w_amp = gui.add_slider("tip amplitude [mm]", min=0.5, max=30.0, step=0.5, initial_value=VIEW_DEFAULTS["w_amp"],
                                         hint=H["amp"])
             self.freq_md = gui.add_markdown("")
         with tabs.add_tab("Class", viser.Icon.USERS):
@@ -167,29 +253,14 @@ class Controls:
 
     def _set_scenario_controls(self, r: Rig):
         """Every rig control to the scenario's values; the material box shows the scenario's material."""
-        material, E, density = geo.scenario_material(r)
+        values = scenario_settings(r, {name: (getattr(self, name).min, getattr(self, name).max) for name in CLAMPED})
         with self.lock:
             self._applying = True
         try:
-            for w, v in ((self.w_k, r.k), (self.w_D, r.D), (self.w_mp, r.mp), (self.w_Jp, r.Jp), (self.w_T0, r.T0),
-                         (self.w_e, r.e)):
-                w.value = float(min(max(v, w.min), w.max))
-            self.w_cables.value = bool(r.cables)
-            self.w_clamped.value = math.isinf(r.k_hub)
-            if not math.isinf(r.k_hub):
-                self.w_khub.value = float(min(max(math.log10(r.k_hub), self.w_khub.min), self.w_khub.max))
-            self.w_material.value = material
-            self.w_E.value, self.w_density.value = E / 1e9, density
-            self.w_E.visible = self.w_density.visible = material == "custom"
-            self.w_sm.max = self.w_sk.max = float(r.L)
-            self.w_point.value = r.m_s > 0
-            if r.m_s > 0:
-                self.w_ms.value = float(min(max(1e3 * r.m_s, self.w_ms.min), self.w_ms.max))
-                self.w_sm.value = float(r.s_m)
-            self.w_hinge.value = not math.isinf(r.k_s)
-            if not math.isinf(r.k_s):
-                self.w_ks.value = float(min(max(math.log10(r.k_s), self.w_ks.min), self.w_ks.max))
-                self.w_sk.value = float(r.s_k)
+            self.w_sm.max = self.w_sk.max = float(r.L)      # before s_m and s_k: a longer link's stations fit
+            for name, value in values.items():
+                getattr(self, name).value = value
+            self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
         finally:
             with self.lock:
                 self._applying = False
@@ -260,15 +331,8 @@ class Controls:
         with self.lock:
             self._applying = True
         try:
-            self.w_scenario.value = DEFAULT_SCENARIO
-            self.w_show.value = SHOWS[0]
-            self.w_speed.value, self.w_amp.value = 1.0, 5.0
-            self.w_auto_mag.value, self.w_mag.value = True, 10.0
-            self.w_consistent.value = False
-            self.w_zeta.value = default_zeta(DEFAULT_SCENARIO)
-            self.w_point.value = self.w_hinge.value = False
-            self.w_shaper.value, self.w_shaper_modes.value = "none", 2
-            self.w_shaper_tol.value = 100 * DEFAULT_EI_TOLERANCE
+            for name, value in reset_values().items():
+                getattr(self, name).value = value
         finally:
             with self.lock:
                 self._applying = False
@@ -295,27 +359,12 @@ class Controls:
             self.draw(self.t, force_status=True)
 
     def rig_from_controls(self) -> Rig:
-        """The rig of this browser's controls over the chosen scenario (the material's scaling applied once)."""
-        rig = geo.material_rig(self.base, self.w_material.value, 1e9 * float(self.w_E.value),
-                               float(self.w_density.value), bool(self.w_consistent.value))
-        located = dict(m_s=1e-3 * float(self.w_ms.value), s_m=float(self.w_sm.value)) if self.w_point.value \
-            else dict(m_s=0.0, s_m=0.0)
-        located.update(dict(k_s=10.0 ** float(self.w_ks.value), s_k=float(self.w_sk.value)) if self.w_hinge.value
-                       else dict(k_s=math.inf, s_k=0.0))
-        return rig.replace(
-            k=float(self.w_k.value), D=float(self.w_D.value), mp=float(self.w_mp.value),
-            Jp=float(self.w_Jp.value), cables=bool(self.w_cables.value), T0=float(self.w_T0.value), e=float(self.w_e.value),
-            k_hub=math.inf if self.w_clamped.value else 10.0 ** float(self.w_khub.value), J_s=0.0, **located)
+        """The rig of this browser's controls over the chosen scenario (:func:`rig_from_values`)."""
+        return rig_from_values(self.base, self.control_values())
 
-    #: the note beside the controls of each parameter (a refusal is shown where its cause is)
     def _note_for(self, name: str):
-        if name in ("T0",):
-            return self.t0_note
-        if name in ("m_s", "J_s", "s_m", "k_s", "s_k"):
-            return self.located_note
-        if name in ("k", "mp", "cables"):
-            return self.t0_note
-        return self.rig_note
+        """The note beside the controls of the parameter ``name`` (:func:`note_for`)."""
+        return getattr(self, note_for(name))
 
     def _show_error(self, name: str, text: str):
         note = self._note_for(name)

@@ -18,6 +18,7 @@ from .. import scene_geometry as geo
 from ..scene_process import new_teacher_code
 from .config import DEFAULT_SCENARIO, FPS, MAX_CLIENTS, MAX_MESSAGE_BYTES, PING_INTERVAL_S, PING_TIMEOUT_S
 from .explorer import ClientExplorer
+from .clock import tick_order
 from .teacher import TeacherHub
 
 log = logging.getLogger("cablelink.scene")
@@ -164,10 +165,7 @@ class ExplorerServer(TeacherHub):
             with self._lock:
                 explorers = list(self.clients.values())
             teacher = self.teacher
-            if teacher is not None and teacher in explorers:       # the teacher's clock first: followers copy it
-                explorers.remove(teacher)
-                explorers.insert(0, teacher)
-            for ex in explorers:
+            for ex in tick_order(explorers, teacher):              # the teacher's clock first: followers copy it
                 if ex.closed:
                     continue
                 try:

@@ -56,6 +56,25 @@ def cable_tensions(rig: Rig, tip_v: float) -> tuple[float, float]:
     return T1, T2
 
 
+def tip_reference(psi: np.ndarray) -> float:
+    """The value of the mode shape ``psi`` (sampled hub to tip) that the "tip amplitude" control scales: its tip's,
+    or its largest magnitude when the tip is a node (a tip pinned by a very stiff payload)."""
+    return psi[-1] if abs(psi[-1]) > 1e-6 * np.max(np.abs(psi)) else np.max(np.abs(psi))
+
+
+def shape_peak_deflection(psi: np.ndarray, amplitude_m: float) -> float:
+    """The largest real |v| [m] of the mode shape ``psi`` drawn at the tip amplitude ``amplitude_m``
+    (:func:`tip_reference`): the amplitude itself, or more when the shape peaks inside the link."""
+    return amplitude_m * float(np.max(np.abs(psi)) / abs(tip_reference(psi)))
+
+
+def magnification_text(magnification: float, automatic: bool) -> str:
+    """The scene's label of the drawn factor."""
+    mode = "automatic" if automatic else "manual"
+    return (f"deflection drawn x{magnification:g} ({mode})" if magnification != 1
+            else f"deflection to scale ({mode})")
+
+
 class SceneObjects:
     """One browser's scene: its objects built, drawn at a time, framed by the camera."""
 
@@ -130,18 +149,14 @@ class SceneObjects:
         elif shapes is not None:
             s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
             psi = shapes(s)[self._shown_mode()]
-            ref = psi[-1] if abs(psi[-1]) > 1e-6 * np.max(np.abs(psi)) else np.max(np.abs(psi))
-            vmax = 1e-3 * float(self.w_amp.value) * float(np.max(np.abs(psi)) / abs(ref))
+            vmax = shape_peak_deflection(psi, 1e-3 * float(self.w_amp.value))
         else:
             vmax = 0.0
         self.max_deflection = vmax
         self.magnification = (geo.auto_magnification(vmax, rig.L) if self.w_auto_mag.value
                               else float(self.w_mag.value))
         self.w_mag.disabled = bool(self.w_auto_mag.value) or self.following
-        mode = "automatic" if self.w_auto_mag.value else "manual"
-        text = (f"deflection drawn x{self.magnification:g} ({mode})" if self.magnification != 1
-                else f"deflection to scale ({mode})")
-        self._send(self.mag_label, "text", text)
+        self._send(self.mag_label, "text", magnification_text(self.magnification, bool(self.w_auto_mag.value)))
 
     def _theta_max(self) -> float:
         run = self.run

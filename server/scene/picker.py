@@ -11,6 +11,7 @@ import math
 import threading
 from collections import OrderedDict
 from concurrent.futures import Future
+from dataclasses import dataclass
 
 from cablelink.solver.parameters import ParameterError, Rig
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
@@ -28,6 +29,58 @@ SHAPER_MODEL_MODES = sim_adapter.DEFAULT_MODES
 SHAPER_INTRO = ("Pick a shaper: the manoeuvre (show = manoeuvre) is run shaped and unshaped on this rig; "
                 "the shaped link is drawn solid, the unshaped one translucent, and the residual vibration and the "
                 "sensitivity to a design-frequency error are shown here.")
+#: the "modes shaped" control's first value, which "reset all" restores too
+SHAPER_MODES_DEFAULT = 2
+
+
+@dataclass(frozen=True)
+class ShapingPlan:
+    """What the picker does: shape with ``kind``, ``modes`` and (EI) ``tolerance_pct``, or, ``kind`` None,
+    show ``note`` beside the picker (``error``: why the pair cannot be run)."""
+    kind: str | None = None
+    modes: int = 0
+    tolerance_pct: float | None = None
+    note: str = ""
+    error: bool = False
+
+
+def shaping_plan(label: str, run_key, modes_value, tolerance_value) -> ShapingPlan:
+    """The picker's decision for the shaper ``label``, the explorer's ``run_key`` (rig, scenario, zeta, show, amp)
+    and the "modes shaped" and "EI tolerance [%]" controls' values (pure: no browser, nothing computed).
+
+    No shaper: the introduction. A show other than the manoeuvre: a note to choose it (only the manoeuvre is
+    shaped). A "modes shaped" that is not a whole number: its :class:`ParameterError` as the note. Else the
+    shaper's kind, its modes and (EI only) its tolerance.
+    """
+    kind = geo.SHAPER_CHOICES.get(label)
+    if kind is None:
+        return ShapingPlan(note=SHAPER_INTRO)
+    if run_key is None or run_key[3] != "manoeuvre":
+        return ShapingPlan(note=f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
+                                "to see it shaped and unshaped.")
+    try:
+        modes = shaper_modes_of(modes_value)
+    except ParameterError as err:
+        return ShapingPlan(note=f"⚠️ **{err.name}**: {err.reason}", error=True)
+    return ShapingPlan(kind=kind, modes=modes, tolerance_pct=float(tolerance_value) if kind == "ei" else None)
+
+
+def shaping_refusal(err: ParameterError) -> str:
+    """The note beside the picker when the shaped pair cannot be run (a shaped move longer than the run: a hint)."""
+    hint = (f" (the explorer simulates {RUN_DURATION_S:g} s: fewer modes shaped, or ZV, is shorter)"
+            if err.name == "duration" else "")
+    return f"⚠️ **{err.name}**: {err.reason}{hint}"
+
+
+def shaping_note(label: str, modes: int, stage: str = "shown") -> str:
+    """The note beside the picker while the pair is ``"computing"``, once it is ``"shown"``, while its curve is
+    computed (``"curve"``) and once the curve is drawn (``"done"``)."""
+    plural = "s" if modes != 1 else ""
+    return {"computing": f"computing the {label} shaped and unshaped moves ...",
+            "shown": f"{label} shaper on the manoeuvre ({modes} mode{plural}).",
+            "curve": f"{label} shaper on the manoeuvre; computing its sensitivity curve ...",
+            "done": f"{label} shaper on the manoeuvre ({modes} mode{plural}); "
+                    "sensitivity: the design frequencies scaled by 1 + delta."}[stage]
 
 
 class OnceEach:
@@ -121,7 +174,7 @@ class ShaperPicker:
 
     def _build_shaping_controls(self, gui, H):
         self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none", hint=H["shaper"])
-        self.w_shaper_modes = gui.add_number("modes shaped", 2, min=1, max=SHAPER_MODEL_MODES, step=1,
+        self.w_shaper_modes = gui.add_number("modes shaped", SHAPER_MODES_DEFAULT, min=1, max=SHAPER_MODEL_MODES, step=1,
                                              hint=H["shaper_modes"])
         self.w_shaper_tol = gui.add_slider("EI tolerance [%]", min=0.5, max=20.0, step=0.5,
                                            initial_value=100 * DEFAULT_EI_TOLERANCE, visible=False,
@@ -196,31 +249,20 @@ class ShaperPicker:
             self.shapings += 1
             run_key = self.run_key
         label = self.w_shaper.value
-        kind = geo.SHAPER_CHOICES.get(label)
-        if kind is None:
-            self._unshape(SHAPER_INTRO, error=False)
-            return
-        if run_key is None or run_key[3] != "manoeuvre":
-            self._unshape(f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
-                          "to see it shaped and unshaped.", error=False)
+        plan = shaping_plan(label, run_key, self.w_shaper_modes.value, self.w_shaper_tol.value)
+        if plan.kind is None:
+            self._unshape(plan.note, error=plan.error)
             return
         rig, scenario, zeta = run_key[0], run_key[1], run_key[2]
-        try:
-            modes = shaper_modes_of(self.w_shaper_modes.value)
-        except ParameterError as err:
-            self._unshape(f"⚠️ **{err.name}**: {err.reason}")
-            return
-        tol = float(self.w_shaper_tol.value) if kind == "ei" else None
+        kind, modes, tol = plan.kind, plan.modes, plan.tolerance_pct
         key = (run_key, kind, modes, tol)
         pair = self.shaped if self.shaped_key == key else None
         if pair is None:
-            self._shaping_message(f"computing the {label} shaped and unshaped moves ...", error=False)
+            self._shaping_message(shaping_note(label, modes, "computing"), error=False)
             try:
                 pair = _shaped_pair(rig, scenario, kind, modes, tol, zeta)
             except ParameterError as err:
-                hint = (f" (the explorer simulates {RUN_DURATION_S:g} s: fewer modes shaped, or ZV, is shorter)"
-                        if err.name == "duration" else "")
-                self._unshape(f"⚠️ **{err.name}**: {err.reason}{hint}")
+                self._unshape(shaping_refusal(err))
                 return
         with self.lock:
             if self.closed or self.run_key != run_key:      # a newer rig: its recompute asks again
@@ -239,8 +281,7 @@ class ShaperPicker:
             self._send(self.residual_md, "content",
                        geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))
             self._send(self.residual_md, "visible", True)
-        self._shaping_message(f"{label} shaper on the manoeuvre ({modes} mode{'s' if modes != 1 else ''}).",
-                              error=False)
+        self._shaping_message(shaping_note(label, modes, "shown"), error=False)
         if not self.playing:
             self.draw(self.t, force_status=True)
         with self.lock:
@@ -249,7 +290,7 @@ class ShaperPicker:
         skey = (rig, scenario, zeta, kind, modes, tol)
         if skey == self.sensitivity_key:
             return
-        self._shaping_message(f"{label} shaper on the manoeuvre; computing its sensitivity curve ...", error=False)
+        self._shaping_message(shaping_note(label, modes, "curve"), error=False)
         curve = _sensitivity_curve(rig, scenario, kind, modes, tol, zeta)
         with self.lock:
             if self.closed or self.shaped_key != key or self._shaping_pending:
@@ -259,5 +300,4 @@ class ShaperPicker:
             self.sens_fig.figure = fig
             self._send(self.sens_fig, "visible", True)
         self.sensitivity_key = skey
-        self._shaping_message(f"{label} shaper on the manoeuvre ({modes} mode{'s' if modes != 1 else ''}); "
-                              "sensitivity: the design frequencies scaled by 1 + delta.", error=False)
+        self._shaping_message(shaping_note(label, modes, "done"), error=False)

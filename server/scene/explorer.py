@@ -3,7 +3,6 @@ scene objects (one mixin each, in the modules beside this one), its state, and t
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
 from typing import TYPE_CHECKING
@@ -20,7 +19,7 @@ from .. import scene_geometry as geo
 from .clock import AnimationClock
 from .config import DEFAULT_SCENARIO, FE_DRAW_ELEMENTS, N_MODES, TRACE_HZ, TRACE_POINTS
 from .controls import Controls
-from .figures import Figures
+from .figures import Figures, buckling_note, frequency_markdown
 from .objects import SceneObjects
 from .picker import ShaperPicker
 from .teacher import TeacherControls
@@ -137,17 +136,7 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
             self._show_error("rig", f"cannot compute this rig: {err}")
             return
         fig = geo.frequency_figure(answer, bool(rig.cables))
-        rows = "\n".join(f"| {i + 1} | {wo:.6g} | {w:.6g} | {c:.3f} |" for i, (wo, w, c) in
-                         enumerate(zip(answer["without_cables_hz"], answer["with_cables_hz"], answer["chi"])))
-        nd = answer["nondimensional"]
-        md = (f"EI = {rig.EI:.4g} N m^2, rho = {rig.rho:.4g} kg/m, k = {rig.k:g} N/m\n\n"
-              f"| mode | no cables [Hz] | cables [Hz] | chi |\n|---|---|---|---|\n{rows}\n\n"
-              f"Mp = {nd['Mp']:.4g}, Gamma_p = {nd['Gamma_p']:.4g}, K = {nd['K']:.4g}")
-        buckling = answer.get("buckling_T0_N")
-        t0_text = (f"buckles at T0 = {buckling:.3g} N (both cables taut)" if buckling else
-                   ("no buckling load claimed with a hinge" if not math.isinf(rig.k_s) else ""))
-        if buckling and rig.T0 > 0.8 * buckling:
-            t0_text = f"⚠️ **close to buckling**: T0 = {rig.T0:.2g} N of {buckling:.3g} N"
+        md, t0_text = frequency_markdown(rig, answer), buckling_note(rig, answer)
         with self.lock:
             if gen != self.generation:       # a newer slider position is already being computed
                 return

@@ -35,13 +35,83 @@ def _serialise_plotly(gui) -> None:
     gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=_plotly_serial_source()))
 
 
+def frequency_markdown(rig: Rig, answer: dict) -> str:
+    """The View tab's table: EI, rho, k, each mode's frequency without and with the cables and chi, the
+    nondimensional groups (``answer``: :meth:`~cablelink.solver.frequencies.Analysis.to_json`)."""
+    rows = "\n".join(f"| {i + 1} | {wo:.6g} | {w:.6g} | {c:.3f} |" for i, (wo, w, c) in
+                     enumerate(zip(answer["without_cables_hz"], answer["with_cables_hz"], answer["chi"])))
+    nd = answer["nondimensional"]
+    return (f"EI = {rig.EI:.4g} N m^2, rho = {rig.rho:.4g} kg/m, k = {rig.k:g} N/m\n\n"
+            f"| mode | no cables [Hz] | cables [Hz] | chi |\n|---|---|---|---|\n{rows}\n\n"
+            f"Mp = {nd['Mp']:.4g}, Gamma_p = {nd['Gamma_p']:.4g}, K = {nd['K']:.4g}")
+
+
+def buckling_note(rig: Rig, answer: dict) -> str:
+    """The note under the T0 slider: the buckling pretension (a warning above 80 % of it), none claimed with a
+    hinge."""
+    buckling = answer.get("buckling_T0_N")
+    text = (f"buckles at T0 = {buckling:.3g} N (both cables taut)" if buckling else
+            ("no buckling load claimed with a hinge" if not math.isinf(rig.k_s) else ""))
+    if buckling and rig.T0 > 0.8 * buckling:
+        text = f"⚠️ **close to buckling**: T0 = {rig.T0:.2g} N of {buckling:.3g} N"
+    return text
+
+
+def located_text(rig: Rig) -> str:
+    """The Located tab's note: the located effects of ``rig`` and where their frequencies and shapes come from."""
+    if not rig.has_located_effects:
+        return "No located effect. Tick one: its frequencies come from the exact segmented solver."
+    parts = []
+    if rig.m_s > 0:
+        parts.append(f"point mass {1e3 * rig.m_s:.1f} g at s = {rig.s_m:.2f} m (green ball)")
+    if not math.isinf(rig.k_s):
+        parts.append(f"hinge k_s = {rig.k_s:.3g} N m/rad at s = {rig.s_k:.2f} m (magenta joint)")
+    return ("; ".join(parts) + ". Frequencies: the exact segmented solver; mode shapes: drawn from the FE model "
+            f"({FE_DRAW_ELEMENTS} elements). The manoeuvre simulation does not model located effects yet.")
+
+
+def rolling_times(t: float, rate: float) -> np.ndarray:
+    """The live plot's empty rolling window ending at simulated time t: TRACE_POINTS times, TRACE_HZ apart in
+    real time at ``rate`` simulated seconds per real second."""
+    dt = max(rate, 1e-6) / TRACE_HZ
+    return t - dt * np.arange(TRACE_POINTS)[::-1]
+
+
+def now_line(x: np.ndarray, t: float) -> np.ndarray:
+    """The live plot's "now" series: a step at t of its own scale clipped to [0, 1] (only the jump is drawn)."""
+    return np.where(x < t, -1.0, 2.0)
+
+
+def run_plot_series(result) -> tuple:
+    """A simulated run's (t [s], tip [mm], T1 [N], T2 [N]) for the live plot: every n-th sample, at most
+    :data:`RUN_PLOT_POINTS` (a 6 s run at 100 Hz sent as 200 points)."""
+    step = max(1, int(math.ceil(result.time_s.size / RUN_PLOT_POINTS)))
+    return (result.time_s[::step].copy(), 1e3 * result.tip_m[::step], result.tension1_N[::step].copy(),
+            result.tension2_N[::step].copy())
+
+
+def status_text(t: float, tip: float, tensions, states, *, rate: float, playing: bool, magnification: float,
+                refusal: str | None, show: str, warning: str | None) -> str:
+    """The status line under the figure: time (and slow motion), tip, drawn factor, each cable's state and tension;
+    the simulator's refusal of the show and the small-deflection warning below it."""
+    slow = f" (slow motion x{1 / rate:.3g})" if rate < 0.999 else ""
+    paused = " · paused" if not playing else ""
+    c = [f"{st} {newtons(T)}" if st == "taut" else st for st, T in zip(states, tensions)]
+    text = (f"t = {t:.2f} s{slow}{paused} · tip {1e3 * tip:+.2f} mm · drawn x{magnification:g} · "
+            f"cable 1 (+D): {c[0]} · cable 2 (-D): {c[1]}")
+    if refusal:
+        text += f"\n\n⚠️ **{show} not simulated**: {refusal.split(';')[0]}; showing mode 1 instead."
+    if warning:
+        text += f"\n\n⚠️ **small-deflection model exceeded**: {warning}"
+    return text
+
+
 class Figures:
     """The live plot, the run shown in it, the status line and the located-effects note of one browser."""
 
     def _reset_trace(self, t: float):
         """An empty rolling window ending at simulated time t (its samples TRACE_HZ apart in real time)."""
-        dt = max(self.time_rate(), 1e-6) / TRACE_HZ
-        self.trace_t = t - dt * np.arange(TRACE_POINTS)[::-1]
+        self.trace_t = rolling_times(t, self.time_rate())
         self.trace[:] = 0.0
 
     def _send_live(self, t: float):
@@ -50,42 +120,20 @@ class Figures:
             x, tip, T1, T2 = self._run_plot
         else:
             x, tip, T1, T2 = self.trace_t, self.trace[0], self.trace[1], self.trace[2]
-        now = np.where(x < t, -1.0, 2.0)        # clipped outside [0, 1]: only the jump at t is drawn
-        self.live.data = (x, tip, T1, T2, now)
+        self.live.data = (x, tip, T1, T2, now_line(x, t))
 
     def _show_run(self, run):
         """A new run as the animated one: the time slider's range, the live plot's series, the tension scale."""
         self.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
-        r = run.result
-        step = max(1, int(math.ceil(r.time_s.size / RUN_PLOT_POINTS)))
-        self._run_plot = (r.time_s[::step].copy(), 1e3 * r.tip_m[::step], r.tension1_N[::step].copy(),
-                          r.tension2_N[::step].copy())
+        self._run_plot = run_plot_series(run.result)
         self.T_max = max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)), 1e-3)
         self._send(self.legend, "content", geo.tension_legend_html(self.T_max))
         self._send_live(0.0)
 
     def _status_text(self, t, tip, T1, T2, states) -> str:
-        rate = self.time_rate()
-        slow = f" (slow motion x{1 / rate:.3g})" if rate < 0.999 else ""
-        paused = " · paused" if not self.playing else ""
-        c = [f"{st} {newtons(T)}" if st == "taut" else st for st, T in zip(states, (T1, T2))]
-        text = (f"t = {t:.2f} s{slow}{paused} · tip {1e3 * tip:+.2f} mm · drawn x{self.magnification:g} · "
-                f"cable 1 (+D): {c[0]} · cable 2 (-D): {c[1]}")
-        if self.sim_refusal:
-            text += (f"\n\n⚠️ **{self.w_show.value} not simulated**: {self.sim_refusal.split(';')[0]}; "
-                     f"showing mode 1 instead.")
-        warning = geo.deflection_warning(self.max_deflection, self.rig.L)
-        if warning:
-            text += f"\n\n⚠️ **small-deflection model exceeded**: {warning}"
-        return text
+        return status_text(t, tip, (T1, T2), states, rate=self.time_rate(), playing=self.playing,
+                           magnification=self.magnification, refusal=self.sim_refusal, show=self.w_show.value,
+                           warning=geo.deflection_warning(self.max_deflection, self.rig.L))
 
     def _located_text(self, rig: Rig) -> str:
-        if not rig.has_located_effects:
-            return "No located effect. Tick one: its frequencies come from the exact segmented solver."
-        parts = []
-        if rig.m_s > 0:
-            parts.append(f"point mass {1e3 * rig.m_s:.1f} g at s = {rig.s_m:.2f} m (green ball)")
-        if not math.isinf(rig.k_s):
-            parts.append(f"hinge k_s = {rig.k_s:.3g} N m/rad at s = {rig.s_k:.2f} m (magenta joint)")
-        return ("; ".join(parts) + ". Frequencies: the exact segmented solver; mode shapes: drawn from the FE model "
-                f"({FE_DRAW_ELEMENTS} elements). The manoeuvre simulation does not model located effects yet.")
+        return located_text(rig)

@@ -75,6 +75,23 @@ def magnification_text(magnification: float, automatic: bool) -> str:
             else f"deflection to scale ({mode})")
 
 
+def cable_look(rig: Rig, T: float, T_max: float, number: int) -> tuple[str, str, tuple, float]:
+    """How cable ``number`` (1: anchored at +D, 2: at -D) is drawn at tension T [N]: (state, its label, its
+    colour, its line thickness). One rule for the colour, the shape and the label
+    (:func:`~cablelink.server.scene_geometry.is_taut`): taut, slack, or "off" on a rig without cables; a taut
+    cable coloured by its tension on the scale up to ``T_max``, a slack one grey."""
+    taut = geo.is_taut(rig, T)
+    state = "taut" if taut else ("slack" if rig.cables else "off")
+    text = f"cable {number}: taut {newtons(T)}" if taut else f"cable {number}: {state}"
+    color = tuple(int(c) for c in (geo.tension_color(T, T_max) if taut else SLACK_COLOR))
+    return state, text, color, 0.012 if taut else 0.005
+
+
+def cable_label_position(anchor: np.ndarray, tip: np.ndarray) -> tuple:
+    """A cable's label: beside its middle, on its own side of the link (y > 0 for the +D cable), a little above."""
+    return tuple((anchor + tip) / 2 + np.array([0, 0.05 * np.sign(anchor[1] or 1), 0.02], np.float32))
+
+
 class SceneObjects:
     """One browser's scene: its objects built, drawn at a time, framed by the camera."""
 
@@ -229,21 +246,18 @@ class SceneObjects:
             if not math.isinf(rig.k_s):
                 self.hinge.position = (rig.s_k, float(np.interp(rig.s_k, s, vd)), 0.0)
             for i, (cable, anchor, T) in enumerate(((self.cable1, a1, T1), (self.cable2, a2, T2))):
-                taut = geo.is_taut(rig, T)              # one rule for the colour, the shape and the label
-                state = "taut" if taut else ("slack" if rig.cables else "off")
+                state, text, color, thickness = cable_look(rig, T, self.T_max, i + 1)
                 states.append(state)
-                texts.append(f"cable {i + 1}: taut {newtons(T)}" if taut else f"cable {i + 1}: {state}")
+                texts.append(text)
                 self._send(cable, "visible", bool(rig.cables))
-                cable.points = geo.cable_polyline(anchor, tip_pt, taut, CABLE_POINTS)
-                color = tuple(int(c) for c in (geo.tension_color(T, self.T_max) if taut else SLACK_COLOR))
+                cable.points = geo.cable_polyline(anchor, tip_pt, state == "taut", CABLE_POINTS)
                 if self._sent.get((id(cable), "rgb")) != color:
                     self._sent[(id(cable), "rgb")] = color
                     cable.colors = _cable_colors(color)
-                self._send(cable, "thickness", 0.012 if taut else 0.005)
+                self._send(cable, "thickness", thickness)
             for label, anchor, text in ((self.t1_label, a1, texts[0]), (self.t2_label, a2, texts[1])):
                 self._send(label, "visible", bool(rig.cables))
-                label.position = tuple((anchor + tip_pt) / 2 + np.array([0, 0.05 * np.sign(anchor[1] or 1), 0.02],
-                                                                        np.float32))
+                label.position = cable_label_position(anchor, tip_pt)
                 self._send(label, "text", text)
             # the status line is throttled, but never lags a swap: it says what the cables show
             if force_status or now >= self._next_status or tuple(states) != self.cable_states:

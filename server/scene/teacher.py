@@ -15,6 +15,40 @@ from .config import CAMERA_SHARE_HZ
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
 
+
+def lead_announcement(took_over: bool) -> tuple[str, str]:
+    """(title, text) told to every follower when a browser starts leading (``took_over``: from another teacher)."""
+    if took_over:
+        return "New teacher", "Another browser took over as the teacher: you now follow it."
+    return "The teacher leads", "The teacher leads the class: you follow its rig, play, time."
+
+
+def followers_of(explorers, teacher, current_teacher) -> list:
+    """The explorers that copy ``teacher``: none unless it is the ``current_teacher``; else the open ones that
+    follow, the teacher itself excepted."""
+    if teacher is None or current_teacher is not teacher:
+        return []
+    return [e for e in explorers if e is not teacher and e.following and not e.closed]
+
+
+def class_status_text(leads: bool, teacher_present: bool, followers: int) -> str:
+    """The Class tab's line: this browser ``leads``, another one does (``teacher_present``), or none."""
+    if leads:
+        return f"**You lead the class** ({followers} following)."
+    if not teacher_present:
+        return "No teacher leads the class now."
+    return f"A teacher leads the class ({followers} following)."
+
+
+def badge_text(following: bool, teacher_elsewhere: bool) -> str | None:
+    """The badge above the controls of a following browser (None: no badge), waiting while no other browser leads."""
+    if not following:
+        return None
+    if teacher_elsewhere:
+        return ("### 🎓 following the teacher\nrig, play, pause and time are the teacher's; untick *follow* "
+                "(Class tab) to explore alone.")
+    return "### 🎓 following the teacher\n(no teacher leads yet: waiting)"
+
 log = logging.getLogger("cablelink.scene")
 
 
@@ -42,9 +76,7 @@ class TeacherHub:
         if took_over:
             previous.lost_lead()
         if previous is not explorer:
-            self._tell_followers("New teacher" if took_over else "The teacher leads",
-                                 "Another browser took over as the teacher: you now follow it." if took_over
-                                 else "The teacher leads the class: you follow its rig, play, time.")
+            self._tell_followers(*lead_announcement(took_over))
         explorer.got_lead(took_over)
         self.share(explorer)
         self.share_clock(explorer)
@@ -62,9 +94,7 @@ class TeacherHub:
 
     def _followers(self, teacher) -> list:
         with self._lock:
-            if teacher is None or self.teacher is not teacher:
-                return []
-            return [e for e in self.clients.values() if e is not teacher and e.following and not e.closed]
+            return followers_of(self.clients.values(), teacher, self.teacher)
 
     def _tell_followers(self, title: str, body: str):
         with self._lock:
@@ -160,22 +190,15 @@ class TeacherControls:
             return
         teacher = hub.teacher
         followers = sum(1 for e in list(hub.clients.values()) if getattr(e, "following", False))
-        if teacher is self:
-            text = f"**You lead the class** ({followers} following)."
-        elif teacher is None:
-            text = "No teacher leads the class now."
-        else:
-            text = f"A teacher leads the class ({followers} following)."
+        text = class_status_text(teacher is self, teacher is not None, followers)
         self._send(self.class_md, "content", text)
         self._update_badge()
 
     def _update_badge(self):
         hub = self.hub
         teacher = hub.teacher if hub is not None else None
-        if self.following:
-            text = ("### 🎓 following the teacher\nrig, play, pause and time are the teacher's; untick *follow* "
-                    "(Class tab) to explore alone." if teacher is not None and teacher is not self
-                    else "### 🎓 following the teacher\n(no teacher leads yet: waiting)")
+        text = badge_text(self.following, teacher is not None and teacher is not self)
+        if text is not None:
             self._send(self.badge, "content", text)
             self._send(self.badge, "visible", True)
         else:

@@ -369,7 +369,10 @@ class Controls:
     def _show_error(self, name: str, text: str):
         note = self._note_for(name)
         with self.client.atomic():
-            for other in {self.t0_note, self.located_note, self.rig_note} - {note}:
-                self._send(other, "content", "")
+            # by identity: viser 1.1's handles are unhashable (a set of them raised TypeError in the slider's
+            # callback, so a refused rig, T0 past buckling, showed no message at all)
+            for other in (self.t0_note, self.located_note, self.rig_note):
+                if other is not note:
+                    self._send(other, "content", "")
             self._send(note, "content", f"⚠️ **{name}**: {text}")
             self._send(self.status, "content", f"⚠️ **{name}**: {text} (see the control)")

@@ -111,6 +111,23 @@ def test_reset_all_gives_the_controls_a_new_browser_gets():
             srv.stop()
 
 
+def test_a_refused_rig_is_said_beside_its_control():
+    """T0 past buckling (steel buckles at 5.005 N, the slider goes to 6 N): the note under T0 and the status say
+    so and the last computed rig stays (the refusal once raised TypeError in the slider's callback instead)."""
+    server, e = _explorer()
+    try:
+        before = e.rig
+        e.w_T0.value = 5.5
+        assert e.t0_note.content.startswith("⚠️ **T0**:") and "buckl" in e.t0_note.content
+        assert e.status.content.startswith("⚠️ **T0**:") and e.status.content.endswith("(see the control)")
+        assert e.rig is before and e.rig_note.content == ""
+        e.w_T0.value = 1.0                                  # back below buckling: computed again, the note cleared
+        assert e.rig.T0 == 1.0 and e.t0_note.content.startswith("buckles at T0 = 5")
+    finally:
+        e.closed = True
+        server.stop()
+
+
 # --------------------------------------------------------------------------- clock
 
 def test_a_mode_plays_one_period_per_real_second_at_most_and_a_run_in_slow_motion():

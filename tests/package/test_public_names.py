@@ -24,3 +24,15 @@ def test_every_promised_name_imports():
     assert len(pairs) >= 15, pairs        # the section lists them all: a broken parse must not pass
     missing = [f"{m}.{n}" for m, n in pairs if not hasattr(importlib.import_module(m), n)]
     assert not missing, missing
+
+
+def test_every_code_package_is_in_the_wheel():
+    """Each folder of solver/ and server/ holding an __init__.py is listed in pyproject's packages: a
+    forgotten one installs from the tree (-e) but is missing from the wheel."""
+    import tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {"cablelink." + ".".join(init.parent.relative_to(ROOT).parts)
+             for top in ("solver", "server") for init in (ROOT / top).rglob("__init__.py")}
+    assert found, "no package found"
+    assert found <= listed, sorted(found - listed)

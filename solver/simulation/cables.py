@@ -1,6 +1,6 @@
 """The two cables as they are: lengths, tensions, their pull on the tip and along the link.
 
-The one owner of the cable law in the simulator (and in the 3D scene, ``server/scene.py``).
+The one owner of the cable law in the simulator (and in the 3D scene, ``server/scene/objects.py``).
 
 Geometry (docs/conventions.md, ``cable_pretension``): in the rotating frame the cables run from the
 anchors ``(0, +D)`` (cable 1) and ``(0, -D)`` (cable 2) to the tip ``(x, y)``, ``y = v(L)``, ``x = L``

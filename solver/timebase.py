@@ -88,7 +88,7 @@ class TimeBase:
         return self.t0_s + self.step_s * np.arange(self.n_samples)
 
     def to_json(self) -> dict:
-        return {"step_s": self.step_s, "step_se_s": self.step_se_s, "fs_hz": 1.0 / self.step_s,
+        return {"t0_s": self.t0_s, "step_s": self.step_s, "step_se_s": self.step_se_s, "fs_hz": 1.0 / self.step_s,
                 "jitter_rms_us": 1e6 * self.jitter_rms_s, "jitter_max_us": 1e6 * self.jitter_max_s,
                 "jitter_rms_pct": self.jitter_rms_pct, "jitter_max_pct": self.jitter_max_pct,
                 "step_rms_pct": self.step_rms_pct, "step_max_pct": self.step_max_pct}

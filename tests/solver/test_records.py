@@ -86,6 +86,18 @@ def test_time_column_rounded_to_1us_gives_the_true_step(tmp_path, info):
     assert abs(f1 / truth["frequencies_hz"][0] - 1) < 0.02 * median_bias
 
 
+def test_time_base_json_names_the_fitted_start_and_step_of_a_late_started_clock():
+    """The conventions' time_base keys; t0_s the least-squares start of a clock that began at 12.5 s."""
+    from cablelink.solver.timebase import fit_time_base
+
+    rng = np.random.default_rng(4)
+    t = 12.5 + np.arange(3000) / FS + rng.uniform(-0.5e-6, 0.5e-6, 3000)     # 1 us rounding noise
+    tb = fit_time_base(t).to_json()
+    assert {"t0_s", "step_s", "step_se_s", "fs_hz", "jitter_rms_us", "jitter_max_us", "jitter_rms_pct",
+            "jitter_max_pct", "step_rms_pct", "step_max_pct"} == set(tb)
+    assert abs(tb["t0_s"] - 12.5) < 1e-7 and abs(tb["step_s"] * FS - 1) < 1e-7
+
+
 def test_jittered_microcontroller_stamps(tmp_path, info):
     t, y, truth = record(info, jitter_pct=2.0, time_resolution_s=1e-6)
     write_csv(tmp_path / "r.csv", t, y)

@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: run test lint install bench screenshots clean
+.PHONY: run test lint typecheck install bench screenshots clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -17,12 +17,19 @@ install: $(STAMP)
 run: $(STAMP)
 	$(BIN)/cablelink serve
 
-test: $(STAMP)
-	$(BIN)/ruff check solver server tests benchmarks
+test: lint
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check solver server tests benchmarks
+	$(MAKE) --no-print-directory typecheck
+
+# mypy on the public API ([tool.mypy] in pyproject.toml lists it) under its import name: the repository's root
+# is the package's directory, so mypy is run in a temporary folder holding a link `cablelink` to it. The cache
+# stays in the venv: a run after the first takes well under a second.
+typecheck: $(STAMP)
+	@tmp=$$(mktemp -d) && trap 'rm -rf "$$tmp"' EXIT && ln -s "$(CURDIR)" "$$tmp/cablelink" && cd "$$tmp" && \
+	  "$(CURDIR)/$(BIN)/mypy" --config-file "$(CURDIR)/pyproject.toml" --cache-dir "$(CURDIR)/$(VENV)/mypy_cache"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_frequencies.py

@@ -94,7 +94,9 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
             app.openapi_schema = for_generators(FastAPI.openapi(app))
         return app.openapi_schema
 
-    app.openapi = openapi
+    # FastAPI's documented hook ("Extending OpenAPI": assign app.openapi), which its class types as a method;
+    # FastAPIOffline builds the app, so there is no subclass to override it in
+    app.openapi = openapi  # type: ignore[method-assign]
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)
     def plotly_js():

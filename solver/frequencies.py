@@ -63,13 +63,13 @@ def natural_frequencies(rig: Rig, modes: int = 5, *, cables: bool | None = None,
         rig = rig.replace(cables=cables)
     if layout is None:                 # (an explicit layout is checked against its own buckling load)
         _check_pretension(rig)
-    *groups, omega_scale = scalar_groups(rig)     # plain floats: no numpy wrappers for one configuration
+    p, Kt, kh, Mp, Gamma, eps, omega_scale = scalar_groups(rig)   # plain floats: no numpy wrappers for one configuration
     if layout is not None:
         lams = layout_eigenvalues_scalar(rig, modes, layout)
     elif rig.has_located_effects:
         lams = layout_eigenvalues_scalar(rig, modes)
     else:
-        lams = eigenvalues_scalar(*groups, modes)
+        lams = eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, modes)
     return np.array([lam * lam * omega_scale / _TWO_PI for lam in lams])
 
 
@@ -201,17 +201,17 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
     """
     if param not in SWEEP_PARAMETERS:
         raise ParameterError("param", f"unknown parameter {param!r} (known: {', '.join(SWEEP_PARAMETERS)})")
-    values = np.asarray(values, float)
-    if values.ndim != 1 or values.size == 0:
+    grid = np.asarray(values, float)      # the swept values as an array (``values`` may be a list)
+    if grid.ndim != 1 or grid.size == 0:
         raise ParameterError("values", "must be a non-empty list of numbers")
-    phys = _physical_values(rig, param, values)
-    for i in np.unique([np.argmin(values), np.argmax(values)]):   # domain rules are intervals
+    phys = _physical_values(rig, param, grid)
+    for i in np.unique([np.argmin(grid), np.argmax(grid)]):   # domain rules are intervals
         try:
             Rig(cables=rig.cables, **{n: float(v[i]) for n, v in phys.items()})
         except ParameterError as err:
-            raise ParameterError(param, f"value {values[i]:g}: {err}") from None
-    out = {False: np.empty((values.size, modes)), True: np.empty((values.size, modes))}
-    total = values.size
+            raise ParameterError(param, f"value {grid[i]:g}: {err}") from None
+    out = {False: np.empty((grid.size, modes)), True: np.empty((grid.size, modes))}
+    total = grid.size
     located = bool(rig.has_located_effects) or param in _LOCATED
     cables_only = param in _CABLES_ONLY and not located
     for start in range(0, total, chunk):
@@ -233,14 +233,14 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
             stable = check_stable(G)
             if not stable.all():
                 i = sl.start + int(np.flatnonzero(~stable)[0])
-                raise BucklingError(param, f"value {values[i]:g}: the cables' pretension T0 = {phys['T0'][i]:g} N "
+                raise BucklingError(param, f"value {grid[i]:g}: the cables' pretension T0 = {phys['T0'][i]:g} N "
                                            f"buckles the link (see `cablelink freq` for the buckling pretension)")
             lam = eigenvalues(G, modes)
             out[cables][sl] = lam**2 * G.omega_scale[:, None] / (2 * math.pi)
         if progress:
             progress(sl.stop, total)
     return SweepAnswer(
-        param=param, values=values.tolist(),
+        param=param, values=grid.tolist(),
         without_cables_hz=out[False].tolist(), with_cables_hz=out[True].tolist(),
         chi=chi(out[True], out[False]).tolist(), params=rig.to_dict(),
     )

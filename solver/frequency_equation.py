@@ -112,8 +112,9 @@ def groups_of(rig: Rig, *, cables: bool | None = None) -> Groups:
     return Groups(*(np.array([x], dtype=float) for x in scalar_groups(rig)))
 
 
-def scalar_groups(rig: Rig) -> tuple:
-    """The groups of one rig as floats, in the order of :class:`Groups`' fields."""
+def scalar_groups(rig: Rig) -> tuple[float, float, float, float, float, float, float]:
+    """The groups of one rig as floats, in the order of :class:`Groups`' fields:
+    ``(p, Kt, kh, Mp, Gamma, eps, omega_scale)``."""
     K_tip, P = rig_tip_spring_and_axial_load(rig)
     return (P * rig.L**2 / rig.EI, stiffness_group(K_tip, rig.L, rig.EI), rig.k_hub * rig.L / rig.EI,
             mass_group(rig.mp, rig.rho, rig.L), inertia_group(rig.Jp, rig.rho, rig.L), rig.e / rig.L,

@@ -20,14 +20,36 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from .parameters import ParameterError, check_number
 
-__all__ = ["Manoeuvre", "PROFILES", "manoeuvre_from_table"]
+__all__ = ["HubMotion", "Manoeuvre", "PROFILES", "manoeuvre_from_table"]
 
 PROFILES = ("quintic", "cycloidal", "hold")
+
+
+class HubMotion(Protocol):
+    """What the simulator reads of a hub motion: a :class:`Manoeuvre`, or a shaped command
+    (:class:`cablelink.solver.shaping.ShapedManoeuvre`, which adds ``breakpoints``: the times its
+    forcing changes polynomial, read by :func:`cablelink.solver.simulation.schedule.step_phases`)."""
+
+    @property
+    def start(self) -> float: ...
+    @property
+    def end(self) -> float: ...
+    @property
+    def moving(self) -> bool: ...
+    @property
+    def start_angle(self) -> float: ...
+
+    def __call__(self, t): ...
+    def theta(self, t): ...
+    def rate(self, t: float) -> float: ...
+    def acceleration_derivatives(self, t: float) -> tuple[float, float, float, float]: ...
+    def to_dict(self) -> dict: ...
 
 
 

@@ -242,18 +242,19 @@ def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
         if col not in header:
             raise ParameterError(f"{label}:{line}", f"missing column {col} (columns: {', '.join(header) or 'none'})")
     it, iy = (header.index(col) for col in RECORD_COLUMNS)
-    t, y = [], []
+    t_read: list[float] = []
+    y_read: list[float] = []
     for row in rows:
         ln = rows.line_num
         if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
             continue
         if len(row) <= max(it, iy):
             raise ParameterError(f"{label}:{ln}", f"has {len(row)} columns, the header has {len(header)}")
-        for col, i, out in zip(RECORD_COLUMNS, (it, iy), (t, y)):
+        for col, i, out in zip(RECORD_COLUMNS, (it, iy), (t_read, y_read)):
             out.append(cell_number(row[i].strip(), f"{label}:{ln}", f"{col} "))
-        if len(t) > MAX_SAMPLES:
+        if len(t_read) > MAX_SAMPLES:
             raise ParameterError(label, f"has more than {MAX_SAMPLES} samples")
-    t, y = np.asarray(t), np.asarray(y)
+    t, y = np.asarray(t_read), np.asarray(y_read)
     _check_time(t, label, first_line=line + 1, data_lines=_data_lines(text))
     return t, y
 
@@ -405,7 +406,9 @@ def read_lvm_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
         raise ParameterError(f"{label}:{names_line}", "has no channel column")
     jc = next((j for j, n in chans if n == "tip_m"), chans[0][0])
     jx = max((j for j in range(jc) if names[j] == "X_Value"), default=None) if has_x else None
-    t, y, data_lines = [], [], []
+    t_read: list[float] = []
+    y_read: list[float] = []
+    data_lines: list[int] = []
     for k in range(i + 1, len(lines)):
         ln = lines[k]
         if not ln.strip():
@@ -416,15 +419,15 @@ def read_lvm_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
         where = f"{label}:{k + 1}"
         if len(cells) <= jc:
             raise ParameterError(where, f"has {len(cells)} columns, the column names have {len(names)}")
-        y.append(num(cells[jc], f"{where}: {names[jc]}"))
+        y_read.append(num(cells[jc], f"{where}: {names[jc]}"))
         if jx is not None and cells[jx].strip():
-            t.append(num(cells[jx], f"{where}: X_Value"))
+            t_read.append(num(cells[jx], f"{where}: X_Value"))
         data_lines.append(k + 1)
-        if len(y) > MAX_SAMPLES:
+        if len(y_read) > MAX_SAMPLES:
             raise ParameterError(label, f"has more than {MAX_SAMPLES} samples")
-    y = np.asarray(y, float)
-    if jx is not None and len(t) == len(y) and len(t) > 0:
-        t = np.asarray(t, float)
+    y = np.asarray(y_read, float)
+    if jx is not None and len(t_read) == len(y_read) and len(t_read) > 0:
+        t = np.asarray(t_read, float)
     else:
         try:
             col = jc - (1 if has_x else 0)

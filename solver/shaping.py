@@ -79,12 +79,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import lru_cache, reduce
+from typing import Any
 
 import numpy as np
 
 from .frequencies import natural_frequencies
-from .manoeuvre import Manoeuvre
+from .manoeuvre import HubMotion, Manoeuvre
 from .parameters import ParameterError, Rig
 from .simulation import DEFAULT_ZETA, ModalModel, SimulationResult, simulate
 from .simulation.damping import zeta_array
@@ -302,10 +303,7 @@ def design_shaper(rig: Rig, kind: str = "zvd", modes: int = 1, *, zeta=DEFAULT_Z
     if not np.all(np.isfinite(f) & (f > 0)):
         raise ParameterError("design_scale", "the design frequencies must be finite and > 0")
     z = zeta_array(zeta, modes)
-    seq = None
-    for fi, zi in zip(f, z):
-        one = mode_shaper(kind, fi, zi, vtol)
-        seq = one if seq is None else convolve(seq, one)
+    seq = reduce(convolve, (mode_shaper(kind, fi, zi, vtol) for fi, zi in zip(f, z)))     # modes >= 1
     return Shaper(kind=kind, times_s=tuple(float(v) for v in seq[0]), amplitudes=tuple(float(v) for v in seq[1]),
                   frequencies_hz=tuple(float(v) for v in f), zeta=tuple(float(v) for v in z),
                   tolerance=vtol if kind == "ei" else None)
@@ -546,15 +544,19 @@ def sensitivity(rig: Rig, kind: str = "zvd", modes: int = 1, *, deltas=DEFAULT_D
     z = model.zeta
     w1 = float(model.omega[0])
     window = 2 * math.pi / w1 if window is None else float(window)
-    opts = dict(fs=fs, model=model, max_step=max_step, frame_fps=1.0, frame_points=2)
-    ref = simulate(rig, duration=base.end + window + 1.0 / fs, manoeuvre=base, **opts)
+
+    def run_through(man: HubMotion) -> SimulationResult:
+        """The run of ``man`` and the window after its end (no frames: only the records are read)."""
+        return simulate(rig, duration=man.end + window + 1.0 / fs, manoeuvre=man, fs=fs, model=model,
+                        max_step=max_step, frame_fps=1.0, frame_points=2)
+
+    ref = run_through(base)
     r0 = residual(ref, base.end, window)
     out_amp, out_peak, out_cf = [], [], []
     for d in deltas:
         sh = design_shaper(rig, kind, modes, zeta=z[:modes], tolerance=tolerance, frequencies_hz=f, design_scale=1 + d)
         man = ShapedManoeuvre(base, sh)
-        run = simulate(rig, duration=man.end + window + 1.0 / fs, manoeuvre=man, **opts)
-        r = residual(run, man.end, window)
+        r = residual(run_through(man), man.end, window)
         out_amp.append(100 * r["tip_amplitude_m"] / r0["tip_amplitude_m"])
         out_peak.append(100 * r["tip_peak_m"] / r0["tip_peak_m"])
         out_cf.append(100 * float(sh.vibration(w1 / (2 * math.pi), z[0])))
@@ -650,7 +652,8 @@ def study(rig: Rig, kinds=SHAPERS, modes: int = 1, *, tolerance: float | None = 
     for sh in designs:
         check_fits(ShapedManoeuvre(base, sh), duration)
     sim = dict(fs=fs, max_step=max_step, frame_fps=1.0, frame_points=2)
-    entries, series = [], {}
+    entries = []
+    series: dict[str, Any] = {}     # time_s: a list; per run: its theta_rad and tip_m lists
     for sh in designs:
         cmp = compare(rig, sh, manoeuvre=base, duration=duration, model=model, **sim)
         entry = cmp.to_dict()

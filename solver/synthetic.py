@@ -302,7 +302,9 @@ def instrument_record(info, *, duration: float, fs: float, quantity: str = "disp
     z = list(np.asarray(info["damping_ratio"], float))
     a = list(np.asarray(info["tip_amplitudes_m"], float))
     for fe, ze, ae in extra_modes:
-        f.append(fe), z.append(ze), a.append(ae)
+        f.append(fe)
+        z.append(ze)
+        a.append(ae)
     clean = tip_response(t_true - pre_tap_s, f, z, a, quantity)
     after = t_true >= pre_tap_s
     power = float(np.mean((clean[after] - clean[after].mean()) ** 2))

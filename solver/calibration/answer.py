@@ -26,7 +26,7 @@ def _stats(err):
 
 def _full(rec_obs: Obs, values, size):
     """Per-component list (all components of the record), None where unmatched."""
-    out = [None] * size
+    out: list[float | None] = [None] * size
     for i, v in zip(rec_obs.keep, values):
         out[int(i)] = float(v)
     return out

@@ -106,7 +106,7 @@ def refine_batch(recs, effect, n_modes, X0, lo, hi, max_iter: int = 40) -> list[
         if not active.any():
             break
         Xt = X.copy()
-        for i in np.flatnonzero(active):
+        for i in np.flatnonzero(active).tolist():
             A = J[i].T @ J[i]
             g = J[i].T @ R[i]
             D = np.diag(np.maximum(np.diag(A), 1e-30))
@@ -119,7 +119,7 @@ def refine_batch(recs, effect, n_modes, X0, lo, hi, max_iter: int = 40) -> list[
         Rt, Jt, Mt = jac_batch(Xt[idx], h[idx])
         ct = np.sum(Rt**2, axis=1)
         ct[~np.isfinite(ct)] = np.inf
-        for a, i in enumerate(idx):
+        for a, i in enumerate(idx.tolist()):
             if ct[a] < chi2[i]:
                 converged = chi2[i] - ct[a] <= 1e-10 * max(chi2[i], 1e-300)
                 X[i], R[i], J[i], M[i], chi2[i] = Xt[i], Rt[a], Jt[a], Mt[a], ct[a]

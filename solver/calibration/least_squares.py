@@ -43,7 +43,6 @@ def _refine(recs, effect, n_modes, x, lo, hi) -> Fit:
 
     evaluate, n = _evaluator(recs, effect, n_modes), n_components(recs)
     p = lo.size
-    res = None
     for _ in range(3):
         r, mm, phys = evaluate(x)
         if r is None:

@@ -109,7 +109,7 @@ def fit_located(recs, effect, n_modes) -> Fit:
     if not fits:
         return Fit.failed(effect, n, lo.size, "diverged", lo, profile=profile)
     fits.sort(key=lambda f: f.chi2)
-    kept = []
+    kept: list[Fit] = []
     for f in fits:
         if _within_noise(fits[0], f.chi2) and all(abs(f.x[1] - g.x[1]) > 0.5 * step for g in kept):
             kept.append(f)

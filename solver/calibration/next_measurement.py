@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 from itertools import combinations
+from typing import Any
 
 import numpy as np
 
@@ -104,7 +105,9 @@ def measure_next(recs, none: Fit, ranked, is_explained: bool, floor: float) -> l
     have = {json.dumps(o.rig.to_dict(), sort_keys=True) for o in recs}
     seen = set()
     for o in recs:
-        variants = [("cables on" if not o.rig.cables else "cables off", {"cables": not o.rig.cables})]
+        # (label, the rig's parameters it changes): the cables (a bool) or the payload's (floats)
+        variants: list[tuple[str, dict[str, bool | float]]] = [
+            ("cables on" if not o.rig.cables else "cables off", {"cables": not o.rig.cables})]
         if o.rig.mp > 0 or o.rig.Jp > 0:
             variants.append(("payload off", {"mp": 0.0, "Jp": 0.0, "e": 0.0}))
         for label, change in variants:
@@ -116,7 +119,7 @@ def measure_next(recs, none: Fit, ranked, is_explained: bool, floor: float) -> l
             if key in have or key in seen:
                 continue
             seen.add(key)
-            preds_modes = {}
+            preds_modes: dict[str, np.ndarray | None] = {}     # None: the candidate cannot solve it
             for name, f in compared:
                 try:
                     # the candidate's rig, then the change (the payload off takes a payload effect with it)
@@ -130,9 +133,9 @@ def measure_next(recs, none: Fit, ranked, is_explained: bool, floor: float) -> l
                 add("configuration", f"{o.rec.name} with {label}, mode {j + 1}", o.rec.name,
                     {k: v for k, v in change.items()}, j + 1, preds)
     # the best-separating mode of each record or configuration, best first
-    best_of = {}
+    best_of: dict[tuple[str, str, str], dict[str, Any]] = {}
     for it in items:
-        key = (it["kind"], it["record"], json.dumps(it["change"], sort_keys=True))
-        if key not in best_of or it["separation_sigma"] > best_of[key]["separation_sigma"]:
-            best_of[key] = it
+        group = (it["kind"], it["record"], json.dumps(it["change"], sort_keys=True))
+        if group not in best_of or it["separation_sigma"] > best_of[group]["separation_sigma"]:
+            best_of[group] = it
     return sorted(best_of.values(), key=lambda d: -d["separation_sigma"])[:MEASURE_NEXT_COUNT]

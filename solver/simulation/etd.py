@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from ..manoeuvre import Manoeuvre
+from ..manoeuvre import HubMotion
 from .cables import cables_at, compression, transverse_pull
 from .events import diverged, first_switch, swap_states, switched
 from .phi import phis
@@ -50,7 +50,7 @@ class StepConstants:
     def __init__(self, reg, h: float):
         self.lam = reg.lam
         self.h = None
-        self.prepared = {}
+        self.prepared: dict[float, tuple[np.ndarray, np.ndarray]] = {}    # by step length: (exp(tau lam), Q)
         self.E, self.Q = self.consts(h)
         self.h = h
 
@@ -81,7 +81,7 @@ class EigenbasisETD2:
     ``t_fine`` (:mod:`.schedule`).
     """
 
-    def __init__(self, model, man: Manoeuvre):
+    def __init__(self, model, man: HubMotion):
         self.model, self.man = model, man
         rig = model.rig
         self.n = model.n
@@ -256,6 +256,6 @@ class EigenbasisETD2:
         return (R_t[:k_], R_tau[:k_], R_key[:k_], model.built_regimes(), R_eta[:k_], R_C[:k_]), events
 
 
-def integrate_etd(model, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None):
+def integrate_etd(model, man: HubMotion, z0, t_end, h, h_move=None, t_fine=None):
     """:meth:`EigenbasisETD2.run` of a model through a manoeuvre: ``(records, events)``."""
     return EigenbasisETD2(model, man).run(z0, t_end, h, h_move, t_fine)

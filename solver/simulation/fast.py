@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ..manoeuvre import Manoeuvre
+from ..manoeuvre import HubMotion
 from .cables import cables_at, compression, transverse_pull
 from .events import diverged, first_switch, hermite_root, swap_states, switched
 from .schedule import next_step, step_phases
@@ -43,7 +43,7 @@ class RealETD2:
     One instance, one run (it keeps the run's records and step constants).
     """
 
-    def __init__(self, model, man: Manoeuvre, *, prefetch=(), cut_swaps: bool = False):
+    def __init__(self, model, man: HubMotion, *, prefetch=(), cut_swaps: bool = False):
         self.model, self.man = model, man
         self.prefetch = tuple(prefetch)
         self.cut_swaps = bool(cut_swaps)
@@ -59,9 +59,10 @@ class RealETD2:
         self.id_ = 3 * n + 3
         self.jy = 2 * n                      # rows of a general step's U: y, y'
         self.lim_g = (self.T0 + self.k * self.L + 1.0) if self.track else self.L
-        self.const_cache = {}
-        self.kink_rows = {}
-        self.pec_mats = {}
+        # by (taut cables, step length): a general step's (f, Q1), a kinked step's rows, a regular step's M
+        self.const_cache: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+        self.kink_rows: dict[tuple[int, float], tuple] = {}
+        self.pec_mats: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ the remainder's scalars
     def gamma_at(self, t):
@@ -426,7 +427,7 @@ class RealETD2:
                 "regimes": self.model.built_regimes(), "h": h, "h_move": h_move}
 
 
-def integrate_fast(model, man: Manoeuvre, z0, t_end, h, h_move=None, t_fine=None, states_only=False, *,
+def integrate_fast(model, man: HubMotion, z0, t_end, h, h_move=None, t_fine=None, states_only=False, *,
                    prefetch=(), cut_swaps=False):
     """:meth:`RealETD2.run` of a model through a manoeuvre: ``(records, events)``."""
     return RealETD2(model, man, prefetch=prefetch, cut_swaps=cut_swaps).run(z0, t_end, h, h_move, t_fine,

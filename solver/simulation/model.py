@@ -119,8 +119,8 @@ class ModalModel:
         self.C = np.diag(2 * self.zeta * self.omega)
         self.cables = bool(rig.cables)
         self.l0 = rest_length(L, rig.D)
-        self._regimes = {}
-        self._shape_bases = {}
+        self._regimes: dict[int, Regime] = {}                               # by count of taut cables
+        self._shape_bases: dict[int, tuple[np.ndarray, np.ndarray]] = {}    # by number of points
 
     @property
     def spin_matrix(self) -> np.ndarray:

@@ -48,7 +48,8 @@ class SimulationResult:
     modal_frequencies_hz: np.ndarray
     events: list = field(default_factory=list)
     steps: int = 0
-    model: ModalModel | None = None
+    #: the modal model the run integrated (always given: :meth:`energy_J`, the shaper's residuals read it)
+    model: ModalModel = field(kw_only=True)
 
     @property
     def energy_J(self) -> np.ndarray:

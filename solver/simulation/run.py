@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..frames import to_fixed
-from ..manoeuvre import Manoeuvre
+from ..manoeuvre import HubMotion, Manoeuvre
 from ..parameters import ParameterError, Rig
 from .cables import compression
 from .damping import DEFAULT_ZETA
@@ -61,7 +61,7 @@ def check_positive(name, value, *, allow_zero=False):
 
 
 def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int = 8,
-             manoeuvre: Manoeuvre | None = None, profile: str | None = None, zeta=DEFAULT_ZETA,
+             manoeuvre: HubMotion | None = None, profile: str | None = None, zeta=DEFAULT_ZETA,
              axial_softening: bool = True, centrifugal: bool = False, rotating_frame: bool = True,
              foreshortening: bool = False, drive: str = "angle", servo=(None, None), max_step: float | None = None,
              initial_tip: float | None = None, q0=None, qd0=None,

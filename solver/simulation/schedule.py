@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import math
 
-from ..manoeuvre import Manoeuvre
+from ..manoeuvre import HubMotion
 
 #: the default integration step [s]
 DEFAULT_STEP = 0.02
 
 
-def step_phases(man: Manoeuvre, t_end: float, h: float, h_move: float | None, t_fine: float | None):
+def step_phases(man: HubMotion, t_end: float, h: float, h_move: float | None, t_fine: float | None):
     """``(h_move, t_fine, boundaries)``: the motion's step (default h) until ``t_fine`` (default the
     end of the motion), and the times no step straddles (start and end of the motion, t_fine, t_end,
     and a shaped command's ``breakpoints``, where its forcing changes polynomial: solver.shaping)."""
@@ -27,7 +27,7 @@ def step_phases(man: Manoeuvre, t_end: float, h: float, h_move: float | None, t_
     return h_move, t_fine, boundaries
 
 
-def next_step(man: Manoeuvre, t: float, boundary: float, h: float, h_move: float, t_fine: float):
+def next_step(man: HubMotion, t: float, boundary: float, h: float, h_move: float, t_fine: float):
     """``(hs, tau)``: the step of the phase at ``t`` and the step taken from ``t``. Steps stay on the
     phase's global grid j hs (an event's remainder step ends on it) and end at ``boundary`` when it
     comes first (passed within 1e-12 as the boundaries are)."""

@@ -36,3 +36,14 @@ def test_every_code_package_is_in_the_wheel():
              for top in ("solver", "server") for init in (ROOT / top).rglob("__init__.py")}
     assert found, "no package found"
     assert found <= listed, sorted(found - listed)
+
+
+def test_every_promised_module_is_type_checked():
+    """`make lint` runs mypy on pyproject's ``[tool.mypy] packages``: every module the section names is
+    among them (a module added to the contract is checked from then on)."""
+    import tomllib
+
+    checked = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]["packages"])
+    promised = {module for module, _ in promised_names()}
+    assert len(promised) >= 9, promised
+    assert promised <= checked, sorted(promised - checked)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -174,7 +174,7 @@ def manoeuvre_from_table(table: dict | None, **overrides) -> Manoeuvre:
     ``start``, ``start_angle_deg``. ``overrides`` that are not None win.
     """
     table = dict(table or {})
-    kw = {}
+    kw: dict[str, Any] = {}          # the Manoeuvre's keywords: a profile name and numbers
     known = {"profile", "angle", "angle_deg", "move_time", "start", "start_angle_deg", "start_angle"}
     for key in table:
         if key not in known:

@@ -552,12 +552,26 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
     """
     _check_modes(modes)
     _raise_if_buckled(G)
+    return _isolated_roots(G, modes, verify)
+
+
+def _isolated_roots(G, modes: int, verify: bool, *, det=None, count=None, scale=None,
+                    subject: str = "the frequency equation",
+                    hint: str = " (a root below lam = 1e-4 or an extreme ratio of parameters)") -> np.ndarray:
+    """The first ``modes`` roots of every configuration of ``G``, the guarantee of :func:`eigenvalues`:
+    grid brackets proven by the count at the top of the last one, else bracketing by the count alone,
+    then Chandrupatla. ``det(lam, G)`` and ``count(lam, G)`` default to :func:`determinant` and
+    :func:`eigen_count`; ``scale`` (per configuration) stretches the grid and the count's upper bound
+    (the segmented link, :mod:`solver.segmented`, passes its own three); ``subject`` and ``hint`` word
+    the error of a determinant that lost its digits."""
+    det_at = determinant if det is None else det
     n_cfg = G.size
     lo, hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
     f_lo, f_hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
     todo = np.arange(n_cfg)
     for refine in _GRID_REFINEMENTS:
-        found, *ends = _grid_brackets(G.take(todo), modes, _grid(modes, refine), verify)
+        grid = _grid(modes, refine) if scale is None else _grid(modes, refine) * float(np.max(scale))
+        found, *ends = _grid_brackets(G.take(todo), modes, grid, verify, det=det, count=count)
         done = todo[found]
         lo[done], hi[done], f_lo[done], f_hi[done] = (e[found] for e in ends)
         todo = todo[~found]
@@ -567,18 +581,18 @@ def eigenvalues(G: Groups, modes: int, *, verify: bool = True) -> np.ndarray:
     x1, x2 = lo.ravel(), hi.ravel()
 
     def f(x, index):
-        return determinant(x, pair.take(index) if index.size != x1.size else pair)
+        return det_at(x, pair.take(index) if index.size != x1.size else pair)
 
     f1, f2 = f_lo.ravel(), f_hi.ravel()        # the grid's values: its sign changes are the brackets
     if todo.size:
-        lo[todo], hi[todo] = _bracket_by_count(G.take(todo), modes)
+        lo[todo], hi[todo] = _bracket_by_count(G.take(todo), modes, count=count,
+                                               scale=None if scale is None else scale[todo])
         rows = (todo[:, None] * modes + np.arange(modes)).ravel()
         f1[rows], f2[rows] = f(x1[rows], rows), f(x2[rows], rows)
         lost = rows[np.signbit(f1[rows]) == np.signbit(f2[rows])]
         if lost.size:                          # the determinant lost its digits (extreme values)
-            raise SolverError("params", f"the frequency equation cannot be solved to full precision for "
-                                        f"configuration {int(lost[0]) // modes} (a root below lam = 1e-4 or an "
-                                        f"extreme ratio of parameters)")
+            raise SolverError("params", f"{subject} cannot be solved to full precision for "
+                                        f"configuration {int(lost[0]) // modes}{hint}")
     return _chandrupatla(f, x1, x2, f1, f2).reshape(n_cfg, modes)
 
 

@@ -69,8 +69,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frequency_equation import (
-    _GRID_REFINEMENTS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, BucklingError, Groups, SolverError, _basis, _basis_table, _bracket_by_count,
-    _chandrupatla, _check_modes, _element_stiffness, _element_stiffness_scalar, _grid, _grid_brackets, _grid_list,
+    _GRID_REFINEMENTS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
+    _check_modes, _element_stiffness, _element_stiffness_scalar, _grid_list, _isolated_roots,
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
 from .link_layout import LinkLayout, check_layout_matches, layout_of
@@ -196,20 +196,26 @@ def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c):
     return d0, e1, (fL * d2 - lam4 * G * e1) / fR, (fL * d3 + p * d1 + lam4 * M * d0 - p * e1) / fR
 
 
+def _piece_end(a, g, h, xp):
+    """The bounded basis of a piece at its end ``x = h`` (wavenumbers ``a, g``): ``sin(a h)``,
+    ``cos(a h)``, ``E = e^(-g h)``, ``m = 1 - e^(-2 g h)``, the value ``S = m/g`` of
+    ``u4 = 2 e^(-g x) sinh(g x)/g`` (``2 h`` as g -> 0) and its slope ``pl = 2 - m``; floats
+    (``xp = math``) or arrays (``xp = numpy``)."""
+    ah = a * h
+    m = -xp.expm1(-2.0 * g * h)
+    if xp is math:
+        S = m / g if g > 0 else 2.0 * h
+    else:
+        S = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0 * h)
+    return xp.sin(ah), xp.cos(ah), xp.exp(-g * h), m, S, 2.0 - m
+
+
 def _root_pair_state(a, g, h0, c1, c2, xp):
     """States ``(psi, psi', psi'', psi''')`` at ``x = h_0`` of the root pair of piece 0 (wavenumbers
     ``a, g``; root condition ``c1 psi'' - c2 psi' = 0``, ``c1`` including the piece's EI factor):
     ``phi1 = 2E u1 - a u4``, ``phi2 = q u1 + c2 a (u2 - u3)``, ``E = e^(-g h0)``,
     ``q = -(c1 (a^2 + g^2) + c2 g)``, written out as :func:`_tip_determinant` does at h = 1."""
-    ah = a * h0
-    s, c = xp.sin(ah), xp.cos(ah)
-    E = xp.exp(-g * h0)
-    m = -xp.expm1(-2.0 * g * h0)
-    if xp is math:
-        S = m / g if g > 0 else 2.0 * h0
-    else:
-        S = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0 * h0)
-    pl = 2.0 - m
+    s, c, E, m, S, pl = _piece_end(a, g, h0, xp)
     a2, g2 = a * a, g * g
     q = -(c1 * (a2 + g2) + c2 * g)
     ca = c2 * a
@@ -306,15 +312,7 @@ def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
         else:
             a, g = _wave(lam4 * w1, p1, xp)
         # piece 1 at x = h1: sin, cos, e^(-g x) and u4 (value S = (1 - e^(-2 g h))/g, slope pl = 2 - g S)
-        ah = a * h1
-        sn, cs = xp.sin(ah), xp.cos(ah)
-        E = xp.exp(-g * h1)
-        m = -xp.expm1(-2.0 * g * h1)
-        if xp is math:
-            S = m / g if g > 0 else 2.0 * h1
-        else:
-            S = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0 * h1)
-        pl = 2.0 - m
+        sn, cs, E, m, S, pl = _piece_end(a, g, h1, xp)
         a2 = a * a
         g2 = g * g
         a3, g3 = a2 * a, g2 * g
@@ -558,36 +556,8 @@ def layout_eigenvalues(LG: LayoutGroups, modes: int, *, verify: bool = True) -> 
     """
     _check_modes(modes)
     _raise_if_buckled(LG)
-    n_cfg = LG.size
-    scale = LG.scale
-    lo, hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
-    f_lo, f_hi = np.zeros((n_cfg, modes)), np.zeros((n_cfg, modes))
-    todo = np.arange(n_cfg)
-    top = float(np.max(scale))
-    for refine in _GRID_REFINEMENTS:
-        found, *ends = _grid_brackets(LG.take(todo), modes, _grid(modes, refine) * top, verify,
-                                      det=layout_determinant, count=layout_count)
-        done = todo[found]
-        lo[done], hi[done], f_lo[done], f_hi[done] = (e[found] for e in ends)
-        todo = todo[~found]
-        if todo.size == 0:
-            break
-    pair = LG.take(np.repeat(np.arange(n_cfg), modes))
-    x1, x2 = lo.ravel(), hi.ravel()
-
-    def fn(x, index):
-        return layout_determinant(x, pair.take(index) if index.size != x1.size else pair)
-
-    f1, f2 = f_lo.ravel(), f_hi.ravel()
-    if todo.size:
-        lo[todo], hi[todo] = _bracket_by_count(LG.take(todo), modes, count=layout_count, scale=scale[todo])
-        rows = (todo[:, None] * modes + np.arange(modes)).ravel()
-        f1[rows], f2[rows] = fn(x1[rows], rows), fn(x2[rows], rows)
-        lost = rows[np.signbit(f1[rows]) == np.signbit(f2[rows])]
-        if lost.size:
-            raise SolverError("params", f"the frequency equation of the segmented link cannot be solved to full "
-                                        f"precision for configuration {int(lost[0]) // modes}")
-    return _chandrupatla(fn, x1, x2, f1, f2).reshape(n_cfg, modes)
+    return _isolated_roots(LG, modes, verify, det=layout_determinant, count=layout_count, scale=LG.scale,
+                           subject="the frequency equation of the segmented link", hint="")
 
 
 def layout_eigenvalues_scalar(rig: Rig, modes: int, layout: LinkLayout | None = None, *,

@@ -26,6 +26,8 @@ from cablelink.solver.mode_shapes import mode_shapes
 from cablelink.solver.parameters import PAPER_RIG, ParameterError, Rig, nondimensional, paper_cable_spring, with_material
 from cablelink.solver.scenario import load_scenario
 
+from random_rigs import random_rigs
+
 DATA = Path(__file__).parent / "data"
 
 
@@ -240,15 +242,6 @@ def test_hub_spring_buckling_is_lower_and_matches_fe():
 # ---------------------------------------------------------------- effects vs FE
 
 
-def _random_rigs(seed, n):
-    rng = np.random.default_rng(seed)
-    for _ in range(n):
-        r = PAPER_RIG.replace(
-            EI=0.1775 * rng.uniform(0.3, 2.0), rho=0.164 * rng.uniform(0.5, 2.0), L=rng.uniform(0.3, 1.0),
-            mp=rng.uniform(0.0, 0.2), Jp=rng.uniform(0.0, 5e-3), D=rng.uniform(0.0, 0.2), k=rng.uniform(0, 8000))
-        yield r, rng
-
-
 EFFECTS = {
     "paper": lambda r, rng: r,
     "hub_compliance": lambda r, rng: r.replace(k_hub=rng.uniform(0.5, 50.0)),
@@ -268,7 +261,7 @@ def test_exact_solver_agrees_with_fe_to_1e_7(effect, cables):
     # stiffness matrix conditioned like h^-4) grows; over 600 rigs of this generator, each effect, with
     # and without cables, FE vs exact was at most 9.3e-8 at 120 elements, 3.0e-8 at 160, 3.7e-8 at
     # 200, 2.2e-7 at 240.
-    for rig, rng in _random_rigs(zlib.crc32(effect.encode()) % 1000 + cables, 3):
+    for rig, rng in random_rigs(zlib.crc32(effect.encode()) % 1000 + cables, 3):
         rig = EFFECTS[effect](rig, rng).replace(cables=cables)
         exact = natural_frequencies(rig, 5)
         fe = fe_frequencies(rig, 5, n_elements=160)
@@ -331,7 +324,7 @@ def test_each_effect_set_to_zero_gives_table_2(cables):
 def test_wittrick_williams_count_matches_fe_count():
     """The count below any lam equals the number of FE frequencies below it."""
     rng = np.random.default_rng(7)
-    for rig, _ in _random_rigs(11, 4):
+    for rig, _ in random_rigs(11, 4):
         rig = rig.replace(k_hub=rng.uniform(1, 30), T0=0.3 * buckling_pretension(rig)[0], e=0.03)
         fe = fe_frequencies(rig, 12, n_elements=120)
         G = groups_of(rig)
@@ -425,7 +418,7 @@ def test_bisection_on_the_count_alone_finds_the_same_roots(monkeypatch):
     import cablelink.solver.frequency_equation as feq
 
     monkeypatch.setattr(feq, "_GRID_STEP", 40.0)
-    for rig, rng in _random_rigs(5, 3):
+    for rig, rng in random_rigs(5, 3):
         rig = rig.replace(k_hub=rng.uniform(1, 30), e=0.02)
         G = groups_of(rig)
         lam = feq.eigenvalues(G, 6)[0]

@@ -25,15 +25,7 @@ from cablelink.solver.parameters import PAPER_RIG, ParameterError, Rig
 from cablelink.solver.segmented import layout_count, layout_groups
 from cablelink.solver.simulation import simulate
 
-
-def _random_rigs(seed, n):
-    """Rigs of the same generator as tests/solver/test_frequencies.py."""
-    rng = np.random.default_rng(seed)
-    for _ in range(n):
-        r = PAPER_RIG.replace(
-            EI=0.1775 * rng.uniform(0.3, 2.0), rho=0.164 * rng.uniform(0.5, 2.0), L=rng.uniform(0.3, 1.0),
-            mp=rng.uniform(0.0, 0.2), Jp=rng.uniform(0.0, 5e-3), D=rng.uniform(0.0, 0.2), k=rng.uniform(0, 8000))
-        yield r, rng
+from random_rigs import random_rigs
 
 
 # Stations are drawn in [0.05 L, 0.95 L] and at least 0.05 L apart: the FE model meshes each gap
@@ -73,7 +65,7 @@ def test_segmented_solver_agrees_with_fe_to_1e_7(effect, cables):
     # 160 elements, as the single-segment test: over 120 rigs of this generator (all five effects,
     # with and without cables) the FE was within 1e-8 of the exact solver except when a station fell
     # within 1e-3 L of another or of the tip (see _station).
-    for rig, rng in _random_rigs(zlib.crc32(effect.encode()) % 1000 + cables + 101, 3):
+    for rig, rng in random_rigs(zlib.crc32(effect.encode()) % 1000 + cables + 101, 3):
         rig = LOCATED[effect](rig, rng).replace(cables=cables)
         exact = natural_frequencies(rig, 5)
         fe = fe_frequencies(rig, 5, n_elements=160)

@@ -1,0 +1,337 @@
+"""What the browser tests share: the servers and the browser (fixtures), a recorded page, the rendered rig.
+
+The REST app under uvicorn and the viser scene on free 127.0.0.1 ports, both in the test's process so the
+tests can read the scene's per-browser state; Debian's Chromium (its binary found on the PATH) driven by
+playwright's ``executable_path`` (never ``playwright install``). The fixtures ``servers`` and ``browser``
+reach every browser test through tests/server/conftest.py; the rest is imported by name.
+"""
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+import shutil
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHOTS = ROOT / "docs" / "screenshots"
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"      # Debian's package
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+        "--disable-component-update", "--no-first-run"]
+TEACHER_CODE = "314159"
+SIZES = [(1280, 720), (1024, 768)]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def shot(page, name: str, **kwargs):
+    """A screenshot for the README, only under `make screenshots`."""
+    if os.environ.get("CABLELINK_SCREENSHOTS") == "1":
+        SHOTS.mkdir(parents=True, exist_ok=True)
+        page.mouse.move(2, 2)                  # no hover hint over the controls
+        # viser's notice about software WebGL (a GPU-less Chromium) is not what a classroom sees
+        page.evaluate("() => document.querySelectorAll('.mantine-Notification-root').forEach(n => "
+                      "{ if (n.textContent.includes('WebGL')) n.remove(); })")
+        page.wait_for_timeout(500)
+        page.screenshot(path=str(SHOTS / name), **kwargs)
+
+
+@pytest.fixture(scope="module")
+def servers():
+    import uvicorn
+
+    from cablelink.server.app import create_app
+
+    if not Path(CHROMIUM).exists():
+        pytest.skip("no Debian chromium")
+    from cablelink.server.scene import ExplorerServer
+
+    port, vport = free_port(), free_port()
+    app = create_app(viser_port=None)
+    scene = ExplorerServer(host="127.0.0.1", port=vport, teacher_code=TEACHER_CODE)
+    app.state.explorer.scene = scene                 # /api/health reports it, as under `cablelink serve`
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    for _ in range(200):
+        if server.started:
+            break
+        time.sleep(0.05)
+    assert server.started
+    yield {"http": f"http://127.0.0.1:{port}", "viser": f"http://127.0.0.1:{vport}", "app": app, "vport": vport,
+           "scene": scene}
+    server.should_exit = True
+    thread.join(timeout=10)
+    scene.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+def plain(raw: bytes) -> bytes:
+    """viser 1.1 sends message batches zstd-compressed after a small header."""
+    import zstandard
+    start = raw.find(b"\x28\xb5\x2f\xfd")
+    if start < 0:
+        return raw
+    return zstandard.ZstdDecompressor().decompressobj().decompress(raw[start:])
+
+
+class Page:
+    """A page with its console errors, its requests leaving the machine and its websocket frames recorded."""
+
+    def __init__(self, browser, url, size=(1400, 900)):
+        self.page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+        self.size = size
+        self.errors = []
+        self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+        self.outside = []          # every request that would leave this machine (offline classroom)
+        self.page.on("request", lambda r: self.outside.append(r.url)
+                     if not r.url.startswith(("http://127.0.0.1", "ws://127.0.0.1", "data:", "blob:")) else None)
+        self.frames = []           # (arrival time, bytes on the wire, decompressed payload)
+        self.page.on("websocket", lambda ws: ws.on("framereceived", self._frame))
+        self.page.goto(url)
+
+    def _frame(self, payload):
+        raw = payload if isinstance(payload, bytes) else payload.encode()
+        self.frames.append((time.perf_counter(), len(raw), plain(raw)))
+
+    def plots(self):
+        return self.page.evaluate(
+            "() => Array.from(document.querySelectorAll('.js-plotly-plot')).map(d => (d.data || []).map(t => t.y))")
+
+    def freq_plot(self):
+        """[without cables, with cables] of the frequency figure as plotly has them in the page."""
+        p = self.plots()
+        return p[0][:2] if p and len(p[0]) >= 2 else None
+
+    def wait_plots(self, timeout=60):
+        end = time.time() + timeout
+        while time.time() < end:
+            p = self.freq_plot()
+            if p and p[1]:
+                return p
+            time.sleep(0.1)
+        raise AssertionError("the frequency plot never appeared")
+
+    def text(self):
+        return self.page.inner_text("body")
+
+    def wait_text(self, pattern, timeout=10):
+        end = time.time() + timeout
+        while time.time() < end:
+            if re.search(pattern, self.text()):
+                return
+            time.sleep(0.05)
+        raise AssertionError(f"{pattern!r} never shown")
+
+    def close_notifications(self, wait=3.0):
+        """Close viser's notices (the software-WebGL warning of a GPU-less Chromium covers the scene)."""
+        end = time.time() + wait
+        while time.time() < end:
+            buttons = self.page.locator(".mantine-Notification-closeButton").all()
+            for b in buttons:
+                try:
+                    b.click(timeout=1000)
+                except Exception:
+                    pass
+            if buttons:
+                time.sleep(0.5)
+                if not self.page.locator(".mantine-Notification-closeButton").count():
+                    return
+            time.sleep(0.2)
+
+    def tab(self, name):
+        self.page.get_by_role("tab", name=name).click()
+        time.sleep(0.3)
+
+    def button(self, name):
+        self.page.get_by_role("button", name=name, exact=True).first.click()
+
+    def canvas_image(self) -> np.ndarray:
+        from PIL import Image
+        box = self.page.evaluate("() => { const r = document.querySelector('canvas').getBoundingClientRect();"
+                                 " return [r.x, r.y, r.width, r.height]; }")
+        png = self.page.screenshot(clip=dict(x=box[0], y=box[1], width=box[2], height=box[3]))
+        return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(int)
+
+
+def explorers(servers):
+    return list(servers["scene"].clients.values())
+
+
+def explorer_of(servers, before):
+    """The explorer of the browser that connected after ``before`` (a set of explorers)."""
+    end = time.time() + 60
+    while time.time() < end:
+        new = [e for e in explorers(servers) if e not in before]
+        if new and new[0].shapes is not None:
+            return new[0]
+        time.sleep(0.1)
+    raise AssertionError("no explorer for the new page")
+
+
+def open_explorer(servers, browser, size=(1280, 720)):
+    before = set(explorers(servers))
+    pg = Page(browser, servers["viser"], size)
+    pg.wait_plots()
+    e = explorer_of(servers, before)
+    return pg, e
+
+
+def solver_freqs(scenario="tang2021-steel", **changes):
+    from cablelink.solver.frequencies import analyse
+    from cablelink.solver.scenario import load_scenario
+    a = analyse(load_scenario(scenario).rig.replace(**changes), 5).to_json()
+    return [[round(v, 6) for v in a["without_cables_hz"]], [round(v, 6) for v in a["with_cables_hz"]]]
+
+
+def _thumb(page, value):
+    return page.locator(f'.mantine-Slider-thumb[role=slider][aria-valuenow="{value:g}"]').first
+
+
+def modebar_titles(page) -> list:
+    """The buttons of plotly's mode bars in the page (rendered on the first hover, so hover each plot)."""
+    for plot in page.locator(".js-plotly-plot").all():
+        plot.hover()
+    page.wait_for_timeout(300)
+    return page.evaluate("() => Array.from(document.querySelectorAll('.modebar [data-title]'))"
+                         ".map(n => n.getAttribute('data-title'))")
+
+
+def in_view(page, locator) -> bool:
+    box = locator.bounding_box()
+    vw, vh = page.viewport_size["width"], page.viewport_size["height"]
+    return box is not None and box["x"] >= 0 and box["y"] >= 0 and box["x"] + box["width"] <= vw \
+        and box["y"] + box["height"] <= vh and locator.is_visible()
+
+
+# ----------------------------------------------------------------------------- the rendered rig
+
+def saturated(img: np.ndarray) -> np.ndarray:
+    """Pixels of a colour (the link, payload, taut cables), not the white ground, grey grid or black text."""
+    return (img.max(axis=2) - img.min(axis=2)) > 60
+
+
+def project(camera, points: np.ndarray, width: int, height: int) -> np.ndarray:
+    """Pixel coordinates of world points, by the camera the browser reported (viser: OpenCV axes, x right,
+    y down, z forward; vertical field of view ``fov``), written out here rather than asked of the page."""
+    from viser import transforms as tf
+    R = tf.SO3(np.asarray(camera.wxyz, float)).as_matrix()
+    p = (np.asarray(points, float) - np.asarray(camera.position, float)) @ R
+    f = 0.5 * height / math.tan(0.5 * float(camera.fov))
+    return np.column_stack([0.5 * width + f * p[:, 0] / p[:, 2], 0.5 * height + f * p[:, 1] / p[:, 2]])
+
+
+def rig_to_world(e, pts: np.ndarray) -> np.ndarray:
+    """The rig frame's points in the world (the hub's rotation about z, as the scene has it)."""
+    w, x, y, z = (float(c) for c in e.frame.wxyz)
+    theta = 2 * math.atan2(z, w)
+    c, s = math.cos(theta), math.sin(theta)
+    out = np.array(pts, float)
+    out[:, 0], out[:, 1] = c * pts[:, 0] - s * pts[:, 1], s * pts[:, 0] + c * pts[:, 1]
+    return out
+
+
+def looks_along(img: np.ndarray, uv: np.ndarray) -> str:
+    """'taut' if a saturated pixel (red above blue: not the blue link) lies on the pixel path uv, 'slack' if
+    a mid grey does (darker than the grid's lines, lighter than text and the hub), else 'unseen'."""
+    h, w = img.shape[:2]
+    px = [img[int(round(v)), int(round(u))] for u, v in uv if 0 <= round(u) < w and 0 <= round(v) < h]
+    if not px:
+        return "unseen"
+    px = np.array(px)
+    spread = px.max(axis=1) - px.min(axis=1)
+    if np.any((spread > 60) & (px[:, 0] > px[:, 2] + 40)):
+        return "taut"
+    value = px.mean(axis=1)
+    if np.any((spread < 25) & (value > 60) & (value < 190)):
+        return "slack"
+    return "unseen"
+
+
+def cable_look(img: np.ndarray, e, index: int) -> str:
+    """How cable ``index`` (0: +D, 1: -D) looks in the image: a coloured line ('taut') or a grey one ('slack').
+
+    Looked for across the cable, 30 % of the way from its anchor to the tip, over +-6 cm in the plane:
+    wide enough for the cable wherever the animation has moved it since (the tip swings by some
+    centimetres as drawn, a slack cable sags), narrow enough to meet neither the other cable nor the
+    link's axis, and away from the cable's label (at its middle).
+    """
+    rig = e.rig
+    anchor = np.array([0.0, rig.D if index == 0 else -rig.D, 0.0])
+    tip = np.array([rig.L, 0.0, 0.0])
+    along = anchor + 0.3 * (tip - anchor)
+    d = (tip - anchor) / np.linalg.norm(tip - anchor)
+    normal = np.array([-d[1], d[0], 0.0])
+    pts = along + np.linspace(-0.06, 0.06, 121)[:, None] * normal
+    h, w = img.shape[:2]
+    return looks_along(img, project(e.client.camera, rig_to_world(e, pts), w, h))
+
+
+def status_states(text: str) -> tuple[str, str]:
+    m = re.search(r"cable 1 \(\+D\): (taut|slack|off)[^·]*· cable 2 \(-D\): (taut|slack|off)", text)
+    assert m, text
+    return m.group(1), m.group(2)
+
+
+def wait_framed(pg: Page, e, seconds: float = 20.0) -> None:
+    """Until the browser's camera is the explorer's framing for the canvas's real aspect: the pixel tests
+    project with the camera the browser reports, and a reframe in the middle of them moves every cable."""
+    end = time.time() + seconds
+    while time.time() < end:
+        w, h = pg.page.evaluate("() => { const c = document.querySelector('canvas'); return [c.clientWidth, c.clientHeight]; }")
+        cam, framed = e.client.camera, e._framed
+        if h and framed is not None and abs(float(cam.aspect) / (w / h) - 1) < 0.03 \
+                and abs(framed[0] / float(cam.aspect) - 1) < 0.03 \
+                and np.allclose(np.asarray(cam.position, float), framed[1], atol=1e-3):
+            return
+        time.sleep(0.1)
+    raise AssertionError("the browser's camera never settled on the explorer's framing")
+
+
+def rendered_cables(pg: Page, e):
+    """(states from the page's status line, looks from the rendered pixels, image) at one moment, or None
+    when the status changed while the screenshot was taken."""
+    before = status_states(pg.text())
+    img = pg.canvas_image()
+    after = status_states(pg.text())
+    if before != after:
+        return None
+    return before, (cable_look(img, e, 0), cable_look(img, e, 1)), img
+
+
+def paused_cables_match_their_labels(pg: Page, e) -> None:
+    """Paused at a frame of the run with cable 1 taut and cable 2 slack, then at one the other way round
+    (reached by the page's step button): each time the rendered looks are the page's status."""
+    run = e.run
+    taut1 = np.flatnonzero((run.frame_T1 > 0.3) & (run.frame_T2 == 0))
+    taut2 = np.flatnonzero((run.frame_T2 > 0.3) & (run.frame_T1 == 0))
+    assert taut1.size and taut2.size
+    for i in (taut1[taut1.size // 2], taut2[taut2.size // 2]):
+        with e.lock:
+            e.t = float(run.frame_t[i]) - 1.0 / 30.0 + 1e-6
+        pg.button("step")                     # the page's step: one frame on, to frame i
+        time.sleep(1.2)
+        states, looks, _ = rendered_cables(pg, e)     # paused: nothing changes during the screenshot
+        assert "paused" in pg.text()
+        assert states == looks and looks[0] != looks[1], (states, looks, e.t)

@@ -40,3 +40,18 @@ def client():
 
     with TestClient(create_app(viser_port=None)) as c:
         yield c
+
+
+def pytest_terminal_summary(terminalreporter):
+    """A skipped golden guard is not a pass: say so in the summary, whatever ``-r`` asks for. The guards skip only
+    where numpy's or scipy's major version differs from the one their file records."""
+    skipped = [r for r in terminalreporter.stats.get("skipped", []) if "_golden.py" in r.nodeid]
+    if not skipped:
+        return
+    terminalreporter.section("golden guards SKIPPED, not passed", sep="=", yellow=True, bold=True)
+    reasons = {}
+    for report in skipped:
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        reasons.setdefault(reason, []).append(report.nodeid)
+    for reason, nodeids in reasons.items():
+        terminalreporter.line(f"{len(nodeids)} tests ({nodeids[0].split('::')[0]}): {reason}", yellow=True)

@@ -3,13 +3,20 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# The exact versions that pass, with their hashes (CPython 3.11, Linux x86-64): the tests' (the package, its test
+# tools, setuptools to build it) and the image's (the package and setuptools). `make lock` writes both.
+TEST_LOCK := requirements-test.lock
+LOCK := requirements.lock
 
-.PHONY: run test lint typecheck install bench screenshots clean
+.PHONY: run test lint typecheck install bench screenshots clean lock
 
-$(STAMP): pyproject.toml
+# The venv from the lock (every package pinned and hash-checked, nothing resolved), then the project itself,
+# editable, with no dependency of its own and built by the locked setuptools.
+$(STAMP): pyproject.toml $(TEST_LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[test]'
+	$(BIN)/pip install -q --require-hashes -r $(TEST_LOCK)
+	$(BIN)/pip install -q --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -43,6 +50,21 @@ bench: $(STAMP)
 # Only this target writes them: a test run never rewrites tracked files.
 screenshots: $(STAMP)
 	CABLELINK_SCREENSHOTS=1 $(BIN)/python -m pytest -q -m browser tests/server/test_browser.py
+
+# Both locks from pyproject.toml by uv (a pinned release, installed beside the venv), for CPython 3.11 on Linux
+# x86-64, with every file's hash. The pins already in the locks are kept; a dependency added to pyproject.toml
+# gets its newest release. `make lock UPGRADE=1` moves every pin to the newest release pyproject.toml allows.
+UV_VERSION := 0.13.15
+UV := $(VENV)/uv/bin/uv
+UV_COMPILE := $(UV) pip compile -q --generate-hashes --python-version 3.11 --python-platform x86_64-manylinux_2_28 \
+	--custom-compile-command "make lock" $(if $(UPGRADE),--upgrade)
+lock:
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	test -x $(UV) || $(BIN)/pip install -q --target $(VENV)/uv 'uv==$(UV_VERSION)'
+	$(BIN)/python -c "import tomllib; print(*tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires'], sep='\n')" | \
+	  $(UV_COMPILE) pyproject.toml - --extra test -o $(TEST_LOCK)
+	$(BIN)/python -c "import tomllib; print(*tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires'], sep='\n')" | \
+	  $(UV_COMPILE) pyproject.toml - -c $(TEST_LOCK) -o $(LOCK)
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -17,6 +17,7 @@ from fastapi import FastAPI, HTTPException
 from fastapi.responses import FileResponse, Response
 from fastapi_offline import FastAPIOffline
 
+from .. import __version__
 from . import api
 from .api import errors
 from .api.client_schema import for_generators
@@ -75,7 +76,7 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
         static_url="/vendor/docs",
         redoc_url=None,             # ReDoc fetches its logo from its CDN even when bundled; /docs is the contract
         title="cablelink",
-        version="0.1.0",
+        version=__version__,
         summary="Single-link flexible manipulator with two cables (Tang et al. 2021): frequencies, sweeps, "
                 "time simulation, calibration",
         description="REST API of the project's [conventions](/doc/conventions.md). Invalid input answers 422 with the field and the reason; "

@@ -1,22 +1,14 @@
 """GET /api/health: liveness, the explorer's real port, the limits."""
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from fastapi import APIRouter
 
+from ... import __version__
 from . import limits
 from .deps import State
 from .schemas import HealthAnswer
 
 router = APIRouter(tags=["health"])
-
-
-def _version() -> str:
-    try:
-        return version("cablelink")
-    except PackageNotFoundError:
-        return "0+unknown"
 
 
 @router.get("/health", operation_id="health", response_model=HealthAnswer, summary="Liveness and the 3D explorer's port")
@@ -25,6 +17,6 @@ def health(state: State) -> HealthAnswer:
     return HealthAnswer(
         status="degraded" if reason else "ok", reason=reason,
         scene_restarts=getattr(state.scene, "restarts", None),
-        version=_version(), viser_port=state.viser_port,
+        version=__version__, viser_port=state.viser_port,
         limits={n.lower(): float(getattr(limits, n)) for n in dir(limits) if n.startswith("MAX_") or n == "HEAVY_JOBS"},
     )

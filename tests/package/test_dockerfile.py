@@ -3,10 +3,17 @@
 The Dockerfile is parsed; its COPY lines copy from the repository into a
 temporary /app, its RUN lines that install (pip, python) run there with the
 fresh venv first on PATH, and the installed ``cablelink`` must then compute
-Table 2 and build the app. So the image cannot drift from the project.
+Table 2, build the app and answer its HEALTHCHECK. So the image cannot drift from the project.
+
+Offline: the replay installs with no package index at all (``PIP_NO_INDEX``, the machine's pip configuration
+ignored), from a local folder holding exactly the files of requirements.lock, each checked against the lock's
+hash. So the lock alone builds the image: nothing is resolved, nothing else downloaded. The folder is made once
+per lock by ``pip download`` of the lock (the one step that needs PyPI, or pip's cache) and kept in the venv
+(``<venv>/cablelink-wheelhouse/<lock digest>``).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shlex
@@ -56,7 +63,13 @@ def test_dockerfile_shape(root):
     first_pip = next(i for i, (k, a) in enumerate(ins) if k == "RUN" and "pip install" in a)
     first_code = next(i for i, (k, a) in enumerate(ins) if k == "COPY" and ("solver" in a or "server" in a))
     assert first_pip < first_code
-    assert all("pyproject.toml" in a for k, a in ins[:first_pip] if k == "COPY")
+    # ... from the lock alone, every file's hash checked, nothing resolved
+    assert [a for k, a in ins[:first_pip] if k == "COPY"] == ["requirements.lock ./"]
+    assert ins[first_pip][1] == "pip install --require-hashes --no-deps -r requirements.lock"
+    assert all("--no-deps" in a for k, a in ins if k == "RUN" and "pip install" in a)
+    assert all("--no-build-isolation" in a for k, a in ins if k == "RUN" and "pip wheel" in a)
+    health = [a for k, a in ins if k == "HEALTHCHECK"]
+    assert len(health) == 1 and "http://127.0.0.1:8000/api/health" in health[0] and "urllib" in health[0]
     user = [a for k, a in ins if k == "USER"]
     assert user and user[-1] not in ("root", "0")
     assert keys.index("USER") > max(i for i, (k, _) in enumerate(ins) if k == "RUN")
@@ -64,7 +77,23 @@ def test_dockerfile_shape(root):
     assert {"8000", "8080"} <= set(expose)
     cmd = json.loads(next(a for k, a in ins if k == "CMD"))
     assert cmd[:2] == ["cablelink", "serve"] and "--host" in cmd and cmd[cmd.index("--host") + 1] == "0.0.0.0"
-    assert "http" not in dockerfile.read_text().split("FROM", 1)[1].replace("http://localhost", "")   # no downloads
+    assert "http" not in dockerfile.read_text().split("FROM", 1)[1].replace("http://127.0.0.1", "")   # no downloads
+
+
+def wheelhouse(root: Path) -> Path:
+    """A folder of exactly the files requirements.lock pins (hash-checked), made once per lock (module docstring)."""
+    lock = root / "requirements.lock"
+    house = Path(sys.prefix) / "cablelink-wheelhouse" / hashlib.sha256(lock.read_bytes()).hexdigest()[:16]
+    if not (house / ".complete").exists():
+        part = house.with_name(house.name + ".part")
+        shutil.rmtree(part, ignore_errors=True)
+        r = subprocess.run([sys.executable, "-m", "pip", "download", "-q", "--require-hashes", "--no-deps", "-r",
+                            str(lock), "-d", str(part)], capture_output=True, text=True, timeout=900)
+        assert r.returncode == 0, f"pip download of the lock:\n{r.stderr[-2000:]}"
+        (part / ".complete").touch()
+        shutil.rmtree(house, ignore_errors=True)
+        part.rename(house)
+    return house
 
 
 def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
@@ -72,9 +101,11 @@ def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
     image.mkdir()
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHONPATH", "CABLELINK_"))}
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("VIRTUAL_ENV", "PYTHONPATH", "CABLELINK_", "PIP_"))}
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["VIRTUAL_ENV"] = str(venv)
+    # offline: no index, no configuration of this machine, only the lock's files
+    env.update(PIP_NO_INDEX="1", PIP_FIND_LINKS=str(wheelhouse(root)), PIP_CONFIG_FILE=os.devnull)
     workdir = image
     ran = []
     for key, arg in instructions((root / "Dockerfile").read_text()):
@@ -132,6 +163,11 @@ def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
                                      data=b'{"scenario": "tang2021-copper"}', headers={"content-type": "application/json"})
         ans = json.loads(urllib.request.urlopen(req, timeout=10).read())
         assert ans["with_cables_hz"][0] == pytest.approx(2.003453, rel=1e-5)
+        # the image's HEALTHCHECK, run as Docker runs it (a shell command in the container), on this port
+        check = next(a for k, a in instructions((root / "Dockerfile").read_text()) if k == "HEALTHCHECK")
+        command = check.split(" CMD ", 1)[1].replace("127.0.0.1:8000", f"127.0.0.1:{port}")
+        r = subprocess.run(["sh", "-c", command], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
     finally:
         proc.send_signal(signal.SIGINT)
         try:

@@ -30,12 +30,16 @@ of the code must still fail:
   - ``RTOL = 1e-5``. The smallest standard error of a fitted parameter in these answers is 1.65e-3 of its
     value (k_hub of the unmatched set), so RTOL is 165 times below a physical difference; the largest
     drift of a parameter under the kernel variants is 8.5e-7 (k_s of the paper's point_mass+hinge pair), of any
-    other float 5.8e-6 (the standard error of a parameter pinned at a bound): RTOL is above both.
+    other float 5.8e-6 (the standard error of a parameter pinned at a bound): RTOL is above both. A fitted
+    parameter may also move by ``SE_FRACTION = 1e-3`` of its own standard error (a parameter the data hardly
+    determine, the mirror set's point mass, m = 8.0 +- 6.6 g, moves 3.3e-6 of its value on other kernels).
   - ``RTOL_LOOSE = 1e-3`` for standard errors (``uncertainty``, ``*_se*``, ``sigma_hz``: a standard error is
     itself uncertain by ``1/sqrt(2 dof)``, 20 % or more), the identification's stabilisation diagram (the poles
     of over-ordered models, most of them spurious; measured 5.4e-5 on a damping ratio) and a located effect's
     scan ``profile`` (two Gauss-Newton steps per station, kept where they lower chi2: not converged, so roundoff
-    moves it; measured 2.3e-5).
+    moves it; measured 2.3e-5), and ``separation_sigma`` (how many standard errors two candidates' predictions
+    of a measurement differ: a ratio of differences of nearly equal predictions, measured 4.1e-6 in the mirror
+    set; it ranks what to measure next, where a thousandth of a standard error is no difference).
   - ``ATOL`` for the quantities that are zero for an exact fit, far below what the verdict could notice:
     1e-5 percentage points (``*_pct``; a thousandth of the listed frequencies' noise, 0.01 %), 1e-4 in units of
     the noise (``noise_ratio``, ``*_sigma``, chi2 and the scores: one standard error changes chi2 by 1), 1e-9 for
@@ -172,6 +176,8 @@ def major_version_change(recorded: str) -> str | None:
 
 RTOL = 1e-5
 RTOL_LOOSE = 1e-3
+#: a fitted parameter may also move by this fraction of its own standard error
+SE_FRACTION = 1e-3
 #: ranked lists: list key -> (the name an item is matched by, the value it is ranked by)
 RANKED = {"candidates": ("effect", "score"), "measure_next": ("what", "separation_sigma")}
 #: (set, candidate) pairs whose fit lands in one of two basins by roundoff (see the docstring)
@@ -182,7 +188,7 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 def _tolerance(key: str, path: str, ref: float) -> float:
     """|now - golden| allowed for the float ``ref`` under dict key ``key`` at ``path`` (docstring)."""
     loose = ("/uncertainty/" in path or "_se" in key or key == "sigma_hz" or "/stabilisation" in path
-             or "/profile/" in path)
+             or "/profile/" in path or key == "separation_sigma")
     if key.endswith("_pct"):
         atol = 1e-5
     elif key in ("chi2", "chi2_after", "chi2_before", "score", "bic", "aicc", "noise_ratio") or key.endswith("_sigma"):
@@ -248,9 +254,10 @@ def _ranked_differences(now: list, ref: list, path: str, name_key: str, rank_key
         differences(c, by_name[name], f"{path}[{name}]", out, drift)
 
 
-def differences(now, ref, path="", out=None, drift=None) -> list[str]:
+def differences(now, ref, path="", out=None, drift=None, standard_errors=None) -> list[str]:
     """Every place where ``now`` and ``ref`` (parsed JSON) differ beyond the tolerances of the module docstring;
-    ``drift`` (a list) collects ``(|now - ref| / tolerance, path)`` of every float that differs."""
+    ``drift`` (a list) collects ``(|now - ref| / tolerance, path)`` of every float that differs;
+    ``standard_errors`` are those of the fitted parameters in ``ref`` (a fit's ``uncertainty``)."""
     out = [] if out is None else out
     key = path.rsplit("/", 1)[-1].split("[", 1)[0]
     if isinstance(ref, dict):
@@ -263,8 +270,9 @@ def differences(now, ref, path="", out=None, drift=None) -> list[str]:
                 out.append(f"{path}: keys differ ({set(now) ^ set(ref)})")
                 return out
             pairs = list(zip(now, ref))
+        errors = ref.get("uncertainty") if isinstance(ref.get("uncertainty"), dict) else None
         for a, b in pairs:
-            differences(now[a], ref[b], f"{path}/{b}", out, drift)
+            differences(now[a], ref[b], f"{path}/{b}", out, drift, errors if b == "parameters" else standard_errors)
     elif isinstance(ref, list):
         if not isinstance(now, list) or len(now) != len(ref):
             out.append(f"{path}: length {len(now) if isinstance(now, list) else now!r}, golden {len(ref)}")
@@ -279,6 +287,9 @@ def differences(now, ref, path="", out=None, drift=None) -> list[str]:
                 out.append(f"{path}: {now!r}, golden {ref!r}")
         elif now != ref:
             tolerance = _tolerance(key, path, ref)
+            se = (standard_errors or {}).get(key)
+            if isinstance(se, float) and math.isfinite(se):
+                tolerance = max(tolerance, SE_FRACTION * se)
             if drift is not None:
                 drift.append((abs(now - ref) / tolerance if tolerance else math.inf, path))
             if abs(now - ref) > tolerance:

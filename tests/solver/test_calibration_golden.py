@@ -2,8 +2,8 @@
 
 ``tests/solver/data/calibration_golden.json`` holds the full JSON answers of
 :func:`solver.calibration.calibrate_manifest` for six sets, computed by the code as it was before the split
-(commit of this file). Every answer must come back identical, every float equal (``==``, NaN equal to NaN),
-every key and list in place. The sets cover every path of the calibration:
+(commit of this file). Every answer must come back with every key, list and non-float in place and every float
+within the tolerances below. The sets cover every path of the calibration:
 
 * an in-library effect (a stiff hub spring missing) found and explained, an effect not applicable;
 * a located effect (a point mass) found by the station scan, its profile and minimum;
@@ -42,15 +42,14 @@ of the code must still fail:
     set; it ranks what to measure next, where a thousandth of a standard error is no difference).
   - ``ATOL`` for the quantities that are zero for an exact fit, far below what the verdict could notice:
     1e-5 percentage points (``*_pct``; a thousandth of the listed frequencies' noise, 0.01 %), 1e-4 in units of
-    the noise (``noise_ratio``, ``*_sigma``, chi2 and the scores: one standard error changes chi2 by 1), 1e-9 for
-    p-values,
-    1e-12 s and 1e-6 us for the clock's jitter; else 0. The mirror set's fit is exact to its FE truth within
+    the noise (``noise_ratio``, ``*_sigma``, chi2 and the scores: a residual of one standard error adds 1 to
+    chi2), 1e-9 for p-values, 1e-12 s and 1e-6 us for the clock's jitter; else 0. The mirror set's fit is exact to its FE truth within
     roundoff (2.6e-7 % rms, 9e-6 standard errors, chi2 1e-10), measured on other kernels 6e-8 %, 2e-6, 6e-12.
 * numbers printed in strings (the headline, the labels of ``predictions_hz``) within one unit of their last
   printed digit, or both below 1e-6 (an exact fit's residual, as above); the text around them exactly;
-* ranked lists (``candidates`` by score, ``measure_next`` by separation) matched by name: the order must agree
-  except between neighbours whose ranking values agree within the tolerance (two equal separations, 4.3546199526,
-  may come in either order).
+* ranked lists (``candidates``, ranked by score; ``measure_next``, by separation) matched by name: the golden
+  order, except that neighbours whose ranking values agree within the tolerance may swap (two equal
+  separations, 4.3546199526, come in either order).
 
 One candidate is a roundoff branch and not compared beyond its name and parameter keys
 (:data:`ROUNDOFF_BRANCHES`): in the paper's experiment the pair ``point_mass+link_density`` refines, from its

@@ -153,13 +153,20 @@ def _confined(base: Path, rel: str, where: str, confine: bool) -> Path:
     return full
 
 
-def _check_params(table, where: str) -> dict:
+def _check_params(table, where: str, allow_cables: bool = False) -> dict:
+    """The rig parameters of a ``[params]`` table checked; ``cables`` (true/false, the records' default) only
+    where ``allow_cables`` (the manifest's ``[params]``; a record says it with its own ``cables``)."""
     if not isinstance(table, dict):
         raise ParameterError(where, "must be a table of parameters")
-    out = {}
+    out: dict[str, float | bool] = {}
     for key, value in table.items():
         if key == "cables":
-            raise ParameterError(f"{where}.cables", "cables belongs to the record itself (cables = true/false)")
+            if not allow_cables:
+                raise ParameterError(f"{where}.cables", "cables belongs to the record itself (cables = true/false)")
+            if not isinstance(value, bool):
+                raise ParameterError(f"{where}.cables", f"must be true or false, got {value!r}")
+            out[key] = value
+            continue
         if key not in _RIG_PARAMS:
             raise _unknown(f"{where}.{key}", key, _RIG_PARAMS)
         if key in INF_IS_NONE and (value is None or (isinstance(value, str) and value.lower() == "inf")):
@@ -514,7 +521,8 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
             if err.name.startswith(label):
                 raise
             raise ParameterError(f"{label}:scenario", f"{err.name}: {err.reason}") from None
-    common = _check_params(data.get("params", {}), f"{label}:params")
+    common = _check_params(data.get("params", {}), f"{label}:params", allow_cables=True)
+    default_cables = common.pop("cables", None)       # [params] cables: every record's unless it says its own
     recs = data.get("record")
     if not recs:
         raise ParameterError(f"{label}:record", "no [[record]] tables")
@@ -540,9 +548,13 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
             raise ParameterError(f"{where}.name", f"duplicate record name {name!r}")
         names.add(name)
         if "cables" not in r:
-            if base_rig is None:
-                raise ParameterError(f"{where}.cables", "missing (cables = true or false) and no scenario to take it from")
-            cables = base_rig.cables
+            if default_cables is not None:
+                cables = default_cables
+            elif base_rig is None:
+                raise ParameterError(f"{where}.cables", "missing (cables = true or false, in the record or in "
+                                                        "[params]) and no scenario to take it from")
+            else:
+                cables = base_rig.cables
         else:
             cables = r["cables"]
         if not isinstance(cables, bool):
@@ -550,7 +562,9 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
         own = _check_params(r.get("params", {}), f"{where}.params")
         values = {**common, **own}
         if base_rig is None:
-            missing = [n for n in ("EI", "rho", "L", "mp", "Jp", "D", "k") if n not in values]
+            # a rig without cables needs no cable bar (D) and no cable stiffness (k)
+            needed = ("EI", "rho", "L", "mp", "Jp") + (("D", "k") if cables else ())
+            missing = [n for n in needed if n not in values]
             if missing:
                 raise ParameterError(f"{where}.params.{missing[0]}",
                                      f"missing: no scenario and not given in [params] or [record.params] "

@@ -80,8 +80,12 @@ def format_answer(answer: dict) -> str:
 
     unexplained = answer.get("not_explained_by_model") or []
     if unexplained:
-        out.append(f"not explained by the model (no model mode within a factor {math.exp(MATCH_TOL):.3g}): "
-                   + ", ".join(f"{u['record']} {u['frequency_hz']:.4f} Hz" for u in unexplained))
+        reasons = {(r["name"], u["frequency_hz"]): u["reason"] for r in answer["records"]
+                   for u in (r.get("matching") or {}).get("unmatched", [])}
+        out.append("not explained by the model (left out of every fit):")
+        out += [f"  {u['record']} {u['frequency_hz']:.4f} Hz: "
+                + reasons.get((u["record"], u["frequency_hz"]),
+                              f"no model mode within a factor {math.exp(MATCH_TOL):.3g}") for u in unexplained]
     gof = answer["goodness_of_fit"]
     out += ["", f"effect: {answer['effect']}" + (f"  ({params})" if params else ""),
             f"explained: {'yes' if answer['explained'] else 'no'}  (chi2 = {gof['chi2']:.4g} for {gof['dof']} dof, "
@@ -107,7 +111,8 @@ def format_answer(answer: dict) -> str:
             ps += f" (+{len(c['minima']) - 1} other station{'s' if len(c['minima']) > 2 else ''})"
         crow.append([c["effect"], ps or "-", _fmt(c["rms_pct"], "{:.4g}"), _fmt(c["chi2"], "{:.4g}"),
                      _fmt(c["score"], "{:.4g}"), "yes" if c["significant"] else "no",
-                     "yes" if c["explained"] else "no", c.get("note", "")])
+                     "yes" if c["explained"] else "no",
+                     c.get("note") or ("implausible: " + c["implausible"] if c.get("implausible") else "")])
     out.append(table(["effect", "parameters", "rms after [%]", "chi2", "score", "significant", "explains", "note"], crow))
     nxt = answer.get("measure_next") or []
     if nxt:
@@ -116,6 +121,8 @@ def format_answer(answer: dict) -> str:
             preds = "; ".join(f"{k}: {v:.4g} Hz" for k, v in m["predictions_hz"].items())
             out.append(f"  {m['what']}: {preds}  (se {m['expected_se_hz']:.2g} Hz, "
                        f"{m['separation_sigma']:.3g} sigma apart)")
+    if answer.get("measure_next_note"):
+        out += ["", "what to measure next: " + answer["measure_next_note"]]
     return "\n".join(out)
 
 

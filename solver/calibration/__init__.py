@@ -2,8 +2,9 @@
 explains it (issues 4, 11, 14).
 
 Every record's structural components are matched to the declared model's
-modes (:mod:`.matching`; a component a factor 1.5 from every mode stays
-unmatched, "not explained by the model"), weighted by its standard error and a
+modes (:mod:`.matching`: in order, at the record's common ratio; a component
+off that ratio by more than the others' spread, or a factor 1.5 from every
+mode, stays unmatched, "not explained by the model"), weighted by its standard error and a
 relative model-error floor (:mod:`.observations`). Each effect of the library
 (:mod:`.effects`) is fitted to all records at once by weighted least squares
 with the exact solver (:mod:`.least_squares`, :mod:`.fit`); the located ones
@@ -18,7 +19,7 @@ Modules, one object or algorithm each:
 ====================  ======================================================================
 ``run``               :func:`calibrate` (records to the answer), :func:`calibrate_manifest`
 ``measured``          :class:`MeasuredRecord`, :func:`measured_records` (identification), the band
-``matching``          :func:`match_modes` (one-to-one, unmatched beyond ``MATCH_TOL`` = ln 1.5)
+``matching``          :func:`~.matching.assign` (order-preserving, common ratio, outliers), :func:`match_modes`
 ``observations``      the matched components and their weights; the model-error floor (its why)
 ``effects``           the effect library: parameters, ranges, starts, how each changes a Rig
 ``fit``               :class:`~.fit.Fit`: residuals, chi2, BIC/AICc, the uncertainty s^2 (J^T J)^-1
@@ -27,6 +28,7 @@ Modules, one object or algorithm each:
 ``located``           the station scan, the chi2 profile, its minima, the mirror note
 ``candidate``         the fit of one candidate (dispatch to the three above)
 ``pairs``             two effects at once: which pairs, their starts, their fits
+``plausibility``      physical ranges of the parameters: an implausible fit is listed, never chosen
 ``verdict``           the significance rule, the decision, ``explained``, the headline
 ``next_measurement``  :func:`measure_next`: what would separate the best candidates
 ``answer``            the JSON answer (docs/conventions.md), parameters under the conventions' names

@@ -10,11 +10,16 @@ from .effects import EFFECTS
 from .fit import Fit
 from .located import MIRROR_NOTE
 from .measured import record_band
-from .next_measurement import measure_next
+from .next_measurement import measure_next, measure_next_note
 from .observations import Obs
+from .plausibility import plausible_ranges
 from .verdict import ALPHA, explained, goodness_of_fit, headline, noise_ratio, significant
 
-__all__ = ["calibration_answer", "public_parameters"]
+__all__ = ["calibration_answer", "public_parameters", "IMPLAUSIBLE_BIC_MARGIN"]
+
+#: an implausible candidate is named in the headline when its BIC is below the reported one's plus this margin
+#: (Kass & Raftery: a BIC difference below 2 is "not worth more than a bare mention", i.e. it fits as well)
+IMPLAUSIBLE_BIC_MARGIN = 2.0
 
 
 def _stats(err):
@@ -65,9 +70,14 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
     if is_explained:
         best = chosen
     else:
-        pool = [f for f in ranked if not f.note] or ranked
+        pool = [f for f in ranked if f.eligible] or [f for f in ranked if not f.implausible] or [none]
         best = chosen if chosen is not none else (pool[0] if pool else none)
     reported = chosen if is_explained else none          # never the explanation when not explained
+    # a candidate that fits as well as the reported one or better (BIC within IMPLAUSIBLE_BIC_MARGIN or lower) but
+    # is outside the physical ranges: named in the headline
+    shown = chosen if is_explained else best
+    implausible_above = next((f for f in ranked if f.implausible and not f.note
+                              and f.bic < shown.bic + IMPLAUSIBLE_BIC_MARGIN), None)
     e0 = none.errors(recs)
     e1 = reported.errors(recs)
     eb = best.errors(recs)
@@ -93,6 +103,7 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
             "best_candidate_error_pct": _full(o, 100 * (mb - o.freqs) / o.freqs, size),
             "residual_sigma": _full(o, (mb - o.freqs) / o.sigma, size),
             "unmatched_hz": unmatched,
+            "matching": o.assignment.to_json(r.freqs, o.model0) if o.assignment is not None else None,
             "band_hz": [x if math.isfinite(x) else None for x in record_band(r)],
             "harmonics_hz": list(r.harmonics_hz),
             "identification": ident.to_json() if ident is not None else None,
@@ -104,7 +115,8 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
         c = {"effect": f.name, **_named(f),
              "rms_pct": _stats(f.errors(recs))["rms_pct"], "score": f.bic, "bic": f.bic, "aicc": f.aicc,
              "chi2": f.chi2, "n_parameters": f.p, "p_value": goodness_of_fit(f, floor)["p_value"],
-             "explained": explained(f), "significant": significant(none, f, m), "note": f.note}
+             "explained": explained(f), "significant": significant(none, f, m), "note": f.note,
+             "implausible": f.implausible or None}
         if f.profile is not None:
             c["profile"] = f.profile
             c["minima"] = [_minimum_json(recs, g) for g in f.minima]
@@ -125,7 +137,7 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
         "effect": reported.name,
         **_named(reported),
         "explained": bool(is_explained),
-        "headline": headline(is_explained, chosen, best, _stats(eb)["rms_pct"], floor),
+        "headline": headline(is_explained, chosen, best, _stats(eb)["rms_pct"], floor, implausible_above),
         "goodness_of_fit": goodness_of_fit(reported if is_explained else best, floor),
         "best_candidate": {"effect": best.name, **_named(best),
                            "rms_pct": _stats(eb)["rms_pct"], "noise_ratio": noise_ratio(best),
@@ -143,6 +155,8 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
                      f"its chi2 drops by more than the chi2(p) quantile at 1 - {ALPHA}/{m} ({m} candidates, "
                      f"Bonferroni) and is explained when chi2 is below its {1 - ALPHA:.0%} quantile for n - p dof",
         "not_applicable": skipped,
+        "plausible_ranges": plausible_ranges(recs),
+        "implausible": [{"effect": f.name, "reason": f.implausible} for f in ranked if f.implausible],
         "failed": [{"effect": f.name, "note": f.note} for f in failed],
     }
     if best.minima:
@@ -151,4 +165,5 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
         if len(best.minima) > 1:
             out["mirror_note"] = MIRROR_NOTE
     out["measure_next"] = measure_next(recs, none, ranked, is_explained, floor)
+    out["measure_next_note"] = measure_next_note(out["measure_next"], ranked, is_explained)
     return out

@@ -60,6 +60,12 @@ class Fit:
     profile: dict | None = None         # located effects: chi2 over the station
     minima: list = field(default_factory=list)   # located effects: every separate minimum within the noise
     effect: object = None
+    implausible: str = ""               # why its parameters leave the physical ranges (.plausibility), or ""
+
+    @property
+    def eligible(self) -> bool:
+        """Can be chosen, be the best candidate or be compared: no bound note and physically plausible."""
+        return not self.note and not self.implausible
 
     @classmethod
     def failed(cls, effect, n: int, p: int, note: str, x, phys=None, profile=None) -> Fit:

@@ -18,18 +18,19 @@ a one-mode fit by -0.045 % (reference figures), so 0.05 %. Effects outside
 the library leave 1.4-2.6 % rms (the issue's FE sets) and 2.3-5.9 % in the
 tests here, 40-120 times this floor plus the noise.
 
-The components a record's declared model cannot match (:func:`.matching.match_modes`
-with :data:`.matching.MATCH_TOL`) are left out here, once, at the declared model.
+The components a record's declared model cannot match (:func:`.matching.assign`: an
+order-preserving assignment at the record's common ratio, outliers by the others'
+spread) are left out here, once, at the declared model.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..frequencies import natural_frequencies
 from ..parameters import ParameterError, check_number
-from .matching import MATCH_TOL, match_modes
+from .matching import Assignment, assign
 from .measured import MeasuredRecord
 
 __all__ = ["DEFAULT_MODEL_FLOOR_PCT", "check_model_floor", "Obs", "observations", "n_model_modes", "n_components"]
@@ -59,6 +60,9 @@ class Obs:
     keep: np.ndarray            # indices into rec.freqs
     freqs: np.ndarray
     sigma: np.ndarray           # sqrt(se^2 + (floor f)^2) [Hz]
+    match0: np.ndarray | None = None        # the declared model's mode of each kept component (None: no model)
+    assignment: Assignment | None = None    # the declared model's matching (None: no model)
+    model0: np.ndarray = field(default_factory=lambda: np.zeros(0))   # the declared model's modes [Hz]
 
     @property
     def rig(self):
@@ -81,7 +85,7 @@ def n_model_modes(obs: list[Obs]) -> list[int]:
 
 def observations(recs: list[MeasuredRecord], floor_pct: float) -> list[Obs]:
     """Split every record's components into matched ones (fitted) and unmatched ones (not explained by the
-    model): the assignment at the declared model with the tolerance :data:`.matching.MATCH_TOL`."""
+    model): :func:`.matching.assign` at the declared model."""
     obs = []
     for r in recs:
         n = _model_modes(r)
@@ -90,12 +94,14 @@ def observations(recs: list[MeasuredRecord], floor_pct: float) -> list[Obs]:
         except ParameterError:
             model = None
         if model is None:
-            keep = np.arange(r.freqs.size)
+            keep, match0, assignment, model = np.arange(r.freqs.size), None, None, np.zeros(0)
         else:
-            j = match_modes(r.freqs, model, MATCH_TOL)
-            keep = np.flatnonzero(j >= 0)
+            assignment = assign(r.freqs, model)
+            keep = np.flatnonzero(assignment.modes >= 0)
+            match0 = assignment.modes[keep]
         f, se = r.freqs[keep], r.se[keep]
-        obs.append(Obs(rec=r, keep=keep, freqs=f, sigma=np.sqrt(se**2 + (floor_pct / 100.0 * f) ** 2)))
+        obs.append(Obs(rec=r, keep=keep, freqs=f, sigma=np.sqrt(se**2 + (floor_pct / 100.0 * f) ** 2),
+                       match0=match0, assignment=assignment, model0=model))
     return obs
 
 

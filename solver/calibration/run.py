@@ -16,6 +16,7 @@ from .matching import MATCH_TOL, match_all
 from .measured import MeasuredRecord, measured_records
 from .observations import DEFAULT_MODEL_FLOOR_PCT, check_model_floor, n_components, n_model_modes, observations
 from .pairs import fit_pairs
+from .plausibility import implausible_reason
 from .verdict import choose, explained
 
 __all__ = ["calibrate", "calibrate_manifest"]
@@ -37,9 +38,12 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     n = n_components(obs)
     if n == 0:
         raise ParameterError("records", "no identified component is within a factor "
-                                        f"{math.exp(MATCH_TOL):.2g} of a model mode")
+                                        f"{math.exp(MATCH_TOL):.2g} of a model mode (at the records' common ratio)")
     model0 = model_frequencies(obs, None, {}, n_modes)
-    matches0 = match_all(obs, model0)
+    # the declared model's matching is the one that decided the kept components (order-preserving, at the
+    # record's common ratio); a record without a model (ParameterError) is matched now, no tolerance
+    fresh = match_all(obs, model0)
+    matches0 = [o.match0 if o.match0 is not None else m for o, m in zip(obs, fresh)]
     r0 = residual(obs, model0, matches0)
     none = Fit("none", (), {}, np.zeros(0), float(r0 @ r0), n, 0, model0, matches0, {})
     candidates = [EFFECTS[nm] for nm in names if EFFECTS[nm].applies(obs)]
@@ -49,9 +53,14 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         if progress:
             progress(f"fitting {eff.name}", 0.3 + 0.5 * i / max(len(candidates), 1))
         fits.append(fit_candidate(obs, eff, n_modes))
+    for f in fits:
+        f.implausible = implausible_reason(f, obs) if f.ok else ""
     ok = sorted([f for f in fits if f.ok and f.p < n], key=lambda f: f.bic)
-    # one effect is not enough: pairs, started from the singles' solutions
-    pair_fits = fit_pairs(obs, ok, n, n_modes, progress) if pairs and len(ok) > 1 and not explained(ok[0]) else []
+    # one effect is not enough (or the best is not physical): pairs, started from the singles' solutions
+    pair_fits = (fit_pairs(obs, ok, n, n_modes, progress)
+                 if pairs and len(ok) > 1 and (not explained(ok[0]) or ok[0].implausible) else [])
+    for f in pair_fits:
+        f.implausible = implausible_reason(f, obs) if f.ok else ""
     ok_pairs = sorted([f for f in pair_fits if f.ok and f.p < n], key=lambda f: f.bic)
     m = len(ok) + len(ok_pairs)             # the one candidate count of the flag and the decision
     chosen = choose(none, ok, ok_pairs, m)

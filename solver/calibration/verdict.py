@@ -9,7 +9,8 @@ reference when ``(chi2_ref - chi2)/s^2`` exceeds the chi2(p - p_ref) quantile
 at ``1 - ALPHA/m``, with ``m`` **one** candidate count, the number of
 candidates fitted (singles and pairs; Bonferroni, ALPHA = 0.01). The chosen
 effect is the best eligible single by BIC if significant over ``none``; a fit
-pinned at a bound of its range is listed, never chosen. Pairs
+pinned at a bound of its range or outside the physical ranges
+(:mod:`.plausibility`, ``implausible``) is listed, never chosen. Pairs
 (:mod:`.pairs`) are tried only when the best single is not explained; the
 best eligible pair replaces the choice when its BIC is lower and it is
 significant over ``none`` and over the chosen single (when that single has
@@ -83,11 +84,11 @@ def noise_ratio(fit: Fit) -> float:
 def choose(none: Fit, ok: list[Fit], ok_pairs: list[Fit], m: int) -> Fit:
     """The chosen fit (``none`` when nothing is significant) from the singles ``ok`` and the pairs ``ok_pairs``,
     each ranked by BIC, ``m`` fits in all (the rule of the module's docstring)."""
-    eligible = [f for f in ok if not f.note]
+    eligible = [f for f in ok if f.eligible]
     chosen = none
     if eligible and significant(none, eligible[0], m):
         chosen = eligible[0]
-    eligible_pairs = [f for f in ok_pairs if not f.note]
+    eligible_pairs = [f for f in ok_pairs if f.eligible]
     if eligible_pairs:
         bp = eligible_pairs[0]
         # over a single with fewer parameters the pair must be significantly better; with as many (a located
@@ -104,12 +105,18 @@ def describe(fit: Fit) -> str:
     return f"{fit.name} ({ps})" if ps else fit.name
 
 
-def headline(is_explained: bool, chosen: Fit, best: Fit, rms_best: float, floor: float) -> str:
-    """The answer's one-line verdict (``explained: ...`` or ``not explained: ...``)."""
+def headline(is_explained: bool, chosen: Fit, best: Fit, rms_best: float, floor: float,
+             implausible: Fit | None = None) -> str:
+    """The answer's one-line verdict (``explained: ...`` or ``not explained: ...``); ``implausible``, a candidate
+    ranked above the reported one but outside the physical ranges (:mod:`.plausibility`), is named as such."""
     if is_explained:
         what = "the declared model" if chosen.name == "none" else describe(chosen)
         gof = goodness_of_fit(chosen, floor)
-        return (f"explained: {what} leaves {rms_best:.3g} % rms, consistent with the noise "
+        text = (f"explained: {what} leaves {rms_best:.3g} % rms, consistent with the noise "
                 f"(chi2 = {gof['chi2']:.3g} for {gof['dof']} dof, p = {gof['p_value']:.2g})")
-    who = "the declared model" if best.name == "none" else f"the best candidate {describe(best)}"
-    return f"not explained: {who} leaves {rms_best:.3g} % rms, {noise_ratio(best):.3g} times the noise"
+    else:
+        who = "the declared model" if best.name == "none" else f"the best candidate {describe(best)}"
+        text = f"not explained: {who} leaves {rms_best:.3g} % rms, {noise_ratio(best):.3g} times the noise"
+    if implausible is not None:
+        text += f"; {describe(implausible)} fits as well or better but is implausible ({implausible.implausible})"
+    return text

@@ -160,3 +160,34 @@ def test_the_old_pairing_would_inflate_the_error_before(tmp_path):
     m = _list_manifest(tmp_path / "m.toml", [("nocable", False, f)])
     a = calibrate_manifest(m, effects=["hub_compliance"])
     assert a["error_before"]["rms_pct"] == pytest.approx(new_rms, rel=1e-9)
+
+
+def test_a_recorded_spurious_line_40pct_off_through_the_command_line(tmp_path, capsys):
+    """A synthetic laser record (FE modes of a rig with a hub spring the manifest lacks) whose mode 3 is not
+    excited and which carries a decaying line 40 % above it instead: identified, the line is unmatched with
+    its reason, the hub spring found; the error before is that of the true modes."""
+    from cablelink.solver.synthetic import free_decay, instrument_record, write_csv
+
+    truth = Rig(cables=False).replace(k_hub=5.0)
+    _, _, info = free_decay(truth, duration=12.0, fs=200.0, rng=3)
+    f = np.array(info["frequencies_hz"], float)
+    f[2] *= 1.4
+    stamps, y, _ = instrument_record({**info, "frequencies_hz": f}, duration=12.0, fs=200.0, rng=3)
+    write_csv(tmp_path / "r.csv", stamps, y)
+    (tmp_path / "m.toml").write_text('scenario = "tang2021-steel"\n[[record]]\nname = "r"\nfile = "r.csv"\n'
+                                     "cables = false\n")
+    out = tmp_path / "a.json"
+    assert main(["calibrate", str(tmp_path / "m.toml"), "--effects", "hub_compliance", "--json", str(out)]) == 0
+    a = json.loads(out.read_text())
+    (rec,) = a["records"]
+    spurious = [x for x in rec["measured_hz"] if abs(x / f[2] - 1) < 0.01]
+    assert len(spurious) == 1 and rec["unmatched_hz"] == spurious
+    assert "off the common ratio" in rec["matching"]["unmatched"][0]["reason"]
+    kept = [(x, j - 1) for x, j in zip(rec["measured_hz"], rec["model_mode"]) if j is not None]
+    assert [j for _, j in kept] == [k for k in (0, 1, 3, 4) if any(abs(x / f[k] - 1) < 0.01 for x, _ in kept)]
+    model = natural_frequencies(Rig(cables=False), 8)
+    expected = math.sqrt(np.mean([(100 * (model[j] - x) / x) ** 2 for x, j in kept]))
+    assert a["error_before"]["rms_pct"] == pytest.approx(expected, rel=1e-9)
+    assert a["effect"] == "hub_compliance" and abs(a["parameters"]["k_hub"] / 5.0 - 1) < 0.01
+    text = capsys.readouterr().out
+    assert f"r {spurious[0]:.4f} Hz: +" in text and "off the common ratio" in text

@@ -21,8 +21,8 @@ assigned to the model's modes (ascending) in three steps:
    is monotone by construction. ``c`` is found by alternating the programme
    and the median of the matched log ratios (each step lowers the sum: the
    median minimises ``sum |d - c|``), from ``c = 0`` and from a grid of
-   :data:`SHIFT_GRID` shifts in ``|c| <= ln 1.5``; the lowest sum wins (``c =
-   0`` on ties, the declared model). The declared model must be within a
+   :data:`SHIFT_GRID` shifts in ``|c| <= ln 1.5``; the lowest sum wins (the
+   start ``c = 0``, the declared model, on ties). The declared model must be within a
    factor 1.5 overall (as before: the largest declared-model error of the
    generated sets is 38 %, the paper's experiment 19.4 %; the model's modes
    1-6 are more than a factor 1.6 apart, 1.04, 3.12, 13.1, 32.2, 60.1, 98 Hz
@@ -38,15 +38,17 @@ assigned to the model's modes (ascending) in three steps:
    below 1e-4). :data:`OUTLIER_FLOOR` = 0.25 (28 %), the floor for few and
    agreeing modes: in the generated sets of the tests (every in-library
    effect, a taper, a weak band; :mod:`solver.synthetic`) a missing effect
-   moves one mode off the others' common ratio by at most 0.20 in log (a
-   pretension 18.5 % on mode 2 of a cable record while the others agree to
-   4 %, a taper 0.19), so these stay matched with a margin; a component 28 %
-   off while the others agree (the issue's 118.6 Hz against 169 Hz, -30 %,
-   the others within 1-3 %) is no mode of this model. The one effect of the
-   library that moves one mode further is a payload inertia far from the
-   declared one (the fundamental of a cable record 45 % above the others'
-   ratio in the set of ``payload_inertia``, seed 21): that component is left
-   unmatched with its reason and the effect is found from the others.
+   moves one mode off the others' median by at most 0.20 in log (a
+   pretension raises mode 2 of a cable record 18.5 % while modes 1, 4 and 5
+   stay within 4 %: 0.185; a taper 0.188), so these stay matched with a
+   margin; a component 28 % off while the others agree (the issue's 118.6 Hz
+   against 169 Hz, -30 %, the others within 1-3 %) is no mode of this model.
+   The one effect of the library that moves one mode further is a payload
+   inertia far from the declared one (``payload_inertia``, seed 21: the
+   copper link's mode 2 without cables 33 % above the others' median, now
+   unmatched with its reason; the cable records' fundamentals, 57 % above the
+   model, were unmatched by the factor 1.5 before): the effect is found from
+   the others (Jp to 0.04 %).
    With fewer than :data:`MIN_OTHERS` others (a record of one or two modes)
    there is no spread to compare with and step 1's tolerance alone decides.
 3. The record's ``matching`` (:meth:`Assignment.to_json`): the common ratio

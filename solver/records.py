@@ -40,9 +40,7 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
-import csv
 import difflib
-import io
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -59,16 +57,22 @@ from .scenario import load_scenario
 __all__ = [
     "Record", "Manifest", "load_manifest", "parse_manifest", "read_csv_record", "read_uff_record",
     "read_record_file", "read_lvm_record", "QUANTITIES", "DEFAULT_LIST_SE_PCT", "MAX_SAMPLES", "RECORD_SUFFIXES",
+    "read_record", "check_rate", "RECORD_QUANTITIES", "RATE_RANGE_HZ",
 ]
 
 DEFAULT_LIST_SE_PCT = 0.5
 MAX_SAMPLES = 2_000_000
 MAX_FILE_BYTES = 200_000_000
-RECORD_SUFFIXES = (".csv", ".uff", ".unv", ".lvm")
+RECORD_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".uff", ".unv", ".lvm")
 _MANIFEST_KEYS = {"title", "source", "scenario", "params", "record", "description"}
 _RECORD_KEYS = {"name", "file", "frequencies_hz", "frequencies_se_hz", "damping_ratio", "cables", "params",
-                "material", "description", "quantity", "t_start", "t_end", "fmin", "fmax", "max_modes"}
-_FILE_ONLY_KEYS = ("quantity", "t_start", "t_end", "fmin", "fmax", "max_modes")
+                "material", "description", "quantity", "t_start", "t_end", "fmin", "fmax", "max_modes",
+                "time_column", "signal_column", "time_unit", "signal_scale"}
+_FILE_ONLY_KEYS = ("quantity", "t_start", "t_end", "fmin", "fmax", "max_modes", "time_column", "signal_column",
+                   "time_unit", "signal_scale")
+#: what a record's samples may measure: the identification's quantities and ``strain`` (dimensionless, a gauge's
+#: reading: the same poles as the displacement, amplitudes in strain, not tip metres)
+RECORD_QUANTITIES = QUANTITIES + ("strain",)
 #: largest ``max_modes`` a record may ask for
 MAX_MODES_LIMIT = 40
 _RIG_PARAMS = tuple(n for n in PARAMETER_NAMES if n != "cables")
@@ -95,11 +99,14 @@ class Record:
     fmax: float | None = None
     max_modes: int | None = None      # most components kept (None: identification's default)
     time_base: TimeBase | None = None  # the fitted uniform time axis and the stamps' jitter
+    reading: dict | None = None        # how the file was read: columns, time unit, scale, gaps (read_record)
 
     @property
     def identify_options(self) -> dict:
-        """Keyword arguments of :func:`solver.identification.identify` this record asks for."""
-        out = {"quantity": self.quantity, "t_start": self.t_start, "t_end": self.t_end,
+        """Keyword arguments of :func:`solver.identification.identify` this record asks for (a strain record
+        is identified as a displacement: a gauge's strain is a fixed combination of the modal coordinates, so
+        its poles are theirs and its amplitudes stay strain)."""
+        out = {"quantity": "displacement" if self.quantity == "strain" else self.quantity, "t_start": self.t_start, "t_end": self.t_end,
                "fmin": self.fmin, "fmax": self.fmax}
         if self.max_modes is not None:
             out["max_modes"] = self.max_modes
@@ -219,78 +226,146 @@ def cell_number(cell: str, where: str, what: str = "", *, text: str | None = Non
     return value
 
 
-#: the columns a CSV record must have (docs/conventions.md), time and tip displacement; others are ignored
+#: the columns of the project's own CSV record (docs/conventions.md), time and tip displacement; a file with other
+#: columns is read by the rules of :mod:`solver.columns` (``time_column``, ``signal_column``)
 RECORD_COLUMNS = ("time_s", "tip_m")
+#: record files read as delimited text (:mod:`solver.columns`); ``.lvm`` too when it has no LabVIEW header
+TEXT_SUFFIXES = (".csv", ".txt", ".tsv", ".dat")
+#: plausible sampling rates [Hz] of a record: outside, the time column's unit is wrong (``time_unit``)
+RATE_RANGE_HZ = (1.0, 1e6)
+
+
+@dataclass
+class _Raw:
+    """A record file's time column (in its own unit) and signal, before any check of the time axis."""
+
+    t: np.ndarray
+    y: np.ndarray
+    lines: list | None                 # 1-based file line of each sample (None: samples are numbered)
+    time_name: str = "time_s"
+    header_unit: str | None = None      # the time unit the file states ("s" for formats in seconds)
+    notes: dict = field(default_factory=dict)
+
+
+def _text_raw(text: str, label: str, where: str, time_column, signal_column) -> _Raw:
+    from .columns import choose_columns, read_text_table
+
+    table = read_text_table(text, label)
+    cols = choose_columns(table, time_column, signal_column, where)
+    t, lines = table.column(cols["time"], cols["time_name"])
+    y, _ = table.column(cols["signal"], cols["signal_name"])
+    if y.size > MAX_SAMPLES:
+        raise ParameterError(label, f"has more than {MAX_SAMPLES} samples")
+    notes = {**table.notes(), "time_column": cols["time_name"], "signal_column": cols["signal_name"]}
+    if cols["choice"]:
+        notes["signal_choice"] = cols["choice"]
+    return _Raw(t, y, lines, cols["time_name"], cols["header_unit"], notes)
 
 
 def read_csv_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """``(time_s, tip_m)`` of a CSV record; problems name ``label:LINE``."""
-    path = Path(path)
-    label = label or path.name
-    text = _read_text(path, label)
-    rows = csv.reader(io.StringIO(text))
-    header = None
-    line = 0
-    for row in rows:
-        line = rows.line_num
-        if row and any(c.strip() for c in row) and not row[0].lstrip().startswith("#"):
-            header = [c.strip() for c in row]
-            break
-    if header is None:
-        raise ParameterError(label, "is empty (expected a header row with time_s and tip_m)")
-    for col in RECORD_COLUMNS:
-        if col not in header:
-            raise ParameterError(f"{label}:{line}", f"missing column {col} (columns: {', '.join(header) or 'none'})")
-    it, iy = (header.index(col) for col in RECORD_COLUMNS)
-    t_read: list[float] = []
-    y_read: list[float] = []
-    for row in rows:
-        ln = rows.line_num
-        if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
-            continue
-        if len(row) <= max(it, iy):
-            raise ParameterError(f"{label}:{ln}", f"has {len(row)} columns, the header has {len(header)}")
-        for col, i, out in zip(RECORD_COLUMNS, (it, iy), (t_read, y_read)):
-            out.append(cell_number(row[i].strip(), f"{label}:{ln}", f"{col} "))
-        if len(t_read) > MAX_SAMPLES:
-            raise ParameterError(label, f"has more than {MAX_SAMPLES} samples")
-    t, y = np.asarray(t_read), np.asarray(y_read)
-    _check_time(t, label, first_line=line + 1, data_lines=_data_lines(text))
+    """``(time_s, signal)`` of a delimited text record by the rules of :mod:`solver.columns` (a ``time_s``,
+    ``tip_m`` CSV is the project's own); problems name ``label:LINE``."""
+    t, y, _ = read_record(path, label)
     return t, y
 
 
-def _data_lines(text: str):
-    """File line number of each data row (for messages about the time axis)."""
-    rows = csv.reader(io.StringIO(text))
-    seen_header = False
-    out = []
-    for row in rows:
-        if not row or not any(c.strip() for c in row) or row[0].lstrip().startswith("#"):
-            continue
-        if not seen_header:
-            seen_header = True
-            continue
-        out.append(rows.line_num)
-    return out
+def _line_of(raw: _Raw, i: int, label: str) -> str:
+    if raw.lines is not None and 0 <= i < len(raw.lines):
+        return f"{label}:{raw.lines[i]}"
+    return f"{label}:sample {i}"
 
 
-def _check_time(t: np.ndarray, label: str, first_line: int = 0, data_lines=None):
-    """The record's :class:`solver.timebase.TimeBase`, or a ParameterError naming the first bad line."""
-    def where(i):
-        if data_lines is not None and i < len(data_lines):
-            return f"{label}:{data_lines[i]}"
-        return f"{label}:sample {i}" if data_lines is None else label
-    if t.size < 8:
-        raise ParameterError(label, f"has {t.size} samples, too few for a record")
-    tb, problem = check_time_base(t)
+def check_rate(raw_t: np.ndarray, unit: str, label: str, where: str, time_name: str) -> float:
+    """The median sampling rate [Hz] of the time column ``raw_t`` read in ``unit``, or a ParameterError naming
+    ``time_unit`` and the rate each unit would give when it is outside :data:`RATE_RANGE_HZ`."""
+    from .columns import TIME_UNITS
+
+    step = float(np.median(np.diff(raw_t)))
+    fs = 1.0 / (step * TIME_UNITS[unit])
+    lo, hi = RATE_RANGE_HZ
+    if lo <= fs <= hi:
+        return fs
+    rates = {u: 1.0 / (step * k) for u, k in TIME_UNITS.items()}
+    good = [u for u, r in rates.items() if lo <= r <= hi]
+    hint = f" ({' or '.join(good)} gives a plausible rate)" if good else ""
+    raise ParameterError(f"{where}.time_unit", f"{label}: column {time_name!r} read in {unit} gives {fs:.3g} Hz "
+                                               f"sampling, outside {lo:g} Hz - {hi:g} Hz; set time_unit: "
+                                               + ", ".join(f"{u} gives {r:.3g} Hz" for u, r in rates.items()) + hint)
+
+
+def read_record(path, label: str | None = None, where: str = "record", *, time_column=None, signal_column=None,
+                time_unit: str | None = None, signal_scale: float = 1.0):
+    """``(time_s, signal, reading)`` of a record file: columns chosen, time in seconds, a few missed samples
+    filled, the time axis checked; ``reading`` says what was done (docs/conventions.md, "Reading records").
+
+    ``where`` names the manifest's record (``m.toml:record[2]``) in messages about its keys.
+    """
+    from .columns import TIME_UNITS
+    from .timebase import fill_gaps
+
+    path = Path(path)
+    label = label or path.name
+    suffix = path.suffix.lower()
+    if suffix in (".uff", ".unv"):
+        for key, v in (("time_column", time_column), ("signal_column", signal_column)):
+            if v is not None:
+                raise ParameterError(f"{where}.{key}", f"applies to text records, not to the Universal File {label}")
+        raw = _uff_raw(path, label)
+    elif suffix == ".lvm":
+        text = _read_text(path, label)
+        if _lvm_has_header(text):
+            for key, v in (("time_column", time_column), ("signal_column", signal_column)):
+                if v is not None:
+                    raise ParameterError(f"{where}.{key}", f"applies to text records; {label} is a LabVIEW "
+                                                           "measurement with its header (time X_Value or X0, Delta_X)")
+            raw = _lvm_raw(text, label)
+        else:
+            raw = _text_raw(text, label, where, time_column, signal_column)
+            raw.notes["format"] = "LabVIEW text without its header block, read as columns"
+    elif suffix in TEXT_SUFFIXES:
+        raw = _text_raw(_read_text(path, label), label, where, time_column, signal_column)
+    else:
+        raise ParameterError(label, f"unknown record format {suffix or '(none)'!r} (known: {', '.join(RECORD_SUFFIXES)})")
+    if time_unit is not None:
+        unit, unit_from = time_unit, "time_unit"
+    elif raw.header_unit is not None:
+        unit, unit_from = raw.header_unit, "header"
+    else:
+        unit, unit_from = "s", "default (seconds)"
+    if unit not in TIME_UNITS:
+        raise ParameterError(f"{where}.time_unit", f"must be one of {', '.join(TIME_UNITS)}, got {unit!r}")
+    if raw.t.size < 8:
+        raise ParameterError(label, f"has {raw.t.size} samples, too few for a record")
+    steps = np.diff(raw.t)
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size:
+        raise ParameterError(_line_of(raw, int(bad[0]) + 1, label), f"{raw.time_name} is not increasing")
+    fs = check_rate(raw.t, unit, label, where, raw.time_name)
+    t = raw.t * TIME_UNITS[unit] if unit != "s" else raw.t
+    t_filled, y, gaps, problem = fill_gaps(t, raw.y, raw.time_name)
     if problem is not None:
-        i, reason = problem
-        raise ParameterError(where(i), reason)
-    return tb
+        raise ParameterError(_line_of(raw, problem[0], label), problem[1])
+    tb, problem = check_time_base(t_filled, raw.time_name)
+    if problem is not None:
+        i = int(np.searchsorted(t, t_filled[problem[0]], side="right")) - 1 if gaps["count"] else problem[0]
+        raise ParameterError(_line_of(raw, max(i, 0), label), problem[1])
+    scale = float(signal_scale)
+    if scale != 1.0:
+        y = y * scale
+    reading = {**raw.notes, "time_unit": unit, "time_unit_from": unit_from, "signal_scale": scale,
+               "fs_median_hz": fs, "n_read": int(raw.t.size), "gaps": gaps,
+               "clock": {"fs_hz": 1.0 / tb.step_s, "drift_ppm": tb.drift_ppm, "jitter_step_rms_pct": tb.step_rms_pct,
+                         "wander_max_steps": tb.jitter_max_s / tb.step_s}}
+    return t_filled, y, reading
 
 
 def read_uff_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(time_s, tip_m)`` of the first time-response dataset 58 of a UFF file."""
+    t, y, _ = read_record(path, label)
+    return t, y
+
+
+def _uff_raw(path: Path, label: str) -> _Raw:
     import pyuff
 
     path = Path(path)
@@ -330,8 +405,7 @@ def read_uff_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
     nan = np.flatnonzero(~np.isfinite(y) | ~np.isfinite(t))
     if nan.size:
         raise ParameterError(f"{label}:sample {nan[0]}", "is NaN or infinite")
-    _check_time(t, label)
-    return t, y.astype(float)
+    return _Raw(t, y.astype(float), None, "time", "s", {"format": "Universal File dataset 58"})
 
 
 LVM_END_OF_HEADER = "***End_of_Header***"
@@ -349,15 +423,20 @@ def read_lvm_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
     first segment is read. ``Separator`` (Tab or Comma) and
     ``Decimal_Separator`` are honoured. Problems name ``label:LINE``.
     """
-    path = Path(path)
-    label = label or path.name
-    text = _read_text(path, label)
+    t, y, _ = read_record(path, label)
+    return t, y
+
+
+def _lvm_has_header(text: str) -> bool:
     lines = text.splitlines()
-    first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
-    if first is None or not lines[first].strip().startswith("LabVIEW Measurement") or \
-            not any(ln.strip().startswith(LVM_END_OF_HEADER) for ln in lines):
-        raise ParameterError(label, "is not a LabVIEW measurement with its header (no 'LabVIEW Measurement' line "
-                                    f"and {LVM_END_OF_HEADER}): without it the columns and time step are unknown")
+    first = next((ln for ln in lines if ln.strip()), "")
+    return first.strip().startswith("LabVIEW Measurement") and any(ln.strip().startswith(LVM_END_OF_HEADER)
+                                                                   for ln in lines)
+
+
+def _lvm_raw(text: str, label: str) -> _Raw:
+    lines = text.splitlines()
+    first = next((i for i, ln in enumerate(lines) if ln.strip()), 0)
     head = {}
     i = first + 1
     sep = "\t"
@@ -447,21 +526,15 @@ def read_lvm_record(path, label: str | None = None) -> tuple[np.ndarray, np.ndar
         if not dx > 0:
             raise ParameterError(f"{label}: Delta_X", f"must be > 0, got {dx}")
         t = x0 + dx * np.arange(y.size)
-    _check_time(t, label, data_lines=data_lines)
-    return t, y
+    return _Raw(t, y, data_lines, "X_Value" if jx is not None else "time", "s",
+                {"format": "LabVIEW measurement", "signal_column": names[jc]})
 
 
 def read_record_file(path, label: str | None = None):
-    path = Path(path)
-    label = label or path.name
-    suffix = path.suffix.lower()
-    if suffix == ".csv":
-        return read_csv_record(path, label)
-    if suffix in (".uff", ".unv"):
-        return read_uff_record(path, label)
-    if suffix == ".lvm":
-        return read_lvm_record(path, label)
-    raise ParameterError(label, f"unknown record format {suffix or '(none)'!r} (known: {', '.join(RECORD_SUFFIXES)})")
+    """``(time_s, signal)`` of a record file (CSV and other delimited text, UFF 58, LabVIEW ``.lvm``) read with
+    the default rules; :func:`read_record` takes a record's keys and says what it did."""
+    t, y, _ = read_record(path, label)
+    return t, y
 
 
 # --------------------------------------------------------------------------
@@ -575,14 +648,14 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
             if not isinstance(rel, str) or not rel:
                 raise ParameterError(f"{where}.file", "must be a file name")
             fp = _confined(base, rel, f"{where}.file", confine)
-            t, y = read_record_file(fp, rel)
+            t, y, reading = read_record(fp, rel, where, **_reading_keys(r, where))
             opts = _record_options(r, where, t)
             if check_length:
                 lo = opts["t_start"] if opts["t_start"] is not None else t[0]
                 hi = opts["t_end"] if opts["t_end"] is not None else t[-1]
                 _check_length(np.array([lo, hi]), rig, rel)
             rec = Record(name=name, rig=rig, source=rel, time_s=t, tip_m=y, material=material, index=i,
-                         time_base=fit_time_base(t), **opts)
+                         time_base=fit_time_base(t), reading=reading, **opts)
         records.append(rec)
     floor = None
     if "model_floor_pct" in data:
@@ -593,11 +666,35 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
                     records=tuple(records), params=common, model_floor_pct=floor)
 
 
+def _reading_keys(r, where: str) -> dict:
+    """``time_column``, ``signal_column``, ``time_unit``, ``signal_scale`` of a file record, checked."""
+    from .columns import TIME_UNITS
+
+    out: dict = {}
+    for key in ("time_column", "signal_column"):
+        if key in r:
+            v = r[key]
+            if isinstance(v, bool) or not isinstance(v, (int, str)) or (isinstance(v, str) and not v.strip()):
+                raise ParameterError(f"{where}.{key}", f"must be a column name or a 0-based index, got {v!r}")
+            out[key] = v
+    if "time_unit" in r:
+        u = r["time_unit"]
+        if not isinstance(u, str) or u not in TIME_UNITS:
+            raise ParameterError(f"{where}.time_unit", f"must be one of {', '.join(TIME_UNITS)}, got {u!r}")
+        out["time_unit"] = u
+    if "signal_scale" in r:
+        scale = check_number(f"{where}.signal_scale", r["signal_scale"])
+        if scale == 0:
+            raise ParameterError(f"{where}.signal_scale", "must not be 0 (it multiplies the signal into SI units)")
+        out["signal_scale"] = scale
+    return out
+
+
 def _record_options(r, where: str, t: np.ndarray) -> dict:
     """``quantity``, the window and the band of a file record, checked against its samples."""
     q = r.get("quantity", "displacement")
-    if not isinstance(q, str) or q not in QUANTITIES:
-        raise ParameterError(f"{where}.quantity", f"must be one of {', '.join(QUANTITIES)}, got {q!r}")
+    if not isinstance(q, str) or q not in RECORD_QUANTITIES:
+        raise ParameterError(f"{where}.quantity", f"must be one of {', '.join(RECORD_QUANTITIES)}, got {q!r}")
     step = float(t[-1] - t[0]) / max(t.size - 1, 1)
     t0, t1 = float(t[0]), float(t[-1])
     span = f"the record spans {t0:.6g} to {t1:.6g} s"

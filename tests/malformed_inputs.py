@@ -37,8 +37,8 @@ def broken_input(tmp_path, case):
         (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00\x81garbage\x00\x9f")
         m = write_manifest(tmp_path, "", file='"bin.csv"')
     elif case == "missing column":
-        (tmp_path / "r.csv").write_text("\n".join(["time_s,tip"] + lines[1:]) + "\n")
-        m = write_manifest(tmp_path, "")
+        (tmp_path / "r.csv").write_text("\n".join(["time_s,tip,laser_status"] + lines[1:]) + "\n")
+        m = write_manifest(tmp_path, 'signal_column = "tip_m"\n')
     elif case == "non-monotonic time":
         a, b = lines[17], lines[18]
         lines[17], lines[18] = b, a
@@ -88,7 +88,7 @@ def broken_input(tmp_path, case):
 MALFORMED = [
     ("missing file", "nope.csv: cannot be read: no such file"),
     ("unreadable file", "bin.csv: cannot be read: not a UTF-8 text file"),
-    ("missing column", "r.csv:1: missing column tip_m"),
+    ("missing column", "m.toml:record[1].signal_column: r.csv has no column 'tip_m'"),
     ("non-monotonic time", "r.csv:19: time_s is not increasing"),
     ("uneven time", "r.csv:41: time_s is unevenly spaced"),
     ("NaN line", "r.csv:26: tip_m is nan (NaN or infinite)"),

@@ -129,9 +129,25 @@ def identification_lines(answer: dict) -> list[str]:
         notes = []
         tb = ident.get("time_base")
         if tb and tb.get("jitter_max_us", 0) > 0.01:
-            notes.append(f"step {1e6 * tb['step_s']:.4f} us fitted ({tb['fs_hz']:.6g} Hz), jitter rms "
-                         f"{tb['jitter_rms_us']:.3g} us ({tb['jitter_rms_pct']:.2g} %), max {tb['jitter_max_us']:.3g} us "
-                         f"({tb['jitter_max_pct']:.2g} %)")
+            # the step-to-step scatter is the jitter; the stamps' distance from the grid is drift (a loop-timed
+            # clock wanders like a random walk), reported apart
+            notes.append(f"step {1e6 * tb['step_s']:.4f} us fitted ({tb['fs_hz']:.6g} Hz), jitter (step to step) rms "
+                         f"{_fmt(tb.get('step_rms_pct'), '{:.2g}')} % of the step, drift "
+                         f"{_fmt(tb.get('drift_ppm'), '{:+.3g}')} ppm over the record (stamps up to "
+                         f"{_fmt(tb.get('wander_max_steps'), '{:.3g}')} steps from the uniform grid)")
+        reading = r.get("reading") or {}
+        gaps = reading.get("gaps") or {}
+        if gaps.get("count"):
+            notes.append(f"{gaps['count']} gaps of missed samples filled ({gaps['missing']} samples, "
+                         f"{gaps['share_pct']:.3g} % of the record, longest {gaps['longest_missing']}) by "
+                         f"{gaps['method']}")
+        if reading.get("time_unit_from") == "header" or reading.get("skipped_lines"):
+            notes.append(f"time column {reading.get('time_column')!r} in {reading.get('time_unit')} "
+                         f"({reading.get('time_unit_from')}), signal column {reading.get('signal_column')!r}"
+                         + (f", {reading['skipped_lines']} lines before the data skipped"
+                            if reading.get("skipped_lines") else ""))
+        if reading.get("signal_choice"):
+            notes.append(reading["signal_choice"])
         if ident.get("tap_s") is not None:
             notes.append(f"free decay from the tap at {ident['tap_s']:.4g} s")
         band = ident.get("band_hz")
@@ -172,10 +188,12 @@ def run(args) -> int:
         print("\r" + " " * 76 + "\r", end="", file=sys.stderr, flush=True)
     answer = calibrate(recs, effects, model_floor_pct=floor if floor is not None else manifest.model_floor_pct)
     answer["manifest"] = manifest.title
+    # the JSON first: a report that fails must not lose the answer
+    to_stdout = emit_json(args, answer)
     if args.html:
         from cablelink.server.reports.calibration import calibration_html
         write_atomic(args.html, calibration_html(answer, recs))
-    if emit_json(args, answer):
+    if to_stdout:
         return 0
     print(format_answer(answer))
     if args.html:

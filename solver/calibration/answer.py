@@ -96,6 +96,7 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
             "band_hz": [x if math.isfinite(x) else None for x in record_band(r)],
             "harmonics_hz": list(r.harmonics_hz),
             "identification": ident.to_json() if ident is not None else None,
+            "reading": getattr(r, "reading", None),
             "rig": r.rig.to_dict(), "material": r.material,
         })
     n = none.n

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
@@ -29,6 +29,7 @@ class MeasuredRecord:
     tip_m: np.ndarray | None = None
     band_hz: tuple | None = None       # (fmin, fmax) the identification searched [Hz]
     interference_hz: list = field(default_factory=list)   # undamped lines flagged (mains hum), not modes
+    reading: dict | None = None        # how the record file was read (solver.records.read_record)
 
 
 def measured_records(manifest, progress: Callable | None = None) -> list[MeasuredRecord]:
@@ -53,6 +54,8 @@ def measured_records(manifest, progress: Callable | None = None) -> list[Measure
                 def sub(stage, frac, i=i, name=rec.name):
                     progress(f"identifying {name}: {stage}", (i + frac) / max(n, 1) * 0.3)
             ident = identify(rec.time_s, rec.tip_m, label=rec.source, progress=sub, **rec.identify_options)
+            if rec.quantity == "strain":        # identified as a displacement (same poles), amplitudes in strain
+                ident = replace(ident, quantity="strain")
             modes = ident.structural
             if not modes:
                 raise ParameterError(rec.source, "no mode found in the record (signal below the noise?)")
@@ -62,7 +65,7 @@ def measured_records(manifest, progress: Callable | None = None) -> list[Measure
                 zeta=np.array([m.damping_ratio for m in modes]), material=material, source=rec.source,
                 harmonics_hz=[m.frequency_hz for m in ident.harmonics], identification=ident,
                 time_s=rec.time_s, tip_m=rec.tip_m, band_hz=tuple(ident.band_hz),
-                interference_hz=[m.frequency_hz for m in ident.interference]))
+                interference_hz=[m.frequency_hz for m in ident.interference], reading=rec.reading))
         else:
             f = np.array(rec.frequencies_hz, float)
             order = np.argsort(f)

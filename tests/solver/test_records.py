@@ -94,7 +94,7 @@ def test_time_base_json_names_the_fitted_start_and_step_of_a_late_started_clock(
     t = 12.5 + np.arange(3000) / FS + rng.uniform(-0.5e-6, 0.5e-6, 3000)     # 1 us rounding noise
     tb = fit_time_base(t).to_json()
     assert {"t0_s", "step_s", "step_se_s", "fs_hz", "jitter_rms_us", "jitter_max_us", "jitter_rms_pct",
-            "jitter_max_pct", "step_rms_pct", "step_max_pct"} == set(tb)
+            "jitter_max_pct", "step_rms_pct", "step_max_pct", "drift_ppm", "wander_max_steps"} == set(tb)
     assert abs(tb["t0_s"] - 12.5) < 1e-7 and abs(tb["step_s"] * FS - 1) < 1e-7
 
 
@@ -117,7 +117,7 @@ def _broken_csv(tmp_path, info, how):
     write_csv(tmp_path / "r.csv", t, y)
     lines = (tmp_path / "r.csv").read_text().splitlines()
     if how == "gap":
-        del lines[300]                                     # a lost sample: file line 301 now follows 299
+        del lines[300:305]                                 # five lost samples: file line 301 now follows 299
     elif how == "reversal":
         lines[300], lines[301] = lines[301], lines[300]
     elif how == "repeat":
@@ -126,7 +126,7 @@ def _broken_csv(tmp_path, info, how):
     return _manifest(tmp_path, "r.csv")
 
 
-@pytest.mark.parametrize("how, message", [("gap", "r.csv:301: time_s is unevenly spaced: a gap"),
+@pytest.mark.parametrize("how, message", [("gap", "r.csv:301: time_s has a gap of 5 missed samples"),
                                           ("reversal", "r.csv:302: time_s is not increasing"),
                                           ("repeat", "r.csv:302: time_s is not increasing")])
 def test_real_gaps_and_reversals_are_refused(tmp_path, capsys, info, how, message):
@@ -387,8 +387,12 @@ def test_calibrate_an_accelerometer_lvm_with_hum(tmp_path, capsys, info):
 
 
 BAD = [
-    ("lvm without header", "r.lvm: is not a LabVIEW measurement with its header"),
-    ("quantity", "m.toml:record[1].quantity: must be one of displacement, velocity, acceleration, got 'accel'"),
+    ("time unit", "m.toml:record[1].time_unit: must be one of s, ms, us, ns, got 'sec'"),
+    ("no such column", "m.toml:record[1].signal_column: r.csv has no column 'accel' (columns 0: time_s, 1: tip_m, "
+                       "2: laser_status); set signal_column to one of them or a 0-based index"),
+    ("time not numbers", "m.toml:record[1].time_column: column 'laser_status' of r.csv is not numbers"),
+    ("quantity", "m.toml:record[1].quantity: must be one of displacement, velocity, acceleration, strain, got "
+                 "'accel'"),
     ("window outside", "m.toml:record[1].t_end: 30 s is outside the record"),
     ("start outside", "m.toml:record[1].t_start: -1 s is outside the record"),
     ("fmax above nyquist", "m.toml:record[1].fmax: must be above 0 and at most the Nyquist frequency"),
@@ -400,10 +404,8 @@ BAD = [
 def _bad(tmp_path, info, case):
     t, y, _ = record(info, duration=6.0)
     write_csv(tmp_path / "r.csv", t, y)
-    if case == "lvm without header":
-        write_lvm(tmp_path / "r.lvm", t, y, header=False)
-        return _manifest(tmp_path, "r.lvm")
-    extra = {"quantity": 'quantity = "accel"\n', "window outside": "t_end = 30.0\n", "start outside": "t_start = -1.0\n",
+    extra = {"time unit": 'time_unit = "sec"\n', "no such column": 'signal_column = "accel"\n',
+             "time not numbers": 'time_column = "laser_status"\n', "quantity": 'quantity = "accel"\n', "window outside": "t_end = 30.0\n", "start outside": "t_start = -1.0\n",
              "fmax above nyquist": "fmax = 1000.0\n", "max_modes": "max_modes = 0\n"}.get(case)
     if extra is not None:
         return _manifest(tmp_path, "r.csv", extra)
@@ -420,7 +422,7 @@ def test_bad_records_exit_2_with_one_line(tmp_path, capsys, info, case, message)
     assert len(err) == 1 and message in err[0] and "Traceback" not in err[0], err
 
 
-@pytest.mark.parametrize("case, message", BAD[:3], ids=[c for c, _ in BAD[:3]])
+@pytest.mark.parametrize("case, message", BAD[:5], ids=[c for c, _ in BAD[:5]])
 def test_bad_records_over_the_api_are_422(tmp_path, info, case, message):
     from fastapi.testclient import TestClient
 

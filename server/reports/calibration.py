@@ -12,10 +12,19 @@ Beside them (issue 11):
   model, "where along the link" (the chi2 profile of each located effect over
   its station, with the minima within the noise) and what to measure next.
 
+and what each record held (issue 23): how it was read (columns, time unit,
+scale, lines skipped, missed samples filled, clock drift and jitter), its
+components no model mode explains, harmonics, interference, clipped spans and
+taps, the latter also drawn on the record's time trace.
+
 ``calibration_html(answer, records=None)``: ``records`` are the
 :class:`solver.calibration.MeasuredRecord` of the answer (from
 ``calibrate_manifest(..., return_records=True)``); without them the spectra
 are left out. ``render`` is the same function.
+
+The report never raises on an answer's shape: a key that is absent, null, NaN
+or of another type than expected draws nothing (or "-"); the tests render
+arbitrary answers (tests/server/test_report_shapes.py).
 """
 from __future__ import annotations
 
@@ -35,35 +44,73 @@ from ..json_safe import json_safe
 __all__ = ["calibration_html", "render", "profile_figure"]
 
 
+def _is_num(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _list(x) -> list:
+    return list(x) if isinstance(x, (list, tuple)) else []
+
+
+def _dict(x) -> dict:
+    return x if isinstance(x, dict) else {}
+
+
+def _at(x, i):
+    """``x[i]`` of a list, else None."""
+    x = _list(x)
+    return x[i] if 0 <= i < len(x) else None
+
+
+def _records(answer) -> list:
+    return [r for r in _list(_dict(answer).get("records")) if isinstance(r, dict)]
+
+
+def _record_of(by_name: dict, r: dict):
+    """The measured record an answer's record names, or None."""
+    name = r.get("name")
+    return by_name.get(name) if isinstance(name, str) else None
+
+
 def _rows(r):
-    """Indices of a record's components the model explains (model_hz not null)."""
-    return [i for i, m in enumerate(r["model_hz"]) if m is not None]
+    """Indices of a record's components the model explains (measured and model_hz numbers)."""
+    return [i for i, f in enumerate(_list(r.get("measured_hz")))
+            if _is_num(f) and f != 0 and _is_num(_at(r.get("model_hz"), i))]
 
 
 def _frequency_figure(answer):
-    recs = answer["records"]
+    recs = _records(answer)
     fig = make_subplots(rows=1, cols=2, subplot_titles=("frequency [Hz]: measured, model before, calibrated",
                                                       "error 100 (model - measured)/measured [%]"))
-    labels, meas, before, after, eb, ea, se = [], [], [], [], [], [], []
+    labels, meas, before, after, eb, ea, se, best_hz = [], [], [], [], [], [], [], []
     for r in recs:
         for i in _rows(r):
             f = r["measured_hz"][i]
-            labels.append(f"{r['name']} m{r.get('model_mode', list(range(1, 99)))[i]}")
+            mode = _at(r.get("model_mode"), i)
+            labels.append(f"{r.get('name', '?')} m{mode if mode is not None else i + 1}")
             meas.append(f)
-            se.append(r.get("frequency_se_hz", [0] * 99)[i])
-            before.append(r["model_hz"][i])
-            after.append(r["calibrated_hz"][i])
-            eb.append(100 * (r["model_hz"][i] - f) / f)
-            ea.append(100 * (r["calibrated_hz"][i] - f) / f)
+            se.append(_at(r.get("frequency_se_hz"), i) if _is_num(_at(r.get("frequency_se_hz"), i)) else 0.0)
+            m0, m1 = r["model_hz"][i], _at(r.get("calibrated_hz"), i)
+            before.append(m0)
+            after.append(m1 if _is_num(m1) else None)
+            eb.append(100 * (m0 - f) / f)
+            ea.append(100 * (m1 - f) / f if _is_num(m1) else None)
+            bh = _at(r.get("best_candidate_hz"), i)
+            best_hz.append(bh if _is_num(bh) else None)
+    effect = str(answer.get("effect", "none"))
     fig.add_trace(go.Bar(x=labels, y=meas, name="measured", error_y=dict(type="data", array=se)), 1, 1)
     fig.add_trace(go.Bar(x=labels, y=before, name="model (declared)"), 1, 1)
-    fig.add_trace(go.Bar(x=labels, y=after, name=f"calibrated ({answer['effect']})"), 1, 1)
-    best = answer.get("best_candidate") or {}
-    if best and best.get("effect") != answer["effect"]:
-        bh = [r["best_candidate_hz"][i] for r in recs for i in _rows(r)]
-        fig.add_trace(go.Bar(x=labels, y=bh, name=f"best candidate ({best['effect']}, not accepted)"), 1, 1)
+    fig.add_trace(go.Bar(x=labels, y=after, name=f"calibrated ({effect})"), 1, 1)
+    best = _dict(answer.get("best_candidate"))
+    if best and best.get("effect") != effect:
+        fig.add_trace(go.Bar(x=labels, y=best_hz, name=f"best candidate ({best.get('effect')}, not accepted)"), 1, 1)
     fig.add_trace(go.Bar(x=labels, y=eb, name="error before [%]"), 1, 2)
     fig.add_trace(go.Bar(x=labels, y=ea, name="error after [%]"), 1, 2)
+    unmatched = [(r.get("name", "?"), f) for r in recs for i, f in enumerate(_list(r.get("measured_hz")))
+                 if _is_num(f) and f > 0 and not _is_num(_at(r.get("model_hz"), i))]
+    if unmatched:
+        fig.add_trace(go.Bar(x=[f"{n} {f:.4g} Hz" for n, f in unmatched], y=[f for _, f in unmatched],
+                             name="measured, no model mode (unmatched)", marker_color="grey"), 1, 1)
     fig.update_yaxes(type="log", row=1, col=1)
     fig.update_layout(barmode="group", height=460, template="plotly_white", margin=dict(t=50, b=120))
     return fig
@@ -72,10 +119,10 @@ def _frequency_figure(answer):
 def _spectrum_figures(answer, records):
     figs = []
     by_name = {r.name: r for r in records or []}
-    for r in answer["records"]:
-        rec = by_name.get(r["name"])
+    for r in _records(answer):
+        rec = _record_of(by_name, r)
         ident = getattr(rec, "identification", None) if rec is not None else None
-        if ident is None or ident.spectrum_hz is None:
+        if ident is None or getattr(ident, "spectrum_hz", None) is None:
             continue
         f, S = ident.spectrum_hz, ident.spectrum
         top = max([m.frequency_hz for m in ident.modes] + [1.0]) * 1.3
@@ -91,9 +138,16 @@ def _spectrum_figures(answer, records):
                                      line=dict(dash="dot" if kind == "harmonic" else "dash",
                                                color="grey" if kind == "harmonic" else "crimson"),
                                      name=f"{kind} {m.frequency_hz:.4f} Hz, zeta {m.damping_ratio:.4f}"))
-        for fm in r["model_hz"]:
+        for fm in _list(r.get("model_hz")):
+            if not _is_num(fm):          # an unmatched component has no model mode
+                continue
             fig.add_trace(go.Scatter(x=[fm], y=[peak * 1.5], mode="markers", marker=dict(symbol="triangle-down"),
                                      name=f"model {fm:.4f} Hz", showlegend=False))
+        for fu in _list(r.get("unmatched_hz")):
+            if _is_num(fu):
+                fig.add_trace(go.Scatter(x=[fu, fu], y=[peak * 1e-6, peak * 2], mode="lines",
+                                         line=dict(dash="dashdot", color="darkorange"),
+                                         name=f"unmatched {fu:.4f} Hz (no model mode)"))
         fig.update_yaxes(type="log", title="amplitude [m]")
         fig.update_xaxes(title="frequency [Hz]")
         fig.update_layout(title=f"{r['name']} ({r.get('source', '')}): spectrum and identified modes", height=380,
@@ -107,8 +161,8 @@ def _stabilisation_figures(answer, records):
     the identified modes as vertical lines, interference dotted (``Identification.stabilisation``)."""
     figs = []
     by_name = {r.name: r for r in records or []}
-    for r in answer["records"]:
-        ident = getattr(by_name.get(r["name"]), "identification", None)
+    for r in _records(answer):
+        ident = getattr(_record_of(by_name, r), "identification", None)
         rows = getattr(ident, "stabilisation", None)
         if not rows:
             continue
@@ -132,13 +186,18 @@ def _stabilisation_figures(answer, records):
     return figs
 
 
+def _candidates(answer) -> list:
+    return [c for c in _list(_dict(answer).get("candidates")) if isinstance(c, dict)]
+
+
 def _candidates_figure(answer):
-    c = [x for x in answer["candidates"] if isinstance(x.get("score"), (int, float)) and math.isfinite(x["score"])]
-    names = [x["effect"] for x in c]
+    c = [x for x in _candidates(answer) if _is_num(x.get("score"))]
+    names = [str(x.get("effect", "?")) for x in c]
     fig = make_subplots(rows=1, cols=2, subplot_titles=("score (BIC, lower is better)", "rms error after fit [%]"))
     fig.add_trace(go.Bar(x=names, y=[max(x["score"], 1e-3) for x in c], name="BIC",
-                         marker_color=["crimson" if n == answer["effect"] else "steelblue" for n in names]), 1, 1)
-    fig.add_trace(go.Bar(x=names, y=[x["rms_pct"] for x in c], name="rms [%]"), 1, 2)
+                         marker_color=["crimson" if n == answer.get("effect") else "steelblue" for n in names]), 1, 1)
+    fig.add_trace(go.Bar(x=names, y=[x.get("rms_pct") if _is_num(x.get("rms_pct")) else None for x in c],
+                         name="rms [%]"), 1, 2)
     fig.update_yaxes(type="log")
     fig.update_layout(height=420, template="plotly_white", showlegend=False, margin=dict(b=160))
     return fig
@@ -154,59 +213,65 @@ def _num(x, spec):
 
 def _table(answer):
     rows = []
-    for r in answer["records"]:
-        for i, f in enumerate(r["measured_hz"]):
-            z = r["damping_ratio"][i]
-            if r["model_hz"][i] is None:
+    for r in _records(answer):
+        name = r.get("name", "?")
+        for i, f in enumerate(_list(r.get("measured_hz"))):
+            z = _num(_at(r.get("damping_ratio"), i), "{:.4f}")
+            m0, m1 = _at(r.get("model_hz"), i), _at(r.get("calibrated_hz"), i)
+            if not _is_num(m0):
                 rows.append("<tr class='unmatched'>" + "".join(_cell(v) for v in (
-                    r["name"], "-", f"{f:.5f}", "-" if z is None else f"{z:.4f}", "not explained by the model",
-                    "", "", "", "")) + "</tr>")
+                    name, "-", _num(f, "{:.5f}"), z, "not explained by the model", "", "", "", "")) + "</tr>")
                 continue
+            ok = _is_num(f) and f != 0
             rows.append("<tr>" + "".join(_cell(v) for v in (
-                r["name"], r.get("model_mode", [""] * 99)[i], f"{f:.5f}", "-" if z is None else f"{z:.4f}",
-                f"{r['model_hz'][i]:.5f}", f"{100 * (r['model_hz'][i] - f) / f:+.3f}",
-                f"{r['calibrated_hz'][i]:.5f}", f"{100 * (r['calibrated_hz'][i] - f) / f:+.4f}",
-                _num((r.get("residual_sigma") or [None] * 99)[i], "{:+.3g}"))) + "</tr>")
+                name, _at(r.get("model_mode"), i) or "", _num(f, "{:.5f}"), z, _num(m0, "{:.5f}"),
+                _num(100 * (m0 - f) / f if ok else None, "{:+.3f}"), _num(m1, "{:.5f}"),
+                _num(100 * (m1 - f) / f if ok and _is_num(m1) else None, "{:+.4f}"),
+                _num(_at(r.get("residual_sigma"), i), "{:+.3g}"))) + "</tr>")
     head = "".join(f"<th>{h}</th>" for h in ("record", "mode", "measured [Hz]", "zeta", "model [Hz]", "error [%]",
                                              "calibrated [Hz]", "error after [%]", "best candidate's residual [sigma]"))
     return f"<table id='records'><tr>{head}</tr>{''.join(rows)}</table>"
 
 
 def _params_text(params, unc=None):
-    unc = unc or {}
-    return ", ".join(f"{k} = {_num(v, '{:.5g}')}" + (f" &plusmn; {_num(unc.get(k), '{:.2g}')}" if k in unc else "")
-                     for k, v in params.items()) or "-"
+    unc = _dict(unc)
+    return ", ".join(f"{html.escape(str(k))} = {_num(v, '{:.5g}')}"
+                     + (f" &plusmn; {_num(unc.get(k), '{:.2g}')}" if k in unc else "")
+                     for k, v in _dict(params).items()) or "-"
 
 
 def _candidates_table(answer):
     head = "".join(f"<th>{h}</th>" for h in ("effect", "parameters", "rms after [%]", "chi2", "BIC", "p", "significant",
                                              "explains the data", "note"))
     rows = []
-    for c in answer["candidates"]:
+    for c in _candidates(answer):
         extra = ""
-        if len(c.get("minima") or []) > 1:
+        minima = [m for m in _list(c.get("minima")) if isinstance(m, dict)]
+        if len(minima) > 1:
             extra = "<br>other stations within the noise: " + "; ".join(
-                _params_text(m["parameters"], m["uncertainty"]) for m in c["minima"][1:])
-        rows.append("<tr>" + _cell(c["effect"]) + f"<td>{_params_text(c['parameters'], c.get('uncertainty'))}{extra}</td>"
+                _params_text(m.get("parameters"), m.get("uncertainty")) for m in minima[1:])
+        rows.append("<tr>" + _cell(c.get("effect", "?"))
+                    + f"<td>{_params_text(c.get('parameters'), c.get('uncertainty'))}{extra}</td>"
                     + "".join(_cell(v) for v in (
-                        _num(c["rms_pct"], "{:.4g}"), _num(c["chi2"], "{:.4g}"), _num(c["score"], "{:.4g}"),
-                        _num(c.get("p_value"), "{:.2g}"), "yes" if c["significant"] else "no",
-                        "yes" if c.get("explained") else "no", c.get("note", ""))) + "</tr>")
+                        _num(c.get("rms_pct"), "{:.4g}"), _num(c.get("chi2"), "{:.4g}"), _num(c.get("score"), "{:.4g}"),
+                        _num(c.get("p_value"), "{:.2g}"), "yes" if c.get("significant") else "no",
+                        "yes" if c.get("explained") else "no", c.get("note") or "")) + "</tr>")
     return f"<table id='candidates'><tr>{head}</tr>{''.join(rows)}</table>"
 
 
 def profile_figure(answer):
     """"Where along the link": chi2 over the station of every located candidate (None without one)."""
-    located = [c for c in answer["candidates"] if c.get("profile")]
+    located = [c for c in _candidates(answer) if isinstance(c.get("profile"), dict)]
     if not located:
         return None
     fig = go.Figure()
     for c in located:
         prof = c["profile"]
-        fig.add_trace(go.Scatter(x=prof["stations_m"], y=prof["chi2"], mode="lines+markers", name=c["effect"]))
-        ms = c.get("minima") or []
-        st = [next(v for k, v in m["parameters"].items() if k in ("s", "s_m", "s_k")) for m in ms]
-        fig.add_trace(go.Scatter(x=st, y=[m["chi2"] for m in ms], mode="markers",
+        fig.add_trace(go.Scatter(x=_list(prof.get("stations_m")), y=_list(prof.get("chi2")), mode="lines+markers",
+                                 name=str(c.get("effect", "?"))))
+        ms = [m for m in _list(c.get("minima")) if isinstance(m, dict)]
+        st = [next((v for k, v in _dict(m.get("parameters")).items() if k in ("s", "s_m", "s_k")), None) for m in ms]
+        fig.add_trace(go.Scatter(x=st, y=[m.get("chi2") for m in ms], mode="markers",
                                  marker=dict(symbol="star", size=14), name=f"{c['effect']}: minima within the noise"))
     fig.update_yaxes(type="log", title="chi2 (amplitude fitted at each station)")
     fig.update_xaxes(title="station s from the hub [m]")
@@ -221,29 +286,30 @@ def _profile_div(answer):
 
 
 def _measure_next_table(answer):
-    items = answer.get("measure_next") or []
+    items = [m for m in _list(answer.get("measure_next")) if isinstance(m, dict)]
     if not items:
         return ""
     rows = []
     for m in items:
-        preds = "<br>".join(f"{html.escape(k)}: {v:.5g} Hz" for k, v in m["predictions_hz"].items())
-        rows.append(f"<tr>{_cell(m['what'])}<td>{preds}</td>{_cell(_num(m['expected_se_hz'], '{:.2g}'))}"
-                    f"{_cell(_num(m['separation_sigma'], '{:.3g}'))}</tr>")
+        preds = "<br>".join(f"{html.escape(str(k))}: {_num(v, '{:.5g}')} Hz"
+                            for k, v in _dict(m.get("predictions_hz")).items())
+        rows.append(f"<tr>{_cell(m.get('what', ''))}<td>{preds}</td>{_cell(_num(m.get('expected_se_hz'), '{:.2g}'))}"
+                    f"{_cell(_num(m.get('separation_sigma'), '{:.3g}'))}</tr>")
     head = "".join(f"<th>{h}</th>" for h in ("measurement", "candidates' predictions", "expected se [Hz]",
                                              "separation [se]"))
     return f"<h2>What to measure next</h2><table id='measure-next'><tr>{head}</tr>{''.join(rows)}</table>"
 
 
 def calibration_html(answer: dict, records=None) -> str:
-    figs = [_frequency_figure(answer)] + _spectrum_figures(answer, records) + _stabilisation_figures(answer, records) \
-        + [_candidates_figure(answer)]
+    answer = _dict(answer)
+    figs = [_frequency_figure(answer)] + _spectrum_figures(answer, records) + _trace_figures(answer, records) \
+        + _stabilisation_figures(answer, records) + [_candidates_figure(answer)]
     divs = "\n".join(f.to_html(full_html=False, include_plotlyjs=False) for f in figs)
-    def num(x, spec):
-        return spec.format(x) if isinstance(x, (int, float)) and x is not None else "-"
-    params = ", ".join(f"{k} = {num(v, '{:.6g}')} &plusmn; {num(answer.get('uncertainty', {}).get(k), '{:.2g}')}"
-                       for k, v in answer["parameters"].items()) or "-"
-    eb, ea = answer["error_before"], answer["error_after"]
-    physics = html.escape(answer.get("physics") or "")
+    unc = _dict(answer.get("uncertainty"))
+    params = ", ".join(f"{html.escape(str(k))} = {_num(v, '{:.6g}')} &plusmn; {_num(unc.get(k), '{:.2g}')}"
+                       for k, v in _dict(answer.get("parameters")).items()) or "-"
+    eb, ea = _dict(answer.get("error_before")), _dict(answer.get("error_after"))
+    physics = html.escape(str(answer.get("physics") or ""))
     title = html.escape(str(answer.get("manifest", "calibration")))
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>cablelink calibration: {title}</title>
@@ -252,13 +318,14 @@ def calibration_html(answer: dict, records=None) -> str:
 td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:bold}}
 #headline{{font-size:1.25em;font-weight:bold;padding:.4em}} .ok{{background:#e3f4e3}} .bad{{background:#fbe3e3}}</style></head>
 <body><h1>cablelink calibration</h1><p>{title}</p>
-<p id="headline" class="{'ok' if answer.get('explained') else 'bad'}">{html.escape(answer.get('headline', ''))}</p>
+<p id="headline" class="{'ok' if answer.get('explained') is True else 'bad'}">{html.escape(str(answer.get('headline', '')))}</p>
 {_verdict_details(answer)}
-<p><span class="k">effect:</span> {html.escape(answer['effect'])} &nbsp; <span class="k">parameters:</span> {params}</p>
-<p><span class="k">error before:</span> rms {eb['rms_pct']:.4g} %, max {eb['max_pct']:.4g} % &nbsp;
-<span class="k">after:</span> rms {ea['rms_pct']:.4g} %, max {ea['max_pct']:.4g} %</p>
+<p><span class="k">effect:</span> {html.escape(str(answer.get('effect', 'none')))} &nbsp; <span class="k">parameters:</span> {params}</p>
+<p><span class="k">error before:</span> rms {_num(eb.get('rms_pct'), '{:.4g}')} %, max {_num(eb.get('max_pct'), '{:.4g}')} % &nbsp;
+<span class="k">after:</span> rms {_num(ea.get('rms_pct'), '{:.4g}')} %, max {_num(ea.get('max_pct'), '{:.4g}')} %</p>
 <p>{physics}</p>
 {_table(answer)}
+{_record_notes(answer)}
 <h2>Candidates</h2>
 {_candidates_table(answer)}
 {_measure_next_table(answer)}
@@ -270,25 +337,206 @@ td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:
 
 
 def _verdict_details(answer):
-    gof = answer.get("goodness_of_fit") or {}
+    gof = _dict(answer.get("goodness_of_fit"))
     out = [f"<p><span class='k'>goodness of fit:</span> chi2 = {_num(gof.get('chi2'), '{:.4g}')} for "
            f"{gof.get('dof', '-')} dof, p = {_num(gof.get('p_value'), '{:.3g}')}, model-error floor "
            f"{_num(gof.get('floor_pct'), '{:g}')} % (residuals over sqrt(se^2 + (floor f)^2))</p>"]
-    partial = answer.get("partial_explanation")
+    partial = _dict(answer.get("partial_explanation"))
     if partial:
         out.append(f"<p><span class='k'>significant partial explanation (not the explanation):</span> "
-                   f"{html.escape(partial['effect'])} ({_params_text(partial['parameters'], partial['uncertainty'])}), "
-                   f"leaves {_num(partial['rms_pct'], '{:.4g}')} % rms</p>")
-    unexplained = answer.get("not_explained_by_model") or []
+                   f"{html.escape(str(partial.get('effect', '?')))} "
+                   f"({_params_text(partial.get('parameters'), partial.get('uncertainty'))}), "
+                   f"leaves {_num(partial.get('rms_pct'), '{:.4g}')} % rms</p>")
+    unexplained = [u for u in _list(answer.get("not_explained_by_model")) if isinstance(u, dict)]
     if unexplained:
         out.append("<p id='unmatched'><span class='k'>not explained by the model</span> (no model mode within a "
-                   f"factor {math.exp(MATCH_TOL):.3g}): " + ", ".join(f"{html.escape(u['record'])} {u['frequency_hz']:.4f} Hz"
-                                               for u in unexplained) + "</p>")
+                   f"factor {math.exp(MATCH_TOL):.3g}): " + ", ".join(
+                       f"{html.escape(str(u.get('record', '?')))} {_num(u.get('frequency_hz'), '{:.4f}')} Hz"
+                       for u in unexplained) + "</p>")
     if answer.get("mirror_note"):
-        out.append(f"<p><span class='k'>station ambiguous:</span> {html.escape(answer['mirror_note'])}: "
-                   + "; ".join(_params_text(m["parameters"], m["uncertainty"]) for m in answer.get("minima", []))
-                   + "</p>")
+        out.append(f"<p><span class='k'>station ambiguous:</span> {html.escape(str(answer['mirror_note']))}: "
+                   + "; ".join(_params_text(m.get("parameters"), m.get("uncertainty"))
+                               for m in _list(answer.get("minima")) if isinstance(m, dict)) + "</p>")
     return "\n".join(out)
 
 
 render = calibration_html
+
+
+# --------------------------------------------------------------------------
+# what each record held (issue 23): reading, gaps, clock, unmatched, harmonics, clipping, taps
+
+_SPAN_KEYS = (("start_s", "end_s"), ("t0_s", "t1_s"), ("from_s", "to_s"), ("start", "end"))
+_TAP_KEYS = ("t_s", "time_s", "start_s", "tap_s", "t0_s")
+
+
+def _spans(x) -> list:
+    """``[(t0, t1), ...]`` [s] from whatever shape an answer gives clipped spans in (pairs, dicts, a dict of them)."""
+    if isinstance(x, dict):
+        inner = next((x[k] for k in ("spans_s", "spans", "clipped_s") if k in x), None)
+        if inner is not None:
+            return _spans(inner)
+        x = [x]
+    out = []
+    for item in _list(x):
+        if isinstance(item, (list, tuple)) and len(item) == 2 and all(_is_num(v) for v in item):
+            out.append((float(item[0]), float(item[1])))
+        elif isinstance(item, dict):
+            for a, b in _SPAN_KEYS:
+                if _is_num(item.get(a)) and _is_num(item.get(b)):
+                    out.append((float(item[a]), float(item[b])))
+                    break
+    return out
+
+
+def _taps(x) -> list:
+    """Tap times [s] from a list of numbers or dicts, or a dict holding such a list."""
+    if isinstance(x, dict):
+        inner = next((x[k] for k in ("times_s", "starts_s", "taps", "decays") if k in x), None)
+        return _taps(inner) if inner is not None else []
+    out = []
+    for item in _list(x):
+        if _is_num(item):
+            out.append(float(item))
+        elif isinstance(item, dict):
+            v = next((item[k] for k in _TAP_KEYS if _is_num(item.get(k))), None)
+            if v is not None:
+                out.append(float(v))
+    return out
+
+
+def _first(d: dict, *keys):
+    return next((d[k] for k in keys if d.get(k) is not None), None)
+
+
+def _clipped_of(r: dict) -> list:
+    ident = _dict(r.get("identification"))
+    return _spans(_first(ident, "clipped", "clipping", "clipped_spans") or _first(r, "clipped", "clipping"))
+
+
+def _taps_of(r: dict) -> list:
+    ident = _dict(r.get("identification"))
+    return _taps(_first(ident, "taps", "decays") or _first(r, "taps"))
+
+
+def _esc(x) -> str:
+    return html.escape(str(x))
+
+
+def _reading_lines(reading: dict) -> list:
+    out = []
+    if not reading:
+        return out
+    where = [f"{_esc(reading['format'])}" if reading.get("format") else None,
+             f"{_esc(reading['delimiter'])}-separated" if reading.get("delimiter") else None,
+             f"header on line {_esc(reading['header_line'])}" if reading.get("header_line") else
+             ("no header" if "header_line" in reading else None),
+             f"data from line {_esc(reading['data_line'])}" if reading.get("data_line") else None]
+    skipped = reading.get("skipped_lines")
+    if _is_num(skipped) and skipped > 0:
+        first = reading.get("skipped_first")
+        where.append(f"{int(skipped)} line{'s' if skipped > 1 else ''} before the data skipped"
+                     + (f" (the first: {_esc(first)!s})" if first else ""))
+    if reading.get("decimal_comma"):
+        where.append("decimal comma")
+    where = [w for w in where if w]
+    if where:
+        out.append("read: " + ", ".join(where))
+    cols = []
+    if reading.get("time_column") is not None:
+        cols.append(f"time column '{_esc(reading['time_column'])}' in {_esc(reading.get('time_unit', 's'))}"
+                    + (f" ({_esc(reading['time_unit_from'])})" if reading.get("time_unit_from") else ""))
+    if reading.get("signal_column") is not None:
+        scale = reading.get("signal_scale")
+        cols.append(f"signal column '{_esc(reading['signal_column'])}'"
+                    + (f" times {_num(scale, '{:.6g}')}" if _is_num(scale) and scale != 1 else ""))
+    if cols:
+        out.append("; ".join(cols))
+    if reading.get("signal_choice"):
+        out.append(_esc(reading["signal_choice"]))
+    gaps = _dict(reading.get("gaps"))
+    if _is_num(gaps.get("count")) and gaps["count"] > 0:
+        out.append(f"<span class='k'>missed samples filled:</span> {int(gaps['count'])} gaps, "
+                   f"{_num(gaps.get('missing'), '{:.0f}')} samples ({_num(gaps.get('share_pct'), '{:.3g}')} % of the "
+                   f"record), the longest {_num(gaps.get('longest_missing'), '{:.0f}')} samples; "
+                   f"{_esc(gaps.get('method') or 'interpolated')} (frequency and damping unbiased)")
+    clock = _dict(reading.get("clock"))
+    if clock:
+        out.append(f"clock: {_num(clock.get('fs_hz'), '{:.6g}')} Hz fitted; jitter (step to step) rms "
+                   f"{_num(clock.get('jitter_step_rms_pct'), '{:.2g}')} % of the step; drift "
+                   f"{_num(clock.get('drift_ppm'), '{:+.3g}')} ppm over the record, stamps up to "
+                   f"{_num(clock.get('wander_max_steps'), '{:.3g}')} steps from the uniform grid")
+    return out
+
+
+def _record_notes(answer) -> str:
+    """Per record, what it held beside its modes (nothing drawn for a record with nothing to say)."""
+    items = []
+    for r in _records(answer):
+        lines = _reading_lines(_dict(r.get("reading")))
+        ident = _dict(r.get("identification"))
+        q = ident.get("quantity")
+        if q and q != "displacement":
+            lines.append(f"{_esc(q)} record" + (" (amplitudes in strain)" if q == "strain" else
+                                                " (amplitudes as displacement)"))
+        unmatched = [f for f in _list(r.get("unmatched_hz")) if _is_num(f)]
+        if unmatched:
+            lines.append("<span class='k'>unmatched</span> (no model mode explains them): "
+                         + ", ".join(f"{f:.4f} Hz" for f in unmatched))
+        harm = [f for f in _list(r.get("harmonics_hz")) if _is_num(f)]
+        if harm:
+            lines.append("harmonics left out: " + ", ".join(f"{f:.4f} Hz" for f in harm))
+        inter = [f for f in _list(ident.get("interference_hz")) if _is_num(f)]
+        if inter:
+            lines.append("interference, not modes: " + ", ".join(f"{f:.4f} Hz" for f in inter))
+        clipped = _clipped_of(r)
+        if clipped:
+            lines.append("<span class='k'>clipped, left out:</span> " + ", ".join(f"{a:.4g}-{b:.4g} s"
+                                                                               for a, b in clipped))
+        taps = _taps_of(r)
+        if taps:
+            lines.append(f"<span class='k'>{len(taps)} taps</span> at " + ", ".join(f"{t:.4g} s" for t in taps))
+        if _is_num(ident.get("tap_s")):
+            lines.append(f"free decay from {ident['tap_s']:.4g} s")
+        rejected = [x for x in _list(ident.get("rejected")) if isinstance(x, dict)]
+        if rejected:
+            lines.append(f"{len(rejected)} components rejected: " + "; ".join(
+                f"{_num(x.get('frequency_hz'), '{:.4g}')} Hz ({_esc(x.get('reason', ''))})" for x in rejected[:6])
+                + ("; ..." if len(rejected) > 6 else ""))
+        if lines:
+            items.append(f"<li><span class='k'>{_esc(r.get('name', '?'))}</span><ul>"
+                         + "".join(f"<li>{ln}</li>" for ln in lines) + "</ul></li>")
+    return f"<h2>What the records held</h2><ul id='record-notes'>{''.join(items)}</ul>" if items else ""
+
+
+def _trace_figures(answer, records):
+    """Per record with samples: the signal against time (at most ~4000 points), the clipped spans shaded, the
+    taps and the filled gaps marked, the analysed window's start dotted."""
+    figs = []
+    by_name = {getattr(r, "name", None): r for r in records or []}
+    for r in _records(answer):
+        rec = _record_of(by_name, r)
+        t, y = getattr(rec, "time_s", None), getattr(rec, "tip_m", None)
+        if t is None or y is None or len(t) != len(y) or len(t) < 2:
+            continue
+        clipped, taps = _clipped_of(r), _taps_of(r)
+        gaps = _dict(_dict(r.get("reading")).get("gaps"))
+        gap_t = [g for g in _list(gaps.get("first_s")) if _is_num(g)]
+        step = max(1, len(t) // 4000)
+        fig = go.Figure()
+        fig.add_trace(go.Scatter(x=np.asarray(t)[::step], y=np.asarray(y)[::step], mode="lines", name="signal"))
+        for a, b in clipped:
+            fig.add_vrect(x0=a, x1=b, fillcolor="crimson", opacity=0.2, line_width=0)
+        for tt in taps:
+            fig.add_vline(x=tt, line_dash="dash", line_color="green")
+        if gap_t:
+            fig.add_trace(go.Scatter(x=gap_t, y=[float(np.median(y))] * len(gap_t), mode="markers",
+                                     marker=dict(symbol="x", color="black"), name="missed samples filled (first)"))
+        tap = _dict(r.get("identification")).get("tap_s")
+        if _is_num(tap):
+            fig.add_vline(x=tap, line_dash="dot", line_color="grey")
+        fig.update_xaxes(title="time [s]")
+        fig.update_layout(title=f"{r.get('name', '?')}: the record; shaded: clipped, left out; dashed: taps; dotted: "
+                                "start of the analysed decay", height=320, template="plotly_white")
+        figs.append(fig)
+    return figs

@@ -359,3 +359,137 @@ def nonlinear_decay(f0_hz: float, zeta: float, *, shift_pct: float, amplitude_m:
     y = offset + clean + rng.normal(0.0, sigma, t.size)
     return t, y, {"f0_hz": f0_hz, "zeta": zeta, "k3": k3, "higher_hz": hf, "noise_sigma": sigma,
                   "shift_pct": shift_pct}
+
+
+# --------------------------------------------------------------------------
+# files as lab and student instruments write them (issue 23)
+
+#: the instruments :func:`instrument_file` imitates
+INSTRUMENTS = ("pi_adxl357", "arduino_adxl345", "arduino_headerless_micros", "labview_strain_lvm",
+               "labview_strain_lvm_named", "adc_counts", "bom_time_stamp", "phyphox")
+__all__ += ["INSTRUMENTS", "instrument_file", "write_columns", "drop_samples"]
+
+G = 9.80665      # standard gravity [m/s^2]: accelerometers print g
+
+
+def write_columns(path, columns, header=None, *, delimiter: str = ",", bom: bool = False, preamble=(),
+                  formats=None, quote: bool = False, suffix_lines=()):
+    """A delimited text file: optional ``preamble`` lines (a serial log's banner), an optional ``header``
+    (quoted when ``quote``), one row per sample of ``columns`` (arrays, each printed with its ``formats``
+    entry, default ``{:.9g}``), ``suffix_lines`` after; a UTF-8 byte-order mark first when ``bom``."""
+    columns = [np.asarray(c) for c in columns]
+    formats = formats or ["{:.9g}"] * len(columns)
+    lines = list(preamble)
+    if header is not None:
+        lines.append(delimiter.join(f'"{h}"' if quote else h for h in header))
+    lines += [delimiter.join(f.format(v) for f, v in zip(formats, row)) for row in zip(*columns)]
+    lines += list(suffix_lines)
+    Path(path).write_text(("\ufeff" if bom else "") + "\n".join(lines) + "\n", encoding="utf-8")
+
+
+def drop_samples(t, y, n_drop: int, rng, run: int = 1):
+    """``(t, y, dropped)``: ``n_drop`` gaps of ``run`` consecutive samples taken out at random, apart (a
+    loop-timed clock that misses its turn), never at the ends."""
+    rng = np.random.default_rng(rng)
+    n = len(t)
+    slots = rng.choice(np.arange(2, (n - 2) // (run + 1)), size=n_drop, replace=False) * (run + 1)
+    gone = np.concatenate([slots + k for k in range(run)])
+    keep = np.ones(n, bool)
+    keep[gone] = False
+    return np.asarray(t)[keep], np.asarray(y)[keep], np.sort(gone)
+
+
+def instrument_file(kind: str, folder, info, *, duration: float = 6.0, rng=None) -> dict:
+    """Write the record ``kind`` (:data:`INSTRUMENTS`) of the free decay ``info`` (:func:`free_decay`'s) into
+    ``folder``; return ``{"file", "keys" (the manifest's record keys it needs, as TOML lines), "truth_hz",
+    "quantity", "notes"}``.
+
+    * ``pi_adxl357``: a Raspberry Pi's loop-timed clock at 2 kHz (2 % step jitter) missing one sample
+      in 80 (about 1000 in 20 s at 4 kHz: gaps of two steps), ``Time,X,Y,Z`` in s and g, the vibration on
+      Z over gravity, X and Y small (the signal column found by its energy), ``signal_scale`` g to m/s^2;
+    * ``arduino_adxl345``: a serial log (``Initializing...``, ``ADXL345 found``) then ``micros,ax,ay,az``
+      at about 800 Hz, integer microseconds, g;
+    * ``arduino_headerless_micros``: the same without its header: the time column read as seconds gives
+      an implausible rate and is refused naming ``time_unit`` (the file needs ``time_unit = "us"``);
+    * ``labview_strain_lvm``: a LabVIEW ``.lvm`` without its header block, two tab-separated columns
+      (time s, strain), 1 kHz; ``labview_strain_lvm_named``: the single-header variant (``Time\\tStrain``);
+    * ``adc_counts``: ``Quantisation level,Time`` (signal first) of a 12-bit ADC (offset 2048 counts, the decay
+      over +-1500 of them, 0.4 counts of noise) against time in ms, 500 Hz: ``time_unit = "ms"`` and ``signal_scale`` (counts to
+      m/s^2) in the manifest;
+    * ``bom_time_stamp``: ``Time Stamp,Acceleration`` with a UTF-8 byte-order mark, semicolons, 1 kHz;
+    * ``phyphox``: the phone app's CSV export, quoted header ``"Time (s)","Acceleration x (m/s^2)", ...,
+      "Absolute acceleration (m/s^2)"``, about 400 Hz with 1 % step jitter.
+    """
+    rng = np.random.default_rng(rng)
+    folder = Path(folder)
+    f = np.asarray(info["frequencies_hz"], float)
+    amps = np.asarray(info["tip_amplitudes_m"], float)
+    base = {"frequencies_hz": f, "damping_ratio": np.asarray(info["damping_ratio"], float), "tip_amplitudes_m": amps}
+
+    def decay(fs, quantity="acceleration", **kw):
+        keep = f < 0.4 * fs
+        sub = {k: v[keep] for k, v in base.items()}
+        t, y, truth = instrument_record(sub, duration=duration, fs=fs, quantity=quantity, rng=rng, **kw)
+        return t, y, list(truth["frequencies_hz"])
+
+    def noise(n, sd):
+        return rng.normal(0.0, sd, n)
+
+    if kind == "pi_adxl357":
+        t, a, truth = decay(2000.0, jitter_pct=2.0, loop_clock=True)
+        n_drop = len(t) // 80
+        t, a, _ = drop_samples(t, a, n_drop, rng)
+        z = 1.0 + a / G
+        write_columns(folder / "pi.csv", [t, noise(t.size, 2e-4), noise(t.size, 2e-4), z], ["Time", "X", "Y", "Z"],
+                      formats=["{:.6f}", "{:.6f}", "{:.6f}", "{:.6f}"])
+        return {"file": "pi.csv", "keys": f'quantity = "acceleration"\nsignal_scale = {G!r}\n', "truth_hz": truth,
+                "quantity": "acceleration", "gaps": n_drop}
+    if kind in ("arduino_adxl345", "arduino_headerless_micros"):
+        t, a, truth = decay(800.0, jitter_pct=1.0, loop_clock=True)
+        us = np.round(1e6 * (t + 3.217)).astype(np.int64)          # micros() since the board started
+        g = a / G
+        cols = [us, g + noise(t.size, 1e-4), noise(t.size, 1e-4), 1.0 + noise(t.size, 1e-4)]
+        header = None if kind == "arduino_headerless_micros" else ["micros", "ax", "ay", "az"]
+        cols, header = (cols[:2], None) if header is None else (cols, header)
+        write_columns(folder / "arduino.csv", cols, header, preamble=["Initializing...", "ADXL345 found",
+                                                                      "range +-16 g at 800 Hz"],
+                      formats=["{:d}"] + ["{:.5f}"] * (len(cols) - 1), suffix_lines=["12345"])
+        keys = f'quantity = "acceleration"\nsignal_scale = {G!r}\n'
+        if kind == "arduino_headerless_micros":
+            keys += 'time_unit = "us"\n'
+        return {"file": "arduino.csv", "keys": keys, "truth_hz": truth, "quantity": "acceleration"}
+    if kind in ("labview_strain_lvm", "labview_strain_lvm_named"):
+        # a gauge near the root reads curvature: higher modes relatively stronger than at the tip
+        sub = {**base, "tip_amplitudes_m": amps * 2e-2 * (f / f[0])}
+        keep = f < 400.0
+        sub = {k: v[keep] for k, v in sub.items()}
+        t, eps, tr = instrument_record(sub, duration=duration, fs=1000.0, rng=rng)
+        name = "strain.lvm"
+        write_columns(folder / name, [t, eps], ["Time", "Strain"] if kind.endswith("named") else None,
+                      delimiter="\t", formats=["{:.6f}", "{:.6E}"])
+        return {"file": name, "keys": 'quantity = "strain"\n', "truth_hz": list(tr["frequencies_hz"]),
+                "quantity": "strain"}
+    if kind == "adc_counts":
+        t, a, truth = decay(500.0)
+        scale = float(np.max(np.abs(a))) / 1500.0                 # m/s^2 per count: the decay spans +-1500 counts
+        counts = np.round(2048 + a / scale + noise(t.size, 0.4)).astype(int)
+        write_columns(folder / "adc.csv", [counts, 1e3 * t], ["Quantisation level", "Time"],
+                      formats=["{:d}", "{:.3f}"])
+        return {"file": "adc.csv", "keys": f'quantity = "acceleration"\ntime_unit = "ms"\nsignal_scale = {scale!r}\n',
+                "truth_hz": truth, "quantity": "acceleration"}
+    if kind == "bom_time_stamp":
+        t, a, truth = decay(1000.0)
+        write_columns(folder / "bom.csv", [t, a], ["Time Stamp", "Acceleration"], delimiter=";", bom=True,
+                      formats=["{:.6f}", "{:.6e}"])
+        return {"file": "bom.csv", "keys": 'quantity = "acceleration"\n', "truth_hz": truth, "quantity": "acceleration"}
+    if kind == "phyphox":
+        t, a, truth = decay(400.0, jitter_pct=1.0)
+        ax, ay = noise(t.size, 3e-3), 0.3 * a + noise(t.size, 3e-3)
+        az = a + G + noise(t.size, 3e-3)
+        mag = np.sqrt(ax**2 + ay**2 + az**2)
+        write_columns(folder / "phyphox.csv", [t, ax, ay, az, mag],
+                      ["Time (s)", "Acceleration x (m/s^2)", "Acceleration y (m/s^2)", "Acceleration z (m/s^2)",
+                       "Absolute acceleration (m/s^2)"], quote=True, formats=["{:.9E}"] * 5)
+        return {"file": "phyphox.csv", "keys": 'quantity = "acceleration"\n', "truth_hz": truth,
+                "quantity": "acceleration"}
+    raise ValueError(f"unknown instrument {kind!r} (known: {', '.join(INSTRUMENTS)})")

@@ -79,3 +79,25 @@ def test_span_and_tap_shapes():
         [(0.1, 0.2), (1.0, 2.0), (3.0, 4.0)]
     assert _spans({"spans_s": [[0, 1]]}) == [(0.0, 1.0)] and _spans(None) == [] and _spans([[0, math.nan]]) == []
     assert _taps([1.0, {"time_s": 2.0}, {"x": 3}]) == [1.0, 2.0] and _taps({"times_s": [5]}) == [5.0]
+
+
+def test_the_json_is_written_before_the_html(tmp_path, monkeypatch):
+    """A report that fails must not lose the answer: --json is on disk before --html is drawn."""
+    (tmp_path / "m.toml").write_text('scenario = "tang2021-steel"\n[[record]]\nname = "r"\n'
+                                     'frequencies_hz = [1.04, 3.12, 13.1]\ncables = false\n')
+    seen = {}
+
+    def failing_report(answer, records=None):
+        seen["json_on_disk"] = (tmp_path / "a.json").is_file()
+        raise RuntimeError("report failed")
+
+    monkeypatch.setattr("cablelink.server.reports.calibration.calibration_html", failing_report)
+    from cablelink.server.cli import main
+
+    try:
+        main(["calibrate", str(tmp_path / "m.toml"), "--effects", "none", "--json", str(tmp_path / "a.json"),
+              "--html", str(tmp_path / "a.html")])
+    except RuntimeError:
+        pass
+    assert seen == {"json_on_disk": True}
+    assert json.loads((tmp_path / "a.json").read_text())["records"][0]["name"] == "r"

@@ -241,9 +241,12 @@ def choose_columns(table: TextTable, time_column=None, signal_column=None, where
     if time_column is not None:
         jt = _resolve(table, time_column, "time_column", where)
     else:
-        named = [j for j, n in enumerate(table.header or []) if time_header_unit(n)[0] and j in numeric]
+        named_any = [j for j, n in enumerate(table.header or []) if time_header_unit(n)[0]]
+        named = [j for j in named_any if j in numeric]
         if "time_s" in (table.header or []):
             named = [table.header.index("time_s")]
+        if not named and named_any:        # a clock's date and time of day, say: not a number of seconds
+            named = named_any[:1]
         if len(named) == 1:
             jt = named[0]
         elif len(named) > 1:

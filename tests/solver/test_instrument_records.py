@@ -51,7 +51,7 @@ EXPECTED = {
 
 
 @pytest.mark.parametrize("kind", INSTRUMENTS)
-def test_instrument_file_through_cablelink_calibrate(tmp_path, info, kind):
+def test_instrument_file_through_cablelink_calibrate(tmp_path, capsys, info, kind):
     made = instrument_file(kind, tmp_path, info, rng=5)
     m = _manifest(tmp_path, made["file"], made["keys"])
     assert main(["calibrate", str(m), "--effects", "none", "--json", str(tmp_path / "a.json"),
@@ -71,6 +71,9 @@ def test_instrument_file_through_cablelink_calibrate(tmp_path, info, kind):
         assert gaps["count"] == made["gaps"] and gaps["longest_missing"] == 1
         assert abs(gaps["share_pct"] - 100 / 80) < 1e-9
         assert "signal_choice" in r["reading"]
+        # the loop-timed clock's wander from the grid (1.2 steps) is drift, its step jitter the 2 % it was made with
+        text = capsys.readouterr().out
+        assert "jitter (step to step) rms 2 % of the step, drift" in text and "jitter rms" not in text
     if kind == "phyphox":
         assert "Absolute acceleration (m/s^2) left out" in r["reading"]["signal_choice"]
     page = (tmp_path / "a.html").read_text()
@@ -150,3 +153,19 @@ def test_delimiters_decimal_comma_and_serial_junk():
     assert tab.delimiter == "\t" and tab.header is None and list(tab.column(1, "b")[0]) == [2, 4, 6]
     ws = read_text_table("a b\n1 2\n2 3\n3 4\n", "z.txt")
     assert ws.delimiter is None and ws.header == ["a", "b"]
+
+
+def test_signal_scale_multiplies_and_a_time_of_day_column_is_refused(tmp_path):
+    from cablelink.solver.records import read_record
+
+    t = np.arange(400) / 200.0
+    y = np.sin(2 * np.pi * 3.0 * t)
+    (tmp_path / "r.txt").write_text("t\tcounts\n" + "\n".join(f"{a:.6f}\t{b:.6f}" for a, b in zip(t, y)) + "\n")
+    t1, y1, reading = read_record(tmp_path / "r.txt", signal_scale=2.5)
+    assert reading["signal_scale"] == 2.5 and np.allclose(y1, 2.5 * np.round(y, 6), atol=1e-12)
+    assert np.allclose(t1, t) and reading["delimiter"] == "tab"
+    (tmp_path / "d.csv").write_text("time,a,b\n" + "\n".join(f"10:00:{k:02d},{k},{k % 3}" for k in range(40)) + "\n")
+    with pytest.raises(ParameterError) as err:
+        read_record(tmp_path / "d.csv", where="m.toml:record[1]")
+    assert err.value.name == "m.toml:record[1].time_column"
+    assert err.value.reason.startswith("column 'time' of d.csv is not numbers (line 2: '10:00:00,0,0')")

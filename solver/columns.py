@@ -188,6 +188,8 @@ def read_text_table(text: str, label: str) -> TextTable:
     if pos > 0:
         prev = content[pos - 1]
         cells = _fields(lines[prev], delimiter)
+        while len(cells) > n and cells[-1].strip().lower() in ("", "comment"):     # LabVIEW's Comment column
+            cells = cells[:-1]
         if len(cells) == n and not any(_number(c, comma) is not None for c in cells):
             header = [c.strip().strip('"').strip() for c in cells]
             header[0] = header[0].lstrip("\ufeff")

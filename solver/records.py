@@ -313,7 +313,15 @@ def read_record(path, label: str | None = None, where: str = "record", *, time_c
         raw = _uff_raw(path, label)
     elif suffix == ".lvm":
         text = _read_text(path, label)
-        if _lvm_has_header(text):
+        lines = text.splitlines()
+        ends = [k for k, ln in enumerate(lines) if ln.strip().startswith(LVM_END_OF_HEADER)]
+        if _lvm_has_header(text) and len(ends) == 1:
+            # the file header only, no segment header (LabVIEW's one-header option): the columns after it,
+            # the header's lines blanked so that messages keep the file's line numbers
+            body = "\n".join([""] * (ends[0] + 1) + lines[ends[0] + 1:])
+            raw = _text_raw(body, label, where, time_column, signal_column)
+            raw.notes["format"] = "LabVIEW text with its file header only, read as columns"
+        elif _lvm_has_header(text):
             for key, v in (("time_column", time_column), ("signal_column", signal_column)):
                 if v is not None:
                     raise ParameterError(f"{where}.{key}", f"applies to text records; {label} is a LabVIEW "

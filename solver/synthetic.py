@@ -82,13 +82,15 @@ def write_csv(path, t, y, time_format: str = "{:.6f}"):
     Path(path).write_text("\n".join(lines) + "\n")
 
 
-def write_lvm(path, t, y, *, x_column: bool = True, channel: str = "Accel", header: bool = True):
+def write_lvm(path, t, y, *, x_column: bool = True, channel: str = "Accel", header: bool = True,
+              segment_header: bool = True):
     """A LabVIEW text measurement (writer version 2, one channel, tab separated).
 
     ``x_column``: an ``X_Value`` time column (``X_Columns One``) or none
     (``No``: time from ``X0`` and ``Delta_X`` only, printed to 7 digits as
     LabVIEW does). ``header=False`` writes the data rows alone (a file that
-    lost its header).
+    lost its header); ``segment_header=False`` the file header, then the
+    column names and the data (LabVIEW's one-header option).
     """
     t = np.asarray(t, float)
     rows = [f"{a:.6f}\t{b:.9E}" if x_column else f"{b:.9E}" for a, b in zip(t, y)]
@@ -102,6 +104,8 @@ def write_lvm(path, t, y, *, x_column: bool = True, channel: str = "Accel", head
             "***End_of_Header***\t", "\t", "Channels\t1\t", f"Samples\t{t.size}\t", "Date\t2026/12/16\t",
             "Time\t10:00:00.000\t", "X_Dimension\tTime\t", f"X0\t{t[0]:.16E}\t", f"Delta_X\t{dx:.7g}\t",
             "***End_of_Header***\t", ("X_Value\t" if x_column else "") + f"{channel}\tComment"]
+    if not segment_header:
+        head = head[:12] + head[-1:]
     Path(path).write_text("\n".join(head + rows) + "\n")
 
 

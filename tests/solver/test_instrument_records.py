@@ -169,3 +169,17 @@ def test_signal_scale_multiplies_and_a_time_of_day_column_is_refused(tmp_path):
         read_record(tmp_path / "d.csv", where="m.toml:record[1]")
     assert err.value.name == "m.toml:record[1].time_column"
     assert err.value.reason.startswith("column 'time' of d.csv is not numbers (line 2: '10:00:00,0,0')")
+
+
+def test_lvm_with_its_file_header_only_and_without_any_header_read_as_the_csv(tmp_path, info):
+    from cablelink.solver.synthetic import write_csv, write_lvm
+
+    t, y, _ = instrument_record(info, duration=4.0, fs=500.0, rng=7)
+    write_csv(tmp_path / "r.csv", t, y)
+    write_lvm(tmp_path / "one.lvm", t, y, segment_header=False)
+    write_lvm(tmp_path / "none.lvm", t, y, header=False)
+    recs = [load_manifest(_manifest(tmp_path, f)).records[0] for f in ("r.csv", "one.lvm", "none.lvm")]
+    for rec in recs[1:]:
+        assert np.array_equal(rec.time_s, recs[0].time_s) and np.allclose(rec.tip_m, recs[0].tip_m, rtol=1e-9)
+    assert recs[1].reading["time_column"] == "X_Value" and recs[1].reading["header_line"] == 13
+    assert recs[2].reading["header_line"] is None and recs[2].reading["time_column"] == "column 0"

@@ -12,7 +12,7 @@ notes (docs/conventions.md, "Reading records"):
 2. **Data and header**: the data start at the first line from which
    :data:`DATA_RUN` consecutive lines split into the same fields, at least two
    of them numbers; lines before it that are not the header (an Arduino's
-   ``Initializing...``, comments, a logger's banner) are skipped and counted.
+   ``Initializing...``, comments, a logger's banner; at most :data:`MAX_PREAMBLE`) are skipped and counted.
    The header is the line just before the data if it has as many fields and is
    not numbers. Lines starting with ``#`` and blank lines are skipped anywhere.
 3. **Columns**: ``time_column`` and ``signal_column`` (a name as the header
@@ -49,6 +49,8 @@ __all__ = ["TIME_UNITS", "TextTable", "read_text_table", "time_header_unit", "ch
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
 #: consecutive lines of equal fields (two numbers or more) that mark the start of the data
 DATA_RUN = 3
+#: most lines before the data (a logger's banner, a serial log's start-up messages)
+MAX_PREAMBLE = 500
 _DELIMITERS = ("\t", ";", ",", None)           # None: runs of whitespace
 _DELIMITER_NAMES = {"\t": "tab", ";": "semicolon", ",": "comma", None: "whitespace"}
 _UNIT_WORDS = {"s": "s", "sec": "s", "secs": "s", "seconds": "s", "second": "s", "ms": "ms", "msec": "ms",
@@ -120,12 +122,22 @@ class TextTable:
     def column(self, j: int, name: str) -> tuple[np.ndarray, list]:
         """Column ``j`` as numbers and the 1-based line of each; a cell that is not a finite number is refused
         with its line. A last line cut short (a logger stopped mid-line) is left out."""
-        out, where = [], []
         data = self._rows()
-        for pos, (k, cells) in enumerate(data):
+        if data and len(data[-1][1]) < self.n_fields and all(len(c) == self.n_fields for _, c in data[:-1]):
+            data = data[:-1]
+        where = [k + 1 for k, _ in data]
+        try:                               # the fast path: every row complete, every cell a plain number
+            cells = [c[j] for _, c in data]
+            if self.decimal_comma:
+                cells = [c.replace(",", ".") for c in cells]
+            out = np.asarray(cells, dtype=float)
+            if np.isfinite(out).all():
+                return out, where
+        except (ValueError, IndexError):
+            pass
+        values = []                        # the slow path names the first bad line
+        for k, cells in data:
             if len(cells) != self.n_fields:
-                if pos == len(data) - 1 and len(cells) < self.n_fields:
-                    break
                 raise ParameterError(f"{self.label}:{k + 1}", f"has {len(cells)} fields, the data above have "
                                                               f"{self.n_fields} ({_DELIMITER_NAMES[self.delimiter]}"
                                                               " separated)")
@@ -134,9 +146,8 @@ class TextTable:
                 raise ParameterError(f"{self.label}:{k + 1}", f"{name} is not a number: {cells[j]!r}")
             if not math.isfinite(v):
                 raise ParameterError(f"{self.label}:{k + 1}", f"{name} is {cells[j]} (NaN or infinite)")
-            out.append(v)
-            where.append(k + 1)
-        return np.asarray(out, float), where
+            values.append(v)
+        return np.asarray(values, float), where
 
     def _rows(self) -> list:
         """``(index, cells)`` of every data line, split once."""
@@ -169,7 +180,7 @@ def read_text_table(text: str, label: str) -> TextTable:
                 parsed[k] = (len(cells), nums, comma)
             return parsed[k]
 
-        for pos in range(len(content)):
+        for pos in range(min(len(content), MAX_PREAMBLE + 1)):
             run = content[pos:pos + DATA_RUN]
             if len(run) < min(DATA_RUN, len(content)):
                 break
@@ -180,8 +191,9 @@ def read_text_table(text: str, label: str) -> TextTable:
                     best = (delimiter, n, pos, nums, comma)
                 break
     if best is None:
-        raise ParameterError(label, "has no data: no run of lines with two or more numbers in equal columns "
-                                    "(comma, tab, semicolon or whitespace separated)")
+        raise ParameterError(label, f"has no data: no run of {DATA_RUN} lines with two or more numbers in equal "
+                                    f"columns (comma, tab, semicolon or whitespace separated) within its first "
+                                    f"{MAX_PREAMBLE} lines")
     delimiter, n, pos, nums, comma = best
     start = content[pos]
     header, header_line = None, None

@@ -127,6 +127,8 @@ class TextTable:
             data = data[:-1]
         where = [k + 1 for k, _ in data]
         try:                               # the fast path: every row complete, every cell a plain number
+            if any(len(c) != self.n_fields for _, c in data):
+                raise ValueError("a row of another length")
             cells = [c[j] for _, c in data]
             if self.decimal_comma:
                 cells = [c.replace(",", ".") for c in cells]

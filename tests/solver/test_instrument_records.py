@@ -183,3 +183,14 @@ def test_lvm_with_its_file_header_only_and_without_any_header_read_as_the_csv(tm
         assert np.array_equal(rec.time_s, recs[0].time_s) and np.allclose(rec.tip_m, recs[0].tip_m, rtol=1e-9)
     assert recs[1].reading["time_column"] == "X_Value" and recs[1].reading["header_line"] == 13
     assert recs[2].reading["header_line"] is None and recs[2].reading["time_column"] == "column 0"
+
+
+def test_a_row_of_another_length_is_refused_with_its_line(tmp_path):
+    from cablelink.solver.records import read_record
+
+    rows = [f"{k / 100:.2f},{np.sin(k / 5):.5f}" for k in range(60)]
+    rows[30] += ",7"
+    (tmp_path / "r.csv").write_text("time_s,tip_m\n" + "\n".join(rows) + "\n")
+    with pytest.raises(ParameterError) as err:
+        read_record(tmp_path / "r.csv")
+    assert err.value.name == "r.csv:32" and err.value.reason.startswith("has 3 fields, the data above have 2")

@@ -43,104 +43,132 @@ def parse_effects(text: str):
 
 
 def _fmt(x, spec="{:.5g}"):
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+    """``x`` formatted, or "-" for what is no finite number (null, NaN, a string): a report never raises."""
+    if not isinstance(x, (int, float)) or isinstance(x, bool) or not math.isfinite(x):
         return "-"
     return spec.format(x)
 
 
+def _d(x) -> dict:
+    return x if isinstance(x, dict) else {}
+
+
+def _l(x) -> list:
+    """The dicts of a list (an answer's records, candidates, ...), or [] for anything else."""
+    return [v for v in x if isinstance(v, dict)] if isinstance(x, list) else []
+
+
+def _at(x, i):
+    return x[i] if isinstance(x, list) and 0 <= i < len(x) else None
+
+
 def _values(d: dict, unc: dict | None = None) -> str:
-    unc = unc or {}
-    return ", ".join(f"{k} = {v:.6g}" + (f" +- {_fmt(unc.get(k), '{:.2g}')}" if k in unc else "") for k, v in d.items())
+    unc = _d(unc)
+    return ", ".join(f"{k} = {_fmt(v, '{:.6g}')}" + (f" +- {_fmt(unc.get(k), '{:.2g}')}" if k in unc else "")
+                     for k, v in _d(d).items())
 
 
 def format_answer(answer: dict) -> str:
+    """The readable table of a calibration answer; it never raises on the answer's shape (absent, null or NaN
+    values print "-")."""
+    answer = _d(answer)
+    records = _l(answer.get("records"))
     rows = []
-    for r in answer["records"]:
-        for i, f in enumerate(r["measured_hz"]):
-            z = r["damping_ratio"][i]
-            if r["model_hz"][i] is None:
-                rows.append([r["name"], "-", _fmt(f, "{:.5f}"), _fmt(r["frequency_se_hz"][i], "{:.2g}"), _fmt(z, "{:.4f}"),
+    for r in records:
+        name = str(r.get("name"))
+        for i, f in enumerate(r.get("measured_hz") if isinstance(r.get("measured_hz"), list) else []):
+            z, se = _at(r.get("damping_ratio"), i), _at(r.get("frequency_se_hz"), i)
+            if _fmt(_at(r.get("model_hz"), i)) == "-":
+                rows.append([name, "-", _fmt(f, "{:.5f}"), _fmt(se, "{:.2g}"), _fmt(z, "{:.4f}"),
                              "not explained by the model", "", "", "", ""])
                 continue
-            rows.append([r["name"], str(r["model_mode"][i]), _fmt(f, "{:.5f}"), _fmt(r["frequency_se_hz"][i], "{:.2g}"),
-                         _fmt(z, "{:.4f}"), _fmt(r["model_hz"][i], "{:.5f}"), _fmt(r["error_before_pct"][i], "{:+.3f}"),
-                         _fmt(r["calibrated_hz"][i], "{:.5f}"), _fmt(r["error_after_pct"][i], "{:+.4f}"),
-                         _fmt(r["residual_sigma"][i], "{:+.3g}")])
-    out = [answer.get("manifest", ""), "", answer["headline"], "",
+            rows.append([name, str(_at(r.get("model_mode"), i)), _fmt(f, "{:.5f}"), _fmt(se, "{:.2g}"),
+                         _fmt(z, "{:.4f}"), _fmt(_at(r.get("model_hz"), i), "{:.5f}"),
+                         _fmt(_at(r.get("error_before_pct"), i), "{:+.3f}"),
+                         _fmt(_at(r.get("calibrated_hz"), i), "{:.5f}"), _fmt(_at(r.get("error_after_pct"), i), "{:+.4f}"),
+                         _fmt(_at(r.get("residual_sigma"), i), "{:+.3g}")])
+    out = [str(answer.get("manifest", "")), "", str(answer.get("headline", "")), "",
            table(["record", "mode", "measured [Hz]", "se [Hz]", "zeta", "model [Hz]", "error [%]",
                   "calibrated [Hz]", "error after [%]", "best residual [sigma]"], rows)]
-    harm = [(r["name"], h) for r in answer["records"] for h in r.get("harmonics_hz", [])]
+    harm = [(r.get("name"), h) for r in records for h in
+            (r.get("harmonics_hz") if isinstance(r.get("harmonics_hz"), list) else [])]
     if harm:
         out.append("")
-        out.append("harmonics left out (not structural modes): " + ", ".join(f"{n} {h:.4f} Hz" for n, h in harm))
+        out.append("harmonics left out (not structural modes): " + ", ".join(f"{n} {_fmt(h, '{:.4f}')} Hz" for n, h in harm))
     out += identification_lines(answer)
-    eb, ea = answer["error_before"], answer["error_after"]
-    params = ", ".join(f"{k} = {v:.6g} +- {_fmt(answer['uncertainty'].get(k), '{:.2g}')}"
-                       for k, v in answer["parameters"].items())
+    eb, ea = _d(answer.get("error_before")), _d(answer.get("error_after"))
+    unc = _d(answer.get("uncertainty"))
+    params = ", ".join(f"{k} = {_fmt(v, '{:.6g}')} +- {_fmt(unc.get(k), '{:.2g}')}"
+                       for k, v in _d(answer.get("parameters")).items())
 
-    unexplained = answer.get("not_explained_by_model") or []
+    unexplained = _l(answer.get("not_explained_by_model"))
     if unexplained:
         out.append(f"not explained by the model (no model mode within a factor {math.exp(MATCH_TOL):.3g}): "
-                   + ", ".join(f"{u['record']} {u['frequency_hz']:.4f} Hz" for u in unexplained))
-    gof = answer["goodness_of_fit"]
-    out += ["", f"effect: {answer['effect']}" + (f"  ({params})" if params else ""),
-            f"explained: {'yes' if answer['explained'] else 'no'}  (chi2 = {gof['chi2']:.4g} for {gof['dof']} dof, "
-            f"p = {_fmt(gof['p_value'], '{:.3g}')}; model-error floor {gof['floor_pct']:g} %)",
-            f"error before: rms {eb['rms_pct']:.4g} %, max {eb['max_pct']:.4g} %",
-            f"error after:  rms {ea['rms_pct']:.4g} %, max {ea['max_pct']:.4g} %"]
-    partial = answer.get("partial_explanation")
+                   + ", ".join(f"{u.get('record')} {_fmt(u.get('frequency_hz'), '{:.4f}')} Hz" for u in unexplained))
+    gof = _d(answer.get("goodness_of_fit"))
+    out += ["", f"effect: {answer.get('effect')}" + (f"  ({params})" if params else ""),
+            f"explained: {'yes' if answer.get('explained') is True else 'no'}  (chi2 = "
+            f"{_fmt(gof.get('chi2'), '{:.4g}')} for {gof.get('dof')} dof, p = {_fmt(gof.get('p_value'), '{:.3g}')}; "
+            f"model-error floor {_fmt(gof.get('floor_pct'), '{:g}')} %)",
+            f"error before: rms {_fmt(eb.get('rms_pct'), '{:.4g}')} %, max {_fmt(eb.get('max_pct'), '{:.4g}')} %",
+            f"error after:  rms {_fmt(ea.get('rms_pct'), '{:.4g}')} %, max {_fmt(ea.get('max_pct'), '{:.4g}')} %"]
+    partial = _d(answer.get("partial_explanation"))
     if partial:
-        out.append(f"significant partial explanation (not the explanation): {partial['effect']} "
-                   f"({_values(partial['parameters'], partial['uncertainty'])}), leaves {partial['rms_pct']:.4g} % rms")
+        out.append(f"significant partial explanation (not the explanation): {partial.get('effect')} "
+                   f"({_values(partial.get('parameters'), partial.get('uncertainty'))}), leaves "
+                   f"{_fmt(partial.get('rms_pct'), '{:.4g}')} % rms")
     if answer.get("physics"):
         out.append(f"why: {answer['physics']}")
-    if answer.get("minima") and len(answer["minima"]) > 1:
-        out += ["", f"{answer['best_candidate']['effect']}: {len(answer['minima'])} stations fit within the noise:"]
-        out += [f"  {_values(m['parameters'], m['uncertainty'])}  (chi2 {m['chi2']:.4g}, rms {m['rms_pct']:.4g} %)"
-                for m in answer["minima"]]
-        out.append("  " + answer["mirror_note"])
+    minima = _l(answer.get("minima"))
+    if len(minima) > 1:
+        out += ["", f"{_d(answer.get('best_candidate')).get('effect')}: {len(minima)} stations fit within the noise:"]
+        out += [f"  {_values(m.get('parameters'), m.get('uncertainty'))}  (chi2 {_fmt(m.get('chi2'), '{:.4g}')}, "
+                f"rms {_fmt(m.get('rms_pct'), '{:.4g}')} %)" for m in minima]
+        out.append("  " + str(answer.get("mirror_note") or ""))
     out += ["", "candidates (ranked by BIC = chi2 + p ln n, lower is better):"]
     crow = []
-    for c in answer["candidates"]:
-        ps = ", ".join(f"{k}={v:.5g}" for k, v in c["parameters"].items())
-        if len(c.get("minima") or []) > 1:
-            ps += f" (+{len(c['minima']) - 1} other station{'s' if len(c['minima']) > 2 else ''})"
-        crow.append([c["effect"], ps or "-", _fmt(c["rms_pct"], "{:.4g}"), _fmt(c["chi2"], "{:.4g}"),
-                     _fmt(c["score"], "{:.4g}"), "yes" if c["significant"] else "no",
-                     "yes" if c["explained"] else "no", c.get("note", "")])
+    for c in _l(answer.get("candidates")):
+        ps = ", ".join(f"{k}={_fmt(v, '{:.5g}')}" for k, v in _d(c.get("parameters")).items())
+        cm = _l(c.get("minima"))
+        if len(cm) > 1:
+            ps += f" (+{len(cm) - 1} other station{'s' if len(cm) > 2 else ''})"
+        crow.append([str(c.get("effect")), ps or "-", _fmt(c.get("rms_pct"), "{:.4g}"), _fmt(c.get("chi2"), "{:.4g}"),
+                     _fmt(c.get("score"), "{:.4g}"), "yes" if c.get("significant") is True else "no",
+                     "yes" if c.get("explained") is True else "no", str(c.get("note") or "")])
     out.append(table(["effect", "parameters", "rms after [%]", "chi2", "score", "significant", "explains", "note"], crow))
-    nxt = answer.get("measure_next") or []
+    nxt = _l(answer.get("measure_next"))
     if nxt:
         out += ["", "what to measure next (predictions of the candidates; separation in expected standard errors):"]
         for m in nxt:
-            preds = "; ".join(f"{k}: {v:.4g} Hz" for k, v in m["predictions_hz"].items())
-            out.append(f"  {m['what']}: {preds}  (se {m['expected_se_hz']:.2g} Hz, "
-                       f"{m['separation_sigma']:.3g} sigma apart)")
+            preds = "; ".join(f"{k}: {_fmt(v, '{:.4g}')} Hz" for k, v in _d(m.get("predictions_hz")).items())
+            out.append(f"  {m.get('what')}: {preds}  (se {_fmt(m.get('expected_se_hz'), '{:.2g}')} Hz, "
+                       f"{_fmt(m.get('separation_sigma'), '{:.3g}')} sigma apart)")
     return "\n".join(out)
 
 
 def identification_lines(answer: dict) -> list[str]:
     """What the identification did to each record: time base, window, band, lines that are not modes."""
     out = []
-    for r in answer["records"]:
-        ident = r.get("identification") or {}
+    for r in _l(_d(answer).get("records")):
+        ident = _d(r.get("identification"))
         if not ident:
             continue
         notes = []
-        tb = ident.get("time_base")
-        if tb and tb.get("jitter_max_us", 0) > 0.01:
+        tb = _d(ident.get("time_base"))
+        if tb and _fmt(tb.get("jitter_max_us")) != "-" and tb["jitter_max_us"] > 0.01 and _fmt(tb.get("step_s")) != "-":
             # the step-to-step scatter is the jitter; the stamps' distance from the grid is drift (a loop-timed
             # clock wanders like a random walk), reported apart
-            notes.append(f"step {1e6 * tb['step_s']:.4f} us fitted ({tb['fs_hz']:.6g} Hz), jitter (step to step) rms "
+            notes.append(f"step {1e6 * tb['step_s']:.4f} us fitted ({_fmt(tb.get('fs_hz'), '{:.6g}')} Hz), jitter "
+                         "(step to step) rms "
                          f"{_fmt(tb.get('step_rms_pct'), '{:.2g}')} % of the step, drift "
                          f"{_fmt(tb.get('drift_ppm'), '{:+.3g}')} ppm over the record (stamps up to "
                          f"{_fmt(tb.get('wander_max_steps'), '{:.3g}')} steps from the uniform grid)")
-        reading = r.get("reading") or {}
-        gaps = reading.get("gaps") or {}
-        if gaps.get("count"):
-            notes.append(f"{gaps['count']} gaps of missed samples filled ({gaps['missing']} samples, "
-                         f"{gaps['share_pct']:.3g} % of the record, longest {gaps['longest_missing']}) by "
-                         f"{gaps['method']}")
+        reading = _d(r.get("reading"))
+        gaps = _d(reading.get("gaps"))
+        if _fmt(gaps.get("count")) not in ("-", "0"):
+            notes.append(f"{gaps['count']} gaps of missed samples filled ({gaps.get('missing')} samples, "
+                         f"{_fmt(gaps.get('share_pct'), '{:.3g}')} % of the record, longest "
+                         f"{gaps.get('longest_missing')}) by {gaps.get('method')}")
         if reading.get("time_unit_from") == "header" or reading.get("skipped_lines"):
             notes.append(f"time column {reading.get('time_column')!r} in {reading.get('time_unit')} "
                          f"({reading.get('time_unit_from')}), signal column {reading.get('signal_column')!r}"
@@ -148,28 +176,33 @@ def identification_lines(answer: dict) -> list[str]:
                             if reading.get("skipped_lines") else ""))
         if reading.get("signal_choice"):
             notes.append(reading["signal_choice"])
-        if ident.get("tap_s") is not None:
-            notes.append(f"free decay from the tap at {ident['tap_s']:.4g} s")
-        band = ident.get("band_hz")
-        if band and (ident.get("band_auto") is False or ident.get("decimation", 1) > 1):
-            notes.append(f"band {band[0]:.4g}-{band[1]:.4g} Hz" + (f", decimated by {ident['decimation']}"
-                                                                   if ident.get("decimation", 1) > 1 else ""))
-        if ident.get("quantity", "displacement") != "displacement":
-            notes.append(f"{ident['quantity']} record (amplitudes as displacement)")
-        inter = [m for m in ident.get("modes", []) if m.get("interference")]
+        if _fmt(ident.get("tap_s")) != "-":
+            notes.append(f"free decay from the tap at {_fmt(ident['tap_s'], '{:.4g}')} s")
+        band = ident.get("band_hz") if isinstance(ident.get("band_hz"), list) else None
+        decimation = ident.get("decimation") if isinstance(ident.get("decimation"), int) else 1
+        if band and len(band) == 2 and (ident.get("band_auto") is False or decimation > 1):
+            notes.append(f"band {_fmt(band[0], '{:.4g}')}-{_fmt(band[1], '{:.4g}')} Hz"
+                         + (f", decimated by {decimation}" if decimation > 1 else ""))
+        if ident.get("quantity", "displacement") not in ("displacement", None):
+            notes.append(f"{ident['quantity']} record (amplitudes "
+                         + ("in strain)" if ident["quantity"] == "strain" else "as displacement)"))
+        modes = _l(ident.get("modes"))
+        inter = [m for m in modes if m.get("interference")]
         if inter:
-            notes.append("interference, not modes: " + ", ".join(f"{m['frequency_hz']:.4f} Hz ({m['interference']})"
-                                                                 for m in inter))
-        moving = [m for m in ident.get("modes", []) if m.get("amplitude_dependent")]
+            notes.append("interference, not modes: " + ", ".join(
+                f"{_fmt(m.get('frequency_hz'), '{:.4f}')} Hz ({m['interference']})" for m in inter))
+        moving = [m for m in modes if m.get("amplitude_dependent")]
         if moving:
             notes.append("frequency moves with amplitude: " + ", ".join(
-                f"{m['frequency_hz']:.4f} +- {m['frequency_se_hz']:.2g} Hz" for m in moving))
-        if ident.get("rejected"):
-            notes.append(f"{len(ident['rejected'])} components rejected (" + "; ".join(
-                f"{x['frequency_hz']:.4g} Hz: {x['reason']}" for x in ident["rejected"][:3]) +
-                ("; ..." if len(ident["rejected"]) > 3 else "") + ")")
+                f"{_fmt(m.get('frequency_hz'), '{:.4f}')} +- {_fmt(m.get('frequency_se_hz'), '{:.2g}')} Hz"
+                for m in moving))
+        rejected = _l(ident.get("rejected"))
+        if rejected:
+            notes.append(f"{len(rejected)} components rejected (" + "; ".join(
+                f"{_fmt(x.get('frequency_hz'), '{:.4g}')} Hz: {x.get('reason')}" for x in rejected[:3]) +
+                ("; ..." if len(rejected) > 3 else "") + ")")
         if notes:
-            out.append(f"{r['name']}: " + "; ".join(notes))
+            out.append(f"{r.get('name')}: " + "; ".join(str(n) for n in notes))
     return ([""] + out) if out else []
 
 

@@ -101,3 +101,50 @@ def test_the_json_is_written_before_the_html(tmp_path, monkeypatch):
         pass
     assert seen == {"json_on_disk": True}
     assert json.loads((tmp_path / "a.json").read_text())["records"][0]["name"] == "r"
+
+
+def _leaves(x, path=()):
+    """Every path to a leaf (a number, string, bool or null) of a parsed JSON answer, and to every dict key."""
+    if isinstance(x, dict):
+        for k, v in x.items():
+            yield path + (k,)
+            yield from _leaves(v, path + (k,))
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            yield from _leaves(v, path + (i,))
+    else:
+        yield path
+
+
+def _perturbed(answer, path, how):
+    import copy
+
+    out = copy.deepcopy(answer)
+    node = out
+    for p in path[:-1]:
+        node = node[p]
+    if how == "drop" and isinstance(node, dict):
+        del node[path[-1]]
+    else:
+        node[path[-1]] = None if how == "null" else math.nan
+    return out
+
+
+def test_text_and_html_reports_with_any_one_value_null_nan_or_dropped(tmp_path):
+    """The answer of a record with an unmatched component, every value nulled, made NaN or its key dropped in
+    turn: the command line's text never raises; the HTML neither (for every key of the answer and its records)."""
+    from cablelink.server.commands.calibrate import format_answer
+
+    answer, _ = _answer_with_unmatched(tmp_path)
+    answer = json.loads(json.dumps(answer, default=float))
+    answer["records"][0]["identification"]["stabilisation"] = []      # thousands of poles add nothing here
+    paths = [p for p in dict.fromkeys(_leaves(answer)) if p]
+    assert len(paths) > 200
+    for path in paths:
+        for how in ("null", "nan", "drop"):
+            format_answer(_perturbed(answer, path, how))
+    shallow = [p for p in paths if len(p) == 1 or (p[0] == "records" and len(p) == 3)]
+    with patch.object(report, "get_plotlyjs", lambda: ""):
+        for path in shallow:
+            for how in ("null", "drop"):
+                calibration_html(_perturbed(answer, path, how))

@@ -147,15 +147,11 @@ def test_physical_ranges():
 
 
 def _real_record():
-    """The USC steel cantilever's record (CC BY-SA 4.0, /work/shared/realdata/README.md): in the repository's
-    test data when it is there, else the shared folder; None when neither has it."""
+    """The USC steel cantilever's record (CC BY-SA 4.0): the repository's copy of its first 12 s
+    (tests/solver/data/usc-steel-cantilever/, source, licence and conversion in its README)."""
     from pathlib import Path
 
-    name = Path("usc-steel-cantilever") / "usc_beam_raw_full.csv"
-    for root in (Path(__file__).resolve().parent / "data" / "realdata", Path("/work/shared/realdata")):
-        if (root / name).is_file():
-            return root / name
-    return None
+    return Path(__file__).resolve().parent / "data" / "usc-steel-cantilever" / "usc_beam_0-12s.csv"
 
 
 @pytest.mark.slow
@@ -165,8 +161,6 @@ def test_real_steel_cantilever_without_cables(tmp_path, capsys):
     source states (6.62, 41.4, 116.8 Hz) are matched to model modes 1-3, the declared model is about 11 %
     high on all of them, and whatever the verdict no implausible candidate is the answer or the best."""
     record = _real_record()
-    if record is None:
-        pytest.skip("the USC record is not on this machine")
     import shutil
 
     shutil.copy(record, tmp_path / "usc.csv")

@@ -362,6 +362,23 @@ def tip_spring_and_axial_load(cables, k, D, L, T0):
     return K_tip[()], P[()]
 
 
+def cables_inert(rig: Rig) -> bool:
+    """True when the rig's cables are on but do nothing: no stiffness (k = 0) or no lever (D = 0), and no pretension.
+
+    Then the cables give no tip spring and no compression (:func:`tip_spring_and_axial_load`: K_tip = k D^2/l^2
+    = 0 and P = 0 at T0 = 0), so the rig is the same as with the cables off (its frequencies are; the simulator's
+    nonlinear cable law along the link, D = 0, only adds a compression of second order that feeds flutter, which the
+    linear model does not have). With T0 > 0 the pretension alone stiffens the tip (2 T0 L^2/l^3): not inert.
+    The one owner of this rule (explorer and API import it; :func:`without_inert_cables`).
+    """
+    return bool(rig.cables) and rig.T0 == 0 and (rig.k == 0 or rig.D == 0)
+
+
+def without_inert_cables(rig: Rig) -> Rig:
+    """The rig with its cables off when they are inert (:func:`cables_inert`), else the rig itself."""
+    return rig.replace(cables=False) if cables_inert(rig) else rig
+
+
 def rig_tip_spring_and_axial_load(rig: Rig) -> tuple[float, float]:
     """:func:`tip_spring_and_axial_load` of a :class:`Rig`."""
     K_tip, P = tip_spring_and_axial_load(rig.cables, rig.k, rig.D, rig.L, rig.T0)

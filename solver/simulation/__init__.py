@@ -25,6 +25,7 @@ Modules, one object or algorithm each:
 ``torque``         the torque drive (theta a degree of freedom, LSODA)
 ``result``         :class:`SimulationResult`, the CSV columns, the free vibration's frequency
 ``backbone``       :func:`backbone`: frequency against amplitude
+``validity``       the small-deflection limit (``SMALL_DEFLECTION_LIMIT``, 10 % of L)
 ``products``       a matrix product kept on one BLAS thread, a small cache
 =================  ==========================================================================
 """
@@ -35,6 +36,8 @@ from .damping import DEFAULT_ZETA
 from .model import ModalModel
 from .result import CSV_COLUMNS, SimulationResult, free_vibration_frequency
 from .run import scenario_settings, simulate
+from .validity import SMALL_DEFLECTION_LIMIT, small_deflection_exceeded
 
 __all__ = ["simulate", "SimulationResult", "ModalModel", "backbone", "CSV_COLUMNS", "DEFAULT_ZETA",
-           "free_vibration_frequency", "scenario_settings"]
+           "free_vibration_frequency", "scenario_settings", "SMALL_DEFLECTION_LIMIT",
+           "small_deflection_exceeded"]

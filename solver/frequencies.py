@@ -23,7 +23,8 @@ import numpy as np
 from .buckling import buckling_pretension, buckling_pretension_layout
 from .frequency_equation import (BucklingError, Groups, _check_modes, check_stable, eigenvalues, eigenvalues_scalar,
                                  scalar_groups)
-from .parameters import GROUP_PARAMETER, PARAMETER_NAMES, ParameterError, Rig, nondimensional, physical_of_group
+from .parameters import (GROUP_PARAMETER, PARAMETER_NAMES, ParameterError, Rig, inert_cables_hint, nondimensional,
+                         physical_of_group)
 from .segmented import layout_eigenvalues, layout_eigenvalues_scalar, layout_groups
 
 __all__ = [
@@ -130,9 +131,14 @@ class FrequencyAnswer:
     buckling_load_N: float | None
     buckling_T0_N: float | None = None
     empirical_fundamental_hz: float | None = None
+    #: what a reader should know (docs/conventions.md, "Hints and refusals"); the JSON has the key only when any
+    hints: list = field(default_factory=list)
 
     def to_json(self) -> dict:
-        return dict(self.__dict__)
+        out = dict(self.__dict__)
+        if not out["hints"]:
+            del out["hints"]
+        return out
 
 
 def analyse(rig: Rig, modes: int = 5) -> FrequencyAnswer:
@@ -149,6 +155,7 @@ def analyse(rig: Rig, modes: int = 5) -> FrequencyAnswer:
         buckling_load_N=P_cr,
         buckling_T0_N=T0_cr,
         empirical_fundamental_hz=empirical_fundamental(rig),
+        hints=[h for h in [inert_cables_hint(rig)] if h],
     )
 
 

@@ -20,7 +20,7 @@ __all__ = [
     "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
     "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
-    "cable_taut", "mass_group", "inertia_group", "stiffness_group", "physical_of_group", "GROUP_PARAMETER",
+    "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "physical_of_group", "GROUP_PARAMETER",
 ]
 
 
@@ -377,6 +377,20 @@ def cables_inert(rig: Rig) -> bool:
 def without_inert_cables(rig: Rig) -> Rig:
     """The rig with its cables off when they are inert (:func:`cables_inert`), else the rig itself."""
     return rig.replace(cables=False) if cables_inert(rig) else rig
+
+
+def inert_cables_hint(rig: Rig) -> dict | None:
+    """The hint of a rig whose cables do nothing (:func:`cables_inert`), None if they act: ``id``,
+    ``cause`` (one sentence) and ``what_to_do`` (one sentence), for a student (docs/conventions.md,
+    "Hints and refusals")."""
+    if not cables_inert(rig):
+        return None
+    why = ("k = 0: a cable without stiffness pulls nothing" if rig.k == 0 else
+           "D = 0: cables anchored on the link's own axis cannot pull its tip sideways")
+    return {"id": "cables_inert",
+            "cause": f"{why}, so with cables on this is the same rig as with cables off, and that is what is answered.",
+            "what_to_do": "To see the cables stiffen the link, give them a stiffness k > 0 and a bar D > 0 "
+                          "(Table 1: k = 3700 N/m, D = 0.1 m)."}
 
 
 def rig_tip_spring_and_axial_load(rig: Rig) -> tuple[float, float]:

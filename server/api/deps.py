@@ -54,6 +54,15 @@ def rig_of(scenario: str | None, overrides: dict) -> Rig:
     return rig_from(scenario, overrides, allow_path=False)
 
 
+#: where the equations behind a hint or a refusal are (docs/conventions.md, "Hints and refusals", rendered)
+HINTS_DOC = "/doc/conventions.html#hints-and-refusals"
+
+
+def documented(hints: list[dict]) -> list[dict]:
+    """The solver's hints (``id``, ``cause``, ``what_to_do``) with the link to their equations (``docs``)."""
+    return [{**h, "docs": HINTS_DOC} for h in hints]
+
+
 def require_finite(what: str, *arrays) -> None:
     """A solver answer with inf/NaN is the input's fault (a rig outside what the model can compute): a 422."""
     import numpy as np

@@ -51,8 +51,8 @@ def parameter_error_answer(err: ParameterError, where: str = "body") -> JSONResp
     if isinstance(err, RigError):
         loc = [where, "rigs", err.index] + ([name] if name in _PARAM_FIELDS else [])
         kind = err.kind
-    else:
-        loc = [where, "params", name] if name in _PARAM_FIELDS else [where, name]
+    else:   # a query string (GET /api/frequencies) has its parameters flat: ["query", "k"]
+        loc = [where, "params", name] if name in _PARAM_FIELDS and where != "query" else [where, name]
         kind = _kind(err)
     return JSONResponse(status_code=422, content={"detail": [_item(loc, f"{name}: {err.reason}", kind, name, err.reason)]})
 

@@ -2,12 +2,14 @@
 POST /api/frequencies/batch: the same for up to MAX_SWEEP_POINTS rigs at once, by the vectorised solver."""
 from __future__ import annotations
 
+import hashlib
 import inspect
 import json
 import math
+from typing import Annotated
 
 import numpy as np
-from fastapi import APIRouter
+from fastapi import APIRouter, Header, Query
 from fastapi.responses import Response
 
 from cablelink.solver.buckling import buckling_pretension
@@ -16,10 +18,11 @@ from cablelink.solver.frequency_equation import BucklingError, Groups, check_sta
 from cablelink.solver.parameters import ParameterError, Rig, nondimensional, with_material
 
 from ..json_safe import json_safe
-from .deps import off_loop, off_process, require_finite, rig_of
-from .errors import RigError
+from .deps import documented, off_loop, off_process, require_finite, rig_of
+from .errors import RigError, parameter_error_answer
 from .limits import MAX_SWEEP_CELLS, heavy_job
-from .schemas import ERRORS, FrequenciesAnswer, FrequenciesBatchAnswer, FrequenciesBatchRequest, FrequenciesRequest
+from .schemas import (ERRORS, FrequenciesAnswer, FrequenciesBatchAnswer, FrequenciesBatchRequest, FrequenciesQuery,
+                      FrequenciesRequest, query_overrides)
 
 router = APIRouter(tags=["frequencies"])
 
@@ -29,6 +32,8 @@ def encode(rig: Rig, modes: int) -> bytes:
     raw = analyse(rig, modes)
     require_finite("frequency answer", raw.without_cables_hz, raw.with_cables_hz)
     answer = json_safe(raw.to_json())
+    if "hints" in answer:
+        answer["hints"] = documented(answer["hints"])
     FrequenciesAnswer.model_validate(answer)          # the answer keeps its documented shape
     return json.dumps(answer, allow_nan=False, separators=(",", ":")).encode()
 
@@ -41,6 +46,32 @@ async def frequencies(req: FrequenciesRequest) -> Response:
     rig = rig_of(req.scenario, req.params.overrides())     # microseconds: on the loop (its errors are 422s)
     body = await off_loop(encode, rig, req.modes)          # the solver, in the solver thread
     return Response(content=body, media_type="application/json")
+
+
+#: how long a client or proxy may keep a GET answer without asking again [s]: an answer is a function of the
+#: query and the server's version alone, so it may be kept; an hour bounds what an upgrade leaves stale
+GET_MAX_AGE_S = 3600
+
+
+@router.get("/frequencies", operation_id="frequencies_get", response_model=FrequenciesAnswer,
+            responses={**ERRORS, 304: {"description": "not modified (If-None-Match held the answer's ETag)"}},
+            summary="The same answer as POST /api/frequencies, from a query string (cacheable)")
+async def frequencies_get(query: Annotated[FrequenciesQuery, Query()],   # type: ignore[valid-type]
+                          if_none_match: Annotated[str | None, Header()] = None) -> Response:
+    """POST /api/frequencies' answer for `?scenario=...&modes=...&k=...` (every parameter of `params` by its
+    name beside `scenario` and `modes`; `cables=true|false`; k_hub and k_s: leave them out for clamped and
+    intact). An idempotent query: the answer has an `ETag` and `Cache-Control`, and `If-None-Match` with that
+    ETag is answered 304. Bad values: 422 naming the field, as POST."""
+    try:
+        rig = rig_of(query.scenario, query_overrides(query))
+        body = await off_loop(encode, rig, query.modes)
+    except ParameterError as err:      # named as the query names it (flat: ["query", "T0"])
+        return parameter_error_answer(err, where="query")
+    etag = '"' + hashlib.sha256(body).hexdigest()[:32] + '"'
+    headers = {"ETag": etag, "Cache-Control": f"public, max-age={GET_MAX_AGE_S}"}
+    if if_none_match is not None and etag in [t.strip() for t in if_none_match.split(",")] + ["*"]:
+        return Response(status_code=304, headers=headers)
+    return Response(content=body, media_type="application/json", headers=headers)
 
 # --------------------------------------------------------------------------- batches
 

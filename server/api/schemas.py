@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, create_model
+from pydantic.fields import FieldInfo
 
 from cablelink.solver.frequencies import NONDIMENSIONAL_PARAMETERS, SWEEP_PARAMETERS
 from cablelink.solver.parameters import INF_IS_NONE
@@ -69,6 +70,17 @@ class ErrorItem(BaseModel):
     reason: Optional[str] = Field(None, description="what is wrong with it")
 
 
+class Hint(BaseModel):
+    """What a reader of an answer should know (docs/conventions.md, "Hints and refusals"): the answer stands,
+    but a student should read this beside it."""
+
+    id: str = Field(description="cables_inert (k = 0 or D = 0 without pretension: answered as cables off), "
+                                "beyond_small_deflection (a run deflecting more than 10 % of L)")
+    cause: str = Field(description="one sentence: what happened")
+    what_to_do: str = Field(description="one sentence: what to change")
+    docs: str = Field(description="where the equations are")
+
+
 class ErrorAnswer(BaseModel):
     detail: list[ErrorItem] | str
 
@@ -118,6 +130,31 @@ class FrequenciesRequest(BaseModel):
     modes: int = Field(5, ge=1, le=MAX_MODES, description=f"number of modes, 1 to {MAX_MODES}")
 
 
+def _query_fields() -> dict:
+    """:class:`RigParams`' fields for a query string: the same names, bounds and descriptions, but typed from
+    text (``k=3700``, ``cables=true``), since a query has no JSON types."""
+    out: dict = {}
+    for name, info in RigParams.model_fields.items():
+        annotation = Optional[bool] if name == "cables" else info.annotation
+        out[name] = (annotation, FieldInfo.merge_field_infos(info, description=info.description))
+    return out
+
+
+#: ``GET /api/frequencies``' query: ``scenario``, ``modes`` and every parameter of ``params`` flat beside them
+#: (``?scenario=tang2021-steel&k=5000&modes=3``); unknown names are refused (422 naming them)
+FrequenciesQuery = create_model(
+    "FrequenciesQuery", __config__=ConfigDict(extra="forbid"),
+    scenario=(Optional[str], Field(None, pattern=SCENARIO_PATTERN, description="a shipped scenario name; never a path")),
+    modes=(int, Field(5, ge=1, le=MAX_MODES, description=f"number of modes, 1 to {MAX_MODES}")),
+    **_query_fields())
+
+
+def query_overrides(query: BaseModel) -> dict:
+    """The parameters a query gave (as :meth:`RigParams.overrides`), without ``scenario`` and ``modes``."""
+    return {k: v for k, v in query.model_dump(exclude_unset=True).items()
+            if k not in ("scenario", "modes") and v is not None}
+
+
 class FrequenciesAnswer(BaseModel):
     """The ``cablelink freq`` JSON (CONVENTIONS.md)."""
 
@@ -138,6 +175,8 @@ class FrequenciesAnswer(BaseModel):
     buckling_load_N: Optional[float]
     buckling_T0_N: Optional[float] = None
     empirical_fundamental_hz: Optional[float] = None
+    hints: Optional[list[Hint]] = Field(None, description="only when there is one (k = 0 or D = 0 with cables on: "
+                                                          "the cables-off answer, docs/conventions.md)")
 
 
 class FrequenciesBatchRequest(BaseModel):
@@ -254,6 +293,8 @@ class SimulateAnswer(BaseModel):
     d_rtp_m: list[float]
     tension1_N: list[float]
     tension2_N: list[float]
+    hints: Optional[list[Hint]] = Field(None, description="only when there is one: cables that do nothing (simulated "
+                                                          "as cables off), a deflection beyond 10 % of L")
 
 # --------------------------------------------------------------------------- calibrate
 

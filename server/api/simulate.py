@@ -7,7 +7,7 @@ from fastapi.responses import HTMLResponse
 from .. import sim_adapter
 from ..reports.simulation import simulation_report
 from ..json_safe import json_safe
-from .deps import off_process, require_finite, rig_of
+from .deps import documented, off_process, require_finite, rig_of
 from .limits import MAX_MODES, MAX_SIM_SAMPLES, MAX_SIM_STEPS, MIN_SIM_STEP_S, heavy_job
 from .schemas import ERRORS, PAGE_ERRORS, SimulateAnswer, SimulateRequest
 from cablelink.solver.parameters import ParameterError
@@ -40,7 +40,8 @@ def _run(req: SimulateRequest):
 
 def compute(req: SimulateRequest) -> dict:
     run = _run(req)
-    return json_safe({"params": run.result.rig.to_dict(), **run.series()})
+    hints = run.result.hints()
+    return json_safe({"params": run.result.rig.to_dict(), **run.series(), **({"hints": documented(hints)} if hints else {})})
 
 
 def report(req: SimulateRequest) -> str:

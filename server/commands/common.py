@@ -91,6 +91,14 @@ def emit_json(args, answer: dict) -> bool:
     return False
 
 
+def print_hints(hints: list[dict]) -> None:
+    """The answer's hints (docs/conventions.md, "Hints and refusals") on standard error, one line each:
+    the cause, what to do; so a piped table or JSON stays as it is."""
+    for h in hints:
+        print(f"cablelink: note: {h['cause']} {h['what_to_do']} (the equations: docs/conventions.md, "
+              f"\"Hints and refusals\")", file=sys.stderr)
+
+
 def table(headers: list[str], rows: list[list], fmt: str = "{:.6g}") -> str:
     cells = [[h for h in headers]] + [[c if isinstance(c, str) else fmt.format(c) for c in r] for r in rows]
     widths = [max(len(row[i]) for row in cells) for i in range(len(headers))]

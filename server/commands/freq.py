@@ -4,7 +4,7 @@ from __future__ import annotations
 from cablelink.solver.frequencies import analyse
 from cablelink.solver.parameters import ParameterError
 
-from .common import add_json_option, add_rig_options, emit_json, rig_of, table
+from .common import add_json_option, add_rig_options, emit_json, print_hints, rig_of, table
 
 
 def add_arguments(p):
@@ -24,6 +24,7 @@ def run(args) -> int:
     check_modes(args.modes)
     rig = rig_of(args)
     answer = analyse(rig, args.modes).to_json()
+    print_hints(answer.get("hints", []))
     if emit_json(args, answer):
         return 0
     rows = [[f"{i + 1}", wo, w, c] for i, (wo, w, c) in

@@ -9,7 +9,7 @@ from cablelink.solver.scenario import load_scenario
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, SHAPERS, compare, design_shaper
 from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
 
-from .common import add_json_option, add_rig_options, emit_json, rig_of, table, write_atomic
+from .common import add_json_option, add_rig_options, emit_json, print_hints, rig_of, table, write_atomic
 
 
 def add_arguments(p):
@@ -112,6 +112,7 @@ def run(args) -> int:
         from ..reports.simulation import simulation_report
         write_atomic(args.html, simulation_report(res, title=f"cablelink simulate: {args.scenario or 'Table 1 rig'}"))
     answer = res.to_json()
+    print_hints(answer.get("hints", []))
     if shaped is not None:
         answer.update(shaped.to_dict())
     if emit_json(args, answer):

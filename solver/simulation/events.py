@@ -13,12 +13,13 @@ from ..parameters import ParameterError
 
 
 def diverged(t: float) -> ParameterError:
-    """The error of a run whose tip went beyond the link's length at time ``t`` [s]."""
-    return ParameterError("cables", f"the motion diverges at t = {t:.3g} s (tip beyond the link's length): in this "
-                          "small-deflection model the cables' compression P G q either buckles the link or, not "
-                          "being a potential force, feeds the vibration energy every cycle until it grows without "
-                          "bound (flutter, also with the hub held); lower k, T0 or the deflection, or leave the "
-                          "compression out (axial_softening off)")
+    """The error of a run whose tip went beyond the link's length at time ``t`` [s]: one sentence of cause,
+    one of what to do (docs/conventions.md, "Hints and refusals", has the equations)."""
+    return ParameterError("cables", f"the simulated motion grows without bound (the tip passes the link's length "
+                          f"at t = {t:.3g} s): in this small-deflection model the cables' pull along the link "
+                          "(their compression) makes the link buckle or flutter. Try a softer cable (smaller k), "
+                          "less pretension T0, a wider bar D or a gentler manoeuvre, or leave the compression out "
+                          "(axial_softening off); the equations: docs/conventions.md, \"Hints and refusals\"")
 
 
 def swap_states(g1, g2, yd):

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..parameters import Rig
+from .validity import SMALL_DEFLECTION_LIMIT, small_deflection_exceeded
 
 if TYPE_CHECKING:
     from .model import ModalModel
@@ -24,6 +25,28 @@ def csv_text(header, rows) -> str:
     lines = [",".join(header)]
     lines += [",".join(f"{v:.10g}" for v in row) for row in rows]
     return "\n".join(lines) + "\n"
+
+
+def small_deflection_check(rig: Rig, tip_m) -> dict:
+    """Whether a run stays in the small-deflection range (:mod:`.validity`): ``limit_m`` =
+    SMALL_DEFLECTION_LIMIT x L [m], ``peak_tip_m`` the largest |v(L, t)| [m], ``within`` (bool)."""
+    peak = float(np.max(np.abs(tip_m))) if np.size(tip_m) else 0.0
+    return {"limit_m": SMALL_DEFLECTION_LIMIT * rig.L, "peak_tip_m": peak,
+            "within": not small_deflection_exceeded(peak, rig.L)}
+
+
+def small_deflection_hint(check: dict) -> dict | None:
+    """The hint of a run beyond :func:`small_deflection_check`'s range (None within it): ``id``, ``cause``
+    and ``what_to_do``, one sentence each (docs/conventions.md, "Hints and refusals")."""
+    if check["within"]:
+        return None
+    pct = 100 * SMALL_DEFLECTION_LIMIT
+    return {"id": "beyond_small_deflection",
+            "cause": f"The tip deflects by up to {check['peak_tip_m']:.3g} m, more than {pct:.0f} % of the link's "
+                     f"length ({check['limit_m']:.3g} m): the model assumes small deflections, so these numbers "
+                     "do not describe the real motion.",
+            "what_to_do": "Stiffen the rig (cables on, a larger k or EI), lighten the payload, or move the hub "
+                          "more gently (a longer or smaller manoeuvre)."}
 
 
 CSV_COLUMNS = ("time_s", "theta_rad", "tip_m", "d_rtp_m", "tension1_N", "tension2_N")
@@ -80,7 +103,14 @@ class SimulationResult:
             "modal_frequencies_hz": self.modal_frequencies_hz.tolist(),
             "switch_events": len(self.events),
             "steps": self.steps,
+            "small_deflection": small_deflection_check(self.rig, self.tip_m),
         }
+
+    def hints(self) -> list[dict]:
+        """What a reader of this run should know (docs/conventions.md, "Hints and refusals"): cables that do
+        nothing (simulated as cables off), a deflection beyond the small-deflection range."""
+        found = [self.options.get("cables_inert"), small_deflection_hint(small_deflection_check(self.rig, self.tip_m))]
+        return [h for h in found if h]
 
     def to_json(self, *, frames: bool = True) -> dict:
         out = {
@@ -96,6 +126,9 @@ class SimulationResult:
             "tension2_N": self.tension2_N.tolist(),
             "axial_load_N": self.axial_load_N.tolist(),
         }
+        hints = self.hints()
+        if hints:                     # the key only when there is a hint (docs/conventions.md, "Hints and refusals")
+            out["hints"] = hints
         if frames:
             out["frames"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.frames.items()}
         return out

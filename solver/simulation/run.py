@@ -15,7 +15,7 @@ import numpy as np
 
 from ..frames import to_fixed
 from ..manoeuvre import HubMotion, Manoeuvre
-from ..parameters import ParameterError, Rig
+from ..parameters import ParameterError, Rig, inert_cables_hint, without_inert_cables
 from .cables import compression
 from .damping import DEFAULT_ZETA
 from .dense import dense_eigen, dense_real
@@ -125,6 +125,14 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         raise ParameterError("max_step", f"must be >= 1e-06 s and leave at most 5e7 steps, got {h:g}")
     if drive not in ("angle", "torque"):
         raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
+    inert = inert_cables_hint(rig if model is None else model.rig)
+    if inert is not None:            # k = 0 or D = 0 without pretension: the rig without cables (cables_inert)
+        if model is not None:        # a model of it given: the same settings, cables off
+            rig, modes, zeta = model.rig, model.n, model.zeta
+            axial_softening, centrifugal = model.axial_softening, model.centrifugal
+            rotating_frame, foreshortening = model.rotating_frame, model.foreshortening
+            model = None
+        rig = without_inert_cables(rig)
     if model is None:
         model = ModalModel(rig, modes, zeta=zeta, axial_softening=axial_softening, centrifugal=centrifugal,
                            rotating_frame=rotating_frame, foreshortening=foreshortening)
@@ -152,6 +160,8 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
                "foreshortening": model.foreshortening,
                "centrifugal": model.centrifugal, "rotating_frame": model.rotating_frame, "drive": drive,
                "max_step": h, "move_step": h_move}
+    if inert is not None:
+        options["cables_inert"] = inert
     t_out = np.arange(int(math.floor(duration * fs + 1e-9)) + 1) / fs
     t_frames = np.arange(int(math.floor(duration * frame_fps + 1e-9)) + 1) / frame_fps
     if drive == "angle":

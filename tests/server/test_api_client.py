@@ -33,6 +33,7 @@ OPERATION_IDS = {
     ("get", "/api/health"): "health",
     ("get", "/api/scenarios"): "scenarios",
     ("post", "/api/frequencies"): "frequencies",
+    ("get", "/api/frequencies"): "frequencies_get",
     ("post", "/api/frequencies/batch"): "frequencies_batch",
     ("post", "/api/shape"): "shape",
     ("post", "/api/sweep"): "sweep",
@@ -121,7 +122,7 @@ def client(api, server):
 
 def op(name: str):
     """The generated module of an operation (api/<tag>/<operation id>.py)."""
-    tag = {"frequencies_batch": "frequencies", "simulate_report": "simulate", "calibrate_report": "calibrate"}.get(name, name)
+    tag = {"frequencies_batch": "frequencies", "frequencies_get": "frequencies", "simulate_report": "simulate", "calibrate_report": "calibrate"}.get(name, name)
     return importlib.import_module(f"cablelink_client.api.{tag}.{name}")
 
 
@@ -150,6 +151,24 @@ def test_table2_and_table4_through_frequencies(api, client):
         assert isinstance(answer, m.FrequenciesAnswer), answer
         ours = answer.with_cables_hz if cables else answer.without_cables_hz
         assert as_paper_prints(ours, paper, material, cables) == paper, (material, cables)
+
+
+def test_get_frequencies_of_a_scenario_equals_the_post_answer(api, client):
+    """``GET /api/frequencies?scenario=tang2021-steel`` (issue 25) through the generated client: the POST
+    answer, which is Table 2 as the paper prints it; a parameter by its query name (``D`` is ``d``)."""
+    m = api.models
+    got = op("frequencies_get").sync(client=client, scenario="tang2021-steel")
+    posted = op("frequencies").sync(client=client, body=m.FrequenciesRequest(scenario="tang2021-steel"))
+    assert isinstance(got, m.FrequenciesAnswer), got
+    assert got.to_dict() == posted.to_dict()
+    paper = paper_table()
+    assert as_paper_prints(got.with_cables_hz, paper[("steel", True)], "steel", True) == paper[("steel", True)]
+    wider = op("frequencies_get").sync(client=client, scenario="tang2021-steel", d=0.15, k=2000.0, modes=2)
+    assert wider.params["D"] == 0.15 and wider.with_cables_hz == op("frequencies").sync(
+        client=client, body=m.FrequenciesRequest(scenario="tang2021-steel", params=m.RigParams(d=0.15, k=2000.0),
+                                                 modes=2)).with_cables_hz
+    detailed = op("frequencies_get").sync_detailed(client=client, scenario="tang2021-steel")
+    assert detailed.headers["etag"] and "max-age" in detailed.headers["cache-control"]
 
 
 def test_the_field_D_round_trips(api, client):

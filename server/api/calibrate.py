@@ -15,6 +15,7 @@ from fastapi import APIRouter, File, Form, HTTPException, UploadFile
 from fastapi.responses import HTMLResponse
 
 from cablelink.solver.calibration import DEFAULT_MODEL_FLOOR_PCT, calibrate_manifest, check_model_floor
+from cablelink.solver.calibration.located import flat_profiles
 from cablelink.solver.parameters import ParameterError
 
 from ..reports.calibration import calibration_html
@@ -87,8 +88,18 @@ def _calibrate(manifest_path: Path, effects: str, return_records: bool = False, 
         raise
 
 
+def mark_flat_profiles(answer: dict) -> dict:
+    """The API's answer: each located candidate's ``profile`` gains ``flat`` (true when the data do not locate
+    the effect: no station is a minimum; :func:`solver.calibration.located.flat_profiles`)."""
+    flat = flat_profiles(answer)
+    for c in answer.get("candidates", []):
+        if c.get("profile"):
+            c["profile"]["flat"] = flat[c["effect"]]
+    return answer
+
+
 def compute(manifest_path: Path, effects: str, model_floor_pct: str | None = None) -> dict:
-    return json_safe(_calibrate(manifest_path, effects, model_floor_pct=model_floor_pct))
+    return json_safe(mark_flat_profiles(_calibrate(manifest_path, effects, model_floor_pct=model_floor_pct)))
 
 
 def report_html(manifest_path: Path, effects: str, model_floor_pct: str | None = None) -> str:

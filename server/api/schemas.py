@@ -396,3 +396,12 @@ class CalibrateAnswer(BaseModel):
     measure_next: list[MeasureNext] = []
     minima: Optional[list[LocatedMinimum]] = None
     station_ambiguous: Optional[bool] = None
+
+
+class CalibrateRecordAnswer(CalibrateAnswer):
+    """``POST /api/calibrate/record``: the calibration, the manifest it was made with, the model's frequencies."""
+
+    manifest_toml: str = Field(description="the manifest this request wrote (TOML; beside the record, "
+                                           "`cablelink calibrate` gives the same answer)")
+    record_file: str = Field(description="the record's file name in that manifest (the upload's, made a plain name)")
+    model_frequencies_hz: list[float] = Field(description="the rig's first modes [Hz], cables as the form says")

@@ -29,6 +29,7 @@ from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
 from cablelink.solver.calibration import MATCH_TOL
+from cablelink.solver.calibration.located import flat_profiles
 
 from ..json_safe import json_safe
 
@@ -134,13 +135,16 @@ def _stabilisation_figures(answer, records):
 
 def _candidates_figure(answer):
     c = [x for x in answer["candidates"] if isinstance(x.get("score"), (int, float)) and math.isfinite(x["score"])]
-    names = [x["effect"] for x in c]
+    best = min(range(len(c)), key=lambda i: c[i]["score"]) if c else None
+    # every candidate labelled (plotly thins crowded category ticks), the lowest BIC marked in its label
+    names = [x["effect"] + (" (best BIC)" if i == best else "") for i, x in enumerate(c)]
     fig = make_subplots(rows=1, cols=2, subplot_titles=("score (BIC, lower is better)", "rms error after fit [%]"))
     fig.add_trace(go.Bar(x=names, y=[max(x["score"], 1e-3) for x in c], name="BIC",
-                         marker_color=["crimson" if n == answer["effect"] else "steelblue" for n in names]), 1, 1)
+                         marker_color=["crimson" if i == best else "steelblue" for i in range(len(c))]), 1, 1)
     fig.add_trace(go.Bar(x=names, y=[x["rms_pct"] for x in c], name="rms [%]"), 1, 2)
     fig.update_yaxes(type="log")
-    fig.update_layout(height=420, template="plotly_white", showlegend=False, margin=dict(b=160))
+    fig.update_xaxes(tickmode="array", tickvals=names, ticktext=names, tickangle=-60, tickfont=dict(size=10))
+    fig.update_layout(height=460, template="plotly_white", showlegend=False, margin=dict(b=200))
     return fig
 
 
@@ -201,10 +205,12 @@ def profile_figure(answer):
     if not located:
         return None
     fig = go.Figure()
+    flat = flat_profiles(answer)
     for c in located:
         prof = c["profile"]
-        fig.add_trace(go.Scatter(x=prof["stations_m"], y=prof["chi2"], mode="lines+markers", name=c["effect"]))
-        ms = c.get("minima") or []
+        name = c["effect"] + (" (flat within the noise: the data do not locate it)" if flat[c["effect"]] else "")
+        fig.add_trace(go.Scatter(x=prof["stations_m"], y=prof["chi2"], mode="lines+markers", name=name))
+        ms = [] if flat[c["effect"]] else c.get("minima") or []
         st = [next(v for k, v in m["parameters"].items() if k in ("s", "s_m", "s_k")) for m in ms]
         fig.add_trace(go.Scatter(x=st, y=[m["chi2"] for m in ms], mode="markers",
                                  marker=dict(symbol="star", size=14), name=f"{c['effect']}: minima within the noise"))
@@ -254,6 +260,7 @@ td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:
 <body><h1>cablelink calibration</h1><p>{title}</p>
 <p id="headline" class="{'ok' if answer.get('explained') else 'bad'}">{html.escape(answer.get('headline', ''))}</p>
 {_verdict_details(answer)}
+{_measure_next_table(answer)}
 <p><span class="k">effect:</span> {html.escape(answer['effect'])} &nbsp; <span class="k">parameters:</span> {params}</p>
 <p><span class="k">error before:</span> rms {eb['rms_pct']:.4g} %, max {eb['max_pct']:.4g} % &nbsp;
 <span class="k">after:</span> rms {ea['rms_pct']:.4g} %, max {ea['max_pct']:.4g} %</p>
@@ -261,7 +268,6 @@ td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:
 {_table(answer)}
 <h2>Candidates</h2>
 {_candidates_table(answer)}
-{_measure_next_table(answer)}
 {divs}
 {_profile_div(answer)}
 <script type="application/json" id="answer">{html.escape(json.dumps(json_safe(answer)))}</script>

@@ -25,7 +25,8 @@ from .fit import Fit
 from .observations import n_components
 from .verdict import ALPHA, chi2_dist
 
-__all__ = ["STATION_GRID", "AMPLITUDE_GRID", "MIRROR_NOTE", "fit_located", "fit_located_pair"]
+__all__ = ["STATION_GRID", "AMPLITUDE_GRID", "MIRROR_NOTE", "fit_located", "fit_located_pair", "station_noise",
+           "profile_is_flat", "flat_profiles"]
 
 #: stations of the scan, as fractions of the link (then refined by least squares)
 STATION_GRID = 31
@@ -85,10 +86,41 @@ def _local_minima(values) -> list[int]:
     return idx
 
 
+def station_noise(s2: float) -> float:
+    """The chi2 difference two stations must show to be told apart: the chi2(1) quantile at 1 - ALPHA, scaled by
+    the variance factor ``s2`` (:attr:`Fit.s2`) of the better."""
+    return s2 * chi2_dist().ppf(1.0 - ALPHA, 1)
+
+
 def _within_noise(best: Fit, other_chi2: float) -> bool:
-    """Two solutions are not told apart by the data when their chi2 differ by less than the chi2(1) quantile
-    at 1 - ALPHA, scaled by the variance factor s^2 of the better."""
-    return other_chi2 - best.chi2 <= best.s2 * chi2_dist().ppf(1.0 - ALPHA, 1)
+    """Two solutions are not told apart by the data when their chi2 differ by less than :func:`station_noise`."""
+    return other_chi2 - best.chi2 <= station_noise(best.s2)
+
+
+def profile_is_flat(profile_chi2, s2: float) -> bool:
+    """True when a chi2 profile over the stations nowhere rises above its lowest value by more than
+    :func:`station_noise`: every station fits the data alike, so the data do not locate the effect and the
+    profile has no minimum to mark (the scan's first point is a minimum only of a plateau)."""
+    v = np.asarray([c for c in profile_chi2 if c is not None], float)
+    v = v[np.isfinite(v)]
+    return bool(v.size and float(v.max() - v.min()) <= station_noise(s2))
+
+
+def flat_profiles(answer: dict) -> dict[str, bool]:
+    """:func:`profile_is_flat` of every located candidate of a calibrate JSON ``answer``, by its effect: the
+    variance factor from the candidate's ``chi2`` and ``n_parameters`` and the answer's matched components
+    (``model_hz`` not null), as :attr:`Fit.s2` has it."""
+    n = sum(1 for r in answer.get("records", []) for m in r.get("model_hz") or [] if m is not None)
+    out = {}
+    for c in answer.get("candidates", []):
+        prof = c.get("profile")
+        if not prof:
+            continue
+        chi2 = c.get("chi2")
+        dof = n - int(c.get("n_parameters") or 0)
+        s2 = max(1.0, chi2 / max(dof, 1)) if isinstance(chi2, (int, float)) and math.isfinite(chi2) else 1.0
+        out[c["effect"]] = profile_is_flat(prof.get("chi2") or [], s2)
+    return out
 
 
 def fit_located(recs, effect, n_modes) -> Fit:

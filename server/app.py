@@ -14,7 +14,7 @@ from contextlib import asynccontextmanager
 from pathlib import Path
 
 from fastapi import FastAPI, HTTPException
-from fastapi.responses import FileResponse, Response
+from fastapi.responses import FileResponse, HTMLResponse, Response
 from fastapi_offline import FastAPIOffline
 
 from . import api
@@ -113,10 +113,17 @@ def create_app(*, viser_host: str | None = "127.0.0.1", viser_port: int | None =
 
     @app.get("/doc/{name}", include_in_schema=False)
     def project_doc(name: str):
-        """The project's own docs/conventions.md and docs/classroom.md, read-only, as text."""
-        target = DOCS_DIR / name
-        if name not in SERVED_DOCS or not target.is_file():
-            raise HTTPException(status_code=404, detail=f"no document {name!r} (served: {', '.join(SERVED_DOCS)})")
+        """The project's own docs/conventions.md and docs/classroom.md, read-only: NAME.md as text, NAME.html
+        rendered (:mod:`.doc_pages`)."""
+        page = name.endswith(".html")
+        source = name[: -len(".html")] + ".md" if page else name
+        target = DOCS_DIR / source
+        if source not in SERVED_DOCS or not target.is_file():
+            served = ", ".join(f"{d}, {d[:-3]}.html" for d in SERVED_DOCS)
+            raise HTTPException(status_code=404, detail=f"no document {name!r} (served: {served})")
+        if page:
+            from .doc_pages import render_doc
+            return HTMLResponse(render_doc(target.read_text(encoding="utf-8"), source, SERVED_DOCS))
         return FileResponse(target, media_type="text/plain; charset=utf-8")
 
     root = STATIC_DIR.resolve()

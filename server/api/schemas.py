@@ -335,6 +335,8 @@ class LocatedMinimum(BaseModel):
 class StationProfile(BaseModel):
     stations_m: list[float]
     chi2: list[Optional[float]]
+    flat: Optional[bool] = Field(None, description="true when the profile varies by less than the noise over the "
+                                                   "whole link: the data do not locate the effect, no station is a minimum")
 
 
 class CalibrationCandidate(BaseModel):

@@ -66,7 +66,7 @@ def format_answer(answer: dict) -> str:
                          _fmt(z, "{:.4f}"), _fmt(r["model_hz"][i], "{:.5f}"), _fmt(r["error_before_pct"][i], "{:+.3f}"),
                          _fmt(r["calibrated_hz"][i], "{:.5f}"), _fmt(r["error_after_pct"][i], "{:+.4f}"),
                          _fmt(r["residual_sigma"][i], "{:+.3g}")])
-    out = [answer.get("manifest", ""), "", answer["headline"], "",
+    out = [answer.get("manifest", ""), "", answer["headline"], *measure_next_lines(answer), "",
            table(["record", "mode", "measured [Hz]", "se [Hz]", "zeta", "model [Hz]", "error [%]",
                   "calibrated [Hz]", "error after [%]", "best residual [sigma]"], rows)]
     harm = [(r["name"], h) for r in answer["records"] for h in r.get("harmonics_hz", [])]
@@ -109,14 +109,20 @@ def format_answer(answer: dict) -> str:
                      _fmt(c["score"], "{:.4g}"), "yes" if c["significant"] else "no",
                      "yes" if c["explained"] else "no", c.get("note", "")])
     out.append(table(["effect", "parameters", "rms after [%]", "chi2", "score", "significant", "explains", "note"], crow))
+    return "\n".join(out)
+
+
+def measure_next_lines(answer: dict) -> list[str]:
+    """"What to measure next", printed right after the verdict (before the tables it would follow)."""
     nxt = answer.get("measure_next") or []
+    out = []
     if nxt:
         out += ["", "what to measure next (predictions of the candidates; separation in expected standard errors):"]
         for m in nxt:
             preds = "; ".join(f"{k}: {v:.4g} Hz" for k, v in m["predictions_hz"].items())
             out.append(f"  {m['what']}: {preds}  (se {m['expected_se_hz']:.2g} Hz, "
                        f"{m['separation_sigma']:.3g} sigma apart)")
-    return "\n".join(out)
+    return out
 
 
 def identification_lines(answer: dict) -> list[str]:

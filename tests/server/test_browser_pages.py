@@ -81,3 +81,71 @@ def test_a_phones_record_alone_is_calibrated_with_the_rig_from_the_form(servers,
     (tmp_path / "Raw_Data.csv").write_bytes(record.read_bytes())
     assert calibrate_manifest(str(tmp_path / "manifest.toml"))["headline"] == headline
     assert pg.errors == [], pg.errors
+
+
+def test_the_quick_start_shows_the_running_servers_ports(servers, browser):
+    """The servers run on free ports (never 8000/8080): the index page's quick start says which."""
+    http, viser = servers["http"], servers["viser"]
+    assert not http.endswith((":8000", ":8080")) and not viser.endswith((":8000", ":8080"))
+    pg = Page(browser, http + "/")
+    pg.page.wait_for_function("() => document.getElementById('viser-base').textContent.startsWith('http')",
+                              timeout=20000)
+    quick = pg.page.inner_text("#quick-start")
+    assert f"curl -s {http}/api/frequencies" in quick and f"'{http}/api/frequencies?scenario=tang2021-steel" in quick
+    assert pg.page.inner_text("#viser-base") == viser + "/"
+    assert "8000" not in pg.page.inner_text("body") and "8080" not in pg.page.inner_text("body")
+    assert pg.errors == [], pg.errors
+
+
+def test_the_class_walkthrough_opens_as_a_page(servers, browser):
+    pg = Page(browser, servers["http"] + "/")
+    pg.page.click("text=A 10-minute class with it")
+    pg.page.wait_for_load_state("load")
+    assert pg.page.url.endswith("/doc/classroom.html")
+    assert pg.page.inner_text("h1") == "A 10-minute class with the 3D explorer"
+    assert pg.page.locator("h2").count() >= 2 and pg.page.locator("ol li").count() >= 3
+    body = pg.page.inner_text("body")
+    assert "## " not in body and "**" not in body                 # no Markdown left raw
+    # a hint's link lands on its section of the conventions
+    pg.page.goto(servers["http"] + "/doc/conventions.html#hints-and-refusals")
+    assert pg.page.locator("#hints-and-refusals").inner_text() == "Hints and refusals"
+    assert pg.errors == [], pg.errors
+
+
+def test_the_experiments_charts_label_every_candidate_and_mark_no_minimum_on_a_flat_profile(servers, browser):
+    """The paper's experiment (scenarios/tang2021-experiment.toml): the BIC chart names every candidate, the
+    lowest BIC marked; the point mass's chi2 profile varies by less than the noise (the data do not locate a
+    mass), so no "minimum" star is drawn on it (the scan's first station, s = 0, is only a plateau's start)."""
+    import httpx
+
+    from cablelink.solver.scenario import scenario_dir
+    manifest = scenario_dir() / "tang2021-experiment.toml"
+    api = httpx.post(servers["http"] + "/api/calibrate", files={"manifest": (manifest.name, manifest.read_bytes())},
+                     timeout=120).json()
+    pg = Page(browser, servers["http"] + "/calibrate.html")
+    pg.page.set_input_files("#manifest", str(manifest))
+    pg.page.click("#run")
+    pg.page.wait_for_selector("body[data-ready='1']", timeout=120000, state="attached")
+    scored = [c for c in api["candidates"] if c["score"] is not None]
+    best = min(scored, key=lambda c: c["score"])["effect"]
+    bic = pg.page.evaluate("() => { const d = document.getElementById('bic-plot'); "
+                           "return {x: d.data[0].x, ticks: d.layout.xaxis.ticktext, colors: d.data[0].marker.color}; }")
+    assert bic["ticks"] == bic["x"] and len(bic["x"]) == len(scored)
+    assert [t.removesuffix(" (best)") for t in bic["x"]] == [c["effect"] for c in scored]
+    (marked,) = [i for i, t in enumerate(bic["x"]) if t.endswith(" (best)")]
+    assert bic["x"][marked] == best + " (best)" and bic["colors"][marked] != bic["colors"][marked - 1]
+    # the rendered tick labels: one per candidate (plotly draws only some of a crowded category axis unless told)
+    assert pg.page.locator("#bic-plot .xtick text").count() == len(scored)
+    # the point mass's profile: flat within the noise, no star on it
+    pm = next(c for c in api["candidates"] if c["effect"] == "point_mass")
+    chi2 = [v for v in pm["profile"]["chi2"] if v is not None]
+    assert max(chi2) - min(chi2) < 6.63                # below even the unscaled chi2(1) 99 % quantile
+    assert pm["profile"]["flat"] is True
+    traces = pg.page.evaluate("() => document.getElementById('profile-plot').data.map(t => t.name)")
+    assert "point_mass" in traces and "point_mass: minima within the noise" not in traces
+    assert "flat within the noise" in pg.page.evaluate(
+        "() => document.getElementById('profile-plot').layout.title.text")
+    order = pg.page.evaluate("() => Array.from(document.body.children).map(e => e.id)")
+    assert order.index("next") == order.index("headline") + 1
+    assert pg.page.locator("#measure-next tr").count() == len(api["measure_next"]) + 1
+    assert pg.errors == [], pg.errors

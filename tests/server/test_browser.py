@@ -499,8 +499,14 @@ def test_index_page_is_current_and_links_the_projects_conventions(servers, brows
     assert "simulation and calibration available" in pg.text()
     pg.page.click("nav >> text=conventions")
     pg.page.wait_for_load_state()
+    assert pg.page.url.endswith("/doc/conventions.html")          # rendered (issue 25); the text beside it
+    source = (ROOT / "docs" / "conventions.md").read_text()
+    assert pg.page.inner_text("h1") == source.split("\n# ", 1)[1].split("\n", 1)[0]
+    pg.page.goto(servers["http"] + "/")
+    pg.page.click("text=as text")
+    pg.page.wait_for_load_state()
     assert pg.page.url.endswith("/doc/conventions.md")
-    assert pg.page.inner_text("body").strip() == (ROOT / "docs" / "conventions.md").read_text().strip()
+    assert pg.page.inner_text("body").strip() == source.strip()
     pg.page.goto(servers["http"] + "/")
     shot(pg.page, "index.png", full_page=True)
     assert pg.errors == [], pg.errors

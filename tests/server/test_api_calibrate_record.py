@@ -132,3 +132,18 @@ def test_the_reports_put_what_to_measure_next_right_after_the_verdict_and_need_n
     assert _emoji(page) == []
     for name in ("/", "/calibrate.html", "/sweep.html", "/doc/classroom.html", "/doc/conventions.html"):
         assert _emoji(client.get(name).text) == [], name
+
+
+def test_a_profile_flat_within_the_noise_is_marked_flat(client):
+    """The experiment's point mass: chi2 over the stations varies by 2.5 (chi2 about 5236 for 6 components),
+    far below what tells two stations apart (s^2 chi2_1(0.99), s^2 = chi2/dof): flat, no minimum."""
+    from cablelink.solver.calibration.located import profile_is_flat, station_noise
+    from cablelink.solver.scenario import scenario_dir
+    manifest = scenario_dir() / "tang2021-experiment.toml"
+    a = client.post("/api/calibrate", files={"manifest": (manifest.name, manifest.read_bytes())}).json()
+    pm = next(c for c in a["candidates"] if c["effect"] == "point_mass")
+    assert pm["profile"]["flat"] is True
+    # the rule itself: a dip deeper than the noise is a minimum, a shallower one is not
+    assert station_noise(1.0) == pytest.approx(6.634897, rel=1e-6)          # chi2(1) at 99 %
+    assert profile_is_flat([10.0, 9.0, 10.0, 12.0], 1.0) and not profile_is_flat([20.0, 9.0, 20.0], 1.0)
+    assert profile_is_flat([20.0, 9.0, 20.0], 2.0) and profile_is_flat([None, 5.0, float("inf")], 1.0)

@@ -94,7 +94,7 @@ def mark_flat_profiles(answer: dict) -> dict:
     flat = flat_profiles(answer)
     for c in answer.get("candidates", []):
         if c.get("profile"):
-            c["profile"]["flat"] = flat[c["effect"]]
+            c["profile"]["flat"] = flat[str(c.get("effect"))]
     return answer
 
 

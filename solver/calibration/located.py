@@ -101,7 +101,7 @@ def profile_is_flat(profile_chi2, s2: float) -> bool:
     """True when a chi2 profile over the stations nowhere rises above its lowest value by more than
     :func:`station_noise`: every station fits the data alike, so the data do not locate the effect and the
     profile has no minimum to mark (the scan's first point is a minimum only of a plateau)."""
-    v = np.asarray([c for c in profile_chi2 if c is not None], float)
+    v = np.asarray([c for c in profile_chi2 if isinstance(c, (int, float)) and not isinstance(c, bool)], float)
     v = v[np.isfinite(v)]
     return bool(v.size and float(v.max() - v.min()) <= station_noise(s2))
 
@@ -109,17 +109,22 @@ def profile_is_flat(profile_chi2, s2: float) -> bool:
 def flat_profiles(answer: dict) -> dict[str, bool]:
     """:func:`profile_is_flat` of every located candidate of a calibrate JSON ``answer``, by its effect: the
     variance factor from the candidate's ``chi2`` and ``n_parameters`` and the answer's matched components
-    (``model_hz`` not null), as :attr:`Fit.s2` has it."""
-    n = sum(1 for r in answer.get("records", []) for m in r.get("model_hz") or [] if m is not None)
+    (``model_hz`` not null), as :attr:`Fit.s2` has it. Keys or values of other shapes count as absent."""
+    def listed(x):
+        return x if isinstance(x, list) else []
+
+    records = [r for r in listed(answer.get("records")) if isinstance(r, dict)]
+    n = sum(1 for r in records for m in listed(r.get("model_hz")) if m is not None)
     out = {}
-    for c in answer.get("candidates", []):
-        prof = c.get("profile")
-        if not prof:
+    for c in listed(answer.get("candidates")):
+        prof = c.get("profile") if isinstance(c, dict) else None
+        if not isinstance(prof, dict):
             continue
-        chi2 = c.get("chi2")
-        dof = n - int(c.get("n_parameters") or 0)
-        s2 = max(1.0, chi2 / max(dof, 1)) if isinstance(chi2, (int, float)) and math.isfinite(chi2) else 1.0
-        out[c["effect"]] = profile_is_flat(prof.get("chi2") or [], s2)
+        chi2, p = c.get("chi2"), c.get("n_parameters")
+        dof = n - (p if isinstance(p, int) and not isinstance(p, bool) else 0)
+        ok = isinstance(chi2, (int, float)) and not isinstance(chi2, bool) and math.isfinite(chi2)
+        s2 = max(1.0, chi2 / max(dof, 1)) if ok else 1.0
+        out[str(c.get("effect"))] = profile_is_flat(listed(prof.get("chi2")), s2)
     return out
 
 

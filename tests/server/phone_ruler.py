@@ -69,6 +69,16 @@ def phyphox_csv(t, a, seed: int = 8) -> str:
     return "\n".join(lines) + "\n"
 
 
-def canonical_csv(t, a) -> str:
-    """The project's own record columns (``time_s``, ``tip_m``), the signal an acceleration."""
-    return "time_s,tip_m\n" + "".join(f"{ti:.6f},{ai:.9g}\n" for ti, ai in zip(t, a))
+#: an ADXL345's step at +-16 g, full resolution: 3.9 mg per count [m/s^2]
+ADXL345_SCALE = 3.9e-3 * 9.80665
+
+
+def arduino_log(freqs_hz, *, fs: float = 100.0, duration: float = 20.0, seed: int = 9) -> str:
+    """An Arduino's serial log as the Serial Monitor saves it: a banner line, then ``millis()`` and the
+    accelerometer's count across the ruler, tab-separated, no header (the count rounded, gravity not on this axis)."""
+    rng = np.random.default_rng(seed)
+    ms = np.arange(int(duration * fs)) * round(1000 / fs) + 51234          # the board has been on for 51 s
+    t = (ms - ms[0]) / 1000.0
+    a = tip_response(t, freqs_hz[:2], [0.01, 0.01], [2e-3, 5e-5], "acceleration")
+    counts = np.round((a + rng.normal(0.0, 0.02, t.size)) / ADXL345_SCALE).astype(int)
+    return "ADXL345 ready, logging\n" + "".join(f"{m}\t{c}\n" for m, c in zip(ms, counts))

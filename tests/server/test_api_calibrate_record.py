@@ -14,24 +14,17 @@ import tomllib
 import pytest
 
 from cablelink.server.api.calibrate_record import record_keys, record_manifest, safe_record_name
-from cablelink.solver import records
 from cablelink.solver.parameters import Rig
-from phone_ruler import (EI, FORM_PARAMS, L, PHONE_KG, RHO, SCENARIO, canonical_csv, phyphox_csv, tap_acceleration,
-                         tip_mass_frequencies)
-
-#: until the reader takes a record's columns (the engineer "records"), the record is in the project's own columns
-READER_TAKES_COLUMNS = "time_column" in getattr(records, "_RECORD_KEYS", ())
+from phone_ruler import (ADXL345_SCALE, EI, FORM_PARAMS, L, PHONE_KG, RHO, SCENARIO, arduino_log, phyphox_csv,
+                         tap_acceleration, tip_mass_frequencies)
 
 
 @pytest.fixture(scope="module")
 def phone():
     truth = tip_mass_frequencies(EI, RHO, L, PHONE_KG, 4)
     t, a = tap_acceleration(truth)
-    if READER_TAKES_COLUMNS:
-        text, columns = phyphox_csv(t, a), {"time_column": "Time (s)", "signal_column": "Acceleration y (m/s^2)"}
-    else:
-        text, columns = canonical_csv(t, a), {}
-    return truth, text.encode(), columns
+    columns = {"time_column": "Time (s)", "signal_column": "Acceleration y (m/s^2)"}
+    return truth, phyphox_csv(t, a).encode(), columns
 
 
 def _post(client, data: bytes, name="Raw Data.csv", **form):
@@ -63,6 +56,23 @@ def test_a_phones_record_on_a_ruler_is_explained_by_the_classical_beam(client, p
     assert done.returncode == 0, done.stderr
     cli = json.loads(done.stdout)
     assert cli["headline"] == a["headline"] and cli["records"][0]["measured_hz"] == rec["measured_hz"]
+
+
+def test_an_arduinos_serial_log_as_it_is(client):
+    """A banner line, then millis() and an ADXL345's counts, tab-separated, no header: the columns by index, the
+    time in ms, the counts scaled to m/s^2 on the form; the same classical beam explains it."""
+    truth = tip_mass_frequencies(EI, RHO, L, PHONE_KG, 2)
+    r = _post(client, arduino_log(truth).encode(), name="serial.txt", time_column="0", signal_column="1",
+              time_unit="ms", signal_scale=repr(ADXL345_SCALE))
+    assert r.status_code == 200, r.text
+    a = r.json()
+    assert a["explained"] is True, a["headline"]
+    rec = a["records"][0]
+    for f, se, true in zip(rec["measured_hz"], rec["frequency_se_hz"], truth):
+        assert abs(f - true) < 3 * se + 1e-4 * true, (f, se, true)
+    entry = tomllib.loads(a["manifest_toml"])["record"][0]
+    assert (entry["time_column"], entry["signal_column"], entry["time_unit"]) == (0, 1, "ms")
+    assert entry["signal_scale"] == ADXL345_SCALE and entry["file"] == "serial.txt"
 
 
 def test_the_manifest_holds_only_the_keys_that_are_not_the_readers_defaults():

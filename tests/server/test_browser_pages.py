@@ -12,14 +12,8 @@ import re
 import pytest
 from browser_support import Page
 
-from cablelink.solver import records
 from cablelink.solver.calibration import calibrate_manifest
-from phone_ruler import (EI, FORM_PARAMS, L, PHONE_KG, RHO, SCENARIO, canonical_csv, phyphox_csv, tap_acceleration,
-                         tip_mass_frequencies)
-
-#: until the reader takes a record's columns (time_column, signal_column: the engineer "records"), the phone's
-#: record is written in the project's own columns (time_s, tip_m) and only the quantity is picked on the page
-READER_TAKES_COLUMNS = "time_column" in getattr(records, "_RECORD_KEYS", ())
+from phone_ruler import EI, FORM_PARAMS, L, PHONE_KG, RHO, SCENARIO, phyphox_csv, tap_acceleration, tip_mass_frequencies
 
 pytestmark = pytest.mark.browser
 
@@ -38,20 +32,17 @@ def test_a_phones_record_alone_is_calibrated_with_the_rig_from_the_form(servers,
     truth = tip_mass_frequencies(EI, RHO, L, PHONE_KG, 3)
     t, a = tap_acceleration(truth)
     record = tmp_path / "Raw Data.csv"                   # as phyphox names its export
-    record.write_text(phyphox_csv(t, a) if READER_TAKES_COLUMNS else canonical_csv(t, a))
-    time_name, signal_name = ("Time (s)", "Acceleration y (m/s^2)") if READER_TAKES_COLUMNS else ("time_s", "tip_m")
+    record.write_text(phyphox_csv(t, a))
     pg = Page(browser, servers["http"] + "/calibrate.html")
     page = pg.page
     page.set_input_files("#record-file", str(record))
     page.wait_for_selector("body[data-preview='1']", timeout=10000)
     # the preview shows the file's first lines; the columns and units guessed from its header
     assert page.inner_text("#preview").splitlines()[0] == record.read_text().splitlines()[0]
-    assert page.eval_on_selector("#time-column", "s => s.value") == time_name
+    assert page.eval_on_selector("#time-column", "s => s.value") == "Time (s)"
     assert page.eval_on_selector("#time-unit", "s => s.value") == "s"
-    if READER_TAKES_COLUMNS:
-        assert page.eval_on_selector("#quantity", "s => s.value") == "acceleration"
-    page.select_option("#quantity", "acceleration")
-    page.select_option("#signal-column", signal_name)       # across the ruler
+    assert page.eval_on_selector("#quantity", "s => s.value") == "acceleration"
+    page.select_option("#signal-column", "Acceleration y (m/s^2)")       # across the ruler
     _fill_rig(page)
     page.click("#run-record")
     page.wait_for_selector("body[data-ready='1'], body[data-ready='error']", timeout=120000, state="attached")
@@ -148,4 +139,22 @@ def test_the_experiments_charts_label_every_candidate_and_mark_no_minimum_on_a_f
     order = pg.page.evaluate("() => Array.from(document.body.children).map(e => e.id)")
     assert order.index("next") == order.index("headline") + 1
     assert pg.page.locator("#measure-next tr").count() == len(api["measure_next"]) + 1
+    assert pg.errors == [], pg.errors
+
+
+def test_an_arduinos_log_is_previewed_with_its_columns_by_index(servers, browser, tmp_path):
+    """A banner line, then millis() and counts without a header: the preview skips the banner as the reader does,
+    offers the columns by their 0-based index, and takes the time for ms (millis() counts from the board's start)."""
+    from phone_ruler import arduino_log
+    log = tmp_path / "serial.txt"
+    log.write_text(arduino_log(tip_mass_frequencies(EI, RHO, L, PHONE_KG, 2), duration=2.0))
+    pg = Page(browser, servers["http"] + "/calibrate.html")
+    pg.page.set_input_files("#record-file", str(log))
+    pg.page.wait_for_selector("body[data-preview='1']", timeout=10000)
+    options = pg.page.evaluate("() => Array.from(document.getElementById('signal-column').options).map(o => [o.value, o.text])")
+    assert options == [["0", "column 0"], ["1", "column 1"]]
+    assert pg.page.eval_on_selector("#time-column", "s => s.value") == "0"
+    assert pg.page.eval_on_selector("#signal-column", "s => s.value") == "1"
+    assert pg.page.eval_on_selector("#time-unit", "s => s.value") == "ms"
+    assert pg.page.inner_text("#preview").startswith("ADXL345 ready")
     assert pg.errors == [], pg.errors

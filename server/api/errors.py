@@ -57,6 +57,14 @@ def parameter_error_answer(err: ParameterError, where: str = "body") -> JSONResp
     return JSONResponse(status_code=422, content={"detail": [_item(loc, f"{name}: {err.reason}", kind, name, err.reason)]})
 
 
+def _allowed(request: Request, default: str) -> str:
+    """The ``Allow`` of a 405: every method the OpenAPI document gives the request's path (GET and POST
+    /api/frequencies are two routes, and Starlette names only the first that matches), else ``default``."""
+    paths = request.app.openapi().get("paths", {})
+    methods = {m.upper() for m in paths.get(request.url.path, {}) if m in ("get", "post", "put", "patch", "delete")}
+    return ", ".join(sorted(methods)) if methods else default
+
+
 def install(app: FastAPI) -> None:
     @app.exception_handler(ParameterError)
     async def _parameter_error(request: Request, err: ParameterError):
@@ -81,6 +89,11 @@ def install(app: FastAPI) -> None:
         if err.status_code == 400:      # a body that is not even JSON/UTF-8/multipart: invalid input, a 422
             reason = str(err.detail)
             return JSONResponse(status_code=422, content={"detail": [_item(["body"], reason, "body_error", "body", reason)]})
+        if err.status_code == 405:      # every method of the path (GET and POST /api/frequencies are two routes)
+            headers = dict(err.headers or {})
+            headers["Allow"] = _allowed(request, headers.get("Allow", headers.get("allow", "")))
+            headers.pop("allow", None)
+            return await http_exception_handler(request, StarletteHTTPException(405, err.detail, headers=headers))
         return await http_exception_handler(request, err)
 
     @app.exception_handler(ArithmeticError)

@@ -125,3 +125,11 @@ def test_flutter_refusal_says_cause_and_what_to_do(client):
     cause, what_to_do = item["reason"].split(". ", 1)
     assert "grows without bound" in cause and "P G q" not in item["reason"]
     assert what_to_do.startswith("Try ") and "docs/conventions.md" in what_to_do
+
+
+def test_a_method_not_allowed_names_both_get_and_post(client):
+    """GET and POST /api/frequencies are two routes; a 405 lists every method of the path (schemathesis's Allow check)."""
+    for method in ("PUT", "DELETE", "OPTIONS"):
+        r = client.request(method, "/api/frequencies")
+        assert r.status_code == 405 and r.headers["allow"] == "GET, POST", (method, r.headers)
+    assert client.request("PUT", "/api/sweep").headers["allow"] == "POST"

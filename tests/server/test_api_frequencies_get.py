@@ -133,3 +133,26 @@ def test_a_method_not_allowed_names_both_get_and_post(client):
         r = client.request(method, "/api/frequencies")
         assert r.status_code == 405 and r.headers["allow"] == "GET, POST", (method, r.headers)
     assert client.request("PUT", "/api/sweep").headers["allow"] == "POST"
+
+
+def _cli(capsys, *argv):
+    from cablelink.server.cli import main
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_the_cli_says_the_same(capsys):
+    """``cablelink freq``/``simulate``: the hint as a note on standard error (exit 0), the refusal in one line
+    (exit 2), the same sentences as the API's."""
+    from cablelink.solver.parameters import Rig, inert_cables_hint
+    code, out, err = _cli(capsys, "freq", "--set", "k=0")
+    hint = inert_cables_hint(Rig(k=0.0))
+    assert code == 0 and err.strip() == (f"cablelink: note: {hint['cause']} {hint['what_to_do']} "
+                                         "(the equations: docs/conventions.md, \"Hints and refusals\")")
+    assert "without cables [Hz]" in out
+    code, out, err = _cli(capsys, "simulate", "--set", "D=0.01", "--duration", "1")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert err.startswith("cablelink: error: cables: the simulated motion grows without bound")
+    code, out, err = _cli(capsys, "simulate", "--set", "cables=false", "--duration", "2", "--fs", "100")
+    assert code == 0 and "beyond" not in err and "more than 10 % of the link's length" in err

@@ -41,6 +41,7 @@ OPERATION_IDS = {
     ("post", "/api/simulate/report"): "simulate_report",
     ("post", "/api/calibrate"): "calibrate",
     ("post", "/api/calibrate/report"): "calibrate_report",
+    ("post", "/api/calibrate/record"): "calibrate_record",
 }
 
 
@@ -122,7 +123,7 @@ def client(api, server):
 
 def op(name: str):
     """The generated module of an operation (api/<tag>/<operation id>.py)."""
-    tag = {"frequencies_batch": "frequencies", "frequencies_get": "frequencies", "simulate_report": "simulate", "calibrate_report": "calibrate"}.get(name, name)
+    tag = {"frequencies_batch": "frequencies", "frequencies_get": "frequencies", "calibrate_record": "calibrate", "simulate_report": "simulate", "calibrate_report": "calibrate"}.get(name, name)
     return importlib.import_module(f"cablelink_client.api.{tag}.{name}")
 
 
@@ -238,6 +239,24 @@ def test_calibration_upload_of_the_experiment(api, client):
     assert answer.error_after.rms_pct <= answer.error_before.rms_pct
     page = op("calibrate_report").sync(client=client, body=body())
     assert isinstance(page, str) and "error before" in page
+
+
+def test_calibration_of_a_record_alone(api, client):
+    """A phone's record on a ruler (tests/server/phone_ruler.py) with the rig from the form's fields: the model's
+    frequencies are the classical tip-mass beam's, and the answer carries the manifest it made."""
+    import io
+
+    from phone_ruler import EI, FORM_PARAMS, L, PHONE_KG, RHO, SCENARIO, phyphox_csv, tap_acceleration, tip_mass_frequencies
+    m = api.models
+    truth = tip_mass_frequencies(EI, RHO, L, PHONE_KG, 2)
+    data = phyphox_csv(*tap_acceleration(truth)).encode()
+    body = m.BodyCalibrateRecord(record=api.types.File(payload=io.BytesIO(data), file_name="Raw Data.csv"),
+                                 scenario=SCENARIO, params=json.dumps(FORM_PARAMS), time_column="Time (s)",
+                                 signal_column="Acceleration y (m/s^2)", quantity="acceleration")
+    answer = op("calibrate_record").sync(client=client, body=body)
+    assert isinstance(answer, m.CalibrateRecordAnswer), answer
+    assert answer.model_frequencies_hz[:2] == pytest.approx(truth, rel=1e-6) and answer.explained
+    assert 'signal_column = "Acceleration y (m/s^2)"' in answer.manifest_toml
 
 
 def test_422s_are_the_typed_error_model(api, client):

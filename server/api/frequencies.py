@@ -69,7 +69,8 @@ async def frequencies_get(query: Annotated[FrequenciesQuery, Query()],   # type:
         return parameter_error_answer(err, where="query")
     etag = '"' + hashlib.sha256(body).hexdigest()[:32] + '"'
     headers = {"ETag": etag, "Cache-Control": f"public, max-age={GET_MAX_AGE_S}"}
-    if if_none_match is not None and etag in [t.strip() for t in if_none_match.split(",")] + ["*"]:
+    held = {t.strip().removeprefix("W/") for t in (if_none_match or "").split(",")}   # weak comparison (RFC 9110)
+    if etag in held or "*" in held:
         return Response(status_code=304, headers=headers)
     return Response(content=body, media_type="application/json", headers=headers)
 

@@ -34,6 +34,8 @@ def test_get_is_cacheable_with_an_etag(client):
     assert client.get(url + "&k=5000").headers["etag"] != etag          # another rig, another answer
     again = client.get(url, headers={"If-None-Match": etag})
     assert again.status_code == 304 and again.content == b"" and again.headers["etag"] == etag
+    for held in (f'"other", W/{etag}', "*"):                              # a list, a weak validator, any
+        assert client.get(url, headers={"If-None-Match": held}).status_code == 304, held
     stale = client.get(url, headers={"If-None-Match": '"not-this-one"'})
     assert stale.status_code == 200 and stale.json() == first.json()
 

@@ -137,7 +137,7 @@ def test_backbone_refuses_the_compressions_flutter_which_the_fe_integration_show
     1 s); the paper's model (no compression) keeps the energy, and the compression model's energy_gain
     reports the growth before it diverges."""
     rig = Rig(T0=0.3)
-    with pytest.raises(ParameterError, match="diverges at t = 1.05 s.*not being a potential force"):
+    with pytest.raises(ParameterError, match=r"grows without bound \(the tip passes the link.s length at t = 1.05 s\).*buckle or flutter"):
         backbone(rig, [3e-3], modes=4)
     mod = _run(rig, HOLD, 3e-3, 4, 0.0, None, duration=1.0)
     fe = _fe_hold(rig, 4, 3e-3, 1.0)

@@ -87,7 +87,7 @@ def format_answer(answer: dict) -> str:
                          _fmt(_at(r.get("error_before_pct"), i), "{:+.3f}"),
                          _fmt(_at(r.get("calibrated_hz"), i), "{:.5f}"), _fmt(_at(r.get("error_after_pct"), i), "{:+.4f}"),
                          _fmt(_at(r.get("residual_sigma"), i), "{:+.3g}")])
-    out = [str(answer.get("manifest", "")), "", str(answer.get("headline", "")), "",
+    out = [str(answer.get("manifest", "")), "", str(answer.get("headline", "")), *measure_next_lines(answer), "",
            table(["record", "mode", "measured [Hz]", "se [Hz]", "zeta", "model [Hz]", "error [%]",
                   "calibrated [Hz]", "error after [%]", "best residual [sigma]"], rows)]
     harm = [(r.get("name"), h) for r in records for h in
@@ -141,7 +141,14 @@ def format_answer(answer: dict) -> str:
                      "yes" if c.get("explained") is True else "no",
                      str(c.get("note") or ("implausible: " + str(c["implausible"]) if c.get("implausible") else ""))])
     out.append(table(["effect", "parameters", "rms after [%]", "chi2", "score", "significant", "explains", "note"], crow))
+    return "\n".join(out)
+
+
+def measure_next_lines(answer: dict) -> list[str]:
+    """"What to measure next", printed right after the verdict (before the tables it would follow); it never
+    raises on the answer's shape."""
     nxt = _l(answer.get("measure_next"))
+    out = []
     if nxt:
         out += ["", "what to measure next (predictions of the candidates; separation in expected standard errors):"]
         for m in nxt:
@@ -150,7 +157,7 @@ def format_answer(answer: dict) -> str:
                        f"{_fmt(m.get('separation_sigma'), '{:.3g}')} sigma apart)")
     if answer.get("measure_next_note"):
         out += ["", "what to measure next: " + str(answer["measure_next_note"])]
-    return "\n".join(out)
+    return out
 
 
 def identification_lines(answer: dict) -> list[str]:

@@ -38,6 +38,7 @@ from plotly.offline import get_plotlyjs
 from plotly.subplots import make_subplots
 
 from cablelink.solver.calibration import MATCH_TOL
+from cablelink.solver.calibration.located import flat_profiles
 
 from ..json_safe import json_safe
 
@@ -192,14 +193,17 @@ def _candidates(answer) -> list:
 
 def _candidates_figure(answer):
     c = [x for x in _candidates(answer) if _is_num(x.get("score"))]
-    names = [str(x.get("effect", "?")) for x in c]
+    best = min(range(len(c)), key=lambda i: c[i]["score"]) if c else None
+    # every candidate labelled (plotly thins crowded category ticks), the lowest BIC marked in its label
+    names = [str(x.get("effect", "?")) + (" (best BIC)" if i == best else "") for i, x in enumerate(c)]
     fig = make_subplots(rows=1, cols=2, subplot_titles=("score (BIC, lower is better)", "rms error after fit [%]"))
     fig.add_trace(go.Bar(x=names, y=[max(x["score"], 1e-3) for x in c], name="BIC",
-                         marker_color=["crimson" if n == answer.get("effect") else "steelblue" for n in names]), 1, 1)
+                         marker_color=["crimson" if i == best else "steelblue" for i in range(len(c))]), 1, 1)
     fig.add_trace(go.Bar(x=names, y=[x.get("rms_pct") if _is_num(x.get("rms_pct")) else None for x in c],
                          name="rms [%]"), 1, 2)
     fig.update_yaxes(type="log")
-    fig.update_layout(height=420, template="plotly_white", showlegend=False, margin=dict(b=160))
+    fig.update_xaxes(tickmode="array", tickvals=names, ticktext=names, tickangle=-60, tickfont=dict(size=10))
+    fig.update_layout(height=460, template="plotly_white", showlegend=False, margin=dict(b=200))
     return fig
 
 
@@ -265,14 +269,17 @@ def profile_figure(answer):
     if not located:
         return None
     fig = go.Figure()
+    flat = flat_profiles(answer)
     for c in located:
         prof = c["profile"]
+        is_flat = flat.get(str(c.get("effect")), False)
+        name = str(c.get("effect", "?")) + (" (flat within the noise: the data do not locate it)" if is_flat else "")
         fig.add_trace(go.Scatter(x=_list(prof.get("stations_m")), y=_list(prof.get("chi2")), mode="lines+markers",
-                                 name=str(c.get("effect", "?"))))
-        ms = [m for m in _list(c.get("minima")) if isinstance(m, dict)]
+                                 name=name))
+        ms = [] if is_flat else [m for m in _list(c.get("minima")) if isinstance(m, dict)]
         st = [next((v for k, v in _dict(m.get("parameters")).items() if k in ("s", "s_m", "s_k")), None) for m in ms]
         fig.add_trace(go.Scatter(x=st, y=[m.get("chi2") for m in ms], mode="markers",
-                                 marker=dict(symbol="star", size=14), name=f"{c['effect']}: minima within the noise"))
+                                 marker=dict(symbol="star", size=14), name=f"{c.get('effect', '?')}: minima within the noise"))
     fig.update_yaxes(type="log", title="chi2 (amplitude fitted at each station)")
     fig.update_xaxes(title="station s from the hub [m]")
     fig.update_layout(title="where along the link: chi2 profile of the located effects", height=420,
@@ -320,6 +327,7 @@ td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:
 <body><h1>cablelink calibration</h1><p>{title}</p>
 <p id="headline" class="{'ok' if answer.get('explained') is True else 'bad'}">{html.escape(str(answer.get('headline', '')))}</p>
 {_verdict_details(answer)}
+{_measure_next_table(answer)}
 <p><span class="k">effect:</span> {html.escape(str(answer.get('effect', 'none')))} &nbsp; <span class="k">parameters:</span> {params}</p>
 <p><span class="k">error before:</span> rms {_num(eb.get('rms_pct'), '{:.4g}')} %, max {_num(eb.get('max_pct'), '{:.4g}')} % &nbsp;
 <span class="k">after:</span> rms {_num(ea.get('rms_pct'), '{:.4g}')} %, max {_num(ea.get('max_pct'), '{:.4g}')} %</p>
@@ -328,7 +336,6 @@ td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}} .k{{font-weight:
 {_record_notes(answer)}
 <h2>Candidates</h2>
 {_candidates_table(answer)}
-{_measure_next_table(answer)}
 {divs}
 {_profile_div(answer)}
 <script type="application/json" id="answer">{html.escape(json.dumps(json_safe(answer)))}</script>

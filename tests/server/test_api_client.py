@@ -33,6 +33,7 @@ OPERATION_IDS = {
     ("get", "/api/health"): "health",
     ("get", "/api/scenarios"): "scenarios",
     ("post", "/api/frequencies"): "frequencies",
+    ("get", "/api/frequencies"): "frequencies_get",
     ("post", "/api/frequencies/batch"): "frequencies_batch",
     ("post", "/api/shape"): "shape",
     ("post", "/api/sweep"): "sweep",
@@ -40,6 +41,7 @@ OPERATION_IDS = {
     ("post", "/api/simulate/report"): "simulate_report",
     ("post", "/api/calibrate"): "calibrate",
     ("post", "/api/calibrate/report"): "calibrate_report",
+    ("post", "/api/calibrate/record"): "calibrate_record",
 }
 
 
@@ -121,7 +123,7 @@ def client(api, server):
 
 def op(name: str):
     """The generated module of an operation (api/<tag>/<operation id>.py)."""
-    tag = {"frequencies_batch": "frequencies", "simulate_report": "simulate", "calibrate_report": "calibrate"}.get(name, name)
+    tag = {"frequencies_batch": "frequencies", "frequencies_get": "frequencies", "calibrate_record": "calibrate", "simulate_report": "simulate", "calibrate_report": "calibrate"}.get(name, name)
     return importlib.import_module(f"cablelink_client.api.{tag}.{name}")
 
 
@@ -150,6 +152,24 @@ def test_table2_and_table4_through_frequencies(api, client):
         assert isinstance(answer, m.FrequenciesAnswer), answer
         ours = answer.with_cables_hz if cables else answer.without_cables_hz
         assert as_paper_prints(ours, paper, material, cables) == paper, (material, cables)
+
+
+def test_get_frequencies_of_a_scenario_equals_the_post_answer(api, client):
+    """``GET /api/frequencies?scenario=tang2021-steel`` (issue 25) through the generated client: the POST
+    answer, which is Table 2 as the paper prints it; a parameter by its query name (``D`` is ``d``)."""
+    m = api.models
+    got = op("frequencies_get").sync(client=client, scenario="tang2021-steel")
+    posted = op("frequencies").sync(client=client, body=m.FrequenciesRequest(scenario="tang2021-steel"))
+    assert isinstance(got, m.FrequenciesAnswer), got
+    assert got.to_dict() == posted.to_dict()
+    paper = paper_table()
+    assert as_paper_prints(got.with_cables_hz, paper[("steel", True)], "steel", True) == paper[("steel", True)]
+    wider = op("frequencies_get").sync(client=client, scenario="tang2021-steel", d=0.15, k=2000.0, modes=2)
+    assert wider.params["D"] == 0.15 and wider.with_cables_hz == op("frequencies").sync(
+        client=client, body=m.FrequenciesRequest(scenario="tang2021-steel", params=m.RigParams(d=0.15, k=2000.0),
+                                                 modes=2)).with_cables_hz
+    detailed = op("frequencies_get").sync_detailed(client=client, scenario="tang2021-steel")
+    assert detailed.headers["etag"] and "max-age" in detailed.headers["cache-control"]
 
 
 def test_the_field_D_round_trips(api, client):
@@ -219,6 +239,24 @@ def test_calibration_upload_of_the_experiment(api, client):
     assert answer.error_after.rms_pct <= answer.error_before.rms_pct
     page = op("calibrate_report").sync(client=client, body=body())
     assert isinstance(page, str) and "error before" in page
+
+
+def test_calibration_of_a_record_alone(api, client):
+    """A phone's record on a ruler (tests/server/phone_ruler.py) with the rig from the form's fields: the model's
+    frequencies are the classical tip-mass beam's, and the answer carries the manifest it made."""
+    import io
+
+    from phone_ruler import EI, FORM_PARAMS, L, PHONE_KG, RHO, SCENARIO, phyphox_csv, tap_acceleration, tip_mass_frequencies
+    m = api.models
+    truth = tip_mass_frequencies(EI, RHO, L, PHONE_KG, 2)
+    data = phyphox_csv(*tap_acceleration(truth)).encode()
+    body = m.BodyCalibrateRecord(record=api.types.File(payload=io.BytesIO(data), file_name="Raw Data.csv"),
+                                 scenario=SCENARIO, params=json.dumps(FORM_PARAMS), time_column="Time (s)",
+                                 signal_column="Acceleration y (m/s^2)", quantity="acceleration")
+    answer = op("calibrate_record").sync(client=client, body=body)
+    assert isinstance(answer, m.CalibrateRecordAnswer), answer
+    assert answer.model_frequencies_hz[:2] == pytest.approx(truth, rel=1e-6) and answer.explained
+    assert 'signal_column = "Acceleration y (m/s^2)"' in answer.manifest_toml
 
 
 def test_422s_are_the_typed_error_model(api, client):

@@ -26,14 +26,20 @@ from scipy.linalg import eigh
 from cablelink.solver.fem import assemble
 from cablelink.solver.frames import rotation
 from cablelink.solver.parameters import MATERIALS, Rig, cable_taut, paper_material, paper_modulus
+from cablelink.solver.simulation import SMALL_DEFLECTION_LIMIT
 
 #: the drawn deflection aimed at by the automatic magnification, as a fraction of L
 DRAWN_DEFLECTION_FRACTION = 0.15
-#: beyond this real deflection (fraction of L) the linear small-deflection model is not to be trusted
-SMALL_DEFLECTION_LIMIT = 0.10
-#: the payload is never drawn smaller than this fraction of L (its true size is in its label)
-PAYLOAD_MIN_DRAWN = 0.07
-PAYLOAD_MAX_DRAWN = 0.5
+#: the payload is drawn as a cube of this density holding its mass [kg/m^3] (water: a 10 g payload is a 22 mm cube,
+#: 200 g a 58 mm one), so the drawn size follows the mass; the label says so
+PAYLOAD_DRAWN_DENSITY = 1000.0
+#: the drawn cube's side is never below this fraction of L (a 1 g payload still seen; the label says so)
+PAYLOAD_MIN_DRAWN = 0.02
+#: room kept around the payload for its label [fraction of L] (the label sits under the payload)
+LABEL_ROOM = 0.12
+#: the framed rig fills this much of the canvas's half-height at its top: the rest is room for the browser's
+#: notices and the payload's label when the manoeuvre has swung it to the top edge (cut at 1024x768 before)
+TOP_FILL = 0.72
 #: drawn thickness of the link strip in the plane of motion and its height [fraction of L]
 LINK_DRAWN_THICKNESS = 0.022
 LINK_DRAWN_HEIGHT = 0.05
@@ -113,31 +119,35 @@ def deflection_warning(max_deflection_m: float, L: float, limit: float = SMALL_D
 
 # ----------------------------------------------------------------------------- drawn shapes
 
+def payload_side(mp: float) -> float:
+    """The side [m] of a cube of :data:`PAYLOAD_DRAWN_DENSITY` holding the mass ``mp`` [kg] (0 for no payload)."""
+    return (max(float(mp), 0.0) / PAYLOAD_DRAWN_DENSITY) ** (1.0 / 3.0)
+
+
 def payload_sizes(rig: Rig) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """(drawn, true) box sizes (along the link, across it, height) [m] of the payload.
 
-    True size: a steel block (7850 kg/m^3) of mass mp whose inertia about z is Jp: a box of depth a and
-    width b has Jz = mp (a^2 + b^2)/12, so b = sqrt(12 Jp/mp) (a << b) and a = sqrt(mp/(7850 b)) for a
-    square a x a section. Drawn: each side at least :data:`PAYLOAD_MIN_DRAWN` L so any payload is seen,
-    the width at most :data:`PAYLOAD_MAX_DRAWN` L (the paper's 10 g with Jp = 3.5e-3 kg m^2 would be a
-    2 m bar); the label gives the true values (:func:`payload_label`).
+    Both are a cube whose volume holds the mass mp at :data:`PAYLOAD_DRAWN_DENSITY` (mp/rho_drawn = a^3): the
+    drawn size follows the mass (eight times the mass, twice the side), never the inertia Jp (the paper's
+    10 g with Jp = 3.5e-3 kg m^2 has a radius of gyration of 0.59 m: said in the label, not drawn). The drawn
+    side is at least :data:`PAYLOAD_MIN_DRAWN` L so a light payload is still seen; no payload is drawn as that
+    smallest cube too (its label says "no payload").
     """
-    mp, Jp = max(rig.mp, 0.0), max(rig.Jp, 0.0)
-    if mp <= 0.0:
-        true = (0.0, 0.0, 0.0)
-    else:
-        b = max(math.sqrt(12.0 * Jp / mp), 0.005)
-        a = math.sqrt(mp / (STEEL.density * b))
-        true = (a, b, a)
-    least, most = PAYLOAD_MIN_DRAWN * rig.L, PAYLOAD_MAX_DRAWN * rig.L
-    drawn = (max(true[0], least), min(max(true[1], least), most), max(true[2], least))
-    return tuple(float(x) for x in drawn), true
+    a = payload_side(rig.mp)
+    true = (a, a, a)
+    side = max(a, PAYLOAD_MIN_DRAWN * rig.L)
+    return (float(side), float(side), float(side)), true
 
 
 def payload_label(rig: Rig) -> str:
-    """The payload's true mass, inertia and radius of gyration (the drawn block is not to scale)."""
-    gyration = math.sqrt(rig.Jp / rig.mp) if rig.mp > 0 else 0.0
-    return f"payload {1e3 * rig.mp:.0f} g, Jp {rig.Jp:.2g} kg m^2 (r_g {1e3 * gyration:.0f} mm): block not to scale"
+    """The payload's true mass and what the drawn cube is (:func:`payload_sizes`: a cube of water of that mass,
+    or the smallest drawn cube); short, so that it stays inside the canvas (its inertia is on the Rig tab)."""
+    if rig.mp <= 0:
+        return "no payload"
+    side = 1e3 * payload_side(rig.mp)
+    least = 1e3 * PAYLOAD_MIN_DRAWN * rig.L
+    drawn = "water cube" if side >= least else f"drawn {least:.0f} mm"
+    return f"payload {1e3 * rig.mp:.3g} g ({drawn})"
 
 
 def link_prism(s: np.ndarray, v: np.ndarray, thickness: float, height: float) -> np.ndarray:
@@ -224,12 +234,21 @@ def rig_outline(rig: Rig, theta_max: float) -> np.ndarray:
     drawn, _ = payload_sizes(rig)
     reach = rig.L + max(rig.e, 0.0) + drawn[0]
     half = max(rig.D, 0.5 * drawn[1], 0.03)
+    # the payload's label below it (LABEL_ROOM L each way): inside the canvas at every hub angle
+    room = LABEL_ROOM * rig.L
     local = np.array([[-0.04, -half], [-0.04, half], [reach, -half], [reach, half], [reach, 0.15 * rig.L],
-                      [reach, -0.15 * rig.L]])
+                      [reach, -0.15 * rig.L], [reach + room, -0.5 * drawn[1] - room],
+                      [reach - room, -0.5 * drawn[1] - room]])
     pts = []
     for th in np.linspace(0.0, theta_max, 7):
         pts.append(local @ rotation(th).T)          # each row (x, y) turned with the hub
     return np.concatenate(pts)
+
+
+def framing_key(rig: Rig) -> tuple:
+    """What the camera's framing depends on (:func:`rig_outline`): a change of it frames the rig again."""
+    drawn, _ = payload_sizes(rig)
+    return (round(rig.L, 9), round(rig.D, 9), round(max(rig.e, 0.0), 9), round(drawn[0], 9))
 
 
 @dataclass(frozen=True)
@@ -260,6 +279,7 @@ def frame_camera(rig: Rig, view: str, aspect: float, fov: float, theta_max: floa
     up = np.cross(right, forward)
     p = np.column_stack([pts, np.zeros(len(pts))]) - centre
     tan_half, aspect = math.tan(0.5 * fov), max(float(aspect), 0.2)
+    top = min(fill, TOP_FILL)           # the top edge kept free (notices, the payload's label at 90 degrees)
 
     def fits(d: float) -> bool:
         q = p - d * back
@@ -267,7 +287,7 @@ def frame_camera(rig: Rig, view: str, aspect: float, fov: float, theta_max: floa
         if np.any(z <= 1e-6):
             return False
         x, y = (q @ right) / (z * tan_half * aspect), (q @ up) / (z * tan_half)
-        return bool(max(np.abs(x).max(), np.abs(y).max()) <= fill)
+        return bool(np.abs(x).max() <= fill and y.max() <= top and -y.min() <= fill)
 
     near, far = 0.05, 50.0
     for _ in range(50):
@@ -357,7 +377,41 @@ PLOTLY_CONFIG = {"showSendToCloud": False, "showEditInChartStudio": False, "disp
                  "modeBarButtonsToRemove": ["sendDataToCloud", "lasso2d", "select2d"]}
 
 
-def frequency_figure(answer: dict, cables_on: bool, height: int = 210) -> FigureJSON:
+#: the explorer's plots read from the back of a class at 1024x768: ticks, axis titles, legend and title [px]
+PLOT_FONT = 12
+PLOT_TITLE_FONT = 13
+#: at most this many 1-2-5 ticks on a log axis; more (a range of more than three decades): the decades alone
+MAX_LOG_TICKS = 10
+
+
+def log_ticks(lo: float, hi: float) -> tuple[list[float], list[str], tuple[float, float]]:
+    """Ticks of a log axis at 1, 2, 5 x 10^n covering [lo, hi] (> 0), with their full values as texts.
+
+    Returns (values, texts, (log10 of the axis's bottom, of its top)): the axis runs from the largest tick
+    at or below ``lo`` to the smallest at or above ``hi``, so the data sit between labelled ticks; each text is
+    the value itself (20 Hz reads "20", 0.5 Hz "0.5": plotly's own log ticks label 20 and 50 as "2" and "5").
+    Beyond :data:`MAX_LOG_TICKS` ticks the decades alone are kept (1, 10, 100, ...).
+    """
+    lo, hi = float(min(lo, hi)), float(max(lo, hi))
+    if not (lo > 0 and math.isfinite(hi)):
+        raise ValueError(f"log ticks need 0 < lo <= hi finite, got {lo!r}, {hi!r}")
+    e_lo, e_hi = math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 1
+    every = [m * 10.0**e for e in range(e_lo, e_hi + 1) for m in (1, 2, 5)]
+    every = [float(f"{v:.12g}") for v in every]
+    bottom = max(v for v in every if v <= lo * (1 + 1e-12))
+    top = min(v for v in every if v >= hi * (1 - 1e-12))
+    if top == bottom:
+        top = min(v for v in every if v > bottom)
+    values = [v for v in every if bottom <= v <= top]
+    if len(values) > MAX_LOG_TICKS:
+        decades = [v for v in every if abs(v / 10.0 ** math.floor(math.log10(v) + 1e-9) - 1) < 1e-9]
+        bottom = max(v for v in decades if v <= bottom)
+        top = min(v for v in decades if v >= top)
+        values = [v for v in decades if bottom <= v <= top]
+    return values, [f"{v:g}" for v in values], (math.log10(bottom), math.log10(top))
+
+
+def frequency_figure(answer: dict, cables_on: bool, height: int = 230) -> FigureJSON:
     """Fig. 4 (frequencies without and with cables, log axis) beside Fig. 5 (chi per mode) in one figure.
 
     The configuration the rig has (cables on or off) is drawn solid and thick, the other one thin and
@@ -376,14 +430,22 @@ def frequency_figure(answer: dict, cables_on: bool, height: int = 210) -> Figure
              marker=dict(color="#7a3fa0" if cables_on else "#bbbbbb"), xaxis="x2", yaxis="y2", showlegend=False),
     ]
     state = "cables on" if cables_on else "cables OFF (dotted: if they were on)"
+    values = [v for v in answer["without_cables_hz"] + answer["with_cables_hz"] if v > 0 and math.isfinite(v)]
+    tickvals, ticktext, log_range = log_ticks(min(values), max(values)) if values else ([], [], (0.0, 2.0))
+    font, small = dict(size=PLOT_FONT), dict(size=PLOT_FONT - 1)
     layout = dict(
-        template="none", height=height, margin=dict(l=40, r=8, t=30, b=30),
-        title=dict(text=f"Fig. 4 frequencies [Hz], {state} · Fig. 5 chi", font=dict(size=11), x=0.01),
-        xaxis=dict(domain=[0, 0.58], dtick=1, title=dict(text="mode", font=dict(size=10))),
-        yaxis=dict(type="log", tickfont=dict(size=9)),
-        xaxis2=dict(domain=[0.7, 1.0], dtick=1, anchor="y2", title=dict(text="mode", font=dict(size=10))),
-        yaxis2=dict(anchor="x2", tickfont=dict(size=9), rangemode="tozero"),
-        legend=dict(x=0.01, y=0.99, font=dict(size=9), bgcolor="rgba(255,255,255,0.6)"),
+        # the legend in a row of its own above the plots (never over the data or the ticks)
+        template="none", height=height, margin=dict(l=44, r=8, t=44, b=34),
+        title=dict(text=f"frequencies [Hz], {state} · chi", font=dict(size=PLOT_TITLE_FONT), x=0.01, y=0.98,
+                   yanchor="top"),
+        xaxis=dict(domain=[0, 0.6], dtick=1, tickfont=font, title=dict(text="mode", font=small, standoff=2)),
+        yaxis=dict(type="log", tickmode="array", tickvals=tickvals, ticktext=ticktext, range=list(log_range),
+                   tickfont=font),
+        xaxis2=dict(domain=[0.72, 1.0], dtick=1, anchor="y2", tickfont=font,
+                    title=dict(text="mode", font=small, standoff=2)),
+        yaxis2=dict(anchor="x2", tickfont=font, rangemode="tozero"),
+        legend=dict(orientation="h", x=0.0, xanchor="left", y=1.0, yanchor="bottom", font=small,
+                    bgcolor="rgba(255,255,255,0)"),
     )
     return FigureJSON(dict(data=traces, layout=layout))
 
@@ -467,7 +529,7 @@ def shaping_residual_markdown(shaper: dict, residual: dict, time_penalty_s: floa
             f"Solid link and the live plot: shaped; translucent link: unshaped.")
 
 
-def sensitivity_figure(curve: dict, height: int = 210) -> FigureJSON:
+def sensitivity_figure(curve: dict, height: int = 230) -> FigureJSON:
     """The sensitivity plot: residual vibration against the design-frequency error (plotly JSON).
 
     ``curve`` is :func:`server.sim_adapter.shaped_sensitivity`'s answer: ``delta`` (the design
@@ -480,18 +542,18 @@ def sensitivity_figure(curve: dict, height: int = 210) -> FigureJSON:
     modes = int(curve["modes"])
     traces = [
         dict(type="scatter", x=x, y=[round(v, 6) for v in curve["residual_pct"]], mode="lines",
-             name="simulator (all modes)", line=dict(color="#dc3c14", width=2.5)),
+             name="simulated, all modes", line=dict(color="#dc3c14", width=2.5)),
         dict(type="scatter", x=x, y=[round(v, 6) for v in curve["closed_form_pct"]], mode="lines",
-             name="(S2), mode 1 alone", line=dict(color="#285aaa", width=1.5, dash="dash")),
+             name="formula, first mode only", line=dict(color="#285aaa", width=1.5, dash="dash")),
     ]
     layout = dict(
-        template="none", height=height, margin=dict(l=40, r=8, t=30, b=34),
-        title=dict(text=f"{kind} ({modes} mode{'s' if modes != 1 else ''}): residual vs design-frequency error",
-                   font=dict(size=11), x=0.01),
-        xaxis=dict(title=dict(text="design frequency error delta [%]", font=dict(size=10)), range=[min(x), max(x)],
-                   zeroline=True),
-        yaxis=dict(title=dict(text="residual [% of unshaped]", font=dict(size=10)), rangemode="tozero",
-                   tickfont=dict(size=9)),
-        legend=dict(x=0.3, y=0.99, font=dict(size=9), bgcolor="rgba(255,255,255,0.6)"),
+        template="none", height=height, margin=dict(l=44, r=8, t=48, b=38),
+        title=dict(text=f"{kind} ({modes} mode{'s' if modes != 1 else ''}): residual vs frequency error",
+                   font=dict(size=PLOT_TITLE_FONT), x=0.01, y=0.98, yanchor="top"),
+        xaxis=dict(title=dict(text="error of the design frequency [%]", font=dict(size=PLOT_FONT - 1)),
+                   range=[min(x), max(x)], zeroline=True, tickfont=dict(size=PLOT_FONT)),
+        yaxis=dict(title=dict(text="residual [% of unshaped]", font=dict(size=PLOT_FONT - 1)), rangemode="tozero",
+                   tickfont=dict(size=PLOT_FONT)),
+        legend=dict(orientation="h", x=0.0, y=1.0, yanchor="bottom", font=dict(size=PLOT_FONT - 1)),
     )
     return FigureJSON(dict(data=traces, layout=layout))

@@ -26,6 +26,7 @@ The modules, one object each (pure geometry is :mod:`cablelink.server.scene_geom
 
 - :mod:`.config`: constants (frame rate, the runs simulated, colours, shows) and the default damping;
 - :mod:`.hints`: the hover explanation of every control;
+- :mod:`.messages`: what a student reads: refusals (cause, what to do), hints, the controls' ranges;
 - :mod:`.hub`: :class:`ExplorerServer`, the viser server, its client registry, the animation thread;
 - :mod:`.teacher`: teacher mode, the server's side and one browser's (code, leading, following, badge);
 - :mod:`.explorer`: :class:`ClientExplorer`, one browser's state and its coalesced recompute;
@@ -42,7 +43,7 @@ from __future__ import annotations
 from cablelink.solver.scenario import load_scenario
 
 from .config import (CABLE_POINTS, CAMERA_SHARE_HZ, DEFAULT_SCENARIO, FE_DRAW_ELEMENTS, FPS, LINK_SEGMENTS,
-                     MAX_CLIENTS, MAX_MESSAGE_BYTES, N_MODES, PING_INTERVAL_S, PING_TIMEOUT_S, PLOT_ASPECT,
+                     LIVE_PLOT_ASPECT, MAX_CLIENTS, MAX_MESSAGE_BYTES, N_MODES, PING_INTERVAL_S, PING_TIMEOUT_S, PLOT_ASPECT,
                      RUN_DURATION_S, RUN_FS, RUN_PLOT_POINTS, SHOWS, SLOW_MOTION, STATUS_HZ, TRACE_HZ, TRACE_POINTS,
                      default_zeta)
 from .explorer import ClientExplorer
@@ -55,7 +56,7 @@ from .picker import SHAPER_INTRO, SHAPER_MODEL_MODES, OnceEach, _sensitivity_cur
 _default_zeta = default_zeta
 
 __all__ = ["CABLE_POINTS", "CAMERA_SHARE_HZ", "DEFAULT_SCENARIO", "FE_DRAW_ELEMENTS", "FPS", "GHOST_OPACITY", "HINTS",
-           "LINK_SEGMENTS", "MAX_CLIENTS", "MAX_MESSAGE_BYTES", "N_MODES", "PING_INTERVAL_S", "PING_TIMEOUT_S",
+           "LINK_SEGMENTS", "LIVE_PLOT_ASPECT", "MAX_CLIENTS", "MAX_MESSAGE_BYTES", "N_MODES", "PING_INTERVAL_S", "PING_TIMEOUT_S",
            "PLOT_ASPECT", "RUN_DURATION_S", "RUN_FS", "RUN_PLOT_POINTS", "SHAPER_INTRO", "SHAPER_MODEL_MODES", "SHOWS",
            "SLOW_MOTION", "STATUS_HZ", "TRACE_HZ", "TRACE_POINTS", "ClientExplorer", "ExplorerServer", "OnceEach",
            "_default_zeta", "_sensitivity_curve", "_shaped_pair", "cable_tensions", "default_zeta", "load_scenario",

@@ -8,11 +8,38 @@ import math
 import numpy as np
 
 from cablelink.solver.parameters import ParameterError
+from cablelink.solver.simulation import small_deflection_exceeded
 
 from .. import scene_geometry as geo
 from .. import sim_adapter
 from .config import FPS, LINK_SEGMENTS, RUN_DURATION_S, RUN_FS, SLOW_MOTION
+from .figures import shown_time
+from .messages import deflection_refusal, student_refusal
 from .objects import cable_tensions, tip_reference
+
+#: a mode shape's clock runs over whole periods, about this long [s], then wraps (its time box has an end)
+MODE_SPAN_S = 10.0
+
+
+def mode_span(mode_frequency_hz: float) -> float:
+    """The time box's end while a mode is shown [s]: a whole number of the mode's periods, about
+    :data:`MODE_SPAN_S` (so the wrap back to 0 is at the same phase: no jump)."""
+    period = 1.0 / max(float(mode_frequency_hz), 1e-9)
+    return period * max(1, round(MODE_SPAN_S / period))
+
+
+def kept_time(t: float, run_end: float | None) -> float:
+    """The clock after a parameter change: the same instant (the new rig shown at it), within the new run."""
+    return float(min(max(t, 0.0), run_end)) if run_end is not None else float(max(t, 0.0))
+
+
+def run_peak_deflection(run) -> float:
+    """The largest real |v| [m] of a simulated run: its frames' and its output's tip (the refusal's number)."""
+    peak = float(np.max(np.abs(run.frame_v))) if run.frame_v.size else 0.0
+    tip = getattr(getattr(run, "result", None), "tip_m", None)
+    if tip is not None and np.size(tip):
+        peak = max(peak, float(np.max(np.abs(tip))))
+    return peak
 
 
 def frame_step(mode_frequency_hz: float | None = None) -> float:
@@ -32,8 +59,9 @@ def animation_rate(speed: float, mode_frequency_hz: float | None = None) -> floa
 
 
 def wrapped_time(t: float, run_end: float | None = None) -> float:
-    """The clock after a step to ``t``: back to 0 past the run's last frame ``run_end`` (a mode shape never wraps)."""
-    if run_end is not None and t > run_end:
+    """The clock after a step to ``t``: back to 0 past the run's last frame ``run_end`` (a mode shape's
+    :func:`mode_span`)."""
+    if run_end is not None and t > run_end + 1e-9:
         return 0.0
     return t
 
@@ -115,9 +143,28 @@ class AnimationClock:
         """Simulated seconds per real second: slow motion (shown in the status; :func:`animation_rate`)."""
         return animation_rate(float(self.w_speed.value), self._mode_frequency())
 
-    def _wrap(self, t: float) -> float:
+    def _run_end(self) -> float | None:
+        """The time box's end [s]: the run's last frame, or a shown mode's :func:`mode_span`."""
         run = self.run
-        return wrapped_time(t, float(run.frame_t[-1]) if run is not None and run.frame_t.size else None)
+        if run is not None and run.frame_t.size:
+            return float(run.frame_t[-1])
+        if self.shapes is not None:
+            return mode_span(self._shown_frequency())
+        return None
+
+    def _wrap(self, t: float) -> float:
+        return wrapped_time(t, self._run_end())
+
+    def _shown_time(self, t: float) -> float:
+        """The one clock's value (:func:`~.figures.shown_time`), within the time box's range."""
+        end = self._run_end()
+        return shown_time(min(t, end) if end is not None else t)
+
+    def _send_scrub(self, t: float):
+        """The time box at the clock's time (playing or paused: one clock)."""
+        v = self._shown_time(t)
+        if abs(float(self.w_scrub.value) - v) > 1e-9:
+            self.w_scrub.value = v
 
     def tick(self, dt: float):
         with self.lock:
@@ -133,6 +180,7 @@ class AnimationClock:
             self.t = float(t)
         if not playing:
             self.draw(self.t, force_status=True)
+        self._send_scrub(self.t)
 
     def follow_tick(self, playing: bool, t: float):
         if self.playing != playing:
@@ -167,24 +215,49 @@ class AnimationClock:
                                                duration=RUN_DURATION_S, frame_fps=FPS, **opts)
                 except ParameterError as err:       # e.g. located effects: the simulator's own message, shown
                     with self.lock:
-                        self.run, self.run_key, self.sim_refusal = None, key, f"{err.name}: {err.reason}"
+                        self.run, self.run_key = None, key
+                        self.sim_refusal = student_refusal(err.name, err.reason, self.rig).markdown(self._api_url())
+                    self._set_mode_clock()
                     if self.rig.has_located_effects:      # the simulator's whole message beside the controls
                         self._send(self.located_note, "content",
                                    self._located_text(self.rig) + f"\n\n⚠️ simulator: **{err.name}**: {err.reason}")
                     return
                 except Exception as err:            # shown, never a crash of the page
                     with self.lock:
-                        self.run, self.run_key, self.sim_refusal = None, key, f"simulation failed: {err}"
+                        self.run, self.run_key = None, key
+                        self.sim_refusal = (f"**Not shown: the {self.w_show.value}.** The simulation failed "
+                                            f"({err}). Change a parameter back, or watch a mode shape.")
+                    self._set_mode_clock()
+                    return
+                peak = run_peak_deflection(run)
+                if small_deflection_exceeded(peak, self.rig.L):       # outside the model: said, not drawn
+                    refusal = deflection_refusal(peak, self.rig.L, self.w_show.value)
+                    with self.lock:
+                        self.run, self.run_key = None, key
+                        self.sim_refusal = refusal.markdown(self._api_url())
+                    self._set_mode_clock()
                     return
                 with self.lock:
-                    self.run, self.run_key, self.t, self.sim_refusal = run, key, 0.0, None
+                    previous, shown_before = self.run, self.run_show
+                    self.run, self.run_key, self.sim_refusal, self.run_show = run, key, None, key[3]
+                    self.t = kept_time(self.t, float(run.frame_t[-1]) if run.frame_t.size else None)
+                self._keep_for_compare(previous, run, shown_before == key[3])
                 self._show_run(run)
         else:
             with self.lock:
                 self.run, self.run_key, self.sim_refusal = None, None, None
-            self.w_scrub.max = 10.0
+            self._set_mode_clock()
         self._send(self.legend, "visible", bool(self.rig.cables))
         if self.run is None and self.shapes is not None:
             amp = 1e-3 * float(self.w_amp.value)
             self.T_max = max(max(cable_tensions(self.rig, amp)), max(cable_tensions(self.rig, -amp)), 1e-3)
             self._send(self.legend, "content", geo.tension_legend_html(self.T_max))
+
+    def _set_mode_clock(self):
+        """No run shown (a mode shape, or a refused run): the time box spans whole periods of the shown mode."""
+        if self.shapes is not None:
+            end = mode_span(self._shown_frequency())
+            if abs(float(self.w_scrub.max) - end) > 1e-9:
+                self.w_scrub.max = end
+            with self.lock:
+                self.t = kept_time(self._wrap(self.t), end)

@@ -39,6 +39,9 @@ RUN_FS = 100.0
 #: viser 1.1's client draws a plotly figure PLOT_ASPECT x the panel's width tall (height/width, despite
 #: its docstring): 0.55 of a 364 px panel is 200 px, leaving the Lesson tab's sliders in view at 1024x768
 PLOT_ASPECT = 0.55
+#: the live tip/tension plot's width/height (uPlot): 364 px wide, 130 px tall, in view at 1024x768 under the
+#: Lesson tab's k, T0 and mp sliders
+LIVE_PLOT_ASPECT = 2.8
 #: points of each drawn cable (a slack one is a curve)
 CABLE_POINTS = 12
 #: the followers' camera copied from the teacher's at most this often [Hz]

@@ -15,15 +15,21 @@ from cablelink.solver.scenario import load_scenario, scenario_names
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
 
 from .. import scene_geometry as geo
-from .config import DEFAULT_SCENARIO, N_MODES, PLOT_ASPECT, SHOWS, TRACE_POINTS, default_zeta
+from .config import DEFAULT_SCENARIO, LIVE_PLOT_ASPECT, N_MODES, PLOT_ASPECT, SHOWS, TRACE_POINTS, default_zeta
 from .figures import _serialise_plotly
 from .hints import HINTS
+from .messages import ALLOWED, range_for, student_refusal
 from .picker import SHAPER_MODES_DEFAULT
 
 #: the view and animation controls' first values, which "reset all" restores too (their one owner)
 VIEW_DEFAULTS = {"w_speed": 1.0, "w_amp": 5.0, "w_auto_mag": True, "w_mag": 10.0, "w_consistent": False}
 #: the controls whose range a scenario's value is clamped to (the rest take the scenario's value as it is)
 CLAMPED = ("w_k", "w_D", "w_mp", "w_Jp", "w_T0", "w_e", "w_khub", "w_ms", "w_ks")
+#: digits a slider's number box takes (viser derives them from the step: D = 0.001 was typed as 0.00); the
+#: API takes any float, six decimals is below every parameter's meaningful resolution here
+NUMBER_BOX_DIGITS = 6
+#: what a follower cannot touch besides the shared controls: the animation's buttons, the time, compare
+FOLLOWER_LOCKED = ("w_scrub", "w_compare")
 
 
 def rig_from_values(base: Rig, values: Mapping) -> Rig:
@@ -93,6 +99,11 @@ def reset_values() -> dict:
             "w_shaper_tol": 100 * DEFAULT_EI_TOLERANCE}
 
 
+#: the parameter each ranged control sets (where its note is)
+_PARAMETER_OF = {"w_k": "k", "w_D": "D", "w_mp": "mp", "w_Jp": "Jp", "w_T0": "T0", "w_e": "e", "w_khub": "k_hub",
+                 "w_zeta": "zeta", "w_ms": "m_s", "w_ks": "k_s"}
+
+
 def note_for(name: str) -> str:
     """The note (``t0_note``, ``located_note`` or ``rig_note``) beside the controls of the parameter ``name``:
     a refusal is shown where its cause is."""
@@ -109,8 +120,10 @@ class Controls:
     def _build_gui(self):
         gui, H = self.gui, HINTS
         gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
-        gui.add_markdown("**cablelink**: flexible link with two cables (Tang et al. 2021); hover a control for its meaning.")
-        self.badge = gui.add_markdown("", visible=False)
+        gui.add_markdown("**cablelink** · hover a control for its meaning")
+        self.badge = gui.add_html("", visible=False)
+        self.w_explore = gui.add_button("explore on my own", visible=False, color="blue",
+                                        hint="Stop following the teacher: your controls are yours again.")
         # created with the default rig's figure: each re-render of a plotly element in viser's client
         # can race a pending plotly redraw (a page error "_redrawFromAutoMarginCount"), so no empty first figure
         first = geo.frequency_figure(analyse(self.rig, N_MODES).to_json(), bool(self.rig.cables))
@@ -120,22 +133,13 @@ class Controls:
         self.status = gui.add_markdown("")
         tabs = gui.add_tab_group()
         with tabs.add_tab("Lesson", viser.Icon.SCHOOL):
+            self.lesson_freq_md = gui.add_markdown("")
             self.w_cables = gui.add_checkbox("cables", True, hint=H["cables"])
             r = self.rig
             self.w_k = gui.add_slider("k [N/m]", min=0.0, max=20000.0, step=100.0, initial_value=r.k, hint=H["k"])
             self.w_T0 = gui.add_slider("T0 [N]", min=0.0, max=6.0, step=0.1, initial_value=0.0, hint=H["T0"])
             self.t0_note = gui.add_markdown("")
             self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=r.mp, hint=H["mp"])
-            self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
-            self._build_shaping_gui()
-            buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
-                                           hint=f"{H['play']} Step: {H['step']} Reset all: {H['reset']}")
-            self.w_buttons = buttons
-            self.w_play = buttons        # the play/pause label is the group's first option
-            self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=VIEW_DEFAULTS["w_speed"],
-                                        hint=H["speed"])
-            self.w_scrub = gui.add_slider("time [s]", min=0.0, max=10.0, step=0.01, initial_value=0.0, hint=H["time"])
-            self.legend = gui.add_html(geo.tension_legend_html(1.0))
             self.live = gui.add_uplot(
                 data=(self.trace_t, self.trace[0], self.trace[1], self.trace[2], np.zeros(TRACE_POINTS)),
                 series=({"label": "t [s]"}, {"label": "tip [mm]", "stroke": "#285aaa", "scale": "mm"},
@@ -145,7 +149,21 @@ class Controls:
                 scales={"x": {"time": False}, "now": {"auto": False, "range": (0.0, 1.0)}},
                 axes=({"label": "t [s]"}, {"scale": "mm", "label": "tip [mm]"},
                       {"scale": "N", "side": 1, "label": "tension [N]", "grid": {"show": False}}),
-                title="tip and cable tensions (line: now)", aspect=2.2)
+                title="tip and cable tensions (line: now)", aspect=LIVE_PLOT_ASPECT)
+            self.legend = gui.add_html(geo.tension_legend_html(1.0))
+            self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
+            buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
+                                           hint=f"{H['play']} Step: {H['step']} Reset all: {H['reset']}")
+            self.w_buttons = buttons
+            self.w_play = buttons        # the play/pause label is the group's first option
+            # viser 1.1 cannot disable a button group: a follower sees this locked button in its place
+            self.w_buttons_locked = gui.add_button("play, pause, step: the teacher's", disabled=True, visible=False,
+                                                   hint="You follow the teacher: the animation is the teacher's.")
+            self.w_scrub = gui.add_slider("time [s]", min=0.0, max=10.0, step=0.01, initial_value=0.0, hint=H["time"])
+            self.w_compare = gui.add_checkbox("compare with the previous rig", False, hint=H["compare"])
+            self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=VIEW_DEFAULTS["w_speed"],
+                                        hint=H["speed"])
+            self._build_shaping_gui()
         with tabs.add_tab("Rig", viser.Icon.SETTINGS):
             names = scenario_names() or [DEFAULT_SCENARIO]
             self.w_scenario = gui.add_dropdown("scenario", names, hint=H["scenario"],
@@ -193,31 +211,98 @@ class Controls:
             self.w_follow = gui.add_checkbox("follow the teacher", False, hint=H["follow"])
             self.w_follow_camera = gui.add_checkbox("follow the teacher's camera too", False, hint=H["follow_camera"])
             self.class_md = gui.add_markdown("")
+            self.attempts_md = gui.add_markdown("")
+        # the page script types this browser's key (its localStorage) here, and hides the box
+        self.w_key = gui.add_text("browser key", "", hint="this browser's key (kept across a reload)")
+        for w in self._ranged():
+            w.precision = NUMBER_BOX_DIGITS
 
+        guard = self._guarded
         for w in (self.w_k, self.w_D, self.w_mp, self.w_Jp, self.w_T0, self.w_khub, self.w_e, self.w_zeta,
-                  self.w_cables, self.w_clamped, self.w_E, self.w_density, self.w_consistent,
-                  self.w_point, self.w_ms, self.w_sm, self.w_hinge, self.w_ks, self.w_sk):
-            w.on_update(lambda _e: self.recompute())
-        self.w_material.on_update(lambda _e: self._material_changed())
+                  self.w_ms, self.w_ks):
+            w.on_update(guard(lambda e: self._ranged_changed(e)))
+        for w in (self.w_cables, self.w_clamped, self.w_E, self.w_density, self.w_consistent,
+                  self.w_point, self.w_sm, self.w_hinge, self.w_sk):
+            w.on_update(guard(lambda _e: self.recompute()))
+        self.w_material.on_update(guard(lambda _e: self._material_changed()))
         self.w_lead.on_click(lambda _e: self._lead())
         self.w_unlead.on_click(lambda _e: self._unlead())
         self.w_follow.on_update(lambda _e: self._follow_changed())
         self.w_follow_camera.on_update(lambda _e: self._follow_changed())
-        self.w_scenario.on_update(lambda _e: self._scenario_changed())
-        self.w_show.on_update(lambda _e: self._show_changed())
-        self.w_buttons.on_click(lambda e: self._button(e.target.value))
+        self.w_explore.on_click(lambda _e: self._explore_alone())
+        self.w_key.on_update(lambda _e: self._key_given())
+        self.w_scenario.on_update(guard(lambda _e: self._scenario_changed()))
+        self.w_show.on_update(guard(lambda _e: self._show_changed()))
+        self.w_buttons.on_click(guard(lambda e: self._button(e.target.value)))
         self.w_views.on_click(lambda e: self.frame_view({"top view": "top", "oblique view": "oblique"}
                                                         .get(e.target.value, self.view)))
-        self.w_scrub.on_update(lambda e: self._scrubbed(e))
-        self.w_mag.on_update(lambda _e: self._view_changed())
-        self.w_auto_mag.on_update(lambda _e: self._view_changed())
-        self.w_speed.on_update(lambda _e: self._share_if_teacher())
-        self.w_amp.on_update(lambda _e: self._amp_changed())
+        self.w_scrub.on_update(guard(lambda e: self._scrubbed(e)))
+        self.w_compare.on_update(guard(lambda _e: self._compare_changed()))
+        self.w_mag.on_update(guard(lambda e: self._ranged_changed(e, then=self._view_changed)))
+        self.w_auto_mag.on_update(guard(lambda _e: self._view_changed()))
+        self.w_speed.on_update(guard(lambda e: self._ranged_changed(e, then=self._share_if_teacher)))
+        self.w_amp.on_update(guard(lambda e: self._ranged_changed(e, then=self._amp_changed)))
+        self._last_good = {name: self._handle(name).value for name in ALLOWED}
+
+    def _handle(self, name: str):
+        return getattr(self, name)
+
+    def _ranged(self) -> list:
+        """The sliders whose number box takes a typed value (:data:`~.messages.ALLOWED`)."""
+        return [self._handle(name) for name in ALLOWED]
+
+    def _guarded(self, callback):
+        """``callback`` for a control event, unless it is a following browser's own change: that is undone (the
+        teacher's value back) and said; the server's own updates (``event.client`` None) pass."""
+        def run(event):
+            if self.following and event.client is not None and not self._applying:
+                self._undo_follower_change()
+                return
+            callback(event)
+        return run
+
+    def _undo_follower_change(self):
+        hub = self.hub
+        teacher = hub.teacher if hub is not None else None
+        values = teacher.control_values() if teacher is not None and teacher is not self else self._followed_values
+        if values:
+            self._set_controls(dict(values))
+        self._send_scrub(self.t)
+        self.notify("You follow the teacher", "Your controls are locked while you follow: press "
+                    "\"explore on my own\" to change them.", color="yellow")
+
+    def _ranged_changed(self, event, then=None):
+        """A slider of :data:`~.messages.ALLOWED` changed: a typed value beyond its range grows the range (to a
+        round number) or, beyond what the explorer takes, is refused with that range (the last value back);
+        never clamped silently."""
+        name = next((n for n in ALLOWED if self._handle(n) is event.target), None)
+        if name is not None and not self._applying:
+            w = self._handle(name)
+            decision = range_for(w.label, float(w.value), float(w.min), float(w.max), ALLOWED[name])
+            if not decision.take:
+                with self.lock:
+                    self._applying = True
+                try:
+                    w.value = self._last_good[name]
+                finally:
+                    with self.lock:
+                        self._applying = False
+                self._send(self._note_for(_PARAMETER_OF.get(name, name)), "content", decision.message)
+                self.notify("Value refused", decision.message.replace("**", ""), color="red")
+                return
+            if (decision.lo, decision.hi) != (w.min, w.max):
+                w.min, w.max = decision.lo, decision.hi
+            self._last_good[name] = float(w.value)
+        (then or self.recompute)()
 
     #: the controls a follower copies from the teacher (and that are locked while following)
     SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
               "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_sm", "w_hinge", "w_ks", "w_sk",
               "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag", "w_shaper", "w_shaper_modes", "w_shaper_tol")
+
+    def _compare_changed(self):
+        self._update_compare_ghost()
+        self._redraw_still()
 
     def control_values(self) -> dict:
         return {name: getattr(self, name).value for name in self.SHARED}
@@ -231,8 +316,16 @@ class Controls:
                 self.w_scenario.value = values["w_scenario"]
                 self._load_scenario_base()
             for name, value in values.items():
-                if name != "w_scenario":
-                    getattr(self, name).value = value
+                if name == "w_scenario":
+                    continue
+                w = getattr(self, name)
+                if name in ALLOWED:             # a teacher's grown range: the follower's grows too
+                    v = float(value)
+                    if v > w.max or v < w.min:
+                        decision = range_for(w.label, v, float(w.min), float(w.max), ALLOWED[name])
+                        w.min, w.max = decision.lo, decision.hi
+                    self._last_good[name] = v
+                w.value = value
             self.w_E.visible = self.w_density.visible = self.w_material.value == "custom"
         finally:
             with self.lock:
@@ -243,6 +336,7 @@ class Controls:
         """Take the teacher's settings: set every control, then recompute once."""
         if not self.following or self.closed:
             return
+        self._followed_values = dict(values)
         self._set_controls(values)
 
     def _load_scenario_base(self):
@@ -253,13 +347,21 @@ class Controls:
 
     def _set_scenario_controls(self, r: Rig):
         """Every rig control to the scenario's values; the material box shows the scenario's material."""
-        values = scenario_settings(r, {name: (getattr(self, name).min, getattr(self, name).max) for name in CLAMPED})
+        # a scenario's value beyond a slider's range grows the range (never clamped silently); beyond what the
+        # explorer takes at all it is clamped to that (a scenario file is the author's, not a student's typing)
+        values = scenario_settings(r, {name: ALLOWED[name] for name in CLAMPED})
         with self.lock:
             self._applying = True
         try:
             self.w_sm.max = self.w_sk.max = float(r.L)      # before s_m and s_k: a longer link's stations fit
             for name, value in values.items():
-                getattr(self, name).value = value
+                w = getattr(self, name)
+                if name in ALLOWED:
+                    decision = range_for(w.label, float(value), float(w.min), float(w.max), ALLOWED[name])
+                    if (decision.lo, decision.hi) != (w.min, w.max):
+                        w.min, w.max = decision.lo, decision.hi
+                    self._last_good[name] = float(value)
+                w.value = value
             self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
         finally:
             with self.lock:
@@ -311,11 +413,13 @@ class Controls:
         if which in ("pause", "play"):
             self._set_playing(which == "play")
             if not self.playing:
+                with self.lock:
+                    self.t = self._shown_time(self.t)      # the time box's value: one clock
                 self.draw(self.t, force_status=True)
         elif which == "step":
             self._set_playing(False)
             with self.lock:
-                self.t = self._wrap(self.t + self.step_size())
+                self.t = self._shown_time(self._wrap(self.t + self.step_size()))
             self.draw(self.t, force_status=True)
         elif which == "reset all":
             self.reset_all()
@@ -367,12 +471,17 @@ class Controls:
         return getattr(self, note_for(name))
 
     def _show_error(self, name: str, text: str):
+        """A refused rig: the student's two sentences (:func:`~.messages.student_refusal`) beside the control."""
         note = self._note_for(name)
+        message = student_refusal(name, text).markdown(self._api_url())
         with self.client.atomic():
             # by identity: viser 1.1's handles are unhashable (a set of them raised TypeError in the slider's
             # callback, so a refused rig, T0 past buckling, showed no message at all)
             for other in (self.t0_note, self.located_note, self.rig_note):
                 if other is not note:
                     self._send(other, "content", "")
-            self._send(note, "content", f"⚠️ **{name}**: {text}")
-            self._send(self.status, "content", f"⚠️ **{name}**: {text} (see the control)")
+            self._send(note, "content", message)
+            self._send(self.status, "content", f"{message} (see the control)")
+
+    def _api_url(self) -> str | None:
+        return getattr(self.hub, "api_url", None)

@@ -12,7 +12,7 @@ import viser
 
 from cablelink.solver.frequencies import analyse
 from cablelink.solver.mode_shapes import mode_shapes
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.parameters import ParameterError, without_inert_cables
 from cablelink.solver.scenario import load_scenario
 
 from .. import scene_geometry as geo
@@ -20,6 +20,7 @@ from .clock import AnimationClock
 from .config import DEFAULT_SCENARIO, FE_DRAW_ELEMENTS, N_MODES, TRACE_HZ, TRACE_POINTS
 from .controls import Controls
 from .figures import Figures, buckling_note, frequency_markdown
+from .messages import inert_cables_hint, lesson_frequencies_markdown
 from .objects import SceneObjects
 from .picker import ShaperPicker
 from .teacher import TeacherControls
@@ -54,6 +55,12 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
         self.run = None                 # a simulator Run when the manoeuvre is shown
         self.run_key = None
         self.sim_refusal: str | None = None   # the simulator's message when it cannot run this rig
+        self.run_show: str | None = None      # the show of the run animated now
+        self.compare_run = None               # the previous rig's run, drawn translucent while "compare" is ticked
+        self.compare_text = ""
+        self.browser_key: str | None = None   # this browser's key (its localStorage), given by the page script
+        self._followed_values: dict = {}      # the teacher's settings last copied (a follower's change undone to them)
+        self._outline = None                  # what the framing depends on (L, D, payload, e): reframed when it changes
         self.trace = np.zeros((3, TRACE_POINTS))
         self.trace_t = np.linspace(-TRACE_POINTS / TRACE_HZ, 0, TRACE_POINTS)
         self._next_trace = 0.0
@@ -123,7 +130,8 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
             gen = self.generation
         self.w_khub.disabled = bool(self.w_clamped.value) or self.following
         try:
-            rig = self.rig_from_controls()
+            chosen = self.rig_from_controls()
+            rig = without_inert_cables(chosen)      # k = 0 or D = 0: the rig without cables, and a hint
             answer = analyse(rig, N_MODES).to_json()
             if rig.has_located_effects:     # mode_shapes refuses them: draw from the FE model's eigenvectors
                 shapes, from_fe = geo.FEModeShapes(rig, N_MODES, FE_DRAW_ELEMENTS), True
@@ -137,6 +145,9 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
             return
         fig = geo.frequency_figure(answer, bool(rig.cables))
         md, t0_text = frequency_markdown(rig, answer), buckling_note(rig, answer)
+        hint = inert_cables_hint(chosen)
+        if hint:
+            t0_text = hint + ("\n\n" + t0_text if t0_text else "")
         with self.lock:
             if gen != self.generation:       # a newer slider position is already being computed
                 return
@@ -146,6 +157,7 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
                 self._sent[(id(self.fig), "json")] = fig.to_json()
                 self.fig.figure = fig
             self._send(self.freq_md, "content", md)
+            self._send(self.lesson_freq_md, "content", lesson_frequencies_markdown(answer))
             self._send(self.t0_note, "content", t0_text)
             self._send(self.rig_note, "content", "")
             self._send(self.located_note, "content", self._located_text(rig))
@@ -156,5 +168,11 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
         self._prepare_animation()
         self._request_shaping()
         self._update_magnification()
+        outline = geo.framing_key(rig)
+        if outline != self._outline:            # a longer link, a wider bar, a heavier payload: framed again
+            first = self._outline is None
+            self._outline = outline
+            if not first:
+                self.frame_view()
         if not self.playing:
             self.draw(self.t, force_status=True)

@@ -23,16 +23,28 @@ from .objects import newtons
 PLOTLY_SERIAL_JS = Path(__file__).resolve().parents[2] / "static" / "plotly-serial.js"
 
 
+#: the page script that locks a slider's number box with its slider and keeps this browser's key in its
+#: localStorage (roles across a reload): static/explorer-page.js
+EXPLORER_PAGE_JS = PLOTLY_SERIAL_JS.with_name("explorer-page.js")
+
+
 @cache
 def _plotly_serial_source() -> str:
     return PLOTLY_SERIAL_JS.read_text(encoding="utf-8")
 
 
+@cache
+def _explorer_page_source() -> str:
+    return EXPLORER_PAGE_JS.read_text(encoding="utf-8")
+
+
 def _serialise_plotly(gui) -> None:
-    """Run static/plotly-serial.js in this browser's page before its first figure (viser 1.1 has no public call
-    for a page script: this is the message it sends plotly.min.js with; the script wraps Plotly when it is set)."""
+    """Run static/plotly-serial.js (and static/explorer-page.js) in this browser's page before its first figure
+    (viser 1.1 has no public call for a page script: this is the message it sends plotly.min.js with; the script
+    wraps Plotly when it is set)."""
     from viser import _messages
     gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=_plotly_serial_source()))
+    gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=_explorer_page_source()))
 
 
 def frequency_markdown(rig: Rig, answer: dict) -> str:
@@ -97,13 +109,19 @@ def status_text(t: float, tip: float, tensions, states, *, rate: float, playing:
     slow = f" (slow motion x{1 / rate:.3g})" if rate < 0.999 else ""
     paused = " · paused" if not playing else ""
     c = [f"{st} {newtons(T)}" if st == "taut" else st for st, T in zip(states, tensions)]
-    text = (f"t = {t:.2f} s{slow}{paused} · tip {1e3 * tip:+.2f} mm · drawn x{magnification:g} · "
+    text = (f"t = {shown_time(t):.2f} s{slow}{paused} · tip {1e3 * tip:+.2f} mm · drawn x{magnification:g} · "
             f"cable 1 (+D): {c[0]} · cable 2 (-D): {c[1]}")
     if refusal:
-        text += f"\n\n⚠️ **{show} not simulated**: {refusal.split(';')[0]}; showing mode 1 instead."
+        text += f"\n\n{refusal} Showing mode 1 instead."
     if warning:
-        text += f"\n\n⚠️ **small-deflection model exceeded**: {warning}"
+        text += f"\n\n**small-deflection model exceeded**: {warning}"
     return text
+
+
+def shown_time(t: float) -> float:
+    """The time the explorer shows [s]: to the time box's 0.01 s (the status line, the box and a paused scene
+    all show this one value: one clock)."""
+    return round(float(t) + 0.0, 2)
 
 
 class Figures:

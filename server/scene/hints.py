@@ -10,7 +10,8 @@ HINTS = {
     "density": "Density of a custom material [kg/m^3]; used only with 'scale rho with density'.",
     "scale_rho": "Off: the paper's choice (only EI changes with the material). On: rho scales with the density too.",
     "cables": "The two cables from the hub bar (+-D) to the tip. Off: the bare flexible link.",
-    "k": "Axial stiffness of each cable [N/m]: the stiffer, the higher the first frequencies (chi grows).",
+    "k": ("Axial stiffness of each cable [N/m]: the stiffer, the higher the first frequencies (chi grows). Type a "
+          "value beyond the slider's end: its range grows."),
     "D": "Half-length of the hub bar [m]: the cables' anchors sit at y = +-D.",
     "mp": "Payload mass at the tip [kg] (Mp = mp/(rho L)).",
     "Jp": "Payload rotary inertia about its centre [kg m^2] (Gamma_p = Jp/(rho L^3)).",
@@ -29,7 +30,9 @@ HINTS = {
     "play": "Play or pause the animation.",
     "step": "Pause and advance by one frame (1/30 s of simulated time, or 1/30 of a mode's period).",
     "speed": "Speed of the animation; the manoeuvre and free vibration run in slow motion (the factor is shown).",
-    "time": "Simulated time [s]: drag to scrub the animation.",
+    "time": "Simulated time [s]: drag to scrub the animation (the status line and the scene show this time).",
+    "compare": ("Keep the rig before your last change, drawn translucent beside the new one at the same time "
+                "(manoeuvre and free vibration): pause, change k, and see both."),
     "amp": "Tip amplitude of the free vibration and the mode shapes [mm] (real, before magnification).",
     "auto_mag": "Ticked: the magnification is chosen so the largest drawn deflection is 15 % of L.",
     "mag": "Manual magnification of the deflection (used when 'automatic' is unticked).",
@@ -40,7 +43,8 @@ HINTS = {
     "code": "The teacher code printed by `cablelink serve` (or set with --teacher-code).",
     "lead": "Lead the class with the teacher code: followers get your rig, play, pause and time.",
     "unlead": "Stop leading the class.",
-    "follow": "Follow the teacher: your rig, play, pause and time become the teacher's (your controls are locked).",
+    "follow": ("Follow the teacher: your rig, play, pause and time become the teacher's (your controls are locked; "
+               "\"explore on my own\" at the top unlocks them)."),
     "follow_camera": "Also follow the teacher's camera.",
 }
 

@@ -19,7 +19,7 @@ from ..scene_process import new_teacher_code
 from .config import DEFAULT_SCENARIO, FPS, MAX_CLIENTS, MAX_MESSAGE_BYTES, PING_INTERVAL_S, PING_TIMEOUT_S
 from .explorer import ClientExplorer
 from .clock import tick_order
-from .teacher import TeacherHub
+from .teacher import CodeGuard, RoleBook, TeacherHub
 
 log = logging.getLogger("cablelink.scene")
 
@@ -53,7 +53,7 @@ class ExplorerServer(TeacherHub):
     """The viser server of the explorer, with one :class:`ClientExplorer` per browser (at most ``max_clients``)."""
 
     def __init__(self, host: str | None = "127.0.0.1", port: int = 8080, *, max_clients: int = MAX_CLIENTS,
-                 teacher_code: str | None = None):
+                 teacher_code: str | None = None, api_url: str | None = None):
         if isinstance(max_clients, bool) or not isinstance(max_clients, int) or max_clients < 1:
             raise ValueError(f"max_clients must be a whole number >= 1, got {max_clients!r}")
         if teacher_code is None:
@@ -64,6 +64,10 @@ class ExplorerServer(TeacherHub):
             raise ValueError("teacher_code must not be empty")
         self.teacher_code = teacher_code
         self.refused_codes = 0                          # wrong teacher codes tried
+        self.code_guard = CodeGuard()                   # five wrong codes from one browser: a minute locked out
+        self.roles = RoleBook()                         # browser key -> role, kept across a reload
+        #: the REST server's address (its /doc/ pages hold the equations a refusal links to), None: named only
+        self.api_url = api_url
         self.max_clients = max_clients
         self.refused = 0                                # browsers turned away because the class was full
         self.requested_port = port
@@ -151,6 +155,8 @@ class ExplorerServer(TeacherHub):
             left_teacher = explorer is not None and self.teacher is explorer
             if left_teacher:
                 self.teacher = None
+        if explorer is not None and left_teacher:
+            self.remember_teacher(explorer)         # a reload gets the lead and these settings back
         if explorer is not None:
             explorer.closed = True
         if explorer is not None and left_teacher:

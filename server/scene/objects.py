@@ -87,6 +87,23 @@ def cable_look(rig: Rig, T: float, T_max: float, number: int) -> tuple[str, str,
     return state, text, color, 0.012 if taut else 0.005
 
 
+#: the parameters a compared rig is told by (name, unit, format)
+_COMPARED = (("k", "N/m", "g"), ("D", "m", "g"), ("mp", "kg", "g"), ("Jp", "kg m^2", "g"), ("T0", "N", "g"),
+             ("e", "m", "g"), ("EI", "N m^2", ".4g"), ("rho", "kg/m", ".4g"), ("L", "m", "g"), ("k_hub", "N m/rad", ".3g"))
+
+
+def rig_difference(previous: Rig, new: Rig) -> str:
+    """What the previous rig had that the new one has not, as a label ("k = 1000 N/m"; "cables off")."""
+    parts = []
+    if previous.cables != new.cables:
+        parts.append("cables on" if previous.cables else "cables off")
+    for name, unit, fmt in _COMPARED:
+        a, b = getattr(previous, name), getattr(new, name)
+        if a != b:
+            parts.append(f"{name} = {a:{fmt}} {unit}")
+    return ", ".join(parts) if parts else "the same rig"
+
+
 def cable_label_position(anchor: np.ndarray, tip: np.ndarray) -> tuple:
     """A cable's label: beside its middle, on its own side of the link (y > 0 for the +D cable), a little above."""
     return tuple((anchor + tip) / 2 + np.array([0, 0.05 * np.sign(anchor[1] or 1), 0.02], np.float32))
@@ -114,8 +131,10 @@ class SceneObjects:
             geo.link_prism_faces(s.size), color=LINK_COLOR, side="double", flat_shading=True)
         drawn, _ = geo.payload_sizes(rig)
         self.payload = sc.add_box("/rig/payload", color=PAYLOAD_COLOR, dimensions=drawn, position=(rig.L, 0, 0))
-        self.payload_label = sc.add_label("/rig/payload/label", geo.payload_label(rig), position=(0.0, 0.0, 0.04),
-                                          anchor="bottom-center", font_screen_scale=0.8)
+        # under the payload (its -y side), not above it: at 90 degrees "above" was past the canvas's top edge
+        self.payload_label = sc.add_label("/rig/payload/label", geo.payload_label(rig),
+                                          position=(0.0, -0.5 * drawn[1] - 0.01, 0.0), anchor="top-center",
+                                          font_screen_scale=0.8)
         self.mass = sc.add_icosphere("/rig/mass", radius=0.018, color=MASS_COLOR, visible=False)
         self.hinge = sc.add_cylinder("/rig/hinge", radius=0.016, height=0.07, color=HINGE_COLOR, visible=False)
         # per-vertex colours from the start, as every frame sends them: a line that viser 1.1's client drew once
@@ -134,6 +153,7 @@ class SceneObjects:
         drawn, _ = geo.payload_sizes(rig)
         self._send(self.payload, "dimensions", drawn)
         self._send(self.payload_label, "text", geo.payload_label(rig))
+        self._send(self.payload_label, "position", (0.0, -0.5 * drawn[1] - 0.01, 0.0))
         self._send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
         self._send(self.mass, "visible", rig.m_s > 0)
         self._send(self.hinge, "visible", not math.isinf(rig.k_s))
@@ -151,11 +171,43 @@ class SceneObjects:
         drawn, _ = geo.payload_sizes(rig)
         self.ghost_payload = sc.add_box("/ghost/payload", color=PAYLOAD_COLOR, dimensions=drawn, opacity=GHOST_OPACITY,
                                         position=(rig.L, 0, 0))
-        sc.add_label("/ghost/payload/label", "unshaped", position=(0.0, 0.0, -0.03), anchor="top-center",
-                     font_screen_scale=0.8)
+        self.ghost_label = sc.add_label("/ghost/payload/label", "unshaped", position=(0.0, 0.0, -0.03),
+                                        anchor="top-center", font_screen_scale=0.8)
+
+    def _ghost(self):
+        """The translucent run drawn beside the main one: the shaper's unshaped run, else (compare ticked) the
+        previous rig's run of the same show, else None."""
+        if self.ghost_run is not None:
+            return self.ghost_run
+        if self.w_compare.value and self.compare_run is not None and self.run is not None:
+            return self.compare_run
+        return None
+
+    def _keep_for_compare(self, previous, new, same_show: bool):
+        """A new run replaced ``previous``: the previous one (of the same show, ``same_show``) is kept, drawn
+        translucent beside the new one while "compare" is ticked (the rig before the change, at the same instant)."""
+        if previous is not None and previous is not new and same_show:
+            self.compare_run = previous
+            self.compare_text = "previous: " + rig_difference(previous.result.rig, new.result.rig)
+        elif not same_show:
+            self.compare_run, self.compare_text = None, ""
+        self._update_compare_ghost()
+
+    def _update_compare_ghost(self):
+        """The ghost's visibility and label for the compare toggle (the shaper's ghost has precedence)."""
+        if self.ghost_run is not None:
+            return
+        ghost = self._ghost()
+        with self.client.atomic():
+            self._send(self.ghost_frame, "visible", ghost is not None)
+            if ghost is not None:
+                drawn, _ = geo.payload_sizes(ghost.result.rig)
+                self._send(self.ghost_payload, "dimensions", drawn)
+                self._send(self.ghost_label, "text", self.compare_text)
+        self._update_magnification()
 
     def _ghost_max_deflection(self) -> float:
-        ghost = self.ghost_run
+        ghost = self._ghost()
         return float(np.max(np.abs(ghost.frame_v))) if ghost is not None and ghost.frame_v.size else 0.0
 
     def _update_magnification(self):
@@ -268,8 +320,7 @@ class SceneObjects:
                 if warning:
                     self._send(self.warn_label, "text", f"⚠ real deflection {1e3 * self.max_deflection:.0f} mm = "
                                f"{100 * self.max_deflection / rig.L:.0f} % of L: beyond the small-deflection model")
-                if self.playing:
-                    self.w_scrub.value = round(min(t, self.w_scrub.max), 2)
+                self._send_scrub(t)             # playing or paused: the time box is the clock
             if force_status or now >= self._next_trace:
                 self._next_trace = now + 1.0 / TRACE_HZ
                 last = float(self.trace_t[-1])
@@ -287,8 +338,8 @@ class SceneObjects:
         self.shown_labels = tuple(texts)
 
     def _draw_ghost(self, t: float, magnification: float):
-        """The unshaped run at time t, drawn like the main link (inside draw()'s atomic block)."""
-        ghost = self.ghost_run
+        """The unshaped (or the previous rig's) run at time t, drawn like the main link (inside draw()'s atomic block)."""
+        ghost = self._ghost()
         if ghost is None or not ghost.frame_t.size:
             return
         rig = ghost.result.rig

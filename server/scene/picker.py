@@ -14,18 +14,22 @@ from concurrent.futures import Future
 from dataclasses import dataclass
 
 from cablelink.solver.parameters import ParameterError, Rig
-from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
+from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, MAX_SHAPER_MODES
 
 from .. import scene_geometry as geo
 from .. import sim_adapter
+from .clock import kept_time
 from .config import FPS, PLOT_ASPECT, RUN_DURATION_S, RUN_FS
 from .hints import HINTS
+from .messages import shaper_modes_refusal, student_refusal
 
 log = logging.getLogger("cablelink.scene")
 
 
 #: the explorer's modal model has this many modes (the simulator's default): the largest "modes shaped" offered
 SHAPER_MODEL_MODES = sim_adapter.DEFAULT_MODES
+#: the largest "modes shaped" a student may pick: the shaper's own limit, within the model's modes
+SHAPER_MODES_MAX = min(MAX_SHAPER_MODES, SHAPER_MODEL_MODES)
 SHAPER_INTRO = ("Pick a shaper: the manoeuvre (show = manoeuvre) is run shaped and unshaped on this rig; "
                 "the shaped link is drawn solid, the unshaped one translucent, and the residual vibration and the "
                 "sensitivity to a design-frequency error are shown here.")
@@ -61,15 +65,18 @@ def shaping_plan(label: str, run_key, modes_value, tolerance_value) -> ShapingPl
     try:
         modes = shaper_modes_of(modes_value)
     except ParameterError as err:
-        return ShapingPlan(note=f"⚠️ **{err.name}**: {err.reason}", error=True)
+        return ShapingPlan(note=shaper_modes_refusal(err.reason, SHAPER_MODES_MAX).markdown(), error=True)
     return ShapingPlan(kind=kind, modes=modes, tolerance_pct=float(tolerance_value) if kind == "ei" else None)
 
 
 def shaping_refusal(err: ParameterError) -> str:
     """The note beside the picker when the shaped pair cannot be run (a shaped move longer than the run: a hint)."""
-    hint = (f" (the explorer simulates {RUN_DURATION_S:g} s: fewer modes shaped, or ZV, is shorter)"
-            if err.name == "duration" else "")
-    return f"⚠️ **{err.name}**: {err.reason}{hint}"
+    if err.name == "shaper_modes":
+        return shaper_modes_refusal(err.reason, SHAPER_MODES_MAX).markdown()
+    if err.name == "duration":
+        return (f"**Not shown: the shaped move.** It would last longer than the {RUN_DURATION_S:g} s the explorer "
+                "simulates. Shape fewer modes, or pick ZV (the shortest shaper).")
+    return student_refusal(err.name, err.reason).markdown()
 
 
 def shaping_note(label: str, modes: int, stage: str = "shown") -> str:
@@ -174,7 +181,7 @@ class ShaperPicker:
 
     def _build_shaping_controls(self, gui, H):
         self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none", hint=H["shaper"])
-        self.w_shaper_modes = gui.add_number("modes shaped", SHAPER_MODES_DEFAULT, min=1, max=SHAPER_MODEL_MODES, step=1,
+        self.w_shaper_modes = gui.add_number("modes shaped", SHAPER_MODES_DEFAULT, min=1, max=SHAPER_MODES_MAX, step=1,
                                              hint=H["shaper_modes"])
         self.w_shaper_tol = gui.add_slider("EI tolerance [%]", min=0.5, max=20.0, step=0.5,
                                            initial_value=100 * DEFAULT_EI_TOLERANCE, visible=False,
@@ -240,6 +247,7 @@ class ShaperPicker:
             self._send(self.residual_md, "visible", False)
             self._send(self.sens_fig, "visible", False)
         self.sensitivity_key = None
+        self._update_compare_ghost()
         self._shaping_message(note, error=error)
         if was_shown:
             self.recompute()
@@ -270,13 +278,15 @@ class ShaperPicker:
             installed = self.run is pair.shaped
             self.shaped, self.shaped_key, self.ghost_run = pair, key, pair.unshaped
             if not installed:
-                self.run, self.t = pair.shaped, 0.0
+                self.run = pair.shaped
+                self.t = kept_time(self.t, float(pair.shaped.frame_t[-1]) if pair.shaped.frame_t.size else None)
         if not installed:
             self._show_run(pair.shaped)
         self._update_magnification()
         drawn, _ = geo.payload_sizes(pair.unshaped.result.rig)
         with self.client.atomic():
             self._send(self.ghost_payload, "dimensions", drawn)
+            self._send(self.ghost_label, "text", "unshaped")
             self._send(self.ghost_frame, "visible", True)
             self._send(self.residual_md, "content",
                        geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))

@@ -7,10 +7,15 @@ from __future__ import annotations
 
 import hmac
 import logging
+import math
+import threading
 import time
+from collections import OrderedDict, deque
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from .config import CAMERA_SHARE_HZ
+from .controls import FOLLOWER_LOCKED
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -40,16 +45,135 @@ def class_status_text(leads: bool, teacher_present: bool, followers: int) -> str
     return f"A teacher leads the class ({followers} following)."
 
 
+#: the badge's icon: an inline SVG (a mortarboard), drawn without any emoji font (a box on a plain Linux)
+BADGE_ICON = ('<svg width="22" height="16" viewBox="0 0 22 16" style="vertical-align:-2px" aria-hidden="true">'
+              '<path d="M11 1 L21 6 L11 11 L1 6 Z" fill="#285aaa"/>'
+              '<path d="M5 8 V12 C8 14.5 14 14.5 17 12 V8 L11 11 Z" fill="#285aaa"/></svg>')
+
+
 def badge_text(following: bool, teacher_elsewhere: bool) -> str | None:
-    """The badge above the controls of a following browser (None: no badge), waiting while no other browser leads."""
+    """The badge above the controls of a following browser (None: no badge, HTML), waiting while no other
+    browser leads. Its "explore on my own" switch is the button under it."""
     if not following:
         return None
-    if teacher_elsewhere:
-        return ("### 🎓 following the teacher\nrig, play, pause and time are the teacher's; untick *follow* "
-                "(Class tab) to explore alone.")
-    return "### 🎓 following the teacher\n(no teacher leads yet: waiting)"
+    state = ("rig, play, pause and time are the teacher's; your controls are locked." if teacher_elsewhere
+             else "(no teacher leads yet: waiting)")
+    return (f'<div style="background:#e8f0fc;border-left:4px solid #285aaa;padding:4px 8px;font-size:14px">'
+            f'{BADGE_ICON} <b>following the teacher</b><br>{state}</div>')
+
+
+# ----------------------------------------------------------------------------- wrong codes, roles across a reload
+
+#: wrong teacher codes one browser may give before it is locked out, and for how long [s]
+CODE_TRIES = 5
+CODE_LOCKOUT_S = 60.0
+#: the browsers whose role the server remembers (a class of 30 reloading, with room)
+ROLE_MEMORY = 500
+
+
+@dataclass
+class CodeAttempt:
+    """A wrong teacher code: when (``time.time()``), from which browser (its key's first characters), locked out."""
+    at: float
+    browser: str
+    locked: bool
+
+
+class CodeGuard:
+    """Wrong teacher codes per browser: :data:`CODE_TRIES` of them lock that browser out for
+    :data:`CODE_LOCKOUT_S` seconds (a code given meanwhile is not even compared); the attempts are kept for the
+    teacher to see. ``clock`` is monotonic seconds (a test passes its own)."""
+
+    def __init__(self, tries: int = CODE_TRIES, lockout_s: float = CODE_LOCKOUT_S, clock=time.monotonic):
+        self.tries, self.lockout_s, self.clock = tries, lockout_s, clock
+        self._wrong: dict[str, list[float]] = {}
+        self._locked_until: dict[str, float] = {}
+        self.attempts: deque[CodeAttempt] = deque(maxlen=50)
+        self._lock = threading.Lock()
+
+    def locked_for(self, browser: str) -> float:
+        """Seconds this browser is still locked out (0: it may try)."""
+        with self._lock:
+            return max(0.0, self._locked_until.get(browser, 0.0) - self.clock())
+
+    def failed(self, browser: str) -> float:
+        """A wrong code from ``browser``: the seconds it is now locked out (0 while it has tries left)."""
+        now = self.clock()
+        with self._lock:
+            wrong = [t for t in self._wrong.get(browser, []) if now - t < self.lockout_s] + [now]
+            locked = len(wrong) >= self.tries
+            if locked:
+                self._locked_until[browser] = now + self.lockout_s
+                wrong = []
+            self._wrong[browser] = wrong
+            if len(self._wrong) > ROLE_MEMORY:
+                self._wrong.pop(next(iter(self._wrong)))
+            self.attempts.append(CodeAttempt(time.time(), browser[:6], locked))
+            return self.lockout_s if locked else 0.0
+
+    def succeeded(self, browser: str):
+        with self._lock:
+            self._wrong.pop(browser, None)
+
+    def tries_left(self, browser: str) -> int:
+        now = self.clock()
+        with self._lock:
+            return self.tries - len([t for t in self._wrong.get(browser, []) if now - t < self.lockout_s])
+
+
+def attempts_text(attempts) -> str:
+    """The teacher's line about the wrong codes given (none: empty)."""
+    attempts = list(attempts)
+    if not attempts:
+        return ""
+    last = attempts[-1]
+    locked = sum(1 for a in attempts if a.locked)
+    text = (f"Wrong teacher codes tried: **{len(attempts)}** (last at {time.strftime('%H:%M:%S', time.localtime(last.at))} "
+            f"from browser {last.browser}")
+    return text + (f"; {locked} lockout{'s' if locked != 1 else ''} of a minute)." if locked else ").")
+
+
+@dataclass
+class Role:
+    """What the server remembers of a browser across a reload (under its key): teacher or follower, and the
+    teacher's last settings and clock (restored with the lead)."""
+    role: str | None = None                 # "teacher", "follower" or None
+    follow_camera: bool = False
+    controls: dict = field(default_factory=dict)
+    playing: bool = True
+    t: float = 0.0
+
+
+class RoleBook:
+    """Browser key -> :class:`Role`, the last :data:`ROLE_MEMORY` browsers."""
+
+    def __init__(self, size: int = ROLE_MEMORY):
+        self.size = size
+        self._roles: OrderedDict[str, Role] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, key: str) -> Role:
+        with self._lock:
+            role = self._roles.get(key)
+            if role is None:
+                role = self._roles[key] = Role()
+                while len(self._roles) > self.size:
+                    self._roles.popitem(last=False)
+            self._roles.move_to_end(key)
+            return role
+
+
+def restore_lead(role: Role, current_teacher_present: bool) -> bool:
+    """A reloaded browser that led gets its lead back, unless another browser leads now (never a silent take-over)."""
+    return role.role == "teacher" and not current_teacher_present
 
 log = logging.getLogger("cablelink.scene")
+
+
+def explorer_key(explorer) -> str:
+    """The browser a code attempt or a role is counted for: its page's key, else its connection."""
+    key = getattr(explorer, "browser_key", None)
+    return key if key else f"connection-{getattr(getattr(explorer, 'client', None), 'client_id', id(explorer))}"
 
 
 class TeacherHub:
@@ -63,13 +187,48 @@ class TeacherHub:
         """Lead the class with the teacher code; a wrong code is refused (and counted), a take-over announced.
 
         Never silent: the previous teacher is told that another browser took over, every follower that
-        the class has a new teacher, and the new teacher whom it replaced.
+        the class has a new teacher, and the new teacher whom it replaced. A browser locked out
+        (:class:`CodeGuard`: five wrong codes, a minute) is refused without its code being compared; the
+        teacher sees every wrong code (the Class tab and a notice).
         """
+        browser = explorer_key(explorer)
+        if self.code_guard.locked_for(browser) > 0:
+            return False
         if not self.check_code(code):
             with self._lock:
                 self.refused_codes += 1
-            log.warning("a browser gave a wrong teacher code (refused; %d so far)", self.refused_codes)
+            locked = self.code_guard.failed(browser)
+            log.warning("a browser gave a wrong teacher code (refused; %d so far%s)", self.refused_codes,
+                        "; locked out for a minute" if locked else "")
+            self._tell_teacher_attempt(locked > 0)
             return False
+        self.code_guard.succeeded(browser)
+        self._install_teacher(explorer)
+        return True
+
+    def _tell_teacher_attempt(self, locked: bool):
+        teacher = self.teacher
+        if teacher is not None and not teacher.closed:
+            teacher.notify("A wrong teacher code", "A browser gave a wrong teacher code" +
+                           (" five times: it is locked out for a minute." if locked else "."), color="yellow")
+        self._refresh_class_status()
+
+    def resume_teacher(self, explorer: "ClientExplorer") -> bool:
+        """A reloaded teacher's browser (its key led before) leads again, unless another browser leads now."""
+        if not restore_lead(self.roles.get(explorer_key(explorer)), self.teacher is not None and
+                            not self.teacher.closed):
+            return False
+        self._install_teacher(explorer)
+        return True
+
+    def remember_teacher(self, explorer: "ClientExplorer"):
+        """The leaving teacher's settings and clock, kept under its key (a reload restores them with the lead)."""
+        if explorer.browser_key is None:
+            return
+        role = self.roles.get(explorer.browser_key)
+        role.controls, role.playing, role.t = explorer.control_values(), explorer.playing, explorer.t
+
+    def _install_teacher(self, explorer: "ClientExplorer"):
         with self._lock:
             previous, self.teacher = self.teacher, explorer
         took_over = previous is not None and previous is not explorer and not previous.closed
@@ -81,7 +240,6 @@ class TeacherHub:
         self.share(explorer)
         self.share_clock(explorer)
         self._refresh_class_status()
-        return True
 
     def release_teacher(self, explorer: "ClientExplorer"):
         with self._lock:
@@ -160,13 +318,61 @@ class TeacherControls:
         if hub.claim_teacher(self, self.w_code.value):
             return
         self.w_code.value = ""
-        self.class_md.content = "**Wrong teacher code: refused.** Leading the class needs the code `cablelink serve` printed."
+        browser = explorer_key(self)
+        locked = hub.code_guard.locked_for(browser)
+        if locked > 0:
+            text = (f"**Locked out for {math.ceil(locked)} s**: five wrong teacher codes from this browser. "
+                    "Wait a minute, then type the code `cablelink serve` printed.")
+            self.class_md.content = text
+            self.notify("Locked out", f"Five wrong codes: try again in {math.ceil(locked)} s.", color="red")
+            return
+        left = hub.code_guard.tries_left(browser)
+        self.class_md.content = (f"**Wrong teacher code: refused.** Leading the class needs the code `cablelink serve` "
+                                 f"printed ({left} tr{'ies' if left != 1 else 'y'} left before a minute's lockout).")
         self.notify("Wrong teacher code", "Refused: ask for the code printed by `cablelink serve`.", color="red")
+
+    def _explore_alone(self):
+        """The "explore on my own" switch: stop following (the controls are this browser's again)."""
+        if self.following:
+            self.w_follow.value = False         # its callback unlocks the controls
+
+    def _key_given(self):
+        """The page script gave this browser's key: its role before a reload comes back (the teacher's lead and
+        settings, a follower's following)."""
+        key = str(self.w_key.value).strip()
+        if not key or key == self.browser_key or len(key) > 64:
+            return
+        self.browser_key = key
+        hub = self.hub
+        if hub is None:
+            return
+        role = hub.roles.get(key)
+        if role.role == "teacher" and restore_lead(role, hub.teacher is not None and not hub.teacher.closed):
+            if role.controls:
+                self._set_controls(dict(role.controls))
+                with self.lock:
+                    self.t = float(role.t)
+                self._set_playing(role.playing)
+            hub.resume_teacher(self)
+            self.notify("You lead the class again", "Restored after the reload: your rig, time and followers.",
+                        color="green")
+        elif role.role == "follower" and not self.following:
+            self.w_follow_camera.value = role.follow_camera
+            self.w_follow.value = True
+
+    def _remember_role(self):
+        hub = self.hub
+        if hub is None or self.browser_key is None:
+            return
+        role = hub.roles.get(self.browser_key)
+        role.role = "teacher" if self.leading else ("follower" if self.following else None)
+        role.follow_camera = bool(self.w_follow_camera.value)
 
     def _unlead(self):
         self.leading = False
         self.w_unlead.visible = False
         self.w_lead.visible = True
+        self._remember_role()
         if self.hub is not None:
             self.hub.release_teacher(self)
 
@@ -176,12 +382,14 @@ class TeacherControls:
         self.w_lead.visible, self.w_unlead.visible = False, True
         if self.following:
             self.w_follow.value = False
+        self._remember_role()
         self.notify("You lead the class", "You took over from the previous teacher." if took_over
                     else "Followers now get your rig, play, pause and time.", color="green")
 
     def lost_lead(self):
         self.leading = False
         self.w_lead.visible, self.w_unlead.visible = True, False
+        self._remember_role()
         self.notify("Another browser took over", "Someone gave the teacher code and now leads the class.", color="red")
 
     def refresh_class_status(self):
@@ -192,6 +400,7 @@ class TeacherControls:
         followers = sum(1 for e in list(hub.clients.values()) if getattr(e, "following", False))
         text = class_status_text(teacher is self, teacher is not None, followers)
         self._send(self.class_md, "content", text)
+        self._send(self.attempts_md, "content", attempts_text(hub.code_guard.attempts) if teacher is self else "")
         self._update_badge()
 
     def _update_badge(self):
@@ -200,15 +409,18 @@ class TeacherControls:
         text = badge_text(self.following, teacher is not None and teacher is not self)
         if text is not None:
             self._send(self.badge, "content", text)
-            self._send(self.badge, "visible", True)
-        else:
-            self._send(self.badge, "visible", False)
+        self._send(self.badge, "visible", text is not None)
+        self._send(self.w_explore, "visible", text is not None)
 
     def _follow_changed(self):
         self.following = bool(self.w_follow.value)
-        for name in self.SHARED:
+        if self.following:
+            self._followed_values = self.control_values()
+        for name in self.SHARED + FOLLOWER_LOCKED:
             getattr(self, name).disabled = self.following
+        self.w_buttons.visible, self.w_buttons_locked.visible = not self.following, self.following
         self.w_khub.disabled = self.following or bool(self.w_clamped.value)
+        self._remember_role()
         hub = self.hub
         if self.following and self.leading:
             self._unlead()

@@ -143,7 +143,7 @@ def test_bad_combinations_are_said_beside_the_picker_and_the_unshaped_run_comes_
     e.w_shaper.value = "ZVD"
     e.w_shaper_modes.value = 6                              # the model has 8 modes, a shaper at most 4
     settle(e)
-    assert "**shaper_modes**" in e.shaper_note.content and "at most 4" in e.shaper_note.content
+    assert "**Not shown: modes shaped.**" in e.shaper_note.content and "1 to 4" in e.shaper_note.content
     assert e.shaped is None and not e.ghost_frame.visible and not e.residual_md.visible
     plain = pair_for(e, modes=1).unshaped                   # the main link animates the unshaped move again
     assert np.array_equal(e.run.frame_theta, plain.frame_theta) and np.array_equal(e.run.frame_v, plain.frame_v)
@@ -155,14 +155,14 @@ def test_bad_combinations_are_said_beside_the_picker_and_the_unshaped_run_comes_
     e.w_material.value = "custom"
     e.w_E.value = 1.0
     settle(e)
-    assert "**duration**" in e.shaper_note.content and "6 s" in e.shaper_note.content
+    assert "**Not shown: the shaped move.**" in e.shaper_note.content and "6 s" in e.shaper_note.content
     assert e.shaped is None and not e.ghost_frame.visible
     # a rig the simulator refuses, and a show that is not the manoeuvre
     e.w_material.value = "steel"
     e.w_cables.value = True
     e.w_point.value = True
     settle(e)
-    assert "**m_s**" in e.shaper_note.content and e.shaped is None
+    assert "**Not shown: m_s.**" in e.shaper_note.content and e.shaped is None
     e.w_point.value = False
     e.w_show.value = "free vibration"
     settle(e)

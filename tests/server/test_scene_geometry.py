@@ -115,13 +115,19 @@ def test_small_deflection_warning_beyond_a_tenth_of_L():
 
 # ----------------------------------------------------------------------------- drawn shapes
 
-def test_payload_true_size_has_the_rigs_inertia_and_a_visible_drawn_size():
+def test_payload_drawn_size_follows_its_mass_as_a_cube_of_water():
+    """Issue 25: the block followed Jp, not mp. Now a cube of water of the payload's mass: 100 g is 1e-4 m^3, a
+    46.4 mm cube; eight times the mass, twice the side; Jp changes nothing drawn."""
     rig = STEEL.replace(mp=0.1, Jp=2e-4)
     drawn, (a, b, c) = geo.payload_sizes(rig)
-    assert rig.mp * (a * a + b * b) / 12 == pytest.approx(rig.Jp, rel=1e-2)   # box inertia about z
-    assert rig.mp == pytest.approx(7850.0 * a * b * c, rel=1e-9)
-    assert min(drawn) >= geo.PAYLOAD_MIN_DRAWN * rig.L - 1e-12
-    assert "100 g" in geo.payload_label(rig)
+    assert a == b == c == pytest.approx(0.1 ** (1 / 3) / 10, rel=1e-12)          # (1e-4 m^3)^(1/3) = 46.4 mm
+    assert geo.PAYLOAD_DRAWN_DENSITY * a * b * c == pytest.approx(rig.mp, rel=1e-12)
+    assert geo.payload_sizes(rig.replace(mp=0.8))[0][0] == pytest.approx(2 * drawn[0], rel=1e-12)
+    assert geo.payload_sizes(rig.replace(Jp=1e-2))[0] == drawn
+    light = geo.payload_sizes(rig.replace(mp=1e-4))[0]
+    assert min(light) == pytest.approx(geo.PAYLOAD_MIN_DRAWN * rig.L)              # still seen
+    assert geo.payload_label(rig) == "payload 100 g (water cube)"
+    assert "drawn" in geo.payload_label(rig.replace(mp=1e-4)) and geo.payload_label(rig.replace(mp=0)) == "no payload"
 
 
 def test_link_prism_has_the_drawn_thickness_around_the_curve():

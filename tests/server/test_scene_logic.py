@@ -118,8 +118,10 @@ def test_a_refused_rig_is_said_beside_its_control():
     try:
         before = e.rig
         e.w_T0.value = 5.5
-        assert e.t0_note.content.startswith("⚠️ **T0**:") and "buckl" in e.t0_note.content
-        assert e.status.content.startswith("⚠️ **T0**:") and e.status.content.endswith("(see the control)")
+        # written for a student (issue 25): the cause, then what to do, then where the equations are
+        assert e.t0_note.content.startswith("**Not shown: T0.**") and "buckle" in e.t0_note.content
+        assert "Lower T0" in e.t0_note.content and "Eqs." in e.t0_note.content
+        assert e.status.content.startswith("**Not shown: T0.**") and e.status.content.endswith("(see the control)")
         assert e.rig is before and e.rig_note.content == ""
         e.w_T0.value = 1.0                                  # back below buckling: computed again, the note cleared
         assert e.rig.T0 == 1.0 and e.t0_note.content.startswith("buckles at T0 = 5")
@@ -210,7 +212,8 @@ def test_the_picker_shapes_only_the_manoeuvre_with_a_whole_number_of_modes():
     assert mode.kind is None and "show = manoeuvre" in mode.note and not mode.error
     assert picker.shaping_plan("ZVD", None, 2, 5.0).kind is None                    # nothing computed yet
     bad = picker.shaping_plan("ZV", MANOEUVRE_KEY, 2.5, 5.0)
-    assert bad.kind is None and bad.error and "**shaper_modes**" in bad.note
+    assert bad.kind is None and bad.error and bad.note.startswith("**Not shown: modes shaped.**")
+    assert "1 to 4" in bad.note and "2.5 asked" in bad.note and "3^" not in bad.note      # issue 25: for students
     ei = picker.shaping_plan("EI", MANOEUVRE_KEY, 3.0, 10.0)
     assert (ei.kind, ei.modes, ei.tolerance_pct) == ("ei", 3, 10.0)
     zv = picker.shaping_plan("ZV", MANOEUVRE_KEY, 1, 10.0)
@@ -219,9 +222,13 @@ def test_the_picker_shapes_only_the_manoeuvre_with_a_whole_number_of_modes():
 
 def test_a_shaped_move_too_long_for_the_run_says_how_to_shorten_it():
     long = picker.shaping_refusal(ParameterError("duration", "the shaped move is longer than the run"))
-    assert long.startswith("⚠️ **duration**") and f"{picker.RUN_DURATION_S:g} s" in long and "ZV" in long
+    assert long.startswith("**Not shown: the shaped move.**") and f"{picker.RUN_DURATION_S:g} s" in long
+    assert "ZV" in long
     other = picker.shaping_refusal(ParameterError("zeta", "must be below 1"))
-    assert other == "⚠️ **zeta**: must be below 1"
+    assert other.startswith("**Not shown: zeta.** Zeta must be below 1. Change zeta back")
+    five = picker.shaping_refusal(ParameterError("shaper_modes", "must be from 1 to 4 (at most 4 (a convolution of "
+                                                                 "up to 3^4 impulses)), got 5"))
+    assert "1 to 4" in five and "5 asked" in five and "convolution" not in five
     assert picker.shaping_note("ZVD", 1, "shown").endswith("(1 mode).")
     assert picker.shaping_note("ZVD", 2, "done").startswith("ZVD shaper on the manoeuvre (2 modes);")
 
@@ -243,8 +250,10 @@ def test_the_class_is_told_who_leads():
     assert teacher.class_status_text(False, True, 3) == "A teacher leads the class (3 following)."
     assert teacher.class_status_text(False, False, 0) == "No teacher leads the class now."
     assert teacher.badge_text(False, True) is None
-    assert "untick *follow*" in teacher.badge_text(True, True)
+    assert "your controls are locked" in teacher.badge_text(True, True)
     assert "waiting" in teacher.badge_text(True, False)
+    # no emoji (a box without an emoji font, issue 25): the icon is an inline SVG, the text plain ASCII
+    assert teacher.badge_text(True, True).isascii() and "<svg" in teacher.badge_text(True, True)
     assert teacher.lead_announcement(True)[0] == "New teacher"
     assert teacher.lead_announcement(False)[0] == "The teacher leads"
 
@@ -284,12 +293,12 @@ def test_the_live_plot_of_a_run_is_at_most_RUN_PLOT_POINTS_samples_in_mm():
 
 def test_the_status_line_says_slow_motion_pause_and_a_refusal():
     text = figures.status_text(1.234, 2e-3, (1.5, 0.0), ("taut", "slack"), rate=0.25, playing=False,
-                               magnification=20.0, refusal="m_s: not simulated yet; detail", show="manoeuvre",
-                               warning=None)
+                               magnification=20.0, refusal="**Not shown: the manoeuvre.** Cause. To do.",
+                               show="manoeuvre", warning=None)
     first = text.splitlines()[0]
     assert first == ("t = 1.23 s (slow motion x4) · paused · tip +2.00 mm · drawn x20 · "
                      "cable 1 (+D): taut 1.50 N · cable 2 (-D): slack")
-    assert "**manoeuvre not simulated**: m_s: not simulated yet; showing mode 1" in text and "detail" not in text
+    assert "**Not shown: the manoeuvre.** Cause. To do. Showing mode 1 instead." in text
     assert "slow motion" not in figures.status_text(0, 0, (0, 0), ("off", "off"), rate=1.0, playing=True,
                                                     magnification=1, refusal=None, show="mode 1", warning=None)
     assert "small-deflection model exceeded" in figures.status_text(

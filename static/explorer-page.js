@@ -44,7 +44,9 @@
       var row = slider.parentElement;
       var box = row ? row.querySelector(".mantine-NumberInput-input") : null;
       if (!box) continue;
-      var locked = slider.hasAttribute("data-disabled");
+      // Mantine marks a disabled slider's track (not its root) with data-disabled
+      var track = slider.querySelector(".mantine-Slider-trackContainer");
+      var locked = !!(track && track.hasAttribute("data-disabled"));
       if (box.disabled !== locked) { box.disabled = locked; box.readOnly = locked; }
     }
   }

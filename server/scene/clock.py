@@ -220,7 +220,7 @@ class AnimationClock:
                     self._set_mode_clock()
                     if self.rig.has_located_effects:      # the simulator's whole message beside the controls
                         self._send(self.located_note, "content",
-                                   self._located_text(self.rig) + f"\n\n⚠️ simulator: **{err.name}**: {err.reason}")
+                                   self._located_text(self.rig) + f"\n\n**simulator**: {err.name}: {err.reason}")
                     return
                 except Exception as err:            # shown, never a crash of the page
                     with self.lock:

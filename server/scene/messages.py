@@ -67,7 +67,7 @@ def deflection_refusal(max_deflection_m: float, L: float, show: str) -> Refusal:
     """The run bends the link beyond the small-deflection range (:data:`SMALL_DEFLECTION_LIMIT` L): not drawn."""
     pct = 100 * abs(max_deflection_m) / L
     return Refusal(show, f"It bends this link {1e3 * abs(max_deflection_m):.0f} mm at the tip, {pct:.0f} % of its "
-                   f"length; the model only holds up to {100 * SMALL_DEFLECTION_LIMIT:.0f} % (small deflections), "
+                   f"length; the small-deflection model only holds up to {100 * SMALL_DEFLECTION_LIMIT:.0f} %, "
                    "so its numbers would be wrong.",
                    "Tick the cables, stiffen them (a larger k), choose a stiffer material or a lighter payload, or "
                    "watch a mode shape; the frequencies above still hold.")

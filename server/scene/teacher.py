@@ -67,6 +67,8 @@ def badge_text(following: bool, teacher_elsewhere: bool) -> str | None:
 #: wrong teacher codes one browser may give before it is locked out, and for how long [s]
 CODE_TRIES = 5
 CODE_LOCKOUT_S = 60.0
+#: wrong codes are counted over this long [s] (ten minutes: a slow guesser is counted too)
+CODE_WINDOW_S = 600.0
 #: the browsers whose role the server remembers (a class of 30 reloading, with room)
 ROLE_MEMORY = 500
 
@@ -80,12 +82,13 @@ class CodeAttempt:
 
 
 class CodeGuard:
-    """Wrong teacher codes per browser: :data:`CODE_TRIES` of them lock that browser out for
-    :data:`CODE_LOCKOUT_S` seconds (a code given meanwhile is not even compared); the attempts are kept for the
+    """Wrong teacher codes per browser: :data:`CODE_TRIES` of them within :data:`CODE_WINDOW_S` lock that browser
+    out for :data:`CODE_LOCKOUT_S` seconds (a code given meanwhile is not even compared); the attempts are kept for the
     teacher to see. ``clock`` is monotonic seconds (a test passes its own)."""
 
-    def __init__(self, tries: int = CODE_TRIES, lockout_s: float = CODE_LOCKOUT_S, clock=time.monotonic):
-        self.tries, self.lockout_s, self.clock = tries, lockout_s, clock
+    def __init__(self, tries: int = CODE_TRIES, lockout_s: float = CODE_LOCKOUT_S, window_s: float = CODE_WINDOW_S,
+                 clock=time.monotonic):
+        self.tries, self.lockout_s, self.window_s, self.clock = tries, lockout_s, window_s, clock
         self._wrong: dict[str, list[float]] = {}
         self._locked_until: dict[str, float] = {}
         self.attempts: deque[CodeAttempt] = deque(maxlen=50)
@@ -100,7 +103,7 @@ class CodeGuard:
         """A wrong code from ``browser``: the seconds it is now locked out (0 while it has tries left)."""
         now = self.clock()
         with self._lock:
-            wrong = [t for t in self._wrong.get(browser, []) if now - t < self.lockout_s] + [now]
+            wrong = [t for t in self._wrong.get(browser, []) if now - t < self.window_s] + [now]
             locked = len(wrong) >= self.tries
             if locked:
                 self._locked_until[browser] = now + self.lockout_s
@@ -118,7 +121,7 @@ class CodeGuard:
     def tries_left(self, browser: str) -> int:
         now = self.clock()
         with self._lock:
-            return self.tries - len([t for t in self._wrong.get(browser, []) if now - t < self.lockout_s])
+            return self.tries - len([t for t in self._wrong.get(browser, []) if now - t < self.window_s])
 
 
 def attempts_text(attempts) -> str:

@@ -150,15 +150,20 @@ def test_five_wrong_codes_lock_one_browser_out_for_a_minute():
     guard = teacher.CodeGuard(clock=lambda: now[0])
     for i in range(4):
         assert guard.failed("a") == 0.0 and guard.tries_left("a") == 4 - i
+        now[0] += 100.0                                  # a slow guesser (the window is ten minutes)
+    now[0] = 400.0
     assert guard.failed("a") == teacher.CODE_LOCKOUT_S == 60.0
     assert guard.locked_for("a") == 60.0 and guard.locked_for("b") == 0.0          # one browser only
-    now[0] = 59.0
+    now[0] = 459.0
     assert guard.locked_for("a") == pytest.approx(1.0)
-    now[0] = 60.5
+    now[0] = 460.5
     assert guard.locked_for("a") == 0.0 and guard.tries_left("a") == 5
     assert len(guard.attempts) == 5 and guard.attempts[-1].locked
     text = teacher.attempts_text(guard.attempts)
     assert "**5**" in text and "1 lockout of a minute" in text
+    guard.failed("b")
+    now[0] += teacher.CODE_WINDOW_S + 1                  # an old wrong code is forgotten
+    assert guard.tries_left("b") == 5
     assert teacher.attempts_text([]) == ""
 
 
@@ -252,7 +257,7 @@ def test_the_manoeuvre_beyond_the_model_is_refused_not_drawn(explorer):
     e = explorer
     e.w_cables.value = False                          # the paper's steel link without cables: 0.37 m of tip
     assert e.run is None and e.sim_refusal.startswith("**Not shown: manoeuvre.**")
-    assert "small deflections" in e.sim_refusal and "Showing mode 1 instead" in e.status.content
+    assert "small-deflection model only holds up to 10 %" in e.sim_refusal and "Showing mode 1 instead" in e.status.content
     e.w_cables.value = True
     assert e.run is not None and e.sim_refusal is None
 

@@ -65,7 +65,7 @@ def buckling_note(rig: Rig, answer: dict) -> str:
     text = (f"buckles at T0 = {buckling:.3g} N (both cables taut)" if buckling else
             ("no buckling load claimed with a hinge" if not math.isinf(rig.k_s) else ""))
     if buckling and rig.T0 > 0.8 * buckling:
-        text = f"⚠️ **close to buckling**: T0 = {rig.T0:.2g} N of {buckling:.3g} N"
+        text = f"**Close to buckling**: T0 = {rig.T0:.2g} N of {buckling:.3g} N"
     return text
 
 

@@ -318,7 +318,7 @@ class SceneObjects:
                 warning = geo.deflection_warning(self.max_deflection, rig.L)
                 self._send(self.warn_label, "visible", warning is not None)
                 if warning:
-                    self._send(self.warn_label, "text", f"⚠ real deflection {1e3 * self.max_deflection:.0f} mm = "
+                    self._send(self.warn_label, "text", f"! real deflection {1e3 * self.max_deflection:.0f} mm = "
                                f"{100 * self.max_deflection / rig.L:.0f} % of L: beyond the small-deflection model")
                 self._send_scrub(t)             # playing or paused: the time box is the clock
             if force_status or now >= self._next_trace:

@@ -60,7 +60,7 @@ def shaping_plan(label: str, run_key, modes_value, tolerance_value) -> ShapingPl
     if kind is None:
         return ShapingPlan(note=SHAPER_INTRO)
     if run_key is None or run_key[3] != "manoeuvre":
-        return ShapingPlan(note=f"ℹ️ The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
+        return ShapingPlan(note=f"The {label} shaper shapes the manoeuvre: choose **show = manoeuvre** "
                                 "to see it shaped and unshaped.")
     try:
         modes = shaper_modes_of(modes_value)
@@ -220,7 +220,7 @@ class ShaperPicker:
                     self._shape_once()
                 except Exception as err:            # shown beside the picker, never a dead page
                     log.warning("shaping failed", exc_info=True)
-                    self._shaping_message(f"⚠️ **shaping failed**: {err}")
+                    self._shaping_message(f"**Not shown: the shaped move.** The shaping failed ({err}). Change a parameter back, or pick no shaper.")
                 with self.lock:
                     if not self._shaping_pending:
                         return

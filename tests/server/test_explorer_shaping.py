@@ -169,7 +169,7 @@ def test_bad_combinations_are_said_beside_the_picker_and_the_unshaped_run_comes_
     assert "show = manoeuvre" in e.shaper_note.content and not e.ghost_frame.visible
     e.w_show.value = "manoeuvre"
     settle(e)
-    assert e.shaped is not None and e.ghost_frame.visible and "⚠️" not in e.shaper_note.content
+    assert e.shaped is not None and e.ghost_frame.visible and "Not shown" not in e.shaper_note.content
     e.w_shaper.value = "none"
     settle(e)
     assert e.shaped is None and not e.ghost_frame.visible and not e.sens_fig.visible

@@ -272,7 +272,7 @@ def test_the_frequency_table_shows_table_2():
 def test_the_buckling_note_warns_above_80_percent():
     answer = {"buckling_T0_N": 5.0}
     assert figures.buckling_note(STEEL.replace(T0=1.0), answer) == "buckles at T0 = 5 N (both cables taut)"
-    assert figures.buckling_note(STEEL.replace(T0=4.1), answer).startswith("⚠️ **close to buckling**: T0 = 4.1 N")
+    assert figures.buckling_note(STEEL.replace(T0=4.1), answer).startswith("**Close to buckling**: T0 = 4.1 N")
     hinge = STEEL.replace(k_s=10.0, s_k=0.2)
     assert figures.buckling_note(hinge, {"buckling_T0_N": None}) == "no buckling load claimed with a hinge"
     assert figures.buckling_note(STEEL, {"buckling_T0_N": None}) == ""

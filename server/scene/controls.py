@@ -413,13 +413,11 @@ class Controls:
         if which in ("pause", "play"):
             self._set_playing(which == "play")
             if not self.playing:
-                with self.lock:
-                    self.t = self._shown_time(self.t)      # the time box's value: one clock
                 self.draw(self.t, force_status=True)
         elif which == "step":
             self._set_playing(False)
             with self.lock:
-                self.t = self._shown_time(self._wrap(self.t + self.step_size()))
+                self.t = self._wrap(self.t + self.step_size())   # exact: a mode's frame is well below 0.01 s
             self.draw(self.t, force_status=True)
         elif which == "reset all":
             self.reset_all()

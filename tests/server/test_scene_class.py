@@ -234,12 +234,13 @@ def test_a_change_while_paused_keeps_the_time_and_the_time_box_is_the_status(exp
     with e.lock:
         e.t = 2.0
     e._button("step")                                 # paused, one frame on
+    from cablelink.server.scene.figures import shown_time
     t = e.t
-    assert t == pytest.approx(2.0 + 1 / 30, abs=0.006) and e.w_scrub.value == t
-    assert e.status.content.startswith(f"t = {t:.2f} s")
+    assert t == pytest.approx(2.0 + 1 / 30, abs=1e-9) and e.w_scrub.value == shown_time(t) == 2.03
+    assert e.status.content.startswith("t = 2.03 s")
     e.w_k.value = 1000.0                              # a new rig at the same instant
-    assert e.rig.k == 1000.0 and e.t == t and e.w_scrub.value == t
-    assert e.status.content.startswith(f"t = {t:.2f} s")
+    assert e.rig.k == 1000.0 and e.t == t and e.w_scrub.value == 2.03
+    assert e.status.content.startswith("t = 2.03 s")
 
 
 def test_compare_holds_the_previous_rig_translucent(explorer):

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from cablelink.solver import parameters
 from cablelink.solver.parameters import Rig
 from cablelink.solver.simulation import SMALL_DEFLECTION_LIMIT
 
@@ -74,12 +75,10 @@ def deflection_refusal(max_deflection_m: float, L: float, show: str) -> Refusal:
 
 
 def inert_cables_hint(rig: Rig) -> str | None:
-    """The hint when the cables are ticked but do nothing (k = 0 or D = 0 without pretension), else None."""
-    if not (rig.cables and rig.T0 == 0 and (rig.k == 0 or rig.D == 0)):
-        return None
-    why = "k = 0: the cables have no stiffness" if rig.k == 0 else "D = 0: the cables run along the link"
-    return (f"**Hint:** {why}, so they hold nothing back. This is the rig without cables: the numbers, the plots "
-            f"and the scene show it.")
+    """The hint when the cables are ticked but do nothing (k = 0 or D = 0 without pretension), else None: the
+    solver's hint (:func:`cablelink.solver.parameters.inert_cables_hint`, the API's too) as the page's note."""
+    hint = parameters.inert_cables_hint(rig)
+    return None if hint is None else f"**Hint:** {hint['cause']} {hint['what_to_do']}"
 
 
 def lesson_frequencies_markdown(answer: dict, modes: int = 3) -> str:

@@ -22,7 +22,16 @@ sdypy-EMA``, never a dependency of cablelink), is its LSCF
 on one thread (``OPENBLAS_NUM_THREADS=1``: with the other sessions' load a
 threaded BLAS is 10x slower).
 
-Run: ``python benchmarks/bench_identification.py [--seeds N] [--part accuracy|scaling|all]``.
+Issue 23 (``--part set4``, ``--part peer``): a 4-record set of 20 s records at 4 kHz (80 000 samples each,
+:func:`solver.synthetic.generate_set`, a hub spring hidden) through :func:`calibrate_manifest`, its CPU and
+wall time and the identification's share; and the shared real record
+(``/work/shared/realdata/usc-steel-cantilever``, the first 10 s after the hit at 1.105 s) identified by
+``identify`` (fmax = 250 Hz, and the band found) beside sdypy-EMA's LSCF on the same segment's FFT, its
+poles picked at the FFT's peaks (``scipy.signal.find_peaks``, prominence 2 % of the largest) as starting
+values, polynomial orders to 30 and to 100 (its default): CPU seconds (``time.process_time``, warm: the
+second of two runs) and the ratio ours / peer. The peer is skipped, with a line, when not installed.
+
+Run: ``python benchmarks/bench_identification.py [--seeds N] [--part accuracy|scaling|set4|peer|all]``.
 """
 from __future__ import annotations
 
@@ -178,13 +187,112 @@ def scaling():
         print(line(r))
 
 
+REAL = Path("/work/shared/realdata/usc-steel-cantilever/usc_beam_raw_full.csv")
+
+
+def set4():
+    """Four 20 s records at 4 kHz (80 000 samples each) calibrated: CPU and wall seconds, identification's share."""
+    import tempfile
+
+    import cablelink.solver.identification as ident_module
+    from cablelink.solver.calibration import calibrate_manifest
+    from cablelink.solver.synthetic import generate_set
+
+    spent = {"identify": 0.0}
+    inner = ident_module.identify
+
+    def timed_identify(*a, **k):
+        c0 = time.process_time()
+        try:
+            return inner(*a, **k)
+        finally:
+            spent["identify"] += time.process_time() - c0
+
+    with tempfile.TemporaryDirectory() as folder:
+        made = generate_set(folder, "hub_compliance", seed=3, duration=20.0, fs=4000.0, value={"k_hub": 8.0})
+        ident_module.identify = timed_identify
+        try:
+            c0, w0 = time.process_time(), time.perf_counter()
+            answer = calibrate_manifest(made.manifest)
+            cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+        finally:
+            ident_module.identify = inner
+    n = [r["identification"]["n_samples"] * r["identification"]["decimation"] for r in answer["records"]]
+    print(f"4-record set, {', '.join(f'{x:,}' for x in n)} samples: calibrated in {wall:.1f} s wall, "
+          f"{cpu:.1f} s CPU, identification {spent['identify']:.1f} s CPU (load {os.getloadavg()[0]:.1f}); "
+          f"effect {answer['effect']}, k_hub {answer['parameters'].get('k_hub', float('nan')):.3f} (truth 8)")
+
+
+def _peer_on_segment(t, y, upper, order):
+    """sdypy-EMA's LSCF on the segment's FFT, poles picked at the FFT's peaks: ``(freqs, zetas)``."""
+    import warnings
+
+    import sdypy.EMA as ema
+    from scipy.signal import find_peaks
+
+    Y = np.fft.rfft(y - y.mean())
+    f = np.fft.rfftfreq(y.size, float(np.median(np.diff(t))))
+    mag = np.abs(Y) * ((f > 2.0) & (f < upper))
+    peaks, _ = find_peaks(mag, prominence=0.02 * mag.max(), distance=20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = ema.Model(frf=Y[None, :], freq=f, lower=2.0, upper=upper, pol_order_high=order,
+                          frf_form="accelerance")
+        model.get_poles(show_progress=False)
+        model.select_closest_poles(list(f[peaks]), f_window=2)
+    return np.array(model.nat_freq), np.array(model.nat_xi)
+
+
+def peer():
+    """The shared real record: ours against sdypy-EMA's LSCF, CPU seconds and the ratio."""
+    if not REAL.exists():
+        print(f"peer comparison skipped: {REAL} not found")
+        return
+    d = np.loadtxt(REAL, delimiter=",", skiprows=2)
+    i0, i1 = np.searchsorted(d[:, 0], [1.105, 11.105])
+    t, y = d[i0:i1, 0], d[i0:i1, 1]
+
+    def cpu(fn):
+        fn()                                  # imports and first calls
+        c0 = time.process_time()
+        out = fn()
+        return time.process_time() - c0, out
+
+    ours = {}
+    for label, kw in (("fmax = 250 Hz", {"fmax": 250.0}), ("band found", {})):
+        ours[label] = cpu(lambda kw=kw: identify(t, y, quantity="acceleration", **kw))
+        sec, ident = ours[label]
+        modes = "; ".join(f"{m.frequency_hz:.4f} +- {m.frequency_se_hz:.2g} Hz, zeta {100 * m.damping_ratio:.3f} %"
+                          + (" (amplitude-dependent)" if m.amplitude_dependent else "")
+                          + (f" [{m.interference}]" if m.interference else "")
+                          for m in ident.modes if m.frequency_hz < 250)
+        print(f"ours, {label}: {sec:.3f} s CPU; below 250 Hz: {modes}")
+    try:
+        import sdypy.EMA  # noqa: F401
+    except ImportError:
+        print("peer skipped: sdypy-EMA is not installed (pip install sdypy-EMA; a benchmark peer, not a dependency)")
+        return
+    for order in (30, 100):
+        sec, (fp, zp) = cpu(lambda order=order: _peer_on_segment(t, y, 250.0, order))
+        print(f"sdypy-EMA LSCF, orders to {order}: {sec:.3f} s CPU; "
+              + ", ".join(f"{a:.4f} Hz ({100 * b:.2f} %)" for a, b in zip(fp, zp)))
+        for label, (ours_s, _) in ours.items():
+            print(f"  ratio ours ({label}) / peer (orders to {order}): {ours_s / sec:.2f}")
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=50)
-    ap.add_argument("--part", choices=("accuracy", "scaling", "all"), default="all")
+    ap.add_argument("--part", choices=("accuracy", "scaling", "set4", "peer", "all"), default="all")
     a = ap.parse_args()
     if a.part in ("accuracy", "all"):
         run(a.seeds)
         print()
     if a.part in ("scaling", "all"):
         scaling()
+        print()
+    if a.part in ("peer", "all"):
+        peer()
+        print()
+    if a.part in ("set4", "all"):
+        set4()

@@ -65,7 +65,8 @@ from .parameters import ParameterError
 from .timebase import TimeBase, check_time_base, uniform_samples
 
 __all__ = ["Mode", "Identification", "identify", "matrix_pencil", "fit_damped_sinusoids", "crb_damped_sinusoids",
-           "fft_peak", "damped_sinusoids", "find_tap", "band_of_interest", "QUANTITIES"]
+           "fft_peak", "damped_sinusoids", "find_tap", "band_of_interest", "QUANTITIES", "find_taps",
+           "find_clipping"]
 
 #: what a record measures at the tip; the exponent of omega_n between it and the displacement is its index
 QUANTITIES = ("displacement", "velocity", "acceleration")
@@ -99,6 +100,23 @@ TAP_QUIET = 0.1
 TAP_QUIET_BLOCKS = 4
 #: a spectral peak marks the band of interest at this multiple of the max-hold spectrum's median
 BAND_PEAK_FACTOR = 30.0
+#: clipping: this many equal samples in a row on the record's extreme value are a converter at its rail
+CLIP_RUN = 3
+#: ... on at least this many separate peaks (a quantised peak of a clean decay is a plateau too, once)
+CLIP_PEAKS = 3
+#: repeated taps: envelope blocks of this many periods of the dominant frequency; a rise by TAP_RISE (and
+#: TAP_RISE times faster than the fall before it) above TAP_MIN_LEVEL of the loudest block is a new tap
+TAP_BLOCK_PERIODS = 1.5
+TAP_RISE = 2.5
+TAP_MIN_LEVEL = 0.05
+#: close pairs: separation below this many half-power bandwidths (2 zeta f), or the Fourier resolution 1/T
+CLOSE_BANDWIDTHS = 2.0
+#: a pole of the stabilisation diagram stable over this many successive orders is not lost at the chosen one
+STABLE_RUN = 4
+#: ... starting at this order or below: the strongest components (noise poles stabilise only at high orders)
+LOW_ORDER = 8
+#: a spectral peak is one noise makes with this probability over the band (spectral_peaks)
+PEAK_FALSE_ALARM = 0.01
 
 
 @dataclass(frozen=True)
@@ -118,6 +136,7 @@ class Mode:
     n_segments: int = 0                # segments it was significant in
     close_to_hz: tuple = ()            # other components within a segment's resolution (a close pair)
     merged_hz: tuple = ()              # the constant-frequency fit's components merged into this mode
+    n_taps: int = 0                    # decays of a repeated-tap record it was found in (0: one decay)
 
     def to_json(self) -> dict:
         return {"frequency_hz": self.frequency_hz, "frequency_se_hz": self.frequency_se_hz,
@@ -127,7 +146,8 @@ class Mode:
                 "interference": self.interference, "frequency_se_fit_hz": self.frequency_se_fit_hz,
                 "frequency_scatter_hz": self.frequency_scatter_hz,
                 "amplitude_dependent": self.amplitude_dependent, "n_segments": self.n_segments,
-                "close_to_hz": list(self.close_to_hz), "merged_hz": list(self.merged_hz)}
+                "close_to_hz": list(self.close_to_hz), "merged_hz": list(self.merged_hz),
+                "n_taps": self.n_taps}
 
 
 @dataclass(frozen=True)
@@ -152,6 +172,8 @@ class Identification:
     backbone: tuple = ()               # per mode: frequency against amplitude over the segments (see _backbone)
     rejected: tuple = ()               # components dropped, each {"frequency_hz", "damping_ratio", "snr", "reason"}
     stabilisation: tuple = ()          # per model order: {"order", "frequency_hz", "damping_ratio", "stable"}
+    clipped: dict | None = None        # samples on a rail: {"count", "first_s", "last_s", "low", "high", "note"}
+    taps: dict | None = None           # repeated taps: {"count", "starts_s", "frequencies_hz"} (per decay)
 
     @property
     def structural(self) -> tuple:
@@ -176,7 +198,7 @@ class Identification:
                 "window_s": list(self.window_s) if self.window_s else None, "tap_s": self.tap_s,
                 "interference_hz": [m.frequency_hz for m in self.interference],
                 "segments": self.segments, "backbone": list(self.backbone), "rejected": list(self.rejected),
-                "stabilisation": list(self.stabilisation)}
+                "stabilisation": list(self.stabilisation), "clipped": self.clipped, "taps": self.taps}
 
 
 # --------------------------------------------------------------------------
@@ -348,6 +370,40 @@ def _pole_powers(t, sig, om):
     return np.exp(np.outer(t, s))
 
 
+def _orthonormal_columns(A):
+    """``(Q, R)``, ``A = Q R``: classical Gram-Schmidt applied twice ("twice is enough", Giraud et al. 2005).
+
+    In numpy's own loops (einsum), not LAPACK: with the machine's other work, OpenBLAS's threads made one
+    Householder QR of a 16 000 x 13 matrix take 1.4 s instead of 1.4 ms. A column in the span of the ones
+    before it gets a zero (its ``R`` diagonal too: the solve then falls back to ``lstsq``).
+    """
+    N, m = A.shape
+    Q = np.empty_like(A)
+    R = np.zeros((m, m))
+    for j in range(m):
+        v = A[:, j].copy()
+        for _ in range(2):
+            if j:
+                r = np.einsum("ij,i->j", Q[:, :j], v)
+                v -= np.einsum("ij,j->i", Q[:, :j], r)
+                R[:j, j] += r
+        norm = math.sqrt(float(np.einsum("i,i->", v, v)))
+        R[j, j] = norm
+        Q[:, j] = v / norm if norm > 1e-13 * max(math.sqrt(float(np.einsum("i,i->", A[:, j], A[:, j]))), 1e-300) \
+            else 0.0
+    return Q, R
+
+
+def _upper_solve(R, b):
+    """``R^-1 b`` for an upper-triangular ``R``; LinAlgError when a diagonal is zero (or not finite)."""
+    d = np.abs(np.diag(R))
+    if not (np.isfinite(R).all() and np.isfinite(b).all()) or d.min() <= 1e-13 * d.max():
+        raise np.linalg.LinAlgError("rank-deficient")
+    from scipy.linalg import solve_triangular
+
+    return solve_triangular(R, b, lower=False, check_finite=False)
+
+
 class _SeparableModel:
     """The record's model with the amplitudes eliminated (variable projection, Golub and Pereyra 1973).
 
@@ -371,12 +427,16 @@ class _SeparableModel:
             n = theta.size // 2
             W = _pole_powers(self.t, theta[:n], theta[n:])
             A = np.hstack([np.ones((self.t.size, 1)), W.real, W.imag])
-            Q, R = np.linalg.qr(A)
-            try:
-                coef = np.linalg.solve(R, Q.T @ self.y)
-            except np.linalg.LinAlgError:
-                coef = np.linalg.lstsq(A, self.y, rcond=None)[0]
-            self._key, self._val = key, (W, Q, coef, A @ coef - self.y)
+            Q, R = _orthonormal_columns(A)
+            if not np.isfinite(A).all():
+                # a trial step that overflowed (a pole grown far negative): a residual the step control rejects
+                coef = np.full(A.shape[1], np.nan)
+            else:
+                try:
+                    coef = _upper_solve(R, np.einsum("ij,i->j", Q, self.y))
+                except np.linalg.LinAlgError:
+                    coef = np.linalg.lstsq(A, self.y, rcond=None)[0]
+            self._key, self._val = key, (W, Q, coef, np.einsum("ij,j->i", A, coef) - self.y)
         return self._val
 
     def residual(self, theta):
@@ -388,7 +448,7 @@ class _SeparableModel:
         g = W * (coef[1:1 + n] - 1j * coef[1 + n:])
         tt = self.t[:, None]
         D = np.hstack([-tt * g.real, -tt * g.imag])
-        return D - Q @ (Q.T @ D)
+        return D - np.einsum("ij,jk->ik", Q, np.einsum("ij,ik->jk", Q, D))
 
     def parameters(self, theta):
         """The full parameter vector ``(c, sigma, omega, a, b)`` at ``theta``."""
@@ -819,10 +879,272 @@ def _backbone(points):
     return out
 
 
+# --------------------------------------------------------------------------
+# never miss a strong mode (issue 23): poles stable at low orders, peaks the fit left
+
+
+def _low_order_poles(poles, stab, fmin, fmax):
+    """``poles`` with the poles stable over :data:`STABLE_RUN` successive orders of the diagram added.
+
+    The order+2/+4 test at the chosen order can drop a pole that the
+    stabilisation diagram shows stable at every lower order (a dominant mode
+    whose model needs more poles at high orders: a frequency moving with the
+    amplitude, a second tap): a track of poles within 0.5 % in frequency and
+    20 % in damping over :data:`STABLE_RUN` successive orders, starting at
+    :data:`LOW_ORDER` or below, that no pole of
+    ``poles`` is within 0.5 % of joins them, at its highest order's value.
+    """
+    run: dict = {}       # pole of the last order -> (successive orders it was stable over, first order)
+    found = []
+    for row in stab:
+        new_run = {}
+        for fk, zk, ok in zip(row["frequency_hz"], row["damping_ratio"], row["stable"]):
+            prev = [r for (f0, _), r in run.items() if abs(f0 - fk) < 0.005 * fk] if ok else []
+            best = max(prev) if prev else (0, row["order"])
+            new_run[(fk, zk)] = (best[0] + 1, best[1])
+        run = new_run
+        # a track from the low orders (the strongest components); noise poles stabilise only at high ones
+        found.extend((f, z) for (f, z), (r, first) in run.items() if r >= STABLE_RUN and first <= LOW_ORDER)
+    out = list(poles)
+    for f, z in sorted(found, key=lambda fz: -fz[0]):
+        if not fmin <= f <= fmax or not 0 <= z < MAX_ZETA:
+            continue
+        if any(abs(abs(p) / (2 * math.pi) - f) < 0.005 * f for p in out):
+            continue
+        wn = 2 * math.pi * f
+        out.append(complex(-z * wn, wn * math.sqrt(1 - z * z)))
+    out = np.array(out, dtype=complex)
+    return out[np.argsort(np.abs(out.imag))]
+
+
+def spectral_peaks(y, fs, fmin, fmax, false_alarm: float = None):
+    """Peaks of the Hann periodogram of ``y`` that noise would not make: ``[(f_hz, ratio_to_floor), ...]``.
+
+    For white noise each bin is an exponential variable (chi-square with two
+    degrees of freedom): ``P(bin > x mean) = e^{-x}``, and the median is ``ln 2``
+    times the mean. Over the ``K`` bins of the band ``[fmin, fmax]`` the
+    largest noise bin exceeds ``ln(K / alpha) / ln 2`` times the median with
+    probability ``alpha`` (:data:`PEAK_FALSE_ALARM`): a local maximum above
+    that is a peak. The floor is the median over the band (a record that is
+    all modes makes it high: peaks are then missed, never invented).
+    """
+    alpha = PEAK_FALSE_ALARM if false_alarm is None else false_alarm
+    y = np.asarray(y, float) - np.mean(y)
+    P = np.abs(np.fft.rfft(y * np.hanning(y.size))) ** 2
+    f = np.fft.rfftfreq(y.size, 1.0 / fs)
+    band = np.flatnonzero((f >= max(fmin, 2.0 * fs / y.size)) & (f <= fmax))
+    if band.size < 8:
+        return []
+    floor = float(np.median(P[band])) or 1e-300
+    level = math.log(band.size / alpha) / math.log(2.0)
+    Pb = P[band]
+    loc = np.flatnonzero((Pb[1:-1] > Pb[:-2]) & (Pb[1:-1] >= Pb[2:]) & (Pb[1:-1] > level * floor)) + 1
+    return [(float(f[band[i]]), float(Pb[i] / floor)) for i in loc]
+
+
+def _uncovered(peaks, components, resolution_hz):
+    """The peaks no component explains: none within three resolutions or two half-power bandwidths."""
+    out = []
+    for fp, ratio in peaks:
+        if not any(abs(fp - fc) < max(3.0 * resolution_hz, 4.0 * abs(zc) * fc) for fc, zc in components):
+            out.append((fp, ratio))
+    return out
+
+
+def _missed_peaks(tf, yf, fs, fmin, fmax, p, n, rejected):
+    """Peaks of the fit's residual above the noise (:func:`spectral_peaks`) that no component is near."""
+    if p is None:
+        resid = yf
+        comps = []
+    else:
+        c, sig, om, a, b = _unpack(p, n)
+        resid = yf - damped_sinusoids(tf, c, sig, om, a, b)
+        comps = [(math.hypot(s_, w_) / (2 * math.pi), s_ / max(math.hypot(s_, w_), 1e-300)) for s_, w_ in zip(sig, om)]
+    comps += [(r["frequency_hz"], r["damping_ratio"] or 0.0) for r in rejected]
+    peaks = _uncovered(spectral_peaks(resid, fs, fmin, fmax), comps, fs / max(yf.size, 1))
+    if not peaks or p is None:
+        return peaks
+    # a peak the model left is most of the record's power there; a mode's misfit (a frequency moving with
+    # the amplitude) leaves residual peaks on its skirt that are a small part of the power the model explains
+    w = np.hanning(yf.size)
+    P_res = np.abs(np.fft.rfft((resid - resid.mean()) * w)) ** 2
+    P_rec = np.abs(np.fft.rfft((yf - yf.mean()) * w)) ** 2
+    df = fs / yf.size
+    level = math.log(max(P_rec.size, 2) / PEAK_FALSE_ALARM) / math.log(2.0)
+    out = []
+    for fp, r in peaks:
+        i = int(round(fp / df))
+        half = max(20, int(0.1 * i))
+        # and a peak of the record itself against its neighbourhood (a hump of a nonstationary mode is no peak)
+        local = float(np.median(P_rec[max(i - half, 1):i + half + 1]))
+        if P_res[i] >= 0.5 * P_rec[i] and P_rec[i] >= level * local:
+            out.append((fp, r))
+    return out
+
+
+# --------------------------------------------------------------------------
+# signal artefacts: clipping, repeated taps, close pairs (issue 23)
+
+
+def find_clipping(y, clip_range=None) -> dict | None:
+    """The clipped samples of a record: ``{"count", "first", "last", "low", "high"}`` (indices), or None.
+
+    A sample is clipped when it lies on a rail: at or beyond ``clip_range``
+    ``(low, high)`` when given (an ADXL345's +-16 g, an ADC's 0 and 4095),
+    else on the record's own extreme value when that value is taken on at
+    least :data:`CLIP_PEAKS` separate peaks, one of them a run of
+    :data:`CLIP_RUN` equal samples: a converter at its rail repeats its code
+    cycle after cycle, while a decay's successive peaks differ (a quantised
+    record's highest peak may be a plateau of equal codes, but only once).
+    """
+    y = np.asarray(y, float)
+    if clip_range is not None:
+        low, high = float(clip_range[0]), float(clip_range[1])
+        on = (y <= low) | (y >= high)
+    else:
+        low, high = float(y.min()), float(y.max())
+        on = np.zeros(y.size, bool)
+        for rail in (low, high):
+            at = y == rail
+            # runs of equal samples on the rail
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], at.view(np.int8), [0]])))
+            runs = edges[1::2] - edges[::2]
+            # a rail: several peaks flattened on one value (a decay's peaks differ), one of them a plateau
+            if runs.size >= CLIP_PEAKS and runs.max() >= CLIP_RUN:
+                on |= at
+    idx = np.flatnonzero(on)
+    if idx.size == 0:
+        return None
+    return {"count": int(idx.size), "first": int(idx[0]), "last": int(idx[-1]), "low": low, "high": high}
+
+
+def _dominant_frequency(y, fs) -> float:
+    """The highest periodogram bin's frequency above two record-resolutions [Hz]."""
+    y = np.asarray(y, float) - np.mean(y)
+    P = np.abs(np.fft.rfft(y * np.hanning(y.size))) ** 2
+    f = np.fft.rfftfreq(y.size, 1.0 / fs)
+    ok = f > 2.0 * fs / y.size
+    if not ok.any():
+        return fs / 4
+    return float(f[ok][np.argmax(P[ok])])
+
+
+def find_taps(y, fs) -> list:
+    """``[(start, end), ...]``: the decays of a record of repeated taps (indices; empty for one decay).
+
+    The envelope is the rms over blocks of :data:`TAP_BLOCK_PERIODS` periods
+    of the record's dominant frequency (about the median). A new tap is a
+    block whose envelope is at least :data:`TAP_RISE` times the minimum of the
+    two blocks before it, *and* rises at least :data:`TAP_RISE` times faster
+    than the envelope fell into that minimum: a free decay never rises, and the
+    beat of a close pair rises out of its null as fast as it fell into it,
+    while a tap's rise is sudden after a slow decay. Taps below
+    :data:`TAP_MIN_LEVEL` of the loudest block are ignored. The decay is taken
+    from the largest excursion in the tap's block and the next.
+    """
+    y = np.asarray(y, float)
+    y = y - np.median(y)
+    n = y.size
+    B = int(max(8, round(TAP_BLOCK_PERIODS * fs / _dominant_frequency(y, fs))))
+    nb = n // B
+    if nb < 8:
+        return []
+    rms = np.sqrt(np.mean(y[:nb * B].reshape(nb, B) ** 2, axis=1))
+    top = float(rms.max())
+    starts = []
+    for k in range(2, nb):
+        m = k - 1 if rms[k - 1] <= rms[k - 2] else k - 2
+        low = max(float(rms[m]), 1e-300)
+        rise = rms[k] / low
+        fall = rms[max(m - 2, 0)] / low
+        if rise < TAP_RISE or rise < TAP_RISE * fall or rms[k] < TAP_MIN_LEVEL * top:
+            continue
+        if starts and k - starts[-1] < 3:
+            continue
+        starts.append(k)
+    if not starts:
+        return []
+    first = int(np.flatnonzero(rms > TAP_MIN_LEVEL * top)[0])
+    begin = [first * B + int(np.argmax(np.abs(y[first * B:(first + 2) * B])))]
+    for k in starts:
+        begin.append(k * B + int(np.argmax(np.abs(y[k * B:(k + 2) * B]))))
+    # each decay ends where the block of the next tap's rise begins
+    ends = [(k - 1) * B for k in starts] + [n]
+    return [(a, b) for a, b in zip(begin, ends) if b > a]
+
+
+def _combine_taps(parts, starts_s):
+    """One list of modes from the decays identified apart: mean, scatter and count per mode.
+
+    Components of the decays are grouped by frequency (within 1 % or four
+    combined standard errors of the group's first); per group the frequency and
+    damping ratio are the means over the decays, their standard errors the
+    larger of the scatter's (``std / sqrt(K)``) and the decays' own
+    (``sqrt(sum se^2) / K``); ``n_taps`` is the count ``K`` and
+    ``frequency_scatter_hz`` the standard deviation over the decays.
+    """
+    comps = sorted(((m, i) for i, part in enumerate(parts) for m in part.modes), key=lambda c: c[0].frequency_hz)
+    groups = []
+    for m, i in comps:
+        g = groups[-1] if groups else None
+        if g is not None and i not in {j for _, j in g}:
+            m0 = g[0][0]
+            if abs(m.frequency_hz - m0.frequency_hz) < max(0.01 * m0.frequency_hz,
+                                                          4.0 * math.hypot(m.frequency_se_hz, m0.frequency_se_hz)):
+                g.append((m, i))
+                continue
+        groups.append([(m, i)])
+    modes = []
+    for g in groups:
+        ms = [m for m, _ in g]
+        K = len(ms)
+        f = np.array([m.frequency_hz for m in ms])
+        z = np.array([m.damping_ratio for m in ms])
+        if K == 1:
+            modes.append(Mode(**{**ms[0].__dict__, "n_taps": 1, "harmonic_of": None, "harmonic_order": None}))
+            continue
+        fse = max(float(np.std(f, ddof=1)) / math.sqrt(K), math.sqrt(sum(m.frequency_se_hz**2 for m in ms)) / K)
+        zse = max(float(np.std(z, ddof=1)) / math.sqrt(K), math.sqrt(sum(m.damping_se**2 for m in ms)) / K)
+        strongest = max(ms, key=lambda m: m.amplitude)
+        modes.append(Mode(**{**strongest.__dict__, "frequency_hz": float(np.mean(f)), "frequency_se_hz": fse,
+                             "damping_ratio": float(np.mean(z)), "damping_se": zse,
+                             "frequency_scatter_hz": float(np.std(f, ddof=1)), "n_taps": K,
+                             "amplitude_dependent": any(m.amplitude_dependent for m in ms),
+                             "harmonic_of": None, "harmonic_order": None,
+                             "close_to_hz": ()}))
+    info = {"count": len(parts), "starts_s": list(starts_s),
+            "frequencies_hz": [[m.frequency_hz for m in p.structural] for p in parts]}
+    return modes, info
+
+
+def _flag_close_pairs(modes, resolution_hz):
+    """``close_to_hz`` for components closer than :data:`CLOSE_BANDWIDTHS` half-power bandwidths or the resolution.
+
+    Two modes are *close* when their separation is below the larger of
+    ``CLOSE_BANDWIDTHS x 2 zeta f`` of the narrower one (their half-power
+    bands overlap: the spectrum shows one peak or a saddle, and each one's
+    estimate leans on the other's model) and ``resolution_hz``, the record's (or segment's) Fourier
+    resolution ``1/T``. Interference lines are left out.
+    """
+    out = list(modes)
+    for i, mi in enumerate(modes):
+        for j, mj in enumerate(modes):
+            if i == j or mi.interference is not None or mj.interference is not None:
+                continue
+            # the narrower one's bandwidth: a broad component (leakage, a wandering fit) is not everyone's pair
+            bw = min(2.0 * abs(mi.damping_ratio) * mi.frequency_hz, 2.0 * abs(mj.damping_ratio) * mj.frequency_hz)
+            if abs(mi.frequency_hz - mj.frequency_hz) < max(CLOSE_BANDWIDTHS * bw, resolution_hz):
+                near = tuple(out[i].close_to_hz)
+                if not any(abs(x - mj.frequency_hz) < 1e-9 * mj.frequency_hz for x in near):
+                    out[i] = Mode(**{**out[i].__dict__, "close_to_hz": near + (mj.frequency_hz,)})
+    return out
+
+
 def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float | None = None,
              order: int | None = None, label: str = "record", quantity: str = "displacement",
              t_start: float | None = None, t_end: float | None = None, find_start: bool = True,
-             segments: bool = True, progress: Callable | None = None) -> Identification:
+             segments: bool = True, progress: Callable | None = None, clip_range=None,
+             taps: bool = True) -> Identification:
     """Modes of a free-decay record ``y(t)``: frequency, damping, standard errors, and what is not a mode.
 
     Parameters
@@ -848,6 +1170,16 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
         merged, and the between-segment scatter added to each frequency's
         standard error.
     progress : callable(stage: str, fraction: float), optional
+    clip_range : (low, high) or None
+        The instrument's range in the record's unit (an ADXL345's +-16 g in
+        m/s^2, an ADC's codes): samples at or beyond it are clipped. Without
+        it, runs of :data:`CLIP_RUN` equal samples on the record's extreme
+        values are (:func:`find_clipping`). The clipped span at the start of the
+        decay is left out (``clipped`` says what).
+    taps : bool
+        Look for repeated taps (:func:`find_taps`, when no window is given):
+        each decay is identified apart and the modes combined
+        (:func:`_combine_taps`; ``taps`` and each mode's ``n_taps``).
 
     Returns
     -------
@@ -885,12 +1217,21 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
         hi = int(np.searchsorted(t, t_end + 1e-9 * tb.step_s, side="right"))
     if hi - lo < 16:
         raise ParameterError("t_end" if t_end is not None else "t_start", "the window holds fewer than 16 samples")
+    if taps and t_start is None and t_end is None:
+        windows = find_taps(y[lo:hi], fs)
+        if len(windows) >= 2:
+            return _identify_taps(t[lo:hi], y[lo:hi], windows, tb, label=label, max_modes=max_modes, fmin=fmin,
+                                  fmax=fmax, order=order, quantity=quantity, segments=segments,
+                                  clip_range=clip_range)
     tap = None
     if t_start is None and find_start:
         k = find_tap(y[lo:hi], fs)
         if k > 0:
             lo += k
             tap = float(t[lo])
+    clipped = _leave_out_clipped(t, y, lo, hi, fs, clip_range, label)
+    if clipped is not None:
+        lo = clipped.pop("resume")
     t, y = t[lo:hi], y[lo:hi]
     nyq = 0.5 * fs
     fmin = 0.0 if fmin is None else float(fmin)
@@ -925,8 +1266,16 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
             continue
         merged.append(p)
     poles = np.array(merged, dtype=complex)
+    if order is None:
+        poles = _low_order_poles(poles, stab, fmin, fmax)
     tell("least-squares fit", 0.3)
     ms, p, cov, rss, rejected = _fit_with_drops(tf, yf, poles, fmin, fmax, max_nfev=MAX_NFEV)
+    # a peak of the residual above the noise that no component is near: listed, not lost (a refit with its
+    # pole added made the real record's fit wander off its strongest mode)
+    for fp, ratio in _missed_peaks(tf, yf, fs, fmin, fmax, p, len(ms), rejected):
+        rejected.append({"frequency_hz": fp, "damping_ratio": None, "snr": None, "peak_to_floor": ratio,
+                         "reason": f"spectral peak {ratio:.0f} x the noise floor of the residual that no "
+                                   "significant damped sinusoid fits"})
     if p is not None:
         offset, offset_se = float(p[0]), float(math.sqrt(max(cov[0, 0], 0.0)))
     else:
@@ -982,8 +1331,13 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
                                  "components_hz": [c.frequency_hz for c in comps]})
         ms = new
     ms = _flag_interference(ms)
+    ms = _flag_close_pairs(ms, 1.0 / (seg_info["length_s"] if seg_info else max(float(tf[-1]), 1.0 / fs)))
     if len(ms) > max_modes:
-        ms = sorted(ms, key=lambda m: -m.amplitude / max(m.amplitude_se, 1e-300))[:max_modes]
+        ranked = sorted(ms, key=lambda m: -m.amplitude / max(m.amplitude_se, 1e-300))
+        ms = ranked[:max_modes]
+        rejected += [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
+                      "snr": m.amplitude / max(m.amplitude_se, 1e-300), "reason": f"beyond max_modes = {max_modes}"}
+                     for m in ranked[max_modes:]]
     modes = _flag_harmonics(ms)
     for bb in backbone:
         bb["mode"] = next((i for i, m in enumerate(modes) if m.frequency_hz == bb["mode_frequency_hz"]), None)
@@ -996,7 +1350,62 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
                           band_hz=(fmin, fmax), band_auto=band_auto, decimation=q, quantity=quantity,
                           time_base=tb, window_s=(float(t[0]), float(t[-1])), tap_s=tap,
                           segments=seg_info, backbone=tuple(backbone), rejected=tuple(rejected),
-                          stabilisation=stab)
+                          stabilisation=stab, clipped=clipped)
+
+
+def _leave_out_clipped(t, y, lo, hi, fs, clip_range, label):
+    """The clipped span of the decay ``y[lo:hi]`` (:func:`find_clipping`) and where the analysis resumes.
+
+    A free decay is largest at its start, so clipping is there: the analysis
+    resumes 1 ms (at least two samples) after the last clipped sample. Clipped
+    samples beyond the first half of the window leave nothing clean to
+    identify: refused, naming the record.
+    """
+    clip = find_clipping(y[lo:hi], clip_range)
+    if clip is None:
+        return None
+    last = lo + clip["last"]
+    rails = f"({clip['low']:.6g}, {clip['high']:.6g})"
+    if clip["last"] >= 0.5 * (hi - lo):
+        raise ParameterError(label, f"{clip['count']} samples clipped on the rails {rails} up to "
+                                    f"t = {t[last]:.6g} s, past the first half of the decay: nothing unclipped to "
+                                    "identify (record with a smaller excitation or a larger range, or set t_start)")
+    resume = min(last + 1 + max(2, int(round(1e-3 * fs))), hi - 16)
+    return {"count": clip["count"], "first_s": float(t[lo + clip["first"]]), "last_s": float(t[last]),
+            "low": clip["low"], "high": clip["high"], "left_out_s": [float(t[lo]), float(t[resume])],
+            "note": f"{clip['count']} samples on the rails {rails} from {t[lo + clip['first']]:.6g} to "
+                    f"{t[last]:.6g} s left out", "resume": int(resume)}
+
+
+def _identify_taps(t, y, windows, tb, *, label, **options):
+    """A record of repeated taps: each decay identified apart (:func:`identify`), the modes combined."""
+    from dataclasses import replace
+
+    parts, starts, skipped = [], [], []
+    for a, b in windows:
+        try:
+            parts.append(identify(t[a:b], y[a:b], label=f"{label} (tap at {t[a]:.6g} s)", find_start=False,
+                                  taps=False, **options))
+            starts.append(float(t[a]))
+        except ParameterError as err:   # a decay too short or clipped throughout: said, not fatal
+            skipped.append({"start_s": float(t[a]), "reason": str(err)})
+    if not parts:
+        raise ParameterError(label, f"none of its {len(windows)} taps could be identified: {skipped[0]['reason']}")
+    modes, info = _combine_taps(parts, starts)
+    info["skipped"] = skipped
+    modes = _flag_interference(modes)
+    length = min(p.segments["length_s"] if p.segments else p.window_s[1] - p.window_s[0] for p in parts)
+    modes = _flag_close_pairs(modes, 1.0 / max(length, 1e-300))
+    clips = [p.clipped for p in parts if p.clipped]
+    clipped = None
+    if clips:
+        clipped = {"count": sum(c["count"] for c in clips), "first_s": clips[0]["first_s"],
+                   "last_s": clips[-1]["last_s"], "low": min(c["low"] for c in clips),
+                   "high": max(c["high"] for c in clips), "left_out_s": [c["left_out_s"] for c in clips],
+                   "note": "; ".join(c["note"] for c in clips)}
+    return replace(parts[0], modes=_flag_harmonics(modes), time_base=tb, window_s=(float(t[0]), float(t[-1])),
+                   tap_s=starts[0], rejected=tuple(r for p in parts for r in p.rejected),
+                   backbone=tuple({**b, "tap": i, "mode": None} for i, p in enumerate(parts) for b in p.backbone), clipped=clipped, taps=info)
 
 
 def _spectrum(y, fs):

@@ -221,6 +221,21 @@ def set4():
     print(f"4-record set, {', '.join(f'{x:,}' for x in n)} samples: calibrated in {wall:.1f} s wall, "
           f"{cpu:.1f} s CPU, identification {spent['identify']:.1f} s CPU (load {os.getloadavg()[0]:.1f}); "
           f"effect {answer['effect']}, k_hub {answer['parameters'].get('k_hub', float('nan')):.3f} (truth 8)")
+    # a broadband record: an accelerometer's 80 000 samples whose band is found high (little decimation)
+    from cablelink.solver.parameters import Rig
+    from cablelink.solver.synthetic import free_decay, instrument_record
+
+    info = free_decay(Rig(cables=False), duration=1.0, fs=4000.0, zeta=0.004, rng=1, max_modes=8)[2]
+    t, y, truth = instrument_record(info, duration=20.0, fs=4000.0, quantity="acceleration", rng=2,
+                                    hum=[(50.0, 0.02, 0.3)])
+    c0 = time.process_time()
+    ident = identify(t, y, quantity="acceleration")
+    sec = time.process_time() - c0
+    f = np.array([m.frequency_hz for m in ident.structural])
+    found = sum(bool(f.size) and np.min(np.abs(f / ft - 1)) < 1e-3 for ft in truth["frequencies_hz"])
+    print(f"one acceleration record, {t.size:,} samples, band found {ident.band_hz[1]:.0f} Hz, decimation "
+          f"{ident.decimation}: identified in {sec:.1f} s CPU, {found} of {len(truth['frequencies_hz'])} FE modes "
+          f"within 0.1 %, {len(ident.interference)} line(s) flagged (load {os.getloadavg()[0]:.1f})")
 
 
 def _peer_on_segment(t, y, upper, order):

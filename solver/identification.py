@@ -137,6 +137,7 @@ class Mode:
     close_to_hz: tuple = ()            # other components within a segment's resolution (a close pair)
     merged_hz: tuple = ()              # the constant-frequency fit's components merged into this mode
     n_taps: int = 0                    # decays of a repeated-tap record it was found in (0: one decay)
+    amplitude_dependence: tuple = ()   # what moves with the amplitude: "frequency", "damping"
 
     def to_json(self) -> dict:
         return {"frequency_hz": self.frequency_hz, "frequency_se_hz": self.frequency_se_hz,
@@ -147,7 +148,7 @@ class Mode:
                 "frequency_scatter_hz": self.frequency_scatter_hz,
                 "amplitude_dependent": self.amplitude_dependent, "n_segments": self.n_segments,
                 "close_to_hz": list(self.close_to_hz), "merged_hz": list(self.merged_hz),
-                "n_taps": self.n_taps}
+                "n_taps": self.n_taps, "amplitude_dependence": list(self.amplitude_dependence)}
 
 
 @dataclass(frozen=True)
@@ -793,7 +794,8 @@ def _segment_analysis(tt, y, modes, fs, fmin, fmax, quantity, progress=None):
     seg_dur = ls / fs
     tol = np.array([max(np.ptp([modes[k].frequency_hz for k in g]), 2.0 / seg_dur, 0.01 * fi)
                     for g, fi in zip(groups, f_init)])
-    per = [{"t_s": [], "frequency_hz": [], "frequency_se_hz": [], "damping_ratio": [], "amplitude_m": []}
+    per = [{"t_s": [], "frequency_hz": [], "frequency_se_hz": [], "damping_ratio": [], "damping_se": [],
+            "amplitude_m": []}
            for _ in groups]
     starts = []
     active = [True] * len(groups)
@@ -835,6 +837,7 @@ def _segment_analysis(tt, y, modes, fs, fmin, fmax, quantity, progress=None):
             per[j]["frequency_hz"].append(m.frequency_hz)
             per[j]["frequency_se_hz"].append(m.frequency_se_hz)
             per[j]["damping_ratio"].append(m.damping_ratio)
+            per[j]["damping_se"].append(m.damping_se)
             per[j]["amplitude_m"].append(m.amplitude * math.exp(-sig * mid))
     info = {"count": K, "length_s": ls / fs, "starts_s": starts}
     return groups, per, info
@@ -1140,6 +1143,34 @@ def _flag_close_pairs(modes, resolution_hz):
     return out
 
 
+def _damping_moves_with_amplitude(points) -> bool:
+    """The segments' damping ratios move with the amplitude (air or friction damping, a loosening clamp).
+
+    As :func:`_backbone` for the frequency: one constant damping ratio is refused (chi^2 above its 99 %
+    quantile, with the segments' own standard errors) *and* the slope of ``zeta`` against the amplitude is
+    more than :data:`BACKBONE_T` standard errors (weighted least squares, scaled by the fit's chi^2).
+    """
+    from scipy.stats import chi2 as chi2_dist
+
+    z = np.asarray(points.get("damping_ratio", []), float)
+    se = np.asarray(points.get("damping_se", []), float)
+    A = np.asarray(points.get("amplitude_m", []), float)
+    K = z.size
+    if K < 3 or se.size != K or not np.all(se > 0):
+        return False
+    w = 1.0 / se**2
+    zw = float(np.sum(w * z) / np.sum(w))
+    if float(np.sum(w * (z - zw) ** 2)) <= chi2_dist.ppf(0.99, K - 1):
+        return False
+    X = np.column_stack([np.ones(K), A])
+    sw = np.sqrt(w)
+    coef, *_ = np.linalg.lstsq(X * sw[:, None], z * sw, rcond=None)
+    r = z - X @ coef
+    s2 = max(1.0, float(np.sum(w * r**2)) / max(K - 2, 1))
+    cov = s2 * np.linalg.pinv((X * w[:, None]).T @ X)
+    return bool(abs(coef[1]) > BACKBONE_T * math.sqrt(cov[1, 1]))
+
+
 def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float | None = None,
              order: int | None = None, label: str = "record", quantity: str = "displacement",
              t_start: float | None = None, t_end: float | None = None, find_start: bool = True,
@@ -1290,6 +1321,7 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
         new = [] if seg_info is not None else list(ms)
         for g, pts in zip(groups, per):
             bb = _backbone(pts)
+            bb["damping_amplitude_dependent"] = _damping_moves_with_amplitude(pts)
             comps = [ms[k] for k in g]
             if len(g) > 1 and bb["amplitude_dependent"]:
                 # one mode whose frequency moves with its amplitude, split by a constant-frequency fit
@@ -1306,7 +1338,8 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
                                # the first segment's amplitude, carried back to the record's start
                                "amplitude": float(bb["amplitude_m"][0] * math.exp(
                                    2 * math.pi * fbar * float(np.mean(zk)) * bb["t_s"][0])),
-                               "amplitude_dependent": True, "n_segments": bb["n_segments"],
+                               "amplitude_dependent": True, "amplitude_dependence": ("frequency",),
+                               "n_segments": bb["n_segments"],
                                "merged_hz": tuple(m.frequency_hz for m in comps)})
                 bb_mode = [mode]
                 bb["mode_frequency_hz"] = fbar
@@ -1318,8 +1351,11 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
                     if extra > 0:
                         kw.update(frequency_se_hz=float(math.sqrt(m.frequency_se_hz**2 + extra)),
                                   frequency_scatter_hz=float(math.sqrt(extra)))
-                    if len(g) == 1 and bb["amplitude_dependent"]:
+                    if len(g) == 1 and (bb["amplitude_dependent"] or bb["damping_amplitude_dependent"]):
                         kw["amplitude_dependent"] = True
+                        kw["amplitude_dependence"] = tuple(
+                            q for q, on in (("frequency", bb["amplitude_dependent"]),
+                                            ("damping", bb["damping_amplitude_dependent"])) if on)
                     if len(g) > 1:
                         kw["close_to_hz"] = tuple(c.frequency_hz for c in comps if c is not m)
                     bb_mode.append(Mode(**{**m.__dict__, **kw}))

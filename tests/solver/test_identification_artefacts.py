@@ -137,3 +137,21 @@ def test_a_close_pair_is_flagged_and_a_separate_mode_is_not():
     assert any(abs(x - c.frequency_hz) < 1e-9 for x in b.close_to_hz)
     assert any(abs(x - b.frequency_hz) < 1e-9 for x in c.close_to_hz)
     assert a.close_to_hz == ()
+
+
+def test_a_damping_that_falls_with_the_amplitude_is_one_mode_flagged():
+    """Air drag ``c |v| v`` on a 20 Hz oscillator (integrated here): the equivalent damping ratio falls with
+    the amplitude; a linear one of the same frequency is not flagged."""
+    from scipy.integrate import solve_ivp
+
+    t = np.arange(int(10 * FS)) / FS
+    w0, z0 = 2 * math.pi * 20.0, 0.002
+    rng = np.random.default_rng(8)
+    for drag, flagged in ((40.0, True), (0.0, False)):
+        sol = solve_ivp(lambda _, u: [u[1], -2 * z0 * w0 * u[1] - drag * abs(u[1]) * u[1] - w0**2 * u[0]],
+                        (0.0, t[-1]), [0.0, 1e-3 * w0], t_eval=t, rtol=1e-10, atol=1e-14)
+        ident = identify(t, sol.y[0] + rng.normal(0, 1e-7, t.size))
+        near_20 = [m for m in ident.structural if abs(m.frequency_hz / 20.0 - 1) < 0.1]
+        assert len(near_20) == 1, [m.frequency_hz for m in ident.modes]
+        assert near_20[0].amplitude_dependent is flagged
+        assert ("damping" in near_20[0].amplitude_dependence) is flagged

@@ -67,9 +67,9 @@ RECORD_SUFFIXES = (".csv", ".txt", ".tsv", ".dat", ".uff", ".unv", ".lvm")
 _MANIFEST_KEYS = {"title", "source", "scenario", "params", "record", "description"}
 _RECORD_KEYS = {"name", "file", "frequencies_hz", "frequencies_se_hz", "damping_ratio", "cables", "params",
                 "material", "description", "quantity", "t_start", "t_end", "fmin", "fmax", "max_modes",
-                "time_column", "signal_column", "time_unit", "signal_scale"}
+                "time_column", "signal_column", "time_unit", "signal_scale", "clip_range"}
 _FILE_ONLY_KEYS = ("quantity", "t_start", "t_end", "fmin", "fmax", "max_modes", "time_column", "signal_column",
-                   "time_unit", "signal_scale")
+                   "time_unit", "signal_scale", "clip_range")
 #: what a record's samples may measure: the identification's quantities and ``strain`` (dimensionless, a gauge's
 #: reading: the same poles as the displacement, amplitudes in strain, not tip metres)
 RECORD_QUANTITIES = QUANTITIES + ("strain",)
@@ -98,6 +98,7 @@ class Record:
     fmin: float | None = None         # band of identification [Hz] (None: 0 and the band found in the spectrum)
     fmax: float | None = None
     max_modes: int | None = None      # most components kept (None: identification's default)
+    clip_range: tuple[float, float] | None = None  # the instrument's rails in the signal's SI units (None: found)
     time_base: TimeBase | None = None  # the fitted uniform time axis and the stamps' jitter
     reading: dict | None = None        # how the file was read: columns, time unit, scale, gaps (read_record)
 
@@ -110,6 +111,8 @@ class Record:
                "fmin": self.fmin, "fmax": self.fmax}
         if self.max_modes is not None:
             out["max_modes"] = self.max_modes
+        if self.clip_range is not None:
+            out["clip_range"] = self.clip_range
         return out
 
     @property
@@ -743,7 +746,24 @@ def _record_options(r, where: str, t: np.ndarray) -> dict:
     mm = r.get("max_modes")
     if mm is not None and (isinstance(mm, bool) or not isinstance(mm, int) or not 1 <= mm <= MAX_MODES_LIMIT):
         raise ParameterError(f"{where}.max_modes", f"must be an integer from 1 to {MAX_MODES_LIMIT}, got {mm!r}")
-    return {"quantity": q, "t_start": ts, "t_end": te, "fmin": fmin, "fmax": fmax, "max_modes": mm}
+    return {"quantity": q, "t_start": ts, "t_end": te, "fmin": fmin, "fmax": fmax, "max_modes": mm,
+            "clip_range": _clip_range(r, where)}
+
+
+def _clip_range(r, where: str) -> tuple[float, float] | None:
+    """``clip_range = [low, high]``: the instrument's rails in the file's units (ADC counts, g: before
+    ``signal_scale``), returned in the signal's SI units; a sample on or beyond a rail is clipped."""
+    if "clip_range" not in r:
+        return None
+    c = r["clip_range"]
+    if not isinstance(c, list) or len(c) != 2:
+        raise ParameterError(f"{where}.clip_range", f"must be a list [low, high] of the instrument's rails, got {c!r}")
+    low, high = (check_number(f"{where}.clip_range[{j}]", v) for j, v in enumerate(c))
+    if not low < high:
+        raise ParameterError(f"{where}.clip_range", f"low must be below high, got [{low:g}, {high:g}]")
+    scale = float(r.get("signal_scale", 1.0))
+    a, b = sorted((low * scale, high * scale))
+    return (a, b)
 
 
 def _list_record(r, where, name, rig, material, i, list_se_pct=DEFAULT_LIST_SE_PCT) -> Record:

@@ -155,3 +155,33 @@ def test_a_damping_that_falls_with_the_amplitude_is_one_mode_flagged():
         assert len(near_20) == 1, [m.frequency_hz for m in ident.modes]
         assert near_20[0].amplitude_dependent is flagged
         assert ("damping" in near_20[0].amplitude_dependence) is flagged
+
+
+def test_a_stated_clip_range_in_adc_counts_reaches_the_identification_through_the_manifest(tmp_path):
+    """``clip_range = [low, high]`` in the file's units (a 10-bit converter's counts 0 and 1023, before
+    ``signal_scale``): its rails, scaled to SI, leave the clipped start out. Without the key the same counts,
+    clipped on few peaks (fewer than the rails found by themselves need), are analysed whole."""
+    from cablelink.solver.calibration import measured_records
+    from cablelink.solver.records import load_manifest
+
+    fs, scale = 2000.0, 2e-6                                 # metres per count
+    t = np.arange(int(6 * fs)) / fs
+    counts = np.round(512 + decay(t, [20.0], [0.02], [1.0]) * 560 + np.random.default_rng(8).normal(0, 0.4, t.size))
+    clipped = np.clip(counts, 0, 1023)
+    rails = np.flatnonzero((clipped == 0) | (clipped == 1023))
+    assert rails.size > 0 and find_clipping(clipped) is None      # two flattened peaks: too few to be found alone
+    (tmp_path / "adc.csv").write_text("time_s,counts\n" + "\n".join(f"{a:.6f},{b:.0f}" for a, b in zip(t, clipped)))
+    base = ('[params]\ncables = false\nEI = 0.31\nrho = 0.39\nL = 0.3\nmp = 0.0\nJp = 0.0\n[[record]]\n'
+            f'name = "adc"\nfile = "adc.csv"\nsignal_column = "counts"\nsignal_scale = {scale}\n')
+    (tmp_path / "stated.toml").write_text(base + "clip_range = [0, 1023]\n")
+    (rec,) = load_manifest(tmp_path / "stated.toml").records
+    assert rec.clip_range == pytest.approx((0.0, 1023 * scale))
+    (ident,) = [m.identification for m in measured_records(load_manifest(tmp_path / "stated.toml"))]
+    assert ident.clipped is not None and ident.clipped["count"] == rails.size
+    assert ident.window_s[0] > t[rails[-1]]
+    (tmp_path / "unstated.toml").write_text(base)
+    (plain,) = [m.identification for m in measured_records(load_manifest(tmp_path / "unstated.toml"))]
+    assert plain.clipped is None
+    (tmp_path / "bad.toml").write_text(base + "clip_range = [1023, 0]\n")
+    with pytest.raises(ParameterError, match="clip_range"):
+        load_manifest(tmp_path / "bad.toml")

@@ -107,8 +107,8 @@ class Record:
         """Keyword arguments of :func:`solver.identification.identify` this record asks for (a strain record
         is identified as a displacement: a gauge's strain is a fixed combination of the modal coordinates, so
         its poles are theirs and its amplitudes stay strain)."""
-        out = {"quantity": "displacement" if self.quantity == "strain" else self.quantity, "t_start": self.t_start, "t_end": self.t_end,
-               "fmin": self.fmin, "fmax": self.fmax}
+        out: dict[str, object] = {"quantity": "displacement" if self.quantity == "strain" else self.quantity,
+                                  "t_start": self.t_start, "t_end": self.t_end, "fmin": self.fmin, "fmax": self.fmax}
         if self.max_modes is not None:
             out["max_modes"] = self.max_modes
         if self.clip_range is not None:

@@ -192,16 +192,57 @@ def test_openapi_has_examples_and_limits(client):
     assert req.get("examples")
 
 
-def test_frequencies_off_the_event_loop(client):
-    """Many concurrent requests all succeed (solver work runs in the threadpool)."""
-    out = []
+def test_frequencies_off_the_event_loop(monkeypatch):
+    """The solver runs off the event loop: while a frequency query is being solved, the server still answers
+    another request (/api/health), and the solver's thread has no running event loop.
 
-    def one():
-        out.append(client.post("/api/frequencies", json={"params": {"k": 1000}}).status_code)
-    ts = [threading.Thread(target=one) for _ in range(16)]
-    [t.start() for t in ts]
-    [t.join() for t in ts]
-    assert out == [200] * 16
+    The solver is held (``encode`` waits for the test's release) until /api/health has been answered: on the
+    event loop it would hold the loop, /api/health would wait for the hold to time out, and the test fails."""
+    import asyncio
+
+    import cablelink.server.api.frequencies as freq_router
+
+    real = freq_router.encode
+    solving, released = threading.Event(), threading.Event()
+    seen = []                       # (on the event loop?, released before its hold timed out?) per slow solve
+
+    def held_encode(rig, modes):
+        try:
+            asyncio.get_running_loop()
+            on_loop = True
+        except RuntimeError:
+            on_loop = False
+        if rig.k == 1234.5:
+            solving.set()
+            seen.append((on_loop, released.wait(HOLD_S)))
+        return real(rig, modes)
+
+    monkeypatch.setattr(freq_router, "encode", held_encode)
+    with TestClient(create_app(viser_port=None)) as c:
+        slow = []
+        thread = threading.Thread(target=lambda: slow.append(
+            c.post("/api/frequencies", json={"params": {"k": 1234.5}}).status_code))
+        thread.start()
+        assert solving.wait(60), "the held frequency query never reached the solver"
+        health = c.get("/api/health")         # answered while the solver is held, if the loop is free
+        released.set()
+        thread.join(60)
+        assert health.status_code == 200
+        assert slow == [200]
+        assert seen == [(False, True)], (
+            f"the solver ran on the event loop (its thread had a running loop: {seen[0][0]}), or /api/health "
+            f"waited for the held solver ({HOLD_S} s) before it was answered (released in time: {seen[0][1]})")
+        # many concurrent queries all answered
+        out = []
+        ts = [threading.Thread(target=lambda i=i: out.append(
+            c.post("/api/frequencies", json={"params": {"k": 1000 + i}}).status_code)) for i in range(16)]
+        [t.start() for t in ts]
+        [t.join() for t in ts]
+        assert out == [200] * 16
+
+
+#: how long the held solver waits for the test's release [s]: the test fails after it if the loop is held
+HOLD_S = 20.0
 
 
 def test_repeated_query_answered_from_its_bytes(monkeypatch):

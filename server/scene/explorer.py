@@ -66,6 +66,7 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
         self.T_max = 1.0                # top of the tension colour scale [N]
         self.view = "top"
         self._framed = None             # (aspect, camera position) of the last framing
+        self._framing_lock = threading.Lock()   # one framing at a time (SceneObjects.frame_view)
         self._sent: dict = {}           # last content sent per handle (send only what changed)
         self._recomputing = False       # one computation at a time per browser ...
         self._recompute_pending = False  # ... and at most one more, with the latest controls

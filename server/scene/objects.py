@@ -182,21 +182,26 @@ class SceneObjects:
         return math.pi / 2 if self.w_show.value == "manoeuvre" else 0.0
 
     def frame_view(self, view: str | None = None):
-        """Frame the camera on the rig's swept area, from above ("top") or obliquely."""
-        self.view = view or self.view
-        cam = self.client.camera
-        try:
-            aspect, fov = float(cam.aspect), float(cam.fov)
-        except AssertionError:          # no camera message yet
-            aspect, fov = 1.3, math.radians(60)
-        if not (aspect > 0 and fov > 0):
-            aspect, fov = 1.3, math.radians(60)
-        pose = geo.frame_camera(self.rig, self.view, aspect, fov, self._theta_max())
-        self._framed = (aspect, np.asarray(pose.position, float))
-        try:
-            self.set_camera(pose.position, pose.look_at, pose.up)
-        except Exception:
-            log.debug("camera not set", exc_info=True)
+        """Frame the camera on the rig's swept area, from above ("top") or obliquely.
+
+        One framing at a time (each camera message with a new aspect starts one, in its own thread): the
+        framing remembered in ``_framed`` must be the one sent last, or the browser's camera, at the framing
+        sent before, looks moved by the user and is never framed for its aspect again."""
+        with self._framing_lock:
+            self.view = view or self.view
+            cam = self.client.camera
+            try:
+                aspect, fov = float(cam.aspect), float(cam.fov)
+            except AssertionError:          # no camera message yet
+                aspect, fov = 1.3, math.radians(60)
+            if not (aspect > 0 and fov > 0):
+                aspect, fov = 1.3, math.radians(60)
+            pose = geo.frame_camera(self.rig, self.view, aspect, fov, self._theta_max())
+            self._framed = (aspect, np.asarray(pose.position, float))
+            try:
+                self.set_camera(pose.position, pose.look_at, pose.up)
+            except Exception:
+                log.debug("camera not set", exc_info=True)
 
     def _share_pool_frame(self):
         threading.Thread(target=self.frame_view, name="cablelink-frame", daemon=True).start()

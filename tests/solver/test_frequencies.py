@@ -153,11 +153,26 @@ def test_chi_as_fig5_describes_it():
     assert np.all(chis["aluminium"] > np.maximum(chis["steel"], chis["copper"]))
 
 
-def test_nondimensional_groups():
-    nd = nondimensional(PAPER_RIG)
-    assert nd["Mp"] == pytest.approx(0.01 / (0.164 * 0.6))
-    assert nd["K"] == pytest.approx(3700 * 0.216 / 0.1775)
-    assert paper_cable_spring(PAPER_RIG) == pytest.approx(3700 * 0.01 / 0.37)
+def test_nondimensional_groups_are_what_the_frequencies_depend_on():
+    """Eq. 39's groups (Mp, Gamma_p, K) and the cable spring checked against the solver, not restated: a rig
+    with every length s times, rho r times and EI c times, and mp, Jp, k scaled to keep its dynamics similar
+    (a mass as rho L, an inertia as rho L^3, a spring as EI/L^3), has the same groups, a cable spring c/s^3
+    times, and every frequency sqrt(c/(r s^4)) times the paper rig's, as the frequency equation answers it."""
+    s, r, c = 1.7, 0.6, 2.3
+    rig = PAPER_RIG
+    similar = rig.replace(L=s * rig.L, D=s * rig.D, rho=r * rig.rho, EI=c * rig.EI, mp=r * s * rig.mp,
+                          Jp=r * s**3 * rig.Jp, k=c / s**3 * rig.k)
+    f, f_similar = natural_frequencies(rig, 5), natural_frequencies(similar, 5)
+    assert np.allclose(f_similar, math.sqrt(c / (r * s**4)) * np.asarray(f), rtol=1e-9, atol=0)
+    groups, groups_similar = nondimensional(rig), nondimensional(similar)
+    assert set(groups) == {"Mp", "Gamma_p", "K"}
+    for name, value in groups.items():
+        assert groups_similar[name] == pytest.approx(value, rel=1e-12), name
+    # and they are not invariant under a change the frequencies do see (each group moves with its own value)
+    for name, changed in (("Mp", rig.replace(mp=2 * rig.mp)), ("Gamma_p", rig.replace(Jp=2 * rig.Jp)),
+                          ("K", rig.replace(k=2 * rig.k))):
+        assert nondimensional(changed)[name] == pytest.approx(2 * groups[name], rel=1e-12), name
+    assert paper_cable_spring(similar) == pytest.approx(c / s**3 * paper_cable_spring(rig), rel=1e-12)
 
 
 # ---------------------------------------------------------------- classical beams

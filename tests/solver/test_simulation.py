@@ -219,12 +219,37 @@ def test_outputs_and_frames():
     assert js["columns"] == list(CSV_COLUMNS)
 
 
-def test_torque_drive_tracks_the_profile():
-    res = simulate(STEEL, duration=2.0, drive="torque", fs=200.0, modes=6)
-    assert res.theta_rad[-1] == pytest.approx(math.pi / 2, rel=1e-2)
-    ang = simulate(STEEL, duration=2.0, fs=200.0)
-    peak = np.max(np.abs(ang.tip_m))
-    assert np.max(np.abs(res.tip_m)) == pytest.approx(peak, rel=0.2)
+def test_torque_drive_tracks_the_profile_as_its_servo_law_says():
+    """The torque drive's tracking error e = theta_r - theta is what its control law makes of the link's pull.
+
+    With the feed-forward J theta_r'' and the PD servo (kp, kd) on the rigid inertia J (solver/simulation/
+    torque.py), the hub's equation J theta'' + b.q'' = tau_m gives  J e'' + kd e' + kp e = b.q''  (up to the
+    spin terms q^T Sc q / J ~ (tip/L)^2 ~ 1e-4): the error is the link's coupling b.q'' through the servo's
+    second-order filter 1/(J s^2 + kd s + kp), integrated here by scipy's lsim. Measured on the drive's own
+    q'' (a centred difference at 2 kHz: a relative error (omega h)^2/6 < 1e-3 on the modes that carry b.q''),
+    and, to first order, on the angle drive's q'': there the error's peak is the same within the change the
+    error itself makes to the link's motion (a few per cent: the tip moves by 5 % of its peak between the two
+    drives)."""
+    from scipy.signal import lsim
+
+    from cablelink.solver.simulation.torque import servo_gains
+
+    fs, duration = 2000.0, 2.0
+    res = simulate(STEEL, duration=duration, drive="torque", fs=fs, modes=6)
+    ang = simulate(STEEL, duration=duration, fs=fs, modes=6)
+    t = res.time_s
+    error = Manoeuvre().theta(t) - res.theta_rad
+    kp, kd, J = servo_gains(res.model, None, None)
+    b = res.model.b
+
+    def servo_error(qd):
+        coupling = np.gradient(qd, t, axis=0) @ b
+        return lsim(([1.0], [J, kd, kp]), coupling, t)[1]
+
+    own = servo_error(res.qd)
+    assert np.max(np.abs(error - own)) < 5e-3 * np.max(np.abs(own))
+    first_order = servo_error(ang.qd)
+    assert np.max(np.abs(error)) == pytest.approx(np.max(np.abs(first_order)), rel=0.05)
 
 
 def test_torque_drive_without_the_rotating_frame_term_tracks_the_angle_drive():
@@ -239,11 +264,42 @@ def test_torque_drive_without_the_rotating_frame_term_tracks_the_angle_drive():
     assert np.max(np.abs(res.tip_m - ang.tip_m)) < 0.02 * np.max(np.abs(ang.tip_m))
 
 
+def test_centrifugal_stiffening_is_the_southwell_coefficients():
+    """``centrifugal=True``'s matrix G_c (the axial tension N(s) = theta'^2 rho (L^2 - s^2)/2 through v'^2) on
+    the bare uniform cantilever: omega^2 = omega_0^2 + K_n Omega^2 to first order, K_n = G_c[n, n] in the
+    mass-normalised modes, the Southwell coefficients of the rotating cantilever with no hub radius: 1.1933
+    for mode 1 (the classical value, e.g. Wright, Smith, Thompson and Worley 1982), and for modes 1-3 the
+    integral on the closed-form modes (cosh - cos) by adaptive quadrature, not the model's shapes and rule."""
+    from scipy.integrate import quad
+
+    rig = Rig(cables=False, mp=0.0, Jp=0.0, e=0.0)
+    Gc = ModalModel(rig, 3, centrifugal=True).Gc
+    assert Gc[0, 0] == pytest.approx(1.1933, abs=5e-5)
+    L = rig.L
+    for n, beta_L in enumerate((1.8751040687119611, 4.6940911329741745, 7.8547574382376126)):
+        beta = beta_L / L
+        sigma = (math.cosh(beta_L) + math.cos(beta_L)) / (math.sinh(beta_L) + math.sin(beta_L))
+
+        def shape(s, d=0):        # the clamped-free mode and its slope (d = 1)
+            if d == 0:
+                return math.cosh(beta * s) - math.cos(beta * s) - sigma * (math.sinh(beta * s) - math.sin(beta * s))
+            return beta * (math.sinh(beta * s) + math.sin(beta * s) - sigma * (math.cosh(beta * s) - math.cos(beta * s)))
+
+        mass = quad(lambda s: rig.rho * shape(s) ** 2, 0, L, epsabs=0, epsrel=1e-12)[0]
+        tension = quad(lambda s: rig.rho * (L**2 - s**2) / 2 * shape(s, 1) ** 2, 0, L, epsabs=0, epsrel=1e-12)[0]
+        assert Gc[n, n] == pytest.approx(tension / mass, rel=1e-8), n
+
+
 def test_centrifugal_option_is_small_for_this_manoeuvre():
+    """On the paper's manoeuvre the stiffening changes the tip by less than its quasi-static size, the largest
+    G_c[0, 0] theta'^2 / omega_1^2 of the move (1 %: the spin is slow against the first mode), and by something."""
     a = simulate(STEEL, duration=2.0)
     b = simulate(STEEL, duration=2.0, centrifugal=True)
     change = np.max(np.abs(b.tip_m - a.tip_m)) / np.max(np.abs(a.tip_m))
-    assert 0 < change < 0.05
+    rate = np.array([Manoeuvre().rate(float(x)) for x in a.time_s])
+    omega_1 = 2 * math.pi * b.modal_frequencies_hz[0]
+    quasi_static = float(np.max(b.model.Gc[0, 0] * rate**2)) / omega_1**2
+    assert 1e-2 * quasi_static < change < quasi_static, (change, quasi_static)
 
 
 @pytest.mark.parametrize("kw,name", [

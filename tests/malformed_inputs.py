@@ -1,4 +1,4 @@
-"""Malformed calibration inputs, shared by the command-line (tests/solver/test_calibration.py) and the
+"""Malformed calibration inputs, shared by the command-line (tests/server/test_calibrate_cli.py) and the
 REST API (tests/server/test_reliability.py) tables: each case builds one broken manifest or record and
 names the one line of error it must give."""
 from __future__ import annotations

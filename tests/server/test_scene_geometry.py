@@ -77,7 +77,7 @@ def test_fe_mode_shapes_of_located_effects_match_the_exact_segmented_solver(loca
     slope_L = fe(rig.L, 1)[0, 0]
     energy = (np.trapezoid(rig.rho * m1**2, s) + rig.mp * (m1[-1] + rig.e * slope_L) ** 2
               + rig.Jp * slope_L**2 + rig.m_s * np.interp(rig.s_m, s, m1) ** 2)
-    assert energy == pytest.approx(1.0, rel=0.03)
+    assert energy == pytest.approx(1.0, rel=1e-5)       # the trapezoid rule's h^2 error on 200 points: ~1e-6
 
 
 def test_a_hinge_shows_as_a_kink_in_the_drawn_shape():

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from waiting import BUDGET_S, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 SHOTS = ROOT / "docs" / "screenshots"
@@ -43,7 +44,7 @@ def shot(page, name: str, **kwargs):
         # viser's notice about software WebGL (a GPU-less Chromium) is not what a classroom sees
         page.evaluate("() => document.querySelectorAll('.mantine-Notification-root').forEach(n => "
                       "{ if (n.textContent.includes('WebGL')) n.remove(); })")
-        page.wait_for_timeout(500)
+        page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
         page.screenshot(path=str(SHOTS / name), **kwargs)
 
 
@@ -64,11 +65,7 @@ def servers():
     server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
-    for _ in range(200):
-        if server.started:
-            break
-        time.sleep(0.05)
-    assert server.started
+    wait_until("the REST app's server to start", lambda: server.started)
     yield {"http": f"http://127.0.0.1:{port}", "viser": f"http://127.0.0.1:{vport}", "app": app, "vport": vport,
            "scene": scene}
     server.should_exit = True
@@ -100,6 +97,7 @@ class Page:
 
     def __init__(self, browser, url, size=(1400, 900)):
         self.page = browser.new_page(viewport={"width": size[0], "height": size[1]})
+        self.page.set_default_timeout(1000 * BUDGET_S)      # playwright's own waits (click, hover: 30 s) too
         self.size = size
         self.errors = []
         self.page.on("console", lambda m: self.errors.append(m.text) if m.type == "error" else None)
@@ -124,25 +122,31 @@ class Page:
         p = self.plots()
         return p[0][:2] if p and len(p[0]) >= 2 else None
 
-    def wait_plots(self, timeout=60):
-        end = time.time() + timeout
-        while time.time() < end:
-            p = self.freq_plot()
-            if p and p[1]:
-                return p
-            time.sleep(0.1)
-        raise AssertionError("the frequency plot never appeared")
+    def wait_plots(self, timeout=BUDGET_S):
+        return wait_until("the frequency plot (with cables) in the page", self.freq_plot, lambda p: p and p[1],
+                          timeout, every=0.1)
+
+    def wait_plot(self, target, timeout=BUDGET_S):
+        """Until the frequency plot in the page is ``target`` ([without cables, with cables], solver_freqs)."""
+        return wait_until(f"the frequency plot to show {target}", self.freq_plot, lambda p: p == target, timeout)
 
     def text(self):
         return self.page.inner_text("body")
 
-    def wait_text(self, pattern, timeout=10):
-        end = time.time() + timeout
-        while time.time() < end:
-            if re.search(pattern, self.text()):
-                return
-            time.sleep(0.05)
-        raise AssertionError(f"{pattern!r} never shown")
+    def wait_text(self, pattern, timeout=BUDGET_S):
+        wait_until(f"{pattern!r} in the page", self.text, lambda text: re.search(pattern, text), timeout)
+
+    def painted(self):
+        """Two animation frames of the page: what it has received is on the canvas (the second frame starts
+        after the first has been painted)."""
+        self.page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+
+    def wait_drawn(self, e, timeout=BUDGET_S):
+        """Until the page shows the frame the explorer drew last, painted: the status line goes in the same
+        batch as the scene's objects, after them, so once the page shows it the objects have arrived."""
+        line = e.status.content.split("\n")[0]
+        wait_until(f"the page's status line {line!r}", self.text, lambda text: line in text, timeout)
+        self.painted()
 
     def close_notifications(self, wait=3.0):
         """Close viser's notices (the software-WebGL warning of a GPU-less Chromium covers the scene)."""
@@ -161,8 +165,9 @@ class Page:
             time.sleep(0.2)
 
     def tab(self, name):
-        self.page.get_by_role("tab", name=name).click()
-        time.sleep(0.3)
+        tab = self.page.get_by_role("tab", name=name)
+        tab.click()
+        wait_until(f"the tab {name!r} selected", lambda: tab.get_attribute("aria-selected"), lambda v: v == "true")
 
     def button(self, name):
         self.page.get_by_role("button", name=name, exact=True).first.click()
@@ -181,13 +186,10 @@ def explorers(servers):
 
 def explorer_of(servers, before):
     """The explorer of the browser that connected after ``before`` (a set of explorers)."""
-    end = time.time() + 60
-    while time.time() < end:
-        new = [e for e in explorers(servers) if e not in before]
-        if new and new[0].shapes is not None:
-            return new[0]
-        time.sleep(0.1)
-    raise AssertionError("no explorer for the new page")
+    def new():
+        return [e for e in explorers(servers) if e not in before]
+    return wait_until("the new page's explorer with its mode shapes", new,
+                      lambda found: found and found[0].shapes is not None, every=0.1)[0]
 
 
 def open_explorer(servers, browser, size=(1280, 720)):
@@ -211,9 +213,12 @@ def _thumb(page, value):
 
 def modebar_titles(page) -> list:
     """The buttons of plotly's mode bars in the page (rendered on the first hover, so hover each plot)."""
-    for plot in page.locator(".js-plotly-plot").all():
+    plots = page.locator(".js-plotly-plot").all()
+    for plot in plots:
         plot.hover()
-    page.wait_for_timeout(300)
+    wait_until(f"a mode bar in each of the {len(plots)} plots",
+               lambda: page.evaluate("() => document.querySelectorAll('.js-plotly-plot .modebar').length"),
+               lambda n: n >= len(plots))
     return page.evaluate("() => Array.from(document.querySelectorAll('.modebar [data-title]'))"
                          ".map(n => n.getAttribute('data-title'))")
 
@@ -294,19 +299,28 @@ def status_states(text: str) -> tuple[str, str]:
     return m.group(1), m.group(2)
 
 
-def wait_framed(pg: Page, e, seconds: float = 20.0) -> None:
+def framing_state(pg: Page, e) -> dict:
+    """The canvas's aspect in the page, the camera the browser reported and the explorer's last framing."""
+    w, h = pg.page.evaluate("() => { const c = document.querySelector('canvas'); return [c.clientWidth, c.clientHeight]; }")
+    cam, framed = e.client.camera, e._framed
+    return {"canvas_aspect": w / h if h else None, "camera_aspect": float(cam.aspect),
+            "camera_position": [round(float(x), 4) for x in cam.position],
+            "framed_aspect": None if framed is None else framed[0],
+            "framed_position": None if framed is None else [round(float(x), 4) for x in framed[1]]}
+
+
+def is_framed(s: dict) -> bool:
+    return s["canvas_aspect"] is not None and s["framed_aspect"] is not None \
+        and abs(s["camera_aspect"] / s["canvas_aspect"] - 1) < 0.03 \
+        and abs(s["framed_aspect"] / s["camera_aspect"] - 1) < 0.03 \
+        and np.allclose(s["camera_position"], s["framed_position"], atol=1e-3)
+
+
+def wait_framed(pg: Page, e, seconds: float = BUDGET_S) -> None:
     """Until the browser's camera is the explorer's framing for the canvas's real aspect: the pixel tests
     project with the camera the browser reports, and a reframe in the middle of them moves every cable."""
-    end = time.time() + seconds
-    while time.time() < end:
-        w, h = pg.page.evaluate("() => { const c = document.querySelector('canvas'); return [c.clientWidth, c.clientHeight]; }")
-        cam, framed = e.client.camera, e._framed
-        if h and framed is not None and abs(float(cam.aspect) / (w / h) - 1) < 0.03 \
-                and abs(framed[0] / float(cam.aspect) - 1) < 0.03 \
-                and np.allclose(np.asarray(cam.position, float), framed[1], atol=1e-3):
-            return
-        time.sleep(0.1)
-    raise AssertionError("the browser's camera never settled on the explorer's framing")
+    wait_until("the browser's camera on the explorer's framing for the canvas's aspect",
+               lambda: framing_state(pg, e), is_framed, seconds, every=0.1)
 
 
 def rendered_cables(pg: Page, e):
@@ -331,7 +345,9 @@ def paused_cables_match_their_labels(pg: Page, e) -> None:
         with e.lock:
             e.t = float(run.frame_t[i]) - 1.0 / 30.0 + 1e-6
         pg.button("step")                     # the page's step: one frame on, to frame i
-        time.sleep(1.2)
+        wait_until(f"the explorer at frame {i} (t = {run.frame_t[i]:.4f} s) after the page's step",
+                   lambda: e.t, lambda t: abs(t - float(run.frame_t[i])) < 1e-3)
+        pg.wait_drawn(e)
         states, looks, _ = rendered_cables(pg, e)     # paused: nothing changes during the screenshot
         assert "paused" in pg.text()
         assert states == looks and looks[0] != looks[1], (states, looks, e.t)

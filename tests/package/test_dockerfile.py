@@ -20,6 +20,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from waiting import BUDGET_S
 
 
 
@@ -151,12 +152,12 @@ def _get(url: str) -> bytes:
     return urllib.request.urlopen(url, timeout=10).read()
 
 
-def _wait_json(url: str, timeout: float = 30.0):
-    end = time.time() + timeout
+def _wait_json(url: str, timeout: float = BUDGET_S):
+    end = time.monotonic() + timeout
     while True:
         try:
             return json.loads(_get(url))
-        except OSError:
-            if time.time() > end:
-                raise
+        except OSError as err:
+            if time.monotonic() > end:
+                raise AssertionError(f"waited {timeout:g} s for {url} to answer; last seen: {err!r}") from err
             time.sleep(0.2)

@@ -27,9 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser_support import (ROOT, SIZES, TEACHER_CODE, Page, _thumb, in_view, modebar_titles, open_explorer,
+from browser_support import (BUDGET_S, ROOT, SIZES, TEACHER_CODE, Page, _thumb, in_view, modebar_titles, open_explorer,
                              paused_cables_match_their_labels, project, rendered_cables, saturated, shot,
-                             solver_freqs, wait_framed)
+                             solver_freqs, wait_framed, wait_until)
 
 pytestmark = pytest.mark.browser
 
@@ -65,14 +65,12 @@ def test_one_screen_slider_and_plot_and_a_rig_that_fills_the_view(servers, brows
         assert pg.page.evaluate("() => document.scrollingElement.scrollTop") == 0
         # the rig at rest (manoeuvre paused at t = 0): its drawn extent from the rendered pixels
         pg.button("pause")
-        end = time.time() + 5
-        while time.time() < end and e.playing:
-            time.sleep(0.05)
-        assert not e.playing
+        wait_until("the explorer paused by the page's button", lambda: e.playing, lambda playing: not playing)
+        wait_framed(pg, e)                          # the outline below is projected with the browser's camera
         with e.lock:
             e.t = 0.0
         e.draw(0.0, force_status=True)
-        time.sleep(1.0)
+        pg.wait_drawn(e)
         img = pg.canvas_image()
         h, w = img.shape[:2]
         mask = saturated(img)
@@ -107,13 +105,14 @@ def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, 
         e.w_speed.value = 0.2
         assert abs(float(e.w_speed.value) - 0.2) < 1e-9
         # playing: the page's status and the rendered cables at the same moment. A pass with no moment that
-        # agrees (under heavy load, at times no screenshot without a swap in 12 s) is sampled again, once, the
-        # camera settled first; the agreement asked of the pass that counts is unchanged. (The full runs' 0 of
+        # agrees is sampled again, once, the camera settled first; the agreement asked of the pass that counts
+        # is unchanged. A pass samples until it has 8 moments and 2 with the cables apart, within the wait
+        # budget (at load 24 on the 2 cores a screenshot took 6 s: 12 s gave one moment). (The full runs' 0 of
         # ~60 was the cables drawn white-grey: see test_cable_colours_show_when_the_scene_was_drawn_before...)
         for attempt in range(2):
             differ = agree = samples = 0
-            end = time.time() + 12
-            while time.time() < end and (differ < 2 or samples < 8):
+            end = time.monotonic() + BUDGET_S
+            while time.monotonic() < end and (differ < 2 or samples < 8):
                 seen = rendered_cables(pg, e)
                 if seen is None:                      # a swap during the screenshot: no single moment
                     continue
@@ -153,7 +152,7 @@ def test_cable_colours_show_when_the_scene_was_drawn_before_the_first_frame(serv
     try:
         pg.close_notifications()
         wait_framed(pg, e)
-        time.sleep(1.0)
+        pg.painted()                                # the scene as created, drawn by the page
         first_frame.set()
         pg.button("pause")
         paused_cables_match_their_labels(pg, e)
@@ -190,7 +189,7 @@ def test_a_figure_purged_during_its_draw_is_no_page_error(servers, browser):
             two.remove();
             return out;
         }""")
-        time.sleep(0.5)
+        pg.painted()                                # a page error of the purged draw would be thrown by now
         assert drawn[0] == pytest.approx(3 * drawn[1], rel=1e-12)     # the last update is the one drawn
         assert pg.errors == [], pg.errors
     finally:
@@ -203,7 +202,8 @@ def test_slider_drag_final_value_within_300_ms_at_the_websocket(servers, browser
         thumb = _thumb(pg.page, 3700)
         box = thumb.bounding_box()
         x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-        time.sleep(1.0)
+        wait_until("the explorer idle (no computation running) before the drag", lambda: e._recomputing,
+                   lambda busy: not busy)
         pg.frames.clear()
         pg.page.mouse.move(x, y)
         drag_start = time.perf_counter()
@@ -218,22 +218,22 @@ def test_slider_drag_final_value_within_300_ms_at_the_websocket(servers, browser
         assert k_final > 3700
         target = solver_freqs(k=k_final)
         needle = json.dumps(target[1]).encode()        # as viser writes the figure's JSON
-        arrived = None
-        end = time.time() + 10
-        while time.time() < end and arrived is None:
-            for t, _, payload in list(pg.frames):
-                if needle in payload:
-                    arrived = t
-                    break
-            pg.page.wait_for_timeout(5)
-        assert arrived is not None, "the final figure never reached the websocket"
+
+        def arrival():
+            pg.page.wait_for_timeout(5)               # playwright delivers the frames while it waits
+            return next((t for t, _, payload in list(pg.frames) if needle in payload), None)
+
+        arrived = wait_until(f"the final figure (k = {k_final:g}) at the websocket", arrival,
+                             lambda t: t is not None, every=0.0)
         latency = max(0.0, arrived - released)
         # the page shows it too
-        end = time.time() + 10
-        while time.time() < end and pg.freq_plot() != target:
+
+        def plot_now():
             pg.page.wait_for_timeout(5)
+            return pg.freq_plot()
+
+        wait_until(f"the frequency plot to show {target}", plot_now, lambda p: p == target, every=0.0)
         on_screen = time.perf_counter() - released
-        assert pg.freq_plot() == target
         during = [(n, len(p)) for t, n, p in pg.frames if t >= drag_start]
         figure_frames = [(n, len(p)) for t, n, p in pg.frames if t >= drag_start and b'"type": "bar"' in p]
         largest_wire = max(n for n, _ in during)
@@ -261,23 +261,18 @@ def test_copper_scenario_shows_copper_and_the_clis_frequencies(servers, browser,
                        check=True, cwd=ROOT, capture_output=True)
         cli = json.loads(out.read_text())
         target = [[round(v, 6) for v in cli["without_cables_hz"]], [round(v, 6) for v in cli["with_cables_hz"]]]
-        end = time.time() + 15
-        while time.time() < end and pg.freq_plot() != target:
-            time.sleep(0.05)
-        assert pg.freq_plot() == target
+        pg.wait_plot(target)
         assert pg.page.input_value(f'[id="{e.w_material._impl.uuid}"]') == "copper"
         # choosing copper again changes nothing (the paper's scaling applied once)
         pg.page.click(f'[id="{e.w_material._impl.uuid}"]')
         pg.page.get_by_role("option", name="copper", exact=True).click()
-        time.sleep(1.5)
+        time.sleep(1.5)                 # a change that must not come has no state to wait for: the time it had
         assert pg.freq_plot() == target and e.rig.EI == pytest.approx(cli["params"]["EI"], rel=1e-12)
         # cables off changes the plot (the configuration drawn solid) and the cables' state
         pg.tab("Lesson")
         before = pg.page.evaluate("() => document.querySelector('.js-plotly-plot').data.map(t => t.line ? t.line.width : t.marker.color)")
         pg.page.click(f'[id="{e.w_cables._impl.uuid}"]')
-        end = time.time() + 10
-        while time.time() < end and "cable 1 (+D): off" not in pg.text():
-            time.sleep(0.05)
+        pg.wait_text(r"cable 1 \(\+D\): off")
         after = pg.page.evaluate("() => document.querySelector('.js-plotly-plot').data.map(t => t.line ? t.line.width : t.marker.color)")
         assert after != before and "cable 1 (+D): off" in pg.text()
         assert "small-deflection" in pg.text()          # copper without cables: 0.45 m of tip deflection
@@ -292,19 +287,14 @@ def test_located_effects_sliders_exact_frequencies_and_the_simulators_message(se
         pg.tab("Located")
         pg.page.click(f'[id="{e.w_point._impl.uuid}"]')
         target = solver_freqs(m_s=1e-3 * float(e.w_ms.value), s_m=float(e.w_sm.value))
-        end = time.time() + 15
-        while time.time() < end and pg.freq_plot() != target:
-            time.sleep(0.05)
-        assert pg.freq_plot() == target                           # the exact segmented solver
+        pg.wait_plot(target)                                      # the exact segmented solver
         pg.wait_text("does not model located effects yet")        # the simulator's own refusal, shown
         assert e.shapes_from_fe and e.mass.visible and not e.hinge.visible
         pg.page.click(f'[id="{e.w_hinge._impl.uuid}"]')
         target = solver_freqs(m_s=1e-3 * float(e.w_ms.value), s_m=float(e.w_sm.value),
                               k_s=10.0 ** float(e.w_ks.value), s_k=float(e.w_sk.value))
-        end = time.time() + 15
-        while time.time() < end and pg.freq_plot() != target:
-            time.sleep(0.05)
-        assert pg.freq_plot() == target and e.hinge.visible
+        pg.wait_plot(target)
+        assert e.hinge.visible
         # the mode shape animates (from the FE model) and the markers sit on the drawn link
         tips = []
         for _ in range(30):
@@ -340,7 +330,7 @@ def test_shaper_picker_draws_the_unshaped_link_the_residual_and_the_sensitivity(
         pg.page.get_by_text("input shaping", exact=True).click()        # the Lesson tab's folder, closed at first
         pg.page.click(f'[id="{e.w_shaper._impl.uuid}"]')
         pg.page.get_by_role("option", name="ZVD", exact=True).click()
-        pg.wait_text(r"Residual tip vibration", timeout=60)
+        pg.wait_text(r"Residual tip vibration")
         assert e.shaped is not None and e.shaped.shaper["kind"] == "zvd" and e.ghost_frame.visible
         # the residual text: the pair's numbers (shaped, unshaped, ratio) as the page shows them
         res = e.shaped.residual
@@ -351,19 +341,13 @@ def test_shaper_picker_draws_the_unshaped_link_the_residual_and_the_sensitivity(
             assert float(m.group(2)) == pytest.approx(1e3 * res["unshaped"][f"{key}_m"], rel=5e-4)
             assert float(m.group(3)) == pytest.approx(100 * res["ratio"][key], rel=5e-4)
         # the sensitivity figure in the page: plotly's data of 61 points, low at delta = 0
-        end = time.time() + 60
-        sens = []
-        while time.time() < end and not sens:
-            sens = [p for p in pg.plots() if p and p[0] and len(p[0]) == 61]
-            time.sleep(0.1)
-        assert sens, "the sensitivity figure never appeared"
+        sens = wait_until("the sensitivity figure (61 points) in the page",
+                          lambda: [p for p in pg.plots() if p and p[0] and len(p[0]) == 61], every=0.1)
         y = np.asarray(sens[0][0], float)
         assert y[30] < 0.3 * min(y[0], y[-1])
         # the second link, rendered: paused where the two hub angles differ most (during the move)
         pg.button("pause")
-        end = time.time() + 5
-        while time.time() < end and e.playing:
-            time.sleep(0.05)
+        wait_until("the explorer paused by the page's button", lambda: e.playing, lambda playing: not playing)
         sh, un = e.shaped.shaped, e.shaped.unshaped
         i = int(np.argmax(np.abs(un.frame_theta - sh.frame_theta)))
         assert abs(un.frame_theta[i] - sh.frame_theta[i]) > 0.2          # apart by more than 11 degrees
@@ -371,7 +355,7 @@ def test_shaper_picker_draws_the_unshaped_link_the_residual_and_the_sensitivity(
             e.t = float(sh.frame_t[i])
         e.draw(e.t, force_status=True)
         wait_framed(pg, e)                           # the pixels are found with the camera the browser reports
-        time.sleep(1.2)
+        pg.wait_drawn(e)
         img = pg.canvas_image()
         h, w = img.shape[:2]
         stations = slice(10, 31)                     # the outer two thirds: away from the hub, where both meet
@@ -402,7 +386,7 @@ def test_teacher_code_follower_follows_play_and_time_wrong_code_refused(servers,
         b_pg.tab("Class")
         b_pg.page.locator(".mantine-TextInput-input:visible").first.fill("000000")
         b_pg.page.keyboard.press("Enter")
-        time.sleep(0.3)
+        wait_until("the code typed in page B at its explorer", lambda: b.w_code.value, lambda v: v == "000000")
         b_pg.button("lead the class")
         b_pg.wait_text("Wrong teacher code")
         assert hub.teacher is None and hub.refused_codes >= 1
@@ -410,48 +394,38 @@ def test_teacher_code_follower_follows_play_and_time_wrong_code_refused(servers,
         a_pg.tab("Class")
         a_pg.page.locator(".mantine-TextInput-input:visible").first.fill(TEACHER_CODE)
         a_pg.page.keyboard.press("Enter")
-        time.sleep(0.3)
+        wait_until("the code typed in page A at its explorer", lambda: a.w_code.value, lambda v: v == TEACHER_CODE)
         a_pg.button("lead the class")
-        end = time.time() + 10
-        while time.time() < end and hub.teacher is not a:
-            time.sleep(0.05)
-        assert hub.teacher is a
+        wait_until("page A's explorer the teacher", lambda: hub.teacher, lambda teacher: teacher is a)
         a_pg.wait_text("You lead the class")
         # the student follows: a visible badge, the teacher's rig
         b_pg.page.click(f'[id="{b.w_follow._impl.uuid}"]')
         b_pg.wait_text("following the teacher")
         a.w_k.value = 5500.0                       # as if dragged in the teacher's page
-        end = time.time() + 10
-        while time.time() < end and b_pg.freq_plot() != solver_freqs(k=5500.0):
-            time.sleep(0.05)
-        assert b_pg.freq_plot() == solver_freqs(k=5500.0)
+        b_pg.wait_plot(solver_freqs(k=5500.0))
         # play and pause, and the time
         a_pg.tab("Lesson")
         a_pg.button("pause")
-        end = time.time() + 5
-        while time.time() < end and b.playing:
-            time.sleep(0.05)
-        assert not a.playing and not b.playing
+        wait_until("both explorers paused by the teacher's button", lambda: (a.playing, b.playing),
+                   lambda playing: not any(playing))
         b_pg.wait_text("paused")
         assert b.t == a.t
+        t_paused = a.t
         a_pg.button("step")
         a_pg.button("step")
-        end = time.time() + 5
-        while time.time() < end and b.t != a.t:
-            time.sleep(0.05)
-        assert b.t == a.t
+        wait_until("the follower at the teacher's time two steps on", lambda: (a.t, b.t),
+                   lambda ts: ts[0] == ts[1] != t_paused)
         b_pg.wait_text(rf"t = {a.t:.2f} s")      # the follower's page shows the teacher's time
         a_pg.button("play")
-        end = time.time() + 5
-        while time.time() < end and not b.playing:
-            time.sleep(0.05)
-        time.sleep(0.5)
+        wait_until("the follower playing", lambda: b.playing)
+        t_played = b.t
+        wait_until("the follower's clock running", lambda: b.t, lambda t: t != t_played)
         assert b.playing and abs(b.t - a.t) < 0.2
         # a take-over is never silent
         b_pg.page.click(f'[id="{b.w_follow._impl.uuid}"]')      # unfollow, then lead with the code
         b_pg.page.locator(".mantine-TextInput-input:visible").first.fill(TEACHER_CODE)
         b_pg.page.keyboard.press("Enter")
-        time.sleep(0.3)
+        wait_until("the code typed in page B at its explorer", lambda: b.w_code.value, lambda v: v == TEACHER_CODE)
         b_pg.button("lead the class")
         a_pg.wait_text("Another browser took over")
         assert hub.teacher is b
@@ -466,9 +440,7 @@ def test_teacher_code_follower_follows_play_and_time_wrong_code_refused(servers,
 def test_two_pages_keep_separate_settings(servers, browser):
     pg_a, a = open_explorer(servers, browser)
     a.w_k.value = 5000.0
-    end = time.time() + 10
-    while time.time() < end and pg_a.freq_plot() != solver_freqs(k=5000.0):
-        time.sleep(0.05)
+    pg_a.wait_plot(solver_freqs(k=5000.0))
     b_pg, b = open_explorer(servers, browser)
     try:
         assert b_pg.freq_plot() == solver_freqs()               # B starts at Table 1
@@ -476,11 +448,7 @@ def test_two_pages_keep_separate_settings(servers, browser):
         thumb = _thumb(b_pg.page, 3700)
         thumb.focus()
         b_pg.page.keyboard.press("ArrowLeft")
-        end = time.time() + 10
-        target = solver_freqs(k=3600.0)
-        while time.time() < end and b_pg.freq_plot() != target:
-            time.sleep(0.02)
-        assert b_pg.freq_plot() == target
+        b_pg.wait_plot(solver_freqs(k=3600.0))
         assert pg_a.freq_plot() == solver_freqs(k=a_k)             # A unchanged by B
         assert b.rig.k == 3600.0 and a.rig.k == a_k
         assert b_pg.errors == [], b_pg.errors
@@ -508,7 +476,7 @@ def test_index_page_is_current_and_links_the_projects_conventions(servers, brows
 
 def test_sweep_page_fig12(servers, browser):
     pg = Page(browser, servers["http"] + "/sweep.html")
-    pg.page.wait_for_selector("body[data-ready='1']", timeout=20000)
+    pg.page.wait_for_selector("body[data-ready='1']", timeout=1000 * BUDGET_S)
     data = pg.page.evaluate("() => document.getElementById('plot').data.map(t => [t.name, t.x.length, t.y[0]])")
     assert len(data) == 6 and all(n == 51 for _, n, _ in data)
     from cablelink.solver.frequencies import natural_frequencies
@@ -520,7 +488,7 @@ def test_sweep_page_fig12(servers, browser):
     pg.page.select_option("#param", "K")
     pg.page.evaluate("document.body.dataset.ready = ''")
     pg.page.click("#run")
-    pg.page.wait_for_selector("body[data-ready='1']", timeout=20000)
+    pg.page.wait_for_selector("body[data-ready='1']", timeout=1000 * BUDGET_S)
     assert "against K" in pg.page.evaluate("() => document.getElementById('plot').layout.title.text")
     titles = modebar_titles(pg.page)
     assert "Download plot as a PNG" in titles and not any("Share" in x or "Plotly" in x for x in titles), titles
@@ -535,7 +503,7 @@ def test_calibration_page(servers, browser):
     manifest = scenario_dir() / "tang2021-experiment.toml"
     pg.page.set_input_files("#manifest", str(manifest))
     pg.page.click("#run")
-    pg.page.wait_for_selector("body[data-ready='1']", timeout=60000)
+    pg.page.wait_for_selector("body[data-ready='1']", timeout=1000 * BUDGET_S)
     before = pg.page.inner_text("#before")
     after = pg.page.inner_text("#after")
     api = httpx.post(servers["http"] + "/api/calibrate", files={"manifest": (manifest.name, manifest.read_bytes())},
@@ -564,6 +532,6 @@ def test_every_page_works_offline(servers, browser):
                 servers["http"] + "/docs", servers["http"] + "/doc/conventions.md", servers["viser"] + "/"):
         pg = Page(browser, url)
         pg.page.wait_for_load_state("networkidle")
-        time.sleep(1.0)
+        time.sleep(1.0)                 # a request that must not come has no state to wait for: the time it had
         assert pg.outside == [], (url, pg.outside)
         pg.page.close()

@@ -15,6 +15,7 @@ import types
 
 import numpy as np
 import pytest
+from waiting import BUDGET_S, wait_until
 
 
 @pytest.fixture(scope="module")
@@ -43,16 +44,15 @@ def explorer(viser_server):
     settle(e)
 
 
-def settle(e, timeout=60.0):
+def settle(e, timeout=BUDGET_S):
     """Until the explorer's recompute and its shaping worker are both idle."""
-    end = time.time() + timeout
     time.sleep(0.02)
-    while time.time() < end:
+
+    def busy():
         with e.lock:
-            if not (e._recomputing or e._shaping_busy):
-                return
-        time.sleep(0.02)
-    raise AssertionError("the explorer never settled")
+            return {"recomputing": e._recomputing, "shaping": e._shaping_busy}
+    wait_until("the explorer's recompute and shaping worker idle", busy, lambda b: not any(b.values()), timeout,
+               every=0.02)
 
 
 def pair_for(e, kind="zvd", modes=2, tolerance_pct=None):

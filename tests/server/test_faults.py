@@ -19,6 +19,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from cablelink.server.app import create_app
+from waiting import BUDGET_S, await_until, load_factor, wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = "/usr/bin/chromium"
@@ -40,13 +41,9 @@ def _state(pid: int) -> str | None:
         return None
 
 
-def _wait_health(c, predicate, seconds: float):
-    end = time.time() + seconds
-    h = c.get("/api/health").json()
-    while time.time() < end and not predicate(h):
-        time.sleep(0.05)
-        h = c.get("/api/health").json()
-    return h
+def _wait_health(c, what: str, predicate):
+    """/api/health's answer once ``predicate`` holds for it (``what`` says which state)."""
+    return wait_until(f"/api/health to say {what}", lambda: c.get("/api/health").json(), predicate)
 
 
 # --------------------------------------------------------------------------- the scene killed
@@ -65,22 +62,24 @@ def test_scene_killed_is_restarted_and_health_says_degraded_meanwhile():
         killed_at = time.time()
         os.kill(first, signal.SIGKILL)
         # (at first only "not running"; a moment later the supervisor knows the cause)
-        down = _wait_health(c, lambda h: h["status"] == "degraded" and "ended" in h["reason"], 5)
+        down = _wait_health(c, "the scene ended", lambda h: h["status"] == "degraded" and "ended" in h["reason"])
         assert down["status"] == "degraded" and down["viser_port"] is None
         assert "SIGKILL" in down["reason"] and str(first) in down["reason"], down["reason"]
         # the REST API keeps serving while the scene is down
         assert c.post("/api/frequencies", json={"scenario": "tang2021-steel"}).status_code == 200
-        up = _wait_health(c, lambda h: h["status"] == "ok", 10)
+        up = _wait_health(c, "ok again", lambda h: h["status"] == "ok")
         restarted_after = time.time() - killed_at
         assert up["viser_port"] == vport and up["scene_restarts"] == 1 and up["reason"] is None
-        assert restarted_after < 5.0, f"restarted after {restarted_after:.1f} s (goal: within 5 s)"
+        # the goal is 5 s on a machine with its cores free: a process started under load takes load-times longer
+        goal = 5.0 * load_factor()
+        assert restarted_after < goal, f"restarted after {restarted_after:.1f} s (goal: within {goal:.1f} s)"
         assert scene.pid != first and _state(first) is None      # reaped, not a zombie
         assert b"<html" in httpx.get(f"http://127.0.0.1:{vport}/", timeout=10).content.lower()
         # dying young again: the next restart waits longer (backoff), and says so
         os.kill(scene.pid, signal.SIGKILL)
-        down = _wait_health(c, lambda h: h["status"] == "degraded" and "ended" in h["reason"], 5)
+        down = _wait_health(c, "the scene ended again", lambda h: h["status"] == "degraded" and "ended" in h["reason"])
         assert "restarting in 1.0 s" in down["reason"], down["reason"]
-        up = _wait_health(c, lambda h: h["status"] == "ok", 15)
+        up = _wait_health(c, "ok again", lambda h: h["status"] == "ok")
         assert up["scene_restarts"] == 2 and up["viser_port"] == vport
         last = scene.pid
     assert _state(last) is None, "the scene's process outlived the server's shutdown"
@@ -99,30 +98,28 @@ def test_browser_comes_back_by_itself_after_the_scene_is_killed():
         browser = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         try:
             page = browser.new_page(viewport={"width": 1280, "height": 720})
+            page.set_default_timeout(1000 * BUDGET_S)
             sockets = []
             page.on("websocket", lambda ws: sockets.append(ws))
             page.goto(f"http://127.0.0.1:{vport}/")
-            page.wait_for_selector("text=flexible link with two cables", timeout=60_000)
-            page.wait_for_selector(".js-plotly-plot", timeout=60_000)
+            page.wait_for_selector("text=flexible link with two cables", timeout=1000 * BUDGET_S)
+            page.wait_for_selector(".js-plotly-plot", timeout=1000 * BUDGET_S)
             assert len(sockets) == 1
             os.kill(app.state.explorer.scene.pid, signal.SIGKILL)
-            _wait_health(c, lambda h: h["status"] == "degraded", 5)
-            _wait_health(c, lambda h: h["status"] == "ok", 15)
-            end = time.time() + 30
-            while time.time() < end and len(sockets) < 2:
-                page.wait_for_timeout(200)
-            assert len(sockets) >= 2, "the page never reconnected"
+            _wait_health(c, "the scene down", lambda h: h["status"] == "degraded")
+            _wait_health(c, "the scene up again", lambda h: h["status"] == "ok")
+
+            def reconnections():
+                page.wait_for_timeout(200)            # playwright delivers the page's events while it waits
+                return len(sockets)
+
+            wait_until("the page to open a second websocket (reconnect)", reconnections, lambda n: n >= 2, every=0.0)
             # a working explorer again: the new scene's controls and its frequency plot (Table 2's 2.724 Hz)
-            page.wait_for_selector("text=flexible link with two cables", timeout=30_000)
-            end = time.time() + 30
-            values = []
-            while time.time() < end:
-                values = page.evaluate("() => Array.from(document.querySelectorAll('.js-plotly-plot'))"
-                                       ".flatMap(d => (d.data || []).flatMap(t => t.y || []))")
-                if any(abs(v - 2.724224) < 1e-5 for v in values):
-                    break
-                page.wait_for_timeout(200)
-            assert any(abs(v - 2.724224) < 1e-5 for v in values), values
+            page.wait_for_selector("text=flexible link with two cables", timeout=1000 * BUDGET_S)
+            wait_until("Table 2's 2.724224 Hz in the new scene's plots",
+                       lambda: page.evaluate("() => Array.from(document.querySelectorAll('.js-plotly-plot'))"
+                                             ".flatMap(d => (d.data || []).flatMap(t => t.y || []))"),
+                       lambda values: any(abs(v - 2.724224) < 1e-5 for v in values), every=0.2)
         finally:
             browser.close()
 
@@ -144,7 +141,7 @@ def test_job_worker_killed_answers_503_then_serves_again(tmp_path):
         result = {}
         worker = threading.Thread(target=lambda: result.update(r=c.post("/api/calibrate", files=files)))
         worker.start()
-        time.sleep(0.3)                              # the calibration is running in a worker (about 1-2 s)
+        wait_until("the calibration handed to a worker", lambda: len(pool._pending_work_items), every=0.01)
         assert worker.is_alive(), "the job ended before the fault could be tried"
         victims = list(pool._processes)
         for pid in victims:
@@ -196,15 +193,18 @@ def _upload_server(tmp: Path):
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
     import httpx
-    end = time.time() + 60
-    while time.time() < end:
+
+    def health():
         try:
-            if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code == 200:
-                return proc, port
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    proc.kill()
-    raise AssertionError("the server did not start")
+            return httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).status_code
+        except httpx.HTTPError as err:
+            return f"{type(err).__name__}: {err}"
+    try:
+        wait_until(f"the upload server on port {port} to answer /api/health", health, lambda s: s == 200, every=0.1)
+    except AssertionError:
+        proc.kill()
+        raise
+    return proc, port
 
 
 def test_sigterm_during_an_upload_stops_the_server_and_leaves_nothing(tmp_path):
@@ -307,24 +307,21 @@ def test_clients_over_the_limit_are_told_and_the_others_served():
                 got_first: list = []
                 task_first = asyncio.create_task(drain(first, got_first))
                 await first.send(camera)
-                end = time.time() + 30
-                while time.time() < end and not hub.clients:
-                    await asyncio.sleep(0.1)
+                await await_until("the first visitor's explorer", lambda: len(hub.clients), every=0.1)
                 assert len(hub.clients) == 1
                 async with websockets.connect(f"ws://127.0.0.1:{vport}", subprotocols=[proto], max_size=None) as second:
                     got_second: list = []
                     task_second = asyncio.create_task(drain(second, got_second))
                     await second.send(camera)
-                    end = time.time() + 10
-                    while time.time() < end and not any(b"classroom explorer is full" in m for m in got_second
-                                                        if isinstance(m, bytes)):
-                        await asyncio.sleep(0.1)
-                    assert any(b"classroom explorer is full" in m for m in got_second if isinstance(m, bytes))
+                    await await_until("'classroom explorer is full' sent to the second visitor",
+                                      lambda: [m[:80] for m in got_second if isinstance(m, bytes)],
+                                      lambda ms: any(b"classroom explorer is full" in m for m in got_second
+                                                     if isinstance(m, bytes)), every=0.1)
                     assert len(hub.clients) == 1 and hub.refused == 1
                     task_second.cancel()
                 # a message over the size limit closes only that connection, with "message too big"
                 await first.send(b"\0" * (scene_mod.MAX_MESSAGE_BYTES + 1))
-                await asyncio.wait_for(task_first, 10)
+                await asyncio.wait_for(task_first, BUDGET_S)
                 closed = got_first[-1]
                 assert isinstance(closed, websockets.ConnectionClosed), closed
                 assert closed.rcvd is not None and closed.rcvd.code == 1009, closed
@@ -368,15 +365,14 @@ def scene_and_browser():
 
 def _open(browser, url, hub, count, sent=None):
     page = browser.new_page(viewport={"width": 1280, "height": 720})
+    page.set_default_timeout(1000 * BUDGET_S)
     errors = []
     page.on("pageerror", lambda e: errors.append(str(e)))
     if sent is not None:            # every websocket message this browser sends
         page.on("websocket", lambda ws: ws.on("framesent", lambda f: sent.append(f)))
     page.goto(url)
-    end = time.time() + 60
-    while time.time() < end and len(hub.clients) < count:
-        time.sleep(0.1)
-    page.wait_for_selector('.mantine-Slider-thumb[role=slider][aria-valuenow="3700"]', timeout=60_000)
+    wait_until(f"{count} explorers in the hub", lambda: len(hub.clients), lambda n: n >= count, every=0.1)
+    page.wait_for_selector('.mantine-Slider-thumb[role=slider][aria-valuenow="3700"]', timeout=1000 * BUDGET_S)
     return page, errors
 
 
@@ -416,12 +412,11 @@ def test_a_flood_of_500_slider_events_is_coalesced_and_costs_the_others_nothing(
             drains = [asyncio.create_task(drain(ws)) for ws in (a, b)]
             for ws in (a, b):
                 await ws.send(camera)
-            end = time.time() + 60
-            while time.time() < end and len(hub.clients) < 2:
-                await asyncio.sleep(0.1)
+            await await_until("two explorers in the hub", lambda: len(hub.clients), lambda n: n >= 2, every=0.1)
             flooder, calm = (hub.clients[i] for i in sorted(hub.clients))
-            while time.time() < end and (flooder.rig is None or calm.rig is None or flooder._recomputing):
-                await asyncio.sleep(0.1)
+            await await_until("both explorers computed, the flooder idle",
+                              lambda: (flooder.rig is not None, calm.rig is not None, flooder._recomputing),
+                              lambda s: s[0] and s[1] and not s[2], every=0.1)
             before = flooder.recomputes
             values = [1000.0 + 10.0 * i for i in range(500)]
             t0 = time.time()
@@ -433,12 +428,12 @@ def test_a_flood_of_500_slider_events_is_coalesced_and_costs_the_others_nothing(
             # meanwhile the other browser moves its own slider: served promptly
             t_calm = time.time()
             await b.send(update(calm.w_k, 4200.0))
-            while time.time() - t_calm < 10 and calm.rig.k != 4200.0:
-                await asyncio.sleep(0.01)
+            await await_until("the other browser's k = 4200 computed", lambda: calm.rig.k, lambda k: k == 4200.0,
+                              every=0.01)
             calm_s = time.time() - t_calm
-            end = time.time() + 30
-            while time.time() < end and (flooder.rig.k != values[-1] or flooder._recomputing):
-                await asyncio.sleep(0.05)
+            await await_until(f"the flood's last k = {values[-1]:g} computed",
+                              lambda: (flooder.rig.k, flooder._recomputing),
+                              lambda s: s[0] == values[-1] and not s[1])
             for d in drains:
                 d.cancel()
             return flooder.rig.k, flooder.recomputes - before, flood_s, calm.rig.k, calm_s
@@ -450,7 +445,8 @@ def test_a_flood_of_500_slider_events_is_coalesced_and_costs_the_others_nothing(
     print(f"flood: 500 updates in {flood_s:.2f} s -> {runs} computations; the other browser's update "
           f"computed in {1e3 * calm_s:.0f} ms")
     assert k_last == 1000.0 + 10.0 * 499, "the flood's last value is not the one computed"
-    assert k_calm == 4200.0 and calm_s < 5.0
+    goal = 5.0 * load_factor()              # 5 s with the cores free: load-times longer on a loaded machine
+    assert k_calm == 4200.0 and calm_s < goal, f"the other browser's update took {calm_s:.1f} s (goal {goal:.1f} s)"
     assert runs < 100, f"{runs} computations for 500 updates: not coalesced"
 
 
@@ -460,14 +456,13 @@ def test_a_browser_closing_mid_animation_leaves_the_others_animating(scene_and_b
     leaver, _ = _open(browser, url, hub, 1)
     stayer, stayer_errors = _open(browser, url, hub, 2)
     staying = next(e for e in hub.clients.values() if e.client.client_id == max(hub.clients))
-    time.sleep(1.0)                          # both animate the manoeuvre
+    times = {e: e.t for e in hub.clients.values()}
+    wait_until("both explorers animating the manoeuvre", lambda: [e.t for e in times],
+               lambda now: all(t != times[e] for e, t in zip(times, now)))
     leaver.close()                           # in the middle of a frame, as a student closing the tab
-    end = time.time() + 10
-    while time.time() < end and len(hub.clients) != 1:
-        time.sleep(0.05)
+    wait_until("one explorer left in the hub", lambda: len(hub.clients), lambda n: n == 1)
     assert list(hub.clients.values()) == [staying]
     t_before = staying.t
-    time.sleep(1.0)
-    assert staying.t != t_before, "the remaining browser stopped animating"
+    wait_until("the remaining browser still animating", lambda: staying.t, lambda t: t != t_before)
     assert hub._thread.is_alive()
     assert not stayer_errors

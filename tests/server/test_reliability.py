@@ -18,6 +18,7 @@ from fastapi.testclient import TestClient
 
 from cablelink.server.app import create_app
 from malformed_inputs import MALFORMED, broken_input
+from waiting import BUDGET_S, wait_until
 
 JSON = {"content-type": "application/json"}
 
@@ -114,8 +115,7 @@ def test_client_leaving_mid_upload_leaves_nothing(free_port):
     server = uvicorn.Server(uvicorn.Config(create_app(viser_port=None), host="127.0.0.1", port=port, log_level="error"))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
-    while not server.started:
-        time.sleep(0.05)
+    wait_until("the REST app's server to start", lambda: server.started)
     try:
         import httpx
         # warm up first: the thread pool keeps an idle worker, which is not a leak
@@ -130,9 +130,10 @@ def test_client_leaving_mid_upload_leaves_nothing(free_port):
                               ).encode() + b"#" * 200_000)
             # closed with 4.8 MB of the body missing
         assert httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=10).status_code == 200
-        time.sleep(0.5)
-        assert _upload_dirs() <= before_dirs
-        assert threading.active_count() <= before_threads
+        # the cut requests' handlers end once their connection is seen closed: until then, dirs and threads
+        wait_until("the cut uploads' folders and threads gone", lambda: (sorted(_upload_dirs() - before_dirs),
+                                                                         threading.active_count() - before_threads),
+                   lambda left: not left[0] and left[1] <= 0)
     finally:
         server.should_exit = True
         thread.join(timeout=10)
@@ -164,9 +165,9 @@ def test_sigterm_during_calibration_leaves_no_partial_output(tmp_path, root):
         proc = subprocess.Popen([sys.executable, "-m", "cablelink.server.cli", "calibrate", str(synthetic.manifest),
                                  "--json", str(out), "--html", str(tmp_path / "report.html")],
                                 cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        end = time.time() + 60
-        while not _catches(proc.pid, signal.SIGTERM) and proc.poll() is None and time.time() < end:
-            time.sleep(0.01)
+        wait_until("the CLI's SIGTERM handler installed (or the process ended)",
+                   lambda: (_catches(proc.pid, signal.SIGTERM), proc.poll()), lambda s: s[0] or s[1] is not None,
+                   every=0.01)
         assert proc.poll() is None, "the calibration ended before its SIGTERM handler was seen"
         time.sleep(delay)
         proc.send_signal(signal.SIGTERM)
@@ -194,9 +195,9 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-def _wait_gone(pid: int, seconds: float = 15.0) -> bool:
-    end = time.time() + seconds
-    while time.time() < end and _alive(pid):
+def _wait_gone(pid: int, seconds: float = BUDGET_S) -> bool:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and _alive(pid):
         time.sleep(0.1)
     return not _alive(pid)
 
@@ -212,9 +213,9 @@ def test_explorer_process_reports_its_port_and_its_death(free_port):
         assert c.get("/api/health").json()["viser_port"] == vport
         assert b"<html" in httpx.get(f"http://127.0.0.1:{vport}/", timeout=10).content.lower()
         os.kill(scene.pid, signal.SIGKILL)          # a crash of the scene: the API keeps serving and says so
-        end = time.time() + 15
-        while time.time() < end and c.get("/api/health").json()["viser_port"] is not None:
-            time.sleep(0.1)             # SIGKILL of a process with threads takes a moment to complete
+        # (SIGKILL of a process with threads takes a moment to complete)
+        wait_until("/api/health to report no explorer port", lambda: c.get("/api/health").json(),
+                   lambda h: h["viser_port"] is None, every=0.1)
         h = c.get("/api/health")
         assert h.status_code == 200 and h.json()["viser_port"] is None
         assert c.post("/api/frequencies", json={"scenario": "tang2021-steel"}).status_code == 200
@@ -223,7 +224,7 @@ def test_explorer_process_reports_its_port_and_its_death(free_port):
     with TestClient(app) as c:
         pid = app.state.explorer.scene.pid
         assert c.get("/api/health").json()["viser_port"] == vport
-    assert _wait_gone(pid, 1.0)
+    assert _wait_gone(pid), f"the scene process {pid} outlived its server"
     with socket.socket() as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind(("127.0.0.1", vport))
@@ -248,13 +249,13 @@ def test_explorer_process_ends_with_its_parent(free_port, root):
     proc = subprocess.Popen([sys.executable, "-m", "cablelink.server.cli", "serve", "--port", str(port), "--viser-port", str(vport),
                              "--log-level", "warning"], cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        end = time.time() + 60
-        while time.time() < end:
+        def health():
             try:
-                if httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).json()["viser_port"] == vport:
-                    break
-            except httpx.HTTPError:
-                time.sleep(0.2)
+                return httpx.get(f"http://127.0.0.1:{port}/api/health", timeout=1).json()
+            except httpx.HTTPError as err:
+                return f"{type(err).__name__}: {err}"
+        wait_until(f"`cablelink serve` to report its explorer on port {vport}", health,
+                   lambda h: isinstance(h, dict) and h["viser_port"] == vport, every=0.2)
         children = [int(p) for p in os.listdir("/proc") if p.isdigit() and _parent(int(p)) == proc.pid]
         assert children
     finally:

@@ -1,4 +1,5 @@
-# The two commands of the README: `make run` and `make test`.
+# The two commands of the README: `make run` and `make test`; `make check` is the quick lane run before each
+# commit (lint and every test not marked slow or browser: README, "Tests").
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -19,6 +20,13 @@ run: $(STAMP)
 
 test: lint
 	$(BIN)/python -m pytest -q
+
+# The quick lane: lint, then the tests not marked slow (each > 5 s) or browser; its time, whole, at the end.
+.PHONY: check
+check: $(STAMP)
+	@start=$$(date +%s); $(MAKE) --no-print-directory lint && \
+	  $(BIN)/python -m pytest -q -m "not slow and not browser"; status=$$?; \
+	  echo "make check: $$(( $$(date +%s) - start )) s (lint and the tests not marked slow or browser)"; exit $$status
 
 lint: $(STAMP)
 	$(BIN)/ruff check solver server tests benchmarks

@@ -68,6 +68,7 @@ def test_dockerfile_shape(root):
     assert "http" not in dockerfile.read_text().split("FROM", 1)[1].replace("http://localhost", "")   # no downloads
 
 
+@pytest.mark.slow          # 30 s of CPU: the install steps replayed in a venv
 def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
     image = tmp_path / "image"        # the image's file system: the Dockerfile's absolute paths live under it
     image.mkdir()

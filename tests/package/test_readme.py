@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 README = (ROOT / "README.md").read_text()
 
@@ -24,6 +26,7 @@ def test_the_python_example_runs_and_prints_table_2():
     assert out[-1].startswith("not explained:"), out[-1]
 
 
+@pytest.mark.slow          # 6.4 s of CPU: every command of the README's block
 def test_the_command_line_example_runs(tmp_path):
     lines = [ln.split("#")[0].strip() for ln in _block("sh", "## From the command line").splitlines()]
     lines = [ln for ln in lines if ln]

@@ -19,6 +19,9 @@ from schemathesis.specs.openapi.checks import positive_data_acceptance
 
 from cablelink.server.app import create_app
 
+# 200 generated cases an operation: 3-12 s of CPU each (the two operations without input, health and
+# scenarios, one case each, ride along: schemathesis makes one test function of all operations)
+pytestmark = pytest.mark.slow
 schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(viser_port=None))
 HEALTH = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large,
           HealthCheck.function_scoped_fixture]     # the counter below is meant to span all examples of a test

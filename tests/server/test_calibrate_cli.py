@@ -53,6 +53,7 @@ PAPER_MEASURED = {"steel-nocable": [1.28], "copper-nocable": [0.87], "steel-cabl
                   "copper-cable": [1.71, 6.06]}
 
 
+@pytest.mark.slow          # 7 s: the paper's experiment calibrated twice
 def test_experiment_runs(tmp_path, capsys):
     assert main(["calibrate", str(EXPERIMENT)]) == 0
     text = capsys.readouterr().out

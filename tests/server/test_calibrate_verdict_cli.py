@@ -51,6 +51,7 @@ PAPER_MEASURED = {"steel-nocable": [1.28], "copper-nocable": [0.87], "steel-cabl
                   "copper-cable": [1.71, 6.06]}
 
 
+@pytest.mark.slow          # 7 s: the experiment calibrated twice
 def test_experiment_not_explained(tmp_path, capsys):
     out = tmp_path / "exp.json"
     assert main(["calibrate", str(EXPERIMENT), "--json", str(out)]) == 0
@@ -91,6 +92,7 @@ def test_experiment_not_explained(tmp_path, capsys):
     assert a["headline"] in text and "what to measure next" in text
 
 
+@pytest.mark.slow          # 7 s: three calibrations
 def test_model_floor_option_and_manifest_key(tmp_path):
     """A large floor makes the same residual consistent with the noise; CLI option > manifest key > default."""
     base = EXPERIMENT.read_text()
@@ -119,6 +121,7 @@ def test_html_report_has_verdict_candidates_and_profile(tmp_path):
         assert f"<td>{c['effect']}</td>" in text
 
 
+@pytest.mark.slow          # 7 s: the experiment over the API
 def test_api_calibrate_verdict_and_floor():
     from fastapi.testclient import TestClient
     from cablelink.server.app import create_app

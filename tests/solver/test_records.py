@@ -243,6 +243,7 @@ def test_band_edge_component_with_implausible_damping_is_rejected(info):
     assert any(abs(m.frequency_hz - 95.0) < 0.5 for m in wide.modes) and not wide.rejected
 
 
+@pytest.mark.slow          # 5.3 s of CPU
 def test_drop_and_refit_never_ends_empty():
     """A forced high order makes many noise components: the strong modes must survive the refits."""
     from test_identification import FREQS, _noisy

@@ -327,6 +327,7 @@ def rendered_cables(pg: Page, e):
     """(states from the page's status line, looks from the rendered pixels, image) at one moment, or None
     when the status changed while the screenshot was taken."""
     before = status_states(pg.text())
+    pg.painted()                # the canvas painted since the status was read: it shows that state or a later one
     img = pg.canvas_image()
     after = status_states(pg.text())
     if before != after:

@@ -204,6 +204,7 @@ def test_short_simulation_and_its_report(api, client):
     assert isinstance(page, str) and "<html" in page.lower()
 
 
+@pytest.mark.slow          # 6.1 s of CPU: the paper's experiment calibrated over the API
 def test_calibration_upload_of_the_experiment(api, client):
     from cablelink.solver.scenario import scenario_dir
 

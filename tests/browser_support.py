@@ -151,7 +151,7 @@ class Page:
     def close_notifications(self, wait=3.0):
         """Close viser's notices (the software-WebGL warning of a GPU-less Chromium covers the scene)."""
         end = time.time() + wait
-        while time.time() < end:
+        while True:                 # at least once: with wait=0, the notices shown now
             buttons = self.page.locator(".mantine-Notification-closeButton").all()
             for b in buttons:
                 try:
@@ -162,6 +162,8 @@ class Page:
                 time.sleep(0.5)
                 if not self.page.locator(".mantine-Notification-closeButton").count():
                     return
+            if time.time() >= end:
+                return
             time.sleep(0.2)
 
     def tab(self, name):
@@ -326,6 +328,7 @@ def wait_framed(pg: Page, e, seconds: float = BUDGET_S) -> None:
 def rendered_cables(pg: Page, e):
     """(states from the page's status line, looks from the rendered pixels, image) at one moment, or None
     when the status changed while the screenshot was taken."""
+    pg.close_notifications(wait=0)   # a notice shown since (viser's, on a GPU-less Chromium) covers the cables
     before = status_states(pg.text())
     pg.painted()                # the canvas painted since the status was read: it shows that state or a later one
     img = pg.canvas_image()

@@ -27,6 +27,7 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+from waiting import BUDGET_S
 
 
 
@@ -96,6 +97,7 @@ def wheelhouse(root: Path) -> Path:
     return house
 
 
+@pytest.mark.slow          # 30 s of CPU: the install steps replayed in a venv
 def test_dockerfile_install_steps_in_a_fresh_venv(tmp_path, root, free_port):
     image = tmp_path / "image"        # the image's file system: the Dockerfile's absolute paths live under it
     image.mkdir()
@@ -187,12 +189,12 @@ def _get(url: str) -> bytes:
     return urllib.request.urlopen(url, timeout=10).read()
 
 
-def _wait_json(url: str, timeout: float = 30.0):
-    end = time.time() + timeout
+def _wait_json(url: str, timeout: float = BUDGET_S):
+    end = time.monotonic() + timeout
     while True:
         try:
             return json.loads(_get(url))
-        except OSError:
-            if time.time() > end:
-                raise
+        except OSError as err:
+            if time.monotonic() > end:
+                raise AssertionError(f"waited {timeout:g} s for {url} to answer; last seen: {err!r}") from err
             time.sleep(0.2)

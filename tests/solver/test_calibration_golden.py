@@ -80,6 +80,10 @@ import numpy as np
 import pytest
 import scipy
 
+# every case is computed in one subprocess by the module's fixture (about 7 s of CPU, the cost of any one test
+# here): the `slow` lane (make test), not make check
+pytestmark = pytest.mark.slow
+
 DATA = Path(__file__).resolve().parent / "data" / "calibration_golden.json"
 ROOT = Path(__file__).resolve().parents[2]
 

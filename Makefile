@@ -36,6 +36,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_simulation.py
 	$(BIN)/python benchmarks/bench_identification.py
 	$(BIN)/python benchmarks/bench_calibration.py
+	$(BIN)/python benchmarks/bench_pretension.py
 	$(BIN)/python benchmarks/bench_shaping.py
 	$(BIN)/python benchmarks/bench_cli_start.py
 

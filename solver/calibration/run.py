@@ -7,7 +7,8 @@ from typing import Callable
 
 import numpy as np
 
-from ..parameters import ParameterError
+from ..parameters import ParameterError, Rig
+from .amplitude import backbone_check, corrected_records, with_amplitude_states
 from .answer import calibration_answer
 from .candidate import fit_candidate
 from .effects import EFFECTS, parse_effects
@@ -16,7 +17,7 @@ from .matching import MATCH_TOL, match_all
 from .measured import MeasuredRecord, measured_records
 from .observations import DEFAULT_MODEL_FLOOR_PCT, check_model_floor, n_components, n_model_modes, observations
 from .pairs import fit_pairs
-from .verdict import choose, explained
+from .verdict import ALPHA, choose, explained
 
 __all__ = ["calibrate", "calibrate_manifest"]
 
@@ -26,10 +27,51 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     """The calibration answer (docs/conventions.md, ``cablelink calibrate`` JSON) for measured records.
 
     ``model_floor_pct``: the relative model-error floor [%] added to every
-    standard error (default :data:`DEFAULT_MODEL_FLOOR_PCT`).
+    standard error (default :data:`DEFAULT_MODEL_FLOOR_PCT`). Records whose amplitude the model says
+    matters are compared with the model at their amplitude (:mod:`.amplitude`).
     """
     if not recs:
         raise ParameterError("records", "no records")
+    fixed, states = corrected_records(recs)
+    answer, chosen = _calibrate(fixed, effects, progress, pairs, model_floor_pct)
+    if chosen.name != "none" and any(st is not None and (st["regime"] == "amplitude" or st["backbone"])
+                                     for st in states):
+        # the shift of the chosen candidate's rig, not the declared one's: once more from it (and the measured
+        # backbones are checked against the chosen rig's)
+        was_amplitude = any(st is not None and st["regime"] == "amplitude" for st in states)
+        rigs = [_rig_of(chosen, rec) for rec in recs]
+        fixed, states = corrected_records(recs, rigs)
+        if was_amplitude or any(st is not None and st["regime"] == "amplitude" for st in states):
+            answer, chosen = _calibrate(fixed, effects, progress, pairs, model_floor_pct)
+    answer = with_amplitude_states(answer, states)
+    check = backbone_check(states, answer["model_floor_pct"], ALPHA)
+    if check is None and answer.get("amplitude_regime") == "amplitude" and answer["explained"]:
+        # the model says the amplitude matters, yet no component's frequency against amplitude was measured
+        answer["explained"] = False
+        answer["headline"] = ("not explained: the record's amplitude moves the model's frequencies beyond their "
+                              "errors, and no mode's frequency against amplitude could be measured (segments) to "
+                              f"compare; the frequencies alone said: {answer['headline']}")
+    if check is not None:
+        answer["backbone_check"] = check
+        if not check["consistent"] and answer["explained"]:
+            # the frequencies fit, the way they move with the amplitude does not: never a confident answer
+            answer["explained"] = False
+            answer["headline"] = (f"not explained: the frequencies against the amplitude disagree with the model's "
+                                  f"(chi2 = {check['chi2']:.3g} for {check['dof']} segments, p = "
+                                  f"{check['p_value']:.2g}); the frequencies alone said: {answer['headline']}")
+    return answer
+
+
+def _rig_of(chosen: Fit, rec) -> Rig:
+    """The rig of one record with the chosen candidate's effect(s) applied."""
+    rig = rec.rig
+    for nm in chosen.name.split("+"):
+        rig = EFFECTS[nm].apply(rig, chosen.phys, rec)
+    return rig
+
+
+def _calibrate(recs, effects, progress, pairs, model_floor_pct) -> tuple[dict, Fit]:
+    """One calibration of the records as given: the answer and the chosen fit."""
     floor = check_model_floor(DEFAULT_MODEL_FLOOR_PCT if model_floor_pct is None else model_floor_pct)
     names = parse_effects(effects)
     obs = observations(recs, floor)
@@ -59,7 +101,7 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         progress("done", 1.0)
     ranked = sorted(ok + ok_pairs, key=lambda f: f.bic)
     failed = [f for f in fits + pair_fits if not f.ok]
-    return calibration_answer(obs, none, chosen, ranked, failed, skipped, m, floor)
+    return calibration_answer(obs, none, chosen, ranked, failed, skipped, m, floor), chosen
 
 
 def calibrate_manifest(path, effects="auto", *, confine: bool = True, progress: Callable | None = None,

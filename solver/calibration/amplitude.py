@@ -4,12 +4,8 @@ more than its standard error, the measured frequency is compared with the model 
 A record's identification gives every structural component's tip amplitude ``A_i`` [m] at the window's start
 and its damping, so the modes' amplitudes along the record, ``A_i(t) = A_i exp(-zeta_i omega_i t)``. The
 whole-record least-squares frequency of a mode whose frequency drifts with its amplitude is a weighted mean of
-its instantaneous frequency: for the phase's regression with the weight ``w = A_j(t)^2`` the kernel is
-
-.. math::  K(t) = \int_t^T w(s) (s - \bar t) ds \Big/ \int_0^T w(s) (s - \bar t)^2 ds,
-           \qquad \bar t = \int w s / \int w,                                     \qquad (1)
-
-(``K >= 0``, ``int K = 1``). The model's frequency of mode j over the record is then
+its instantaneous frequency, with the kernel ``K(t)`` of :func:`solver.identification_backbone.regression_kernel`
+(Eq. 1 there; the phase's regression with the weight ``A_j(t)^2``). The model's frequency of mode j over the record is then
 ``f_j = int K(t) f_j(A(t)) dt`` with ``f_j(A)`` by :func:`solver.cable_averaging.amplitude_frequencies`, and its
 *shift* ``df_j = f_j - f_j(0)``. **Decided from the model**: the record is in the ``amplitude`` regime when some
 matched mode's ``|df_j|`` exceeds its standard error (``linear`` otherwise, and nothing changes). In the
@@ -21,8 +17,10 @@ against the simulator's backbone and the FE time model, docs/validation.md), and
 comparison of the library runs on them; the shift is recomputed at the chosen candidate's rig and the
 calibration run again (the shift of a pretensioned rig is not the declared one's).
 
-A record too short for segments (fewer than 3 of :data:`solver.identification.SEGMENT_CYCLES` periods) is
-compared linearly as before; when the model says its amplitude matters its regime is ``unresolved`` (a flag in
+A record too short for the identification's segments (3 x :data:`solver.identification.SEGMENT_CYCLES`
+periods of its lowest component), or with no component's backbone (fewer than 3 segments of
+:data:`solver.identification_backbone.BACKBONE_CYCLES` of its periods above the noise), is compared linearly as
+before; when the model says its amplitude matters its regime is ``unresolved`` (a flag in
 the answer, the fit as before). Records of listed frequencies have no amplitudes: no regime.
 """
 from __future__ import annotations
@@ -33,6 +31,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..cable_averaging import amplitude_frequencies, slack_amplitude
+from ..identification_backbone import mode_backbones, regression_kernel
 from ..frequencies import natural_frequencies
 from ..parameters import ParameterError, Rig
 from .matching import MATCH_TOL
@@ -47,16 +46,6 @@ SHIFT_MODEL_ERROR = 0.15
 KERNEL_SHIFT_ERROR = 0.5
 #: time points of the kernel (1) along the record
 KERNEL_POINTS = 24
-
-
-def regression_kernel(t_s: np.ndarray, weight: np.ndarray) -> np.ndarray:
-    """Eq. 1 on the grid ``t_s`` (uniform): the kernel's weights (summing to 1) of a least-squares frequency."""
-    t = np.asarray(t_s, float)
-    w = np.asarray(weight, float)
-    tbar = float(np.sum(w * t) / np.sum(w))
-    tail = np.cumsum((w * (t - tbar))[::-1])[::-1]          # int_t^T w (s - tbar) ds, up to the step
-    k = np.maximum(tail, 0.0)
-    return k / k.sum()
 
 
 def _components(rec):
@@ -98,7 +87,7 @@ def amplitude_state(rec, rig: Rig | None = None) -> dict | None:
         K = regression_kernel(t, amps_t[:, nearest[i]] ** 2)
         model[i] = float(K @ f_t[:, nearest[i]])
     shift = np.where(ok, model - lin[nearest], 0.0)
-    backbones = _segment_shifts(rec, rig, f, z, A, ok, nearest, n_model, lin)
+    backbones = _segment_shifts(rec, rig, f, z, A, ok, nearest, n_model, lin) if ident.segments is not None else {}
     for i, bb in backbones.items():
         shift[i] = bb["shift_hz"]
         model[i] = lin[nearest[i]] + bb["shift_hz"]
@@ -108,9 +97,12 @@ def amplitude_state(rec, rig: Rig | None = None) -> dict | None:
     for i, bb in backbones.items():
         carried[i] = bb["carried_hz"]
         error[i] = SHIFT_MODEL_ERROR * abs(bb["shift_hz"])
-    resolved = ident.segments is not None
+    # long enough for the identification's own segments (3 x SEGMENT_CYCLES periods of the lowest component)
+    # and a measured backbone: the record can show how its frequencies move with the amplitude
+    resolved = bool(backbones)
     regime = "linear" if not matters else ("amplitude" if resolved else "unresolved")
-    return {"regime": regime, "model_linear_hz": lin[nearest].tolist(), "model_hz": model.tolist(),
+    return {"regime": regime, "measured_hz": np.asarray(rec.freqs, float).tolist(),
+            "model_linear_hz": lin[nearest].tolist(), "model_hz": model.tolist(),
             "shift_hz": shift.tolist(), "slack_amplitude_m": slack_amplitude(rig),
             "carried_hz": carried.tolist(), "shift_error_hz": error.tolist(),
             "backbone": [{"component": int(i), **{k: v for k, v in bb.items() if k != "shift_hz"}}
@@ -119,20 +111,22 @@ def amplitude_state(rec, rig: Rig | None = None) -> dict | None:
 
 
 def _segment_shifts(rec, rig, f, z, A, ok, nearest, n_model, lin) -> dict:
-    """Per component with a measured backbone (identification segments): the model at every segment.
+    """Per component with a measured backbone (:func:`solver.identification_backbone.mode_backbones`): the model at
+    every segment.
 
     At a segment's middle the component's amplitude is the backbone's, the others' their decays; the model's
     frequency there is :func:`~solver.cable_averaging.amplitude_frequencies`. The component's shift is the
     segments' inverse-variance mean of ``f_model - f_linear`` (the frequency the calibration compares is then
-    the segments' mean carried to zero amplitude, ``f_seg - shift_seg`` averaged the same way).
+    the segments' mean carried to zero amplitude, ``f_seg - shift_seg`` averaged the same way). Each entry is
+    the component's backbone as a result: segment times [s] and tip amplitudes [m], frequencies, their
+    standard errors and damping ratios, the model's frequencies there, and ``moves`` (the frequency moves
+    along the record: two of its segments differ by more than twice their combined standard error).
     """
     out = {}
-    for bb in rec.identification.backbone:
-        fm = bb.get("mode_frequency_hz")
-        hit = [i for i in range(f.size) if ok[i] and fm is not None and abs(f[i] - fm) <= 1e-12 * fm]
-        if not hit or bb.get("n_segments", 0) < 3:
+    for bb in mode_backbones(rec):
+        i = bb["component"]
+        if not ok[i]:
             continue
-        i = hit[0]
         ts = np.asarray(bb["t_s"], float) - float(rec.identification.window_s[0])
         model_seg = []
         for tk, ak in zip(ts, bb["amplitude_m"]):
@@ -144,8 +138,13 @@ def _segment_shifts(rec, rig, f, z, A, ok, nearest, n_model, lin) -> dict:
         fk = np.asarray(bb["frequency_hz"], float)
         w = 1.0 / np.maximum(np.asarray(bb["frequency_se_hz"], float), 1e-12 * fk) ** 2
         shift_seg = np.asarray(model_seg) - lin[nearest[i]]
+        se_k = np.asarray(bb["frequency_se_hz"], float)
         out[i] = {"t_s": bb["t_s"], "amplitude_m": list(bb["amplitude_m"]), "frequency_hz": fk.tolist(),
-                  "frequency_se_hz": list(bb["frequency_se_hz"]), "model_hz": model_seg,
+                  "frequency_se_hz": se_k.tolist(), "damping_ratio": list(bb.get("damping_ratio", [])),
+                  "model_hz": model_seg,
+                  # the measured frequency moves along the record beyond its errors (2 combined se)
+                  "moves": bool(np.max(np.abs(fk[:, None] - fk[None, :])
+                                       / np.sqrt(se_k[:, None] ** 2 + se_k[None, :] ** 2 + 1e-300)) > 2.0),
                   "shift_hz": float(np.sum(w * shift_seg) / np.sum(w)),
                   "carried_hz": float(np.sum(w * (fk - shift_seg)) / np.sum(w))}
     return out
@@ -209,6 +208,8 @@ def with_amplitude_states(answer: dict, states) -> dict:
         rj["amplitude_regime"] = st["regime"]
         rj["slack_amplitude_m"] = st["slack_amplitude_m"]
         rj["amplitude_shift_hz"] = st["shift_hz"]
+        if st["regime"] == "amplitude":
+            rj["measured_at_amplitude_hz"] = st["measured_hz"]     # measured_hz holds them carried to zero amplitude
         if st["backbone"]:
             rj["backbone"] = st["backbone"]
         regimes.append(st["regime"])

@@ -21,6 +21,11 @@ from .verdict import ALPHA, choose, explained
 
 __all__ = ["calibrate", "calibrate_manifest"]
 
+#: the calibration at the records' amplitude is repeated from the chosen candidate's shift until the candidate
+#: and its parameters stay (within this relative change), at most this many times
+MAX_AMPLITUDE_PASSES = 4
+AMPLITUDE_PASS_RTOL = 2e-3
+
 
 def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable | None = None,
               pairs: bool = True, model_floor_pct: float | None = None) -> dict:
@@ -38,11 +43,18 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
                                      for st in states):
         # the shift of the chosen candidate's rig, not the declared one's: once more from it (and the measured
         # backbones are checked against the chosen rig's)
-        was_amplitude = any(st is not None and st["regime"] == "amplitude" for st in states)
-        rigs = [_rig_of(chosen, rec) for rec in recs]
-        fixed, states = corrected_records(recs, rigs)
-        if was_amplitude or any(st is not None and st["regime"] == "amplitude" for st in states):
+        for _ in range(MAX_AMPLITUDE_PASSES):
+            was_amplitude = any(st is not None and st["regime"] == "amplitude" for st in states)
+            fixed, states = corrected_records(recs, [_rig_of(chosen, rec) for rec in recs])
+            if not (was_amplitude or any(st is not None and st["regime"] == "amplitude" for st in states)):
+                break
+            before = chosen
             answer, chosen = _calibrate(fixed, effects, progress, pairs, model_floor_pct)
+            if chosen.name == "none" or (chosen.name == before.name and all(
+                    abs(chosen.phys[k] - before.phys[k]) <= AMPLITUDE_PASS_RTOL * abs(before.phys[k]) for k in chosen.phys)):
+                break
+        # the states (regime, backbones) of the rig answered
+        states = corrected_records(recs, [_rig_of(chosen, rec) for rec in recs])[1]
     answer = with_amplitude_states(answer, states)
     check = backbone_check(states, answer["model_floor_pct"], ALPHA)
     if check is None and answer.get("amplitude_regime") == "amplitude" and answer["explained"]:
@@ -66,7 +78,8 @@ def _rig_of(chosen: Fit, rec) -> Rig:
     """The rig of one record with the chosen candidate's effect(s) applied."""
     rig = rec.rig
     for nm in chosen.name.split("+"):
-        rig = EFFECTS[nm].apply(rig, chosen.phys, rec)
+        if nm in EFFECTS:                        # "none": the declared rig
+            rig = EFFECTS[nm].apply(rig, chosen.phys, rec)
     return rig
 
 

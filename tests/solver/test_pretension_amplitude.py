@@ -123,7 +123,49 @@ def test_pretension_taut_throughout_still_found():
 
 
 @pytest.mark.parametrize("seed", [1, 2])
-def test_cables_going_slack_mid_record_never_a_confident_answer(seed):
+def test_cables_going_slack_mid_record_read_at_the_amplitude(seed):
+    """T0 = 0.3 N: the cables go slack in the first half (was payload_inertia, explained): the pretension, read
+    where the record crosses the slack amplitude (the issue's 15 %), or not explained; never another effect."""
     a = _tapped_answer(0.3, seed)
-    assert not a["explained"]
     assert a["amplitude_regime"] == "amplitude"
+    if a["explained"]:
+        assert a["effect"] == "cable_pretension"
+        assert a["parameters"]["T0"] == pytest.approx(0.3, rel=0.15)
+        assert a["backbone_check"]["consistent"]
+
+
+@pytest.mark.parametrize("kw, T0", [({"T0_rate": 0.02}, 1.0), ({"T0_cables": (0.6, 0.2)}, 0.4)])
+def test_undeclared_cable_effects_never_a_confident_answer(kw, T0):
+    """A cable creeping (1 N falling 0.02 N/s) or unequal pretensions of which one goes slack: the frequencies
+    alone are fitted by some candidate, the way they move along the record is not the model's."""
+    a = _tapped_answer(T0, **kw)
+    assert not a["explained"]
+    assert not a["backbone_check"]["consistent"]
+
+
+def test_mode_backbone_follows_the_duffing_backbone():
+    """solver/identification_backbone.py on a cubic spring's decay: each segment's frequency against its amplitude
+    on the classical backbone omega_0 (1 + 3 k3 A^2/8 omega_0^2) within its standard errors (and the flag)."""
+    from types import SimpleNamespace
+
+    from cablelink.solver.identification import identify
+    from cablelink.solver.identification_backbone import mode_backbones
+    from cablelink.solver.synthetic import nonlinear_decay
+
+    t, y, truth = nonlinear_decay(2.5, 0.01, shift_pct=0.6, amplitude_m=1e-3, duration=30.0, fs=200.0,
+                                  higher_modes=((9.0, 0.01, 2e-4),), rng=3)
+    ident = identify(t, y)
+    comps = ident.structural
+    rec = SimpleNamespace(identification=ident, time_s=t, tip_m=y, freqs=np.array([m.frequency_hz for m in comps]))
+    bbs = {b["component"]: b for b in mode_backbones(rec)}
+    j = int(np.argmin(np.abs(rec.freqs - 2.5)))
+    bb = bbs[j]
+    A = np.asarray(bb["amplitude_m"])
+    f = np.asarray(bb["frequency_hz"])
+    se = np.asarray(bb["frequency_se_hz"])
+    w0 = 2 * math.pi * truth["f0_hz"]
+    classical = truth["f0_hz"] * (1 + 3 * truth["k3"] * A**2 / (8 * w0**2))
+    assert len(A) >= 5 and A[0] > 3 * A[-1]                    # the decay is followed down
+    chi2 = float(np.sum(((f - classical) / se) ** 2))
+    assert chi2 < 3 * len(A)
+    assert abs(f[0] - f[-1]) > 3 * math.hypot(se[0], se[-1])   # it moves, and beyond its errors

@@ -232,7 +232,7 @@ def test_k_zero_with_cables_on_gives_the_cables_off_frequencies_and_a_hint(serve
         off = solver_freqs(cables=False)[0]
         wait_until(lambda: pg.freq_plot() is not None and pg.freq_plot()[0] == off and pg.freq_plot()[1] == off,
                    30, "the cables-off frequencies")
-        pg.wait_text("k = 0: the cables have no stiffness", timeout=60)
+        pg.wait_text("k = 0: a cable without stiffness pulls nothing", timeout=60)   # the solver's hint (the API's too)
         assert "flutter" not in pg.text() and e.w_cables.value
         # typed values beyond a slider: taken (the range grows), and a fine D kept
         type_into(pg, e.w_k, "1000000")

@@ -102,7 +102,7 @@ def test_browser_comes_back_by_itself_after_the_scene_is_killed():
             sockets = []
             page.on("websocket", lambda ws: sockets.append(ws))
             page.goto(f"http://127.0.0.1:{vport}/")
-            page.wait_for_selector("text=flexible link with two cables", timeout=1000 * BUDGET_S)
+            page.wait_for_selector("text=hover a control for its meaning", timeout=1000 * BUDGET_S)   # the header
             page.wait_for_selector(".js-plotly-plot", timeout=1000 * BUDGET_S)
             assert len(sockets) == 1
             os.kill(app.state.explorer.scene.pid, signal.SIGKILL)
@@ -115,7 +115,7 @@ def test_browser_comes_back_by_itself_after_the_scene_is_killed():
 
             wait_until("the page to open a second websocket (reconnect)", reconnections, lambda n: n >= 2, every=0.0)
             # a working explorer again: the new scene's controls and its frequency plot (Table 2's 2.724 Hz)
-            page.wait_for_selector("text=flexible link with two cables", timeout=1000 * BUDGET_S)
+            page.wait_for_selector("text=hover a control for its meaning", timeout=1000 * BUDGET_S)   # the header
             wait_until("Table 2's 2.724224 Hz in the new scene's plots",
                        lambda: page.evaluate("() => Array.from(document.querySelectorAll('.js-plotly-plot'))"
                                              ".flatMap(d => (d.data || []).flatMap(t => t.y || []))"),

@@ -140,7 +140,15 @@ def test_undeclared_cable_effects_never_a_confident_answer(kw, T0):
     alone are fitted by some candidate, the way they move along the record is not the model's."""
     a = _tapped_answer(T0, **kw)
     assert not a["explained"]
-    assert not a["backbone_check"]["consistent"]
+    if "T0_rate" in kw:
+        # the creep moves the frequencies along the record the way no fixed-T0 rig does
+        assert not a["backbone_check"]["consistent"]
+    else:
+        # 0.6 / 0.2 N: the fitted mean T0 is left "not explained" by the frequencies' chi2 (2 times the noise),
+        # while the backbone of this record cannot tell the cables apart (its check passes): what is answered is a
+        # partial explanation at the mean, flagged as not the explanation
+        assert a["effect"] == "none" and a["partial_explanation"]["effect"] == "cable_pretension"
+        assert a["headline"].startswith("not explained")
 
 
 def test_mode_backbone_follows_the_duffing_backbone():

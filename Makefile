@@ -29,17 +29,19 @@ test: lint
 	$(BIN)/python -m pytest -q
 
 # The quick lane: lint, then the tests not marked slow (each > 5 s) or browser, in two pytest processes, one a
-# core (tests/solver but the verdict's file; the rest: 52-54 and 56-69 s of CPU, every test that opens a port in
+# core (tests/solver but the verdict's file, with CHECK_MOVED; the rest, every test that opens a port in
 # the second), their outputs one after the other; its time, whole, at the end.
 .PHONY: check
+# server tests that open no port, run with the solver's half to even the two halves out (about 90 s each, 2026-12-24)
+CHECK_MOVED := tests/server/test_report_shapes.py tests/server/test_api_calibrate_record.py
 check: $(STAMP)
 	@start=$$(date +%s); $(MAKE) --no-print-directory lint || exit 1; \
 	  out=$$(mktemp -d) && trap 'rm -rf "$$out"' EXIT; \
 	  $(BIN)/python -m pytest -q -p no:cacheprovider -m "not slow and not browser" tests/solver \
-	    --ignore=tests/solver/test_calibration_verdict.py >"$$out/solver" 2>&1 & \
+	    --ignore=tests/solver/test_calibration_verdict.py $(CHECK_MOVED) >"$$out/solver" 2>&1 & \
 	  solver=$$!; \
 	  $(BIN)/python -m pytest -q -p no:cacheprovider -m "not slow and not browser" tests/server tests/package \
-	    tests/solver/test_calibration_verdict.py >"$$out/rest" 2>&1; rest=$$?; wait $$solver; solver=$$?; cat "$$out/solver" "$$out/rest"; \
+	    $(CHECK_MOVED:%=--ignore=%) tests/solver/test_calibration_verdict.py >"$$out/rest" 2>&1; rest=$$?; wait $$solver; solver=$$?; cat "$$out/solver" "$$out/rest"; \
 	  echo "make check: $$(( $$(date +%s) - start )) s (lint and the tests not marked slow or browser)"; \
 	  test $$solver -eq 0 && test $$rest -eq 0
 

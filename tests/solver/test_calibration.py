@@ -116,6 +116,7 @@ def test_calibrate_function_on_lists():
         calibrate(recs, ["nonsense"])
 
 
+@pytest.mark.slow                      # every pair fitted: 5.2 s
 def test_two_hidden_effects_need_a_pair(tmp_path):
     """One effect is not enough (chi2 far above the noise), so a pair is tried and kept."""
     truth = {"k_hub": 1.5, "T0": 1.0}

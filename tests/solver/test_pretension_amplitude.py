@@ -116,12 +116,14 @@ def test_declared_rig_ringing_at_its_amplitude_is_the_declared_rig():
     assert a["backbone_check"]["consistent"]
 
 
+@pytest.mark.slow                      # a 30 s FE free decay identified and calibrated: 13 s
 def test_pretension_taut_throughout_still_found():
     a = _tapped_answer(0.6)
     assert a["effect"] == "cable_pretension" and a["explained"]
     assert a["parameters"]["T0"] == pytest.approx(0.6, rel=0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [1, 2])
 def test_cables_going_slack_mid_record_read_at_the_amplitude(seed):
     """T0 = 0.3 N: the cables go slack in the first half (was payload_inertia, explained): the pretension, read
@@ -134,6 +136,7 @@ def test_cables_going_slack_mid_record_read_at_the_amplitude(seed):
         assert a["backbone_check"]["consistent"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kw, T0", [({"T0_rate": 0.02}, 1.0), ({"T0_cables": (0.6, 0.2)}, 0.4)])
 def test_undeclared_cable_effects_never_a_confident_answer(kw, T0):
     """A cable creeping (1 N falling 0.02 N/s) or unequal pretensions of which one goes slack: the frequencies

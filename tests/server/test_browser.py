@@ -275,7 +275,7 @@ def test_copper_scenario_shows_copper_and_the_clis_frequencies(servers, browser,
         pg.wait_text(r"cable 1 \(\+D\): off")
         after = pg.page.evaluate("() => document.querySelector('.js-plotly-plot').data.map(t => t.line ? t.line.width : t.marker.color)")
         assert after != before and "cable 1 (+D): off" in pg.text()
-        assert "small-deflection" in pg.text()          # copper without cables: 0.45 m of tip deflection
+        pg.wait_text("small-deflection")     # copper without cables: 0.45 m of tip deflection, said once the run is made
         assert pg.errors == [], pg.errors
     finally:
         pg.page.close()

@@ -2,8 +2,8 @@
 (terminal and JSON), its `--model-floor-pct` option, the HTML report, `POST /api/calibrate`, bad input in
 one line.
 
-Moved from tests/solver/test_calibration_verdict.py (they test the command line, the API and the report);
-``_check_verdict_rules`` is that file's, copied while both files are being edited.
+Moved from tests/solver/test_calibration_verdict.py (they test the command line, the API and the report).
+The verdict's rules are tests/verdict_rules.py's, shared with that file.
 """
 from __future__ import annotations
 
@@ -13,34 +13,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.stats import chi2 as chi2_dist
+from verdict_rules import check_verdict_rules
 
 from cablelink.server.cli import main
-from cablelink.solver.calibration import ALPHA, calibrate_manifest
+from cablelink.solver.calibration import calibrate_manifest
 from cablelink.solver.synthetic import generate_set
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENT = ROOT / "scenarios" / "tang2021-experiment.toml"
-
-
-def _check_verdict_rules(a):
-    """The flag and the decision share one rule; explained <=> p >= ALPHA; the headline says the verdict."""
-    gof = a["goodness_of_fit"]
-    assert set(gof) == {"chi2", "dof", "p_value", "floor_pct"}
-    if gof["p_value"] is not None:
-        assert abs(gof["p_value"] - chi2_dist.sf(gof["chi2"], gof["dof"])) < 1e-9
-    assert a["headline"].startswith("explained: " if a["explained"] else "not explained: ")
-    by_name = {c["effect"]: c for c in a["candidates"]}
-    if a["effect"] != "none":
-        assert a["explained"] and by_name[a["effect"]]["significant"]
-        assert a["goodness_of_fit"]["p_value"] >= ALPHA
-    # nothing eligible ranked above the chosen (or above the partial explanation) is significant
-    chosen = (a.get("partial_explanation") or {}).get("effect", a["effect"])
-    for c in a["candidates"][1:]:
-        if c["effect"] == chosen:
-            break
-        if not c["note"] and "+" not in c["effect"] and "+" not in chosen:
-            assert not c["significant"], (c["effect"], chosen)
 
 
 PAPER_MODEL = {"steel-nocable": [1.044648], "copper-nocable": [0.76152], "steel-cable": [2.724224, 6.935316],
@@ -63,7 +43,7 @@ def test_experiment_not_explained(tmp_path, capsys):
     assert a["explained"] is False and a["effect"] == "none" and a["parameters"] == {}
     assert a["headline"].startswith("not explained: the best candidate ")
     assert "% rms" in a["headline"] and "times the noise" in a["headline"]
-    _check_verdict_rules(a)
+    check_verdict_rules(a)
     # ranked by BIC; pretension the best single one, T0 about 1.08 N, leaving about 9.9 %
     scores = [c["score"] for c in a["candidates"][1:]]
     assert scores == sorted(scores)

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.stats import chi2 as chi2_dist
+from verdict_rules import check_verdict_rules
 
-from cablelink.solver.calibration import ALPHA, calibrate, calibrate_manifest, match_modes, measured_records
+from cablelink.solver.calibration import calibrate, calibrate_manifest, match_modes, measured_records
 from cablelink.solver.fem import fe_frequencies
 from cablelink.solver.parameters import ParameterError, Rig
 from cablelink.solver.records import load_manifest
@@ -25,28 +25,6 @@ from cablelink.solver.synthetic import generate_set
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENT = ROOT / "scenarios" / "tang2021-experiment.toml"
-
-# the paper's model (four independent methods) and its measured frequencies (Sect. 6)
-
-
-def _check_verdict_rules(a):
-    """The flag and the decision share one rule; explained <=> p >= ALPHA; the headline says the verdict."""
-    gof = a["goodness_of_fit"]
-    assert set(gof) == {"chi2", "dof", "p_value", "floor_pct"}
-    if gof["p_value"] is not None:
-        assert abs(gof["p_value"] - chi2_dist.sf(gof["chi2"], gof["dof"])) < 1e-9
-    assert a["headline"].startswith("explained: " if a["explained"] else "not explained: ")
-    by_name = {c["effect"]: c for c in a["candidates"]}
-    if a["effect"] != "none":
-        assert a["explained"] and by_name[a["effect"]]["significant"]
-        assert a["goodness_of_fit"]["p_value"] >= ALPHA
-    # nothing eligible ranked above the chosen (or above the partial explanation) is significant
-    chosen = (a.get("partial_explanation") or {}).get("effect", a["effect"])
-    for c in a["candidates"][1:]:
-        if c["effect"] == chosen:
-            break
-        if not c["note"] and "+" not in c["effect"] and "+" not in chosen:
-            assert not c["significant"], (c["effect"], chosen)
 
 
 # --------------------------------------------------------------------------
@@ -66,7 +44,7 @@ def test_outside_library_is_not_explained(tmp_path, effect, seed):
     assert a["best_candidate"]["noise_ratio"] > 10
     assert not any(c["explained"] for c in a["candidates"])
     assert a["measure_next"]
-    _check_verdict_rules(a)
+    check_verdict_rules(a)
 
 
 # --------------------------------------------------------------------------
@@ -78,7 +56,7 @@ def test_located_effect_is_found(tmp_path, effect, seed):
     s = generate_set(tmp_path, effect, seed=seed)
     a = calibrate_manifest(s.manifest)
     assert a["effect"] == effect and a["explained"], a["headline"]
-    _check_verdict_rules(a)
+    check_verdict_rules(a)
     # the truth in the Rig's fields, the answer in docs/conventions.md's names (m, s; k_s, s)
     (amp, true_amp), (station, true_station) = ((("m", "m_s"), ("s", "s_m")) if effect == "point_mass"
                                                 else (("k_s", "k_s"), ("s", "s_k")))

@@ -14,26 +14,19 @@ import math
 
 import numpy as np
 import pytest
+from logger_records import FS, modal_truth, record
 
 from cablelink.solver.calibration import measured_records
 from cablelink.solver.identification import identify
-from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.parameters import ParameterError
 from cablelink.solver.records import load_manifest
-from cablelink.solver.synthetic import free_decay, instrument_record, nonlinear_decay, write_csv, write_lvm
-
-FS = 1651.6                       # the data logger's rate of the issue (steps of 605 and 606 us)
-ZETAS = [0.01, 0.008, 0.006, 0.005]
+from cablelink.solver.synthetic import instrument_record, nonlinear_decay, write_csv, write_lvm
 
 
 @pytest.fixture(scope="module")
 def info():
-    """Modal truth of the steel link without cables: the FE model's first four modes at the tip."""
-    return free_decay(Rig(cables=False), duration=1.0, fs=FS, zeta=ZETAS, rng=1, max_modes=4)[2]
-
-
-def record(info, **kw):
-    kw = {"duration": 12.0, "fs": FS, "offset": 0.05, "rng": 3, **kw}
-    return instrument_record(info, **kw)
+    """Modal truth of the steel link without cables (tests/logger_records.py)."""
+    return modal_truth()
 
 
 def structural(ident):

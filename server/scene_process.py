@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
-import secrets
 import signal
 import threading
 import time
 from multiprocessing.connection import wait as wait_for
 
 from .memory import return_memory_to_os
+from .teacher_code import new_teacher_code  # noqa: F401  (its old import path, kept for scripts)
 
 START_TIMEOUT_S = 120.0         # first start imports viser, plotly and scipy (seconds on a cold disk)
 STOP_TIMEOUT_S = 5.0
@@ -40,11 +40,6 @@ RESTART_DELAY_MAX_S = 30.0
 STABLE_AFTER_S = 60.0
 
 log = logging.getLogger("cablelink.scene_process")
-
-
-def new_teacher_code() -> str:
-    """A fresh teacher code for the explorer: six digits, easy to type from a projector, 1 in 10^6 to guess."""
-    return f"{secrets.randbelow(10**6):06d}"
 
 
 class SceneStartError(RuntimeError):

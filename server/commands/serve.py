@@ -66,7 +66,7 @@ def run(args) -> int:
     # waits whole intervals behind other requests' threads. A shorter interval keeps its p99 low.
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     return_memory_to_os()
-    from ..scene_process import new_teacher_code
+    from ..teacher_code import new_teacher_code
 
     code = code.strip() if code is not None else new_teacher_code()
     app = create_app(viser_host=args.host, viser_port=args.viser_port, max_viewers=args.max_viewers,

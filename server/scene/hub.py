@@ -15,7 +15,7 @@ import viser
 from cablelink.solver.scenario import load_scenario
 
 from .. import scene_geometry as geo
-from ..scene_process import new_teacher_code
+from ..teacher_code import new_teacher_code
 from .config import DEFAULT_SCENARIO, FPS, MAX_CLIENTS, MAX_MESSAGE_BYTES, PING_INTERVAL_S, PING_TIMEOUT_S
 from .explorer import ClientExplorer
 from .clock import tick_order

@@ -51,6 +51,7 @@ import numpy as np
 from .parameters import INF_IS_NONE, MATERIALS, PARAMETER_NAMES, ParameterError, Rig, check_number, paper_material
 from .scenario import _NAME as _SCENARIO_NAME
 from .identification import QUANTITIES
+from .model_floor import check_model_floor
 from .timebase import TimeBase, check_time_base, fit_time_base
 from .scenario import load_scenario
 
@@ -130,7 +131,7 @@ class Manifest:
     model_floor_pct: float | None = None      # calibration's relative model-error floor [%] (issue 11)
 
 
-# calibration's relative model-error floor, validated by solver.calibration.check_model_floor
+# calibration's relative model-error floor, validated by solver.model_floor.check_model_floor
 _MANIFEST_KEYS = _MANIFEST_KEYS | {"model_floor_pct"}
 
 
@@ -684,7 +685,6 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
         records.append(rec)
     floor = None
     if "model_floor_pct" in data:
-        from .calibration import check_model_floor
         floor = check_model_floor(check_number(f"{label}:model_floor_pct", data["model_floor_pct"]),
                                   f"{label}:model_floor_pct")
     return Manifest(path=Path(path) if path else None, title=str(data.get("title", label)), scenario=scenario,

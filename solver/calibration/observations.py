@@ -5,7 +5,8 @@ Weights and the model-error floor
 Every residual is ``(f_model - f)/sigma`` with ``sigma = sqrt(se^2 + (floor
 f)^2)``: the identification's standard error ``se`` and a relative
 **model-error floor** (``--model-floor-pct``, manifest ``model_floor_pct``,
-default :data:`DEFAULT_MODEL_FLOOR_PCT` = 0.05 %). Why 0.05 %: the exact
+default :data:`DEFAULT_MODEL_FLOOR_PCT` = 0.05 %, defined with its check in
+:mod:`solver.model_floor`, below the manifest reader that reads it). Why 0.05 %: the exact
 solver agrees with the FE model that makes the synthetic data to about 1e-7
 (and to 8.5e-7 on mode 5 with 60 elements), so the solver needs no floor;
 the identification's standard errors are honest (on six generated 4-record
@@ -29,27 +30,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..frequencies import natural_frequencies
-from ..parameters import ParameterError, check_number
+from ..model_floor import DEFAULT_MODEL_FLOOR_PCT, check_model_floor
+from ..parameters import ParameterError
 from .matching import Assignment, assign
 from .measured import MeasuredRecord
 
 __all__ = ["DEFAULT_MODEL_FLOOR_PCT", "check_model_floor", "Obs", "observations", "n_model_modes", "n_components"]
-
-#: default relative model-error floor [%] added to every frequency's standard error (justified above)
-DEFAULT_MODEL_FLOOR_PCT = 0.05
-
-
-def check_model_floor(value, name: str = "model_floor_pct") -> float:
-    """The relative model-error floor [%] as a float in [0, 100), or a ParameterError naming ``name``."""
-    if isinstance(value, str):
-        try:
-            value = float(value)
-        except ValueError:
-            raise ParameterError(name, f"must be a number (a relative floor in %), got {value!r}") from None
-    value = check_number(name, value)
-    if not 0.0 <= value < 100.0:
-        raise ParameterError(name, f"must be between 0 and 100 %, got {value:g}")
-    return value
 
 
 @dataclass

@@ -40,6 +40,10 @@ def test_scenario_rig_of_a_shipped_name_a_file_beside_and_none(tmp_path):
                                         "k = 100.0\ncables = false\n")
     own = manifest.scenario_rig("mine.toml", tmp_path, "m.toml", True)
     assert (own.EI, own.L, own.mp, own.cables) == (0.1, 0.5, 0.02, False)
+    # a name that is no shipped scenario is a file of that name beside the manifest, else refused
+    (tmp_path / "lab-rig").write_text((tmp_path / "mine.toml").read_text())
+    assert manifest.scenario_rig("lab-rig", tmp_path, "m.toml", True).L == 0.5
+    assert refusal(manifest.scenario_rig, "no-such-rig", tmp_path, "m.toml", True).name == "m.toml:scenario"
     assert manifest.scenario_rig(None, tmp_path, "m.toml", True) is None
     assert refusal(manifest.scenario_rig, "../x.toml", tmp_path, "m.toml", True).name == "m.toml:scenario"
     assert refusal(manifest.scenario_rig, "", tmp_path, "m.toml", True).name == "m.toml:scenario"
@@ -48,6 +52,7 @@ def test_scenario_rig_of_a_shipped_name_a_file_beside_and_none(tmp_path):
 def test_record_tables_needs_an_array_of_tables():
     assert manifest.record_tables({"record": [{"name": "a"}]}, "m.toml") == [{"name": "a"}]
     assert refusal(manifest.record_tables, {}, "m.toml").reason == "no [[record]] tables"
+    assert refusal(manifest.record_tables, {"record": []}, "m.toml").reason == "no [[record]] tables"
     assert refusal(manifest.record_tables, {"record": {"name": "a"}}, "m.toml").name == "m.toml:record"
 
 
@@ -163,6 +168,9 @@ def test_lvm_channel_prefers_tip_m_and_its_own_x_value():
     names = ["X_Value", "a", "X_Value", "tip_m", "Comment"]
     assert lvm.lvm_channel(names, "multi", "a.lvm:9", "") == lvm.LvmChannel(signal=3, time=2, has_x=True)
     assert lvm.lvm_channel(["X_Value", "a", "b"], "one", "a.lvm:9", "") == lvm.LvmChannel(1, 0, True)
+    # X_Columns Multi: a channel is a column right after an X_Value (a tip_m column without its own is not one)
+    assert lvm.lvm_channel(["X_Value", "a", "tip_m"], "multi", "a.lvm:9", "") == lvm.LvmChannel(1, 0, True)
+    assert lvm.lvm_channel(["X_Value", "a", "tip_m"], "one", "a.lvm:9", "") == lvm.LvmChannel(2, 0, True)
     assert lvm.lvm_channel(["a", "b"], "no", "a.lvm:9", "") == lvm.LvmChannel(0, None, False)
     err = refusal(lvm.lvm_channel, ["a", "b"], "one", "a.lvm:9", "a,b")
     assert err.name == "a.lvm:9" and err.reason.startswith("expected the column names")

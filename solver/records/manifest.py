@@ -20,9 +20,9 @@ from .keys import RIG_PARAMS, check_params, check_span, list_record, reading_key
 from .reading import read_record
 from .record import DEFAULT_LIST_SE_PCT, Manifest, Record
 
-__all__ = ["MANIFEST_KEYS", "RECORD_KEYS", "FILE_ONLY_KEYS", "load_manifest", "parse_manifest", "manifest_table",
-           "confined", "scenario_rig", "record_tables", "check_record_keys", "record_name", "record_cables",
-           "record_rig", "record_material", "file_record", "parse_record", "manifest_floor"]
+__all__ = ["MANIFEST_KEYS", "RECORD_KEYS", "FILE_ONLY_KEYS", "ManifestContext", "load_manifest", "parse_manifest",
+           "manifest_table", "confined", "scenario_rig", "record_tables", "check_record_keys", "record_name",
+           "record_cables", "record_rig", "record_material", "file_record", "parse_record", "manifest_floor"]
 
 #: the keys a manifest's top level may hold (``model_floor_pct``: calibration's relative model-error floor [%],
 #: checked by :func:`solver.model_floor.check_model_floor`)
@@ -54,7 +54,7 @@ def load_manifest(path, *, confine: bool = True, check_length: bool = True,
 
 
 @dataclass(frozen=True)
-class _Context:
+class ManifestContext:
     """What every record of one manifest is read with."""
 
     label: str
@@ -79,7 +79,7 @@ def parse_manifest(text: str, base_dir, *, label: str = "manifest.toml", confine
     base_rig = scenario_rig(scenario, base, label, confine)
     common = check_params(data.get("params", {}), f"{label}:params", allow_cables=True)
     default_cables = common.pop("cables", None)       # [params] cables: every record's unless it says its own
-    context = _Context(label, base, confine, check_length, list_se_pct, common, default_cables, base_rig)
+    context = ManifestContext(label, base, confine, check_length, list_se_pct, common, default_cables, base_rig)
     records: list[Record] = []
     for i, table in enumerate(record_tables(data, label), start=1):
         records.append(parse_record(table, i, context, {r.name for r in records}))
@@ -217,7 +217,7 @@ def record_material(r: dict, where: str) -> str | None:
     return material
 
 
-def file_record(r: dict, where: str, name: str, rig: Rig, material: str | None, i: int, context: _Context) -> Record:
+def file_record(r: dict, where: str, name: str, rig: Rig, material: str | None, i: int, context: ManifestContext) -> Record:
     """A record of a file: read by its keys (:func:`~.reading.read_record`), its window and band checked
     against its samples, and (``check_length``) at least two cycles of the model's lowest frequency long."""
     rel = r["file"]
@@ -234,7 +234,7 @@ def file_record(r: dict, where: str, name: str, rig: Rig, material: str | None, 
                   time_base=fit_time_base(t), reading=reading, **opts)
 
 
-def parse_record(r, i: int, context: _Context, taken) -> Record:
+def parse_record(r, i: int, context: ManifestContext, taken) -> Record:
     """The ``i``-th ``[[record]]`` (1-based) of the manifest, its name not among those ``taken``."""
     where = f"{context.label}:record[{i}]"
     check_record_keys(r, where)

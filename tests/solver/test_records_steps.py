@@ -101,7 +101,7 @@ def test_record_material_is_one_of_the_library():
 
 
 def test_parse_record_needs_exactly_one_of_file_or_list_and_keeps_file_keys_off_a_list(tmp_path):
-    ctx = manifest._Context("m.toml", tmp_path, True, True, 0.5, {}, None, Rig())
+    ctx = manifest.ManifestContext("m.toml", tmp_path, True, True, 0.5, {}, None, Rig())
     rec = manifest.parse_record({"frequencies_hz": [2.0, 8.0]}, 2, ctx, set())
     assert (rec.name, rec.index, rec.frequencies_hz, rec.frequencies_se_hz) == ("record-2", 2, (2.0, 8.0),
                                                                                 (0.01, 0.04))   # 0.5 % of each
@@ -117,7 +117,7 @@ def test_file_record_reads_its_window_and_refuses_a_record_shorter_than_two_cycl
     t = np.arange(2000) / fs                                 # 10 s
     np.savetxt(tmp_path / "a.csv", np.column_stack([t, 1e-3 * np.sin(2 * np.pi * f * t)]), delimiter=",",
                header="time_s,tip_m", comments="")
-    ctx = manifest._Context("m.toml", tmp_path, True, True, 0.5, {}, None, Rig())
+    ctx = manifest.ManifestContext("m.toml", tmp_path, True, True, 0.5, {}, None, Rig())
     rec = manifest.file_record({"file": "a.csv", "t_start": 1.0, "fmax": 50.0}, "w", "a", Rig(), None, 1, ctx)
     assert rec.time_s.size == 2000 and (rec.t_start, rec.fmax) == (1.0, 50.0)
     assert abs(rec.time_base.step_s - 1 / fs) < 1e-12

@@ -88,6 +88,13 @@ def _phase_grid(amplitudes: np.ndarray, n_points: int):
     return active, [g.ravel() for g in grids]
 
 
+def _pull_and_compression(L: float, y, D: float, T0: float, k: float, l0: float):
+    """The cables' transverse pull and the link's compression [N] at tip deflections ``y`` [m] (the link straight
+    along x = L: the linearisation's geometry), by :mod:`solver.simulation.cables`."""
+    d1, d2, l1, l2, _, _, T1, T2 = cable_arrays(L, y, D, T0, k, l0)
+    return transverse_pull(T1, T2, d1, d2, l1, l2), compression(T1, T2, l1, l2, L)
+
+
 def equivalent_cables(rig: Rig, tip_amplitudes_m, *, n_points: int = PHASE_POINTS) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 1: per mode j, the equivalent tip spring ``K_j`` [N/m] and compression ``P_j`` [N].
 
@@ -107,18 +114,24 @@ def equivalent_cables(rig: Rig, tip_amplitudes_m, *, n_points: int = PHASE_POINT
     for i, th in zip(active, phases):
         y_rest = y_rest + A[i] * np.cos(th)
     th_probe = 2 * math.pi * np.arange(PROBE_POINTS) / PROBE_POINTS
+    # the active modes share one tip motion (the grid), and every mode that hardly moves the tip shares
+    # one probe of it: the cables' forces are evaluated once for each, not once a mode
+    F_rest = P_rest = F_probe = P_probe = c_probe = None
+    a_probe = max(1e-4 * float(A.max()), 1e-9)
     for j in range(A.size):
         if j in active:
-            th_j = phases[active.index(j)]
-            y, c, a_j = y_rest, np.cos(th_j), A[j]
+            if F_rest is None:
+                F_rest, P_rest = _pull_and_compression(L, y_rest, D, T0, k, l0)
+            c, a_j, F, Pc = np.cos(phases[active.index(j)]), A[j], F_rest, P_rest
         else:
             # a mode that hardly moves the tip: probe it on its own phase over the others' motion
-            a_j = max(1e-4 * float(A.max()), 1e-9)
-            y = (y_rest[:, None] + a_j * np.cos(th_probe)[None, :]).ravel()
-            c = np.broadcast_to(np.cos(th_probe)[None, :], (y_rest.size, PROBE_POINTS)).ravel()
-        d1, d2, l1, l2, _, _, T1, T2 = cable_arrays(L, y, D, T0, k, l0)
-        K[j] = 2.0 * float(np.mean(transverse_pull(T1, T2, d1, d2, l1, l2) * c)) / a_j
-        P[j] = 2.0 * float(np.mean(compression(T1, T2, l1, l2, L) * c * c))
+            if F_probe is None:
+                y = (y_rest[:, None] + a_probe * np.cos(th_probe)[None, :]).ravel()
+                c_probe = np.broadcast_to(np.cos(th_probe)[None, :], (y_rest.size, PROBE_POINTS)).ravel()
+                F_probe, P_probe = _pull_and_compression(L, y, D, T0, k, l0)
+            c, a_j, F, Pc = c_probe, a_probe, F_probe, P_probe
+        K[j] = 2.0 * float(np.mean(F * c)) / a_j
+        P[j] = 2.0 * float(np.mean(Pc * c * c))
     return K, P
 
 

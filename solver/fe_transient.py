@@ -6,9 +6,11 @@ same physics as :mod:`solver.simulation` written again from the FE side:
 
     M u'' + C u' + K_b u = - theta'' M r + theta'^2 S u + F_cables(u)
 
-* ``r`` interpolates the rigid field ``s`` (node deflection s_j, slope 1), so
-  ``M r`` is the inertial forcing of the link and the payload;
-* ``S = M`` minus the payload's rotational inertia ``Jp`` (rotating-frame term);
+* ``r`` interpolates the rigid field ``s`` (node deflection s_j, slope 1, on both sides of a
+  hinge), so ``M r`` is the inertial forcing of the link, its stations and the payload;
+* ``S = M`` minus the rotary inertias (the payload's ``Jp``, the stations' ``J``; rotating-frame term);
+* located effects (point masses, rotary inertias, hinges: ``layout_of(rig)``) as
+  :func:`solver.fem.assemble` meshes them (a node at every station);
 * the cables as they are: tip at ``(L, u_tip)`` (or, with ``foreshortening``,
   ``x = L - 1/2 u^T Kg u``), anchors at ``(0, +-D)``,
   ``T_i = max(0, T0 + k (l_i - l0))``, transverse pull at the tip and, with
@@ -59,13 +61,11 @@ def fe_simulate(rig: Rig, *, duration: float, dt: float = 5e-4, n_elements: int 
     dofs = model.dofs
     nd = len(dofs)
     tip = model.tip_index
-    slope_tip = int(np.flatnonzero(dofs == 2 * model.n_elements + 1)[0])
-    full_r = np.zeros(2 * (model.n_elements + 1))
-    full_r[0::2] = model.nodes
-    full_r[1::2] = 1.0
+    # the rigid rotation: deflection s at every node, slope 1 on every slope DOF (both sides of a hinge)
+    full_r = np.ones(int(dofs.max()) + 1)
+    full_r[0:2 * (model.n_elements + 1):2] = model.nodes
     b = M @ full_r[dofs]
-    S = M.copy()
-    S[slope_tip, slope_tip] -= rig.Jp
+    S = M.copy() if model.M_rotary is None else M - model.M_rotary
     if not rotating_frame:
         S[:] = 0.0
     L, D, k, T0 = rig.L, rig.D, rig.k, rig.T0

@@ -87,6 +87,9 @@ class BeamModel:
     dofs: np.ndarray
     n_elements: int
     nodes: np.ndarray
+    #: the share of ``M`` from rotary inertias (the payload's Jp, the stations' J) on slope DOFs: a
+    #: rotation has no theta'^2 term in the rotating frame (:mod:`solver.fe_transient`)
+    M_rotary: np.ndarray | None = None
 
     @property
     def tip_index(self) -> int:
@@ -136,6 +139,8 @@ def assemble(rig: Rig, n_elements: int = 60, *, cables: bool | None = None,
     M[t, t + 1] += rig.mp * rig.e
     M[t + 1, t] += rig.mp * rig.e
     M[t + 1, t + 1] += rig.mp * rig.e**2 + rig.Jp
+    M_rot = np.zeros((size, size))
+    M_rot[t + 1, t + 1] = rig.Jp
     if np.isfinite(rig.k_hub):
         Kb[1, 1] += rig.k_hub
         keep = np.arange(1, size)
@@ -145,7 +150,7 @@ def assemble(rig: Rig, n_elements: int = 60, *, cables: bool | None = None,
     K[t, t] += K_tip
     ix = np.ix_(keep, keep)
     return BeamModel(K=K[ix], M=M[ix], K_bending=Kb[ix], K_geometric_unit=Kg1[ix], dofs=keep,
-                     n_elements=n, nodes=np.linspace(0.0, rig.L, n + 1))
+                     n_elements=n, nodes=np.linspace(0.0, rig.L, n + 1), M_rotary=M_rot[ix])
 
 
 _GAUSS_4 = np.polynomial.legendre.leggauss(4)
@@ -242,13 +247,17 @@ def _assemble_layout(rig: Rig, layout: LinkLayout, n_elements: int, K_tip: float
         Kb[b_dof, b_dof] += k
         Kb[a_dof, b_dof] -= k
         Kb[b_dof, a_dof] -= k
+    M_rot = np.zeros((size, size))
     for dof, value in masses:
         M[dof, dof] += value
+        if dof % 2 or dof >= 2 * (n + 1):     # a slope DOF: the station's rotary inertia
+            M_rot[dof, dof] += value
     t, r = 2 * n, out_slope[n]         # the payload turns with the outboard slope of the tip
     M[t, t] += rig.mp
     M[t, r] += rig.mp * rig.e
     M[r, t] += rig.mp * rig.e
     M[r, r] += rig.mp * rig.e**2 + rig.Jp
+    M_rot[r, r] += rig.Jp
     fixed = {0}
     if np.isfinite(rig.k_hub):
         Kb[1, 1] += rig.k_hub
@@ -259,7 +268,7 @@ def _assemble_layout(rig: Rig, layout: LinkLayout, n_elements: int, K_tip: float
     K[t, t] += K_tip
     ix = np.ix_(keep, keep)
     return BeamModel(K=K[ix], M=M[ix], K_bending=Kb[ix], K_geometric_unit=Kg1[ix], dofs=keep,
-                     n_elements=n, nodes=nodes)
+                     n_elements=n, nodes=nodes, M_rotary=M_rot[ix])
 
 
 def fe_frequencies(rig: Rig, modes: int = 5, n_elements: int = 60, **kwargs) -> np.ndarray:

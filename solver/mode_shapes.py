@@ -12,8 +12,8 @@ this normalisation the modal equations are ``q_i'' + w_i^2 q_i = f_i``.
 A rig with located effects (``m_s``, ``J_s``, ``k_s``, issue 11) gets the
 shapes of the segmented link (:func:`solver.segmented.layout_mode_shapes`,
 the same interface, the stations' masses in the normalisation). The time
-simulator does not model located effects yet (its modal couplings assume a
-uniform link): it refuses such a rig with :func:`refuse_located_effects`.
+simulator takes them (its couplings for a piecewise link: :mod:`solver.simulation.model`);
+:func:`refuse_located_effects` is kept for a caller that cannot.
 """
 from __future__ import annotations
 

@@ -51,13 +51,51 @@ compression and the linear frequencies are exact for any number of modes)::
 
 The integrals are Gauss-Legendre (16 points a panel, a panel per half wavelength of the highest mode
 and four more): exact to rounding for the smooth mode shapes.
+
+A piecewise link: stations and bands (issue 22)
+-----------------------------------------------
+The rig's layout (:func:`solver.link_layout.layout_of`, the one bridge from a Rig to its stations):
+segments ``(EI_k, rho_k)`` and stations at ``s_j`` with a point mass ``m_j``, its rotary inertia
+``J_j`` and a hinge ``k_j``. The modes are those of the exact segmented solver
+(:func:`solver.segmented.layout_mode_shapes`), mass-normalised with the stations' shares::
+
+    int rho Psi_i Psi_k + sum_j (m_j Psi_i(s_j) Psi_k(s_j) + J_j Psi_i'(s_j+) Psi_k'(s_j+))
+        + mp W_i W_k + Jp r_i r_k = delta_ik,
+
+and they carry the hinges' and segments' strain energy (``diag(omega^2)``), so only the couplings of
+the hub's motion need the stations. A station is a point of the link that moves with it: the mass
+at ``T(theta) (s_j, v(s_j))``, its inertia turning with ``theta + v'(s_j+)`` (the hinge is on the
+hub side: the outboard slope). Its kinetic energy::
+
+    T_j = m_j/2 [theta'^2 v(s_j)^2 + (v_t(s_j) + theta' s_j)^2] + J_j/2 (theta' + v'_t(s_j+))^2,
+
+the payload's term with ``(L + e, w) -> (s_j, v(s_j))``, ``Jp -> J_j``. The Euler-Lagrange equations
+of the modal coordinates then keep the form above with
+
+* ``b_i = int rho(s) s Psi_i ds + sum_j (m_j s_j Psi_i(s_j) + J_j Psi_i'(s_j+)) + mp (L + e) W_i + Jp r_i``;
+* ``S = I - Jp r r^T - sum_j J_j Psi'(s_j+) Psi'(s_j+)^T`` (no rotary inertia has a theta'^2 term);
+* ``N(s)/theta'^2 = int_s^L rho(x) x dx + sum_{s_j > s} m_j s_j + mp (L + e)`` in ``G_c``;
+* ``G = int Psi' Psi'^T ds`` over the pieces (``Psi'`` jumps at a hinge; the kink is a point and
+  adds no foreshortening), so ``K_lin = K_tip a a^T - P0 G`` is the linearisation the segmented
+  modes carry (their junctions balance the transverse force ``EI Psi''' + P Psi'``);
+* the rigid inertia of the torque drive ``J = Jm + int rho s^2 ds + sum_j (m_j s_j^2 + J_j)
+  + mp (L + e)^2 + Jp`` (:attr:`ModalModel.rigid_inertia` is J without ``Jm``).
+
+The cables act at the tip only, so :mod:`.cables` is unchanged. The quadrature runs panel by panel
+between the breakpoints (segment boundaries and stations), where the shapes' derivatives jump, each
+interval's panels as fine as its own wavenumber ``lam (r_k/f_k)^(1/4)`` asks; with one uniform
+segment and no station it is the quadrature above, so the uniform link is the special case
+(``tests/solver/data/simulation_golden.npz``). Checked against the FE time integration with the same
+stations (:func:`solver.fe_transient.fe_simulate`; ``tests/solver/test_simulation_stations.py``).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..mode_shapes import mode_shapes, refuse_located_effects
+from ..link_layout import LinkLayout, layout_of
+from ..mode_shapes import mode_shapes
 from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
+from ..segmented import layout_mode_shapes
 from .cables import cable_arrays, cable_energy, linearised_spring, rest_length
 from .damping import DEFAULT_ZETA, zeta_array
 from .products import mm
@@ -74,6 +112,54 @@ def quadrature(L: float, n_panels: int):
     s = (0.5 * h[:, None] * (x + 1) + edges[:-1, None]).ravel()
     wt = (0.5 * h[:, None] * w).ravel()
     return s, wt
+
+
+def _breakpoints(layout: LinkLayout) -> list:
+    """``0``, every segment boundary and station inside the link, and ``L``: sorted, no repeats [m]."""
+    L = layout.L
+    points = sorted({0.0, L, *layout.boundaries, *(min(max(st.s, 0.0), L) for st in layout.stations)})
+    return [x for i, x in enumerate(points) if i == 0 or x - points[i - 1] > 1e-12 * L]
+
+
+def link_quadrature(layout: LinkLayout, lam_max: float):
+    """Nodes s [m], weights [m] and the line density rho(s) [kg/m] at the nodes: :func:`quadrature` on
+    each interval between breakpoints (:func:`_breakpoints`), ``ceil(lam_k len/(pi L)) + 4`` panels on
+    an interval of length ``len``, ``lam_k = lam_max (r_k/f_k)^(1/4)`` its local root (module
+    docstring). The uniform link is one interval: exactly :func:`quadrature`."""
+    L = layout.L
+    EI_ref, rho_ref = layout.segments[0].EI, layout.segments[0].rho
+    points = _breakpoints(layout)
+    nodes, weights, rho = [], [], []
+    for a, b in zip(points[:-1], points[1:]):
+        seg = layout.segment_at(0.5 * (a + b))
+        lam_k = lam_max * ((seg.rho / rho_ref) / (seg.EI / EI_ref)) ** 0.25
+        s, wt = quadrature(b - a, int(np.ceil(lam_k * (b - a) / (np.pi * L))) + 4)
+        nodes.append(s + a)
+        weights.append(wt)
+        rho.append(np.full(s.size, seg.rho))
+    return np.concatenate(nodes), np.concatenate(weights), np.concatenate(rho)
+
+
+def outboard_first_moment(layout: LinkLayout, s) -> np.ndarray:
+    """``int_s^L rho(x) x dx`` [kg m] at ``s`` [m] over the segments (``rho (L^2 - s^2)/2`` uniform)."""
+    s = np.asarray(s, float)
+    out = np.zeros_like(s)
+    a = 0.0
+    for seg in layout.segments:
+        b = a + seg.length
+        out += seg.rho * (b * b - np.clip(s, a, b) ** 2) / 2
+        a = b
+    return out
+
+
+def link_rotary_inertia(layout: LinkLayout) -> float:
+    """``int_0^L rho s^2 ds`` [kg m^2] over the segments (``rho L^3/3`` uniform)."""
+    total, a = 0.0, 0.0
+    for seg in layout.segments:
+        b = a + seg.length
+        total += seg.rho * (b**3 - a**3) / 3
+        a = b
+    return total
 
 
 class ModalModel:
@@ -97,21 +183,37 @@ class ModalModel:
         self.axial_softening = bool(axial_softening) or self.foreshortening
         self.centrifugal = bool(centrifugal)
         self.rotating_frame = bool(rotating_frame)
-        refuse_located_effects(rig)         # its modal couplings below assume a uniform link
-        self.shapes = ms = mode_shapes(rig, n)
+        # the stations and bands (module docstring: a piecewise link); the uniform link has none
+        self.layout = layout = layout_of(rig)
+        self.shapes = ms = mode_shapes(rig, n) if layout.is_plain else layout_mode_shapes(rig, n, layout)
         self.omega = ms.omega.copy()
         self.zeta = zeta_array(zeta, n)
         L, e = rig.L, rig.e
-        s, wt = quadrature(L, int(np.ceil(np.max(ms.lam) / np.pi)) + 4)
+        s, wt, rho_s = self._quadrature = link_quadrature(layout, float(np.max(ms.lam)))
         psi, dpsi = ms(s), ms(s, 1)
         a, r = ms.tip()
         self.a, self.r = a, r
         W = a + e * r
-        self.b = psi @ (rig.rho * s * wt) + rig.mp * (L + e) * W + rig.Jp * r
+        b = psi @ (rho_s * s * wt) + rig.mp * (L + e) * W + rig.Jp * r
+        S = np.eye(n) - rig.Jp * np.outer(r, r)
+        Ns = outboard_first_moment(layout, s) + rig.mp * (L + e)
+        rigid = link_rotary_inertia(layout) + rig.mp * (L + e) ** 2 + rig.Jp
+        self._station_values = []
+        for st in layout.stations:          # each station's point mass and rotary inertia
+            if st.mass == 0 and st.inertia == 0:
+                continue
+            sj = min(max(st.s, 0.0), L)
+            psi_j, dpsi_j = ms(sj)[:, 0], ms(sj, 1)[:, 0]     # the slope outboard of the station
+            self._station_values.append((st, psi_j, dpsi_j))
+            b = b + st.mass * sj * psi_j + st.inertia * dpsi_j
+            S = S - st.inertia * np.outer(dpsi_j, dpsi_j)
+            Ns = Ns + np.where(s < sj, st.mass * sj, 0.0)
+            rigid += st.mass * sj * sj + st.inertia
+        self.b, self.S = b, S
+        #: the link's, stations' and payload's inertia about the hub as a rigid body [kg m^2] (Jm not in it)
+        self.rigid_inertia = float(rigid)
         self.G = (dpsi * wt) @ dpsi.T
-        Ns = rig.rho * (L**2 - s**2) / 2 + rig.mp * (L + e)
         self.Gc = (dpsi * (Ns * wt)) @ dpsi.T
-        self.S = np.eye(n) - rig.Jp * np.outer(r, r)
         # the cables' linearisation the modes carry (docs/conventions.md cable_pretension)
         K_tip, P0 = rig_tip_spring_and_axial_load(rig)
         self.K_lin = K_tip * np.outer(a, a) - P0 * self.G
@@ -121,6 +223,18 @@ class ModalModel:
         self.l0 = rest_length(L, rig.D)
         self._regimes: dict[int, Regime] = {}                               # by count of taut cables
         self._shape_bases: dict[int, tuple[np.ndarray, np.ndarray]] = {}    # by number of points
+
+    def modal_mass(self) -> np.ndarray:
+        """The mass matrix in the modes from this model's own quadrature and station terms (the module
+        docstring's normalisation; I to rounding when the couplings' inertia terms are right)."""
+        s, wt, rho_s = self._quadrature
+        psi = self.shapes(s)
+        rig = self.rig
+        W = self.a + rig.e * self.r
+        M = (psi * (rho_s * wt)) @ psi.T + rig.mp * np.outer(W, W) + rig.Jp * np.outer(self.r, self.r)
+        for st, psi_j, dpsi_j in self._station_values:
+            M += st.mass * np.outer(psi_j, psi_j) + st.inertia * np.outer(dpsi_j, dpsi_j)
+        return M
 
     @property
     def spin_matrix(self) -> np.ndarray:

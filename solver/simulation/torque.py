@@ -4,7 +4,9 @@
 (the rigid inertia times the profile's acceleration) plus a PD servo on the profile::
 
     tau_m = J theta_r'' + kp (theta_r - theta) + kd (theta_r' - theta'),
-    J = Jm + rho L^3/3 + mp (L + e)^2 + Jp                                 [kg m^2]
+    J = Jm + int rho s^2 ds + sum_j (m_j s_j^2 + J_j) + mp (L + e)^2 + Jp   [kg m^2]
+
+(the stations' share: :mod:`.model`; ``rho L^3/3`` for the uniform link)
 
 (default: a 20 Hz servo, damping ratio 0.7, on J). With the modal coordinates q (:mod:`.model`)
 the coupled equations are::
@@ -26,8 +28,7 @@ from .cables import compression, transverse_pull
 
 def servo_gains(model, kp, kd):
     """``(kp [N m/rad], kd [N m s/rad], J [kg m^2])``: the given gains, or the default 20 Hz servo on J."""
-    rig = model.rig
-    J = rig.Jm + rig.rho * rig.L**3 / 3 + rig.mp * (rig.L + rig.e) ** 2 + rig.Jp
+    J = model.rig.Jm + model.rigid_inertia
     wn = 2 * math.pi * 20.0
     kp = J * wn**2 if kp is None else float(kp)
     kd = 2 * 0.7 * J * wn if kd is None else float(kd)

@@ -23,7 +23,6 @@ from cablelink.solver.link_layout import LinkLayout, Segment, Station, layout_of
 from cablelink.solver.mode_shapes import mode_shapes
 from cablelink.solver.parameters import PAPER_RIG, ParameterError, Rig
 from cablelink.solver.segmented import layout_count, layout_groups
-from cablelink.solver.simulation import simulate
 
 from random_rigs import random_rigs
 
@@ -313,13 +312,6 @@ def test_k_s_none_round_trips_as_the_intact_link():
     assert d["k_s"] is None and d["m_s"] == 0.003
     assert Rig.from_dict(d) == rig
     assert Rig.from_dict({"k_s": 12.0, "s_k": 0.1}).to_dict()["k_s"] == 12.0
-
-
-def test_time_simulator_refuses_located_effects():
-    for field, rig in (("m_s", PAPER_RIG.replace(m_s=0.01, s_m=0.3)), ("k_s", PAPER_RIG.replace(k_s=20.0, s_k=0.3))):
-        with pytest.raises(ParameterError) as err:
-            simulate(rig, duration=0.5)
-        assert err.value.name == field and "located effects" in err.value.reason
 
 
 # ---------------------------------------------------------------- mode shapes

@@ -193,8 +193,8 @@ class Controls:
                                        hint=H["k_s"])
             self.w_sk = gui.add_slider("s_k [m]", min=0.0, max=r.L, step=0.01, initial_value=0.3 * r.L, hint=H["s_k"])
             self.located_note = gui.add_markdown(
-                "Frequencies: the exact segmented solver. Mode shapes: drawn from the FE model. "
-                "The manoeuvre simulation does not model located effects yet.")
+                "Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the free vibration "
+                "are simulated on the same modes.")
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
                                                 hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")

@@ -17,7 +17,7 @@ from cablelink.solver.scenario import load_scenario
 
 from .. import scene_geometry as geo
 from .clock import AnimationClock
-from .config import DEFAULT_SCENARIO, FE_DRAW_ELEMENTS, N_MODES, TRACE_HZ, TRACE_POINTS
+from .config import DEFAULT_SCENARIO, N_MODES, TRACE_HZ, TRACE_POINTS
 from .controls import Controls
 from .figures import Figures, buckling_note, frequency_markdown
 from .messages import inert_cables_hint, lesson_frequencies_markdown
@@ -134,10 +134,8 @@ class ClientExplorer(Controls, TeacherControls, AnimationClock, Figures, ShaperP
             chosen = self.rig_from_controls()
             rig = without_inert_cables(chosen)      # k = 0 or D = 0: the rig without cables, and a hint
             answer = analyse(rig, N_MODES).to_json()
-            if rig.has_located_effects:     # mode_shapes refuses them: draw from the FE model's eigenvectors
-                shapes, from_fe = geo.FEModeShapes(rig, N_MODES, FE_DRAW_ELEMENTS), True
-            else:
-                shapes, from_fe = mode_shapes(rig, N_MODES), False
+            # located effects: the segmented link's modes, the time simulator's basis (one source for both)
+            shapes, from_fe = mode_shapes(rig, N_MODES), False
         except ParameterError as err:
             self._show_error(err.name, err.reason)
             return

@@ -15,7 +15,7 @@ import numpy as np
 from cablelink.solver.parameters import Rig
 
 from .. import scene_geometry as geo
-from .config import FE_DRAW_ELEMENTS, RUN_PLOT_POINTS, TRACE_HZ, TRACE_POINTS
+from .config import RUN_PLOT_POINTS, TRACE_HZ, TRACE_POINTS
 from .objects import newtons
 
 #: the page script that draws each plotly figure one call at a time (viser's plot component does not wait for a
@@ -78,8 +78,8 @@ def located_text(rig: Rig) -> str:
         parts.append(f"point mass {1e3 * rig.m_s:.1f} g at s = {rig.s_m:.2f} m (green ball)")
     if not math.isinf(rig.k_s):
         parts.append(f"hinge k_s = {rig.k_s:.3g} N m/rad at s = {rig.s_k:.2f} m (magenta joint)")
-    return ("; ".join(parts) + ". Frequencies: the exact segmented solver; mode shapes: drawn from the FE model "
-            f"({FE_DRAW_ELEMENTS} elements). The manoeuvre simulation does not model located effects yet.")
+    return ("; ".join(parts) + ". Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the "
+            "free vibration are simulated on the same modes.")
 
 
 def rolling_times(t: float, rate: float) -> np.ndarray:

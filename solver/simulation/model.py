@@ -121,13 +121,13 @@ def _breakpoints(layout: LinkLayout) -> list:
     return [x for i, x in enumerate(points) if i == 0 or x - points[i - 1] > 1e-12 * L]
 
 
-def link_quadrature(layout: LinkLayout, lam_max: float):
+def link_quadrature(layout: LinkLayout, lam_max: float, EI_ref: float, rho_ref: float):
     """Nodes s [m], weights [m] and the line density rho(s) [kg/m] at the nodes: :func:`quadrature` on
     each interval between breakpoints (:func:`_breakpoints`), ``ceil(lam_k len/(pi L)) + 4`` panels on
-    an interval of length ``len``, ``lam_k = lam_max (r_k/f_k)^(1/4)`` its local root (module
-    docstring). The uniform link is one interval: exactly :func:`quadrature`."""
+    an interval of length ``len``, ``lam_k = lam_max (r_k/f_k)^(1/4)`` its local root with the factors
+    of ``EI_ref, rho_ref`` (the rig's, in which ``lam_max`` is; module docstring). The uniform link is
+    one interval: exactly :func:`quadrature`."""
     L = layout.L
-    EI_ref, rho_ref = layout.segments[0].EI, layout.segments[0].rho
     points = _breakpoints(layout)
     nodes, weights, rho = [], [], []
     for a, b in zip(points[:-1], points[1:]):
@@ -189,7 +189,7 @@ class ModalModel:
         self.omega = ms.omega.copy()
         self.zeta = zeta_array(zeta, n)
         L, e = rig.L, rig.e
-        s, wt, rho_s = self._quadrature = link_quadrature(layout, float(np.max(ms.lam)))
+        s, wt, rho_s = self._quadrature = link_quadrature(layout, float(np.max(ms.lam)), rig.EI, rig.rho)
         psi, dpsi = ms(s), ms(s, 1)
         a, r = ms.tip()
         self.a, self.r = a, r

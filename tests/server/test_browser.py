@@ -281,21 +281,21 @@ def test_copper_scenario_shows_copper_and_the_clis_frequencies(servers, browser,
         pg.page.close()
 
 
-def test_located_effects_sliders_exact_frequencies_and_the_simulators_message(servers, browser):
+def test_located_effects_sliders_exact_frequencies_and_the_located_note(servers, browser):
     pg, e = open_explorer(servers, browser, (1280, 720))
     try:
         pg.tab("Located")
         pg.page.click(f'[id="{e.w_point._impl.uuid}"]')
         target = solver_freqs(m_s=1e-3 * float(e.w_ms.value), s_m=float(e.w_sm.value))
         pg.wait_plot(target)                                      # the exact segmented solver
-        pg.wait_text("does not model located effects yet")        # the simulator's own refusal, shown
-        assert e.shapes_from_fe and e.mass.visible and not e.hinge.visible
+        pg.wait_text("simulated on the same modes")               # the simulator takes the point mass
+        assert not e.shapes_from_fe and e.mass.visible and not e.hinge.visible
         pg.page.click(f'[id="{e.w_hinge._impl.uuid}"]')
         target = solver_freqs(m_s=1e-3 * float(e.w_ms.value), s_m=float(e.w_sm.value),
                               k_s=10.0 ** float(e.w_ks.value), s_k=float(e.w_sk.value))
         pg.wait_plot(target)
         assert e.hinge.visible
-        # the mode shape animates (from the FE model) and the markers sit on the drawn link
+        # the link animates (the segmented link's modes) and the markers sit on the drawn link
         tips = []
         for _ in range(30):
             tips.append(float(np.asarray(e.link.vertices).reshape(-1, 4, 3)[-1, :, 1].mean()))

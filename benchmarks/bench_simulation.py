@@ -5,6 +5,10 @@ free vibration, steel rig with cables (Table 1), default damping, outputs at
 1000 Hz (CSV columns) and link-shape frames at 30 per second.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_simulation.py [--repeat N] [--fe-elements 40]
+        [--stations none|point-mass|hinge]
+
+``--stations``: the same work on the rig with located effects (issue 22), simulated on the segmented
+link's modes: ``point-mass`` 10 g at 0.5 L (the issue's case), ``hinge`` k_s = 0.05 N m/rad at 0.3 L.
 
 Prints the wall time and the speed against real time of each, and their ratio.
 Small matrices: a single BLAS thread is faster (and steadier on a shared machine).
@@ -27,14 +31,19 @@ from cablelink.solver.parameters import Rig  # noqa: E402
 from cablelink.solver.simulation import DEFAULT_ZETA, ModalModel, simulate  # noqa: E402
 
 
+#: the located effects of ``--stations`` (Rig fields; the steel link is L = 0.6 m)
+STATIONS = {"none": {}, "point-mass": {"m_s": 0.010, "s_m": 0.3}, "hinge": {"k_s": 0.05, "s_k": 0.18}}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--fe-elements", type=int, default=40)
     ap.add_argument("--fe-dt", type=float, default=5e-4)
     ap.add_argument("--modes", type=int, default=8)
+    ap.add_argument("--stations", choices=tuple(STATIONS), default="none")
     a = ap.parse_args(argv)
-    rig = Rig()
+    rig = Rig().replace(**STATIONS[a.stations])
     duration = 11.0
     simulate(rig, duration=duration)                        # warm up imports and caches
     total, run_only, cpu = [], [], []
@@ -59,7 +68,7 @@ def main(argv=None):
     # the same answer? (FE at its own step, modal resampled onto it)
     tip_mod = np.interp(fe.time_s, res.time_s, res.tip_m)
     agree = np.max(np.abs(tip_mod - fe.tip_m)) / np.max(np.abs(fe.tip_m))
-    print(f"work: manoeuvre 1 s + 10 s free vibration, steel with cables, zeta {DEFAULT_ZETA}, "
+    print(f"work: manoeuvre 1 s + 10 s free vibration, steel with cables, stations: {a.stations}, zeta {DEFAULT_ZETA}, "
           f"{res.time_s.size} output samples, {len(res.frames['time_s'])} frames")
     print(f"modal ({a.modes} modes, {res.steps} steps), model build + run: {1e3 * t_mod:8.2f} ms   "
           f"{duration / t_mod:8.0f}x real time   (min {duration / min(total):.0f}x)")

@@ -213,7 +213,7 @@ class AnimationClock:
                 try:
                     run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=RUN_FS,
                                                duration=RUN_DURATION_S, frame_fps=FPS, **opts)
-                except ParameterError as err:       # e.g. located effects: the simulator's own message, shown
+                except ParameterError as err:       # the simulator's own message, shown
                     with self.lock:
                         self.run, self.run_key = None, key
                         self.sim_refusal = student_refusal(err.name, err.reason, self.rig).markdown(self._api_url())

@@ -1,7 +1,8 @@
 """Modal time simulator: the manoeuvre, free vibration, taut and slack cables (issue 3).
 
 The link in its own modes (:mod:`.model`, the equations of motion from the paper's energies,
-Eqs. 3-11, with the rotating-frame sign of the Euler-Lagrange equation), the two cables as they are
+Eqs. 3-11, with the rotating-frame sign of the Euler-Lagrange equation; a link with located effects
+in the segmented link's modes, issue 22), the two cables as they are
 (:mod:`.cables`: ``T_i = max(0, T0 + k (l_i - l0))``, the compression ``P = sum T_i L/l_i``), integrated
 by exponential time differencing of second order in the eigenbasis of each regime of taut cables
 (:mod:`.regimes`, :mod:`.etd`, :mod:`.fast`) with located taut/slack switches (:mod:`.events`).

@@ -71,6 +71,8 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     Parameters
     ----------
     rig : Rig
+        With its located effects (point masses, rotary inertias, hinges from ``layout_of(rig)``): the
+        segmented link's modes and the couplings of a piecewise link (:mod:`.model`).
     duration : float
         Simulated time [s] from t = 0 (> 0).
     fs : float

@@ -32,6 +32,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import eigh, lu_factor, lu_solve
 
 from .fem import assemble
+from .link_layout import LinkLayout
 from .manoeuvre import Manoeuvre
 from .parameters import Rig, rig_tip_spring_and_axial_load
 
@@ -53,10 +54,11 @@ class FETransient:
 def fe_simulate(rig: Rig, *, duration: float, dt: float = 5e-4, n_elements: int = 40,
                 manoeuvre: Manoeuvre | None = None, zeta=0.0, axial_softening: bool = True,
                 foreshortening: bool = False, rotating_frame: bool = True, u0=None,
-                keep_states: bool = False, tol: float = 1e-11) -> FETransient:
-    """Integrate the FE model through the manoeuvre; outputs at every step (``dt``)."""
+                keep_states: bool = False, tol: float = 1e-11, layout: LinkLayout | None = None) -> FETransient:
+    """Integrate the FE model through the manoeuvre; outputs at every step (``dt``). ``layout``: the
+    link's segments and stations as :func:`solver.fem.assemble` takes them (default the rig's own)."""
     man = manoeuvre or Manoeuvre()
-    model = assemble(rig, n_elements, cables=False)
+    model = assemble(rig, n_elements, cables=False, layout=layout)
     M, Kb, Kg = model.M, model.K_bending, model.K_geometric_unit
     dofs = model.dofs
     nd = len(dofs)

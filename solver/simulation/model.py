@@ -92,7 +92,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..link_layout import LinkLayout, layout_of
+from ..link_layout import LinkLayout, check_layout_matches, layout_of
 from ..mode_shapes import mode_shapes
 from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
 from ..segmented import layout_mode_shapes
@@ -165,6 +165,9 @@ def link_rotary_inertia(layout: LinkLayout) -> float:
 class ModalModel:
     """Precomputed modal quantities of one rig (see the module docstring).
 
+    ``layout`` (default ``layout_of(rig)``): the link's segments and stations (a band of other EI or
+    rho: ``layout_of(rig, segments=...)``); simulate such a link with ``simulate(rig, model=...)``.
+
     Attributes: ``n`` modes, ``omega`` [rad/s], ``zeta``, the tip's mode values ``a = Psi(L)`` and
     slopes ``r = Psi'(L)``, the forcing ``b``, ``G``, ``Gc``, ``S``, ``K_lin``, ``K_b``, ``C``, ``l0`` [m].
     Its regimes (:meth:`regime`) and link-shape bases (:meth:`shape_basis`) are computed once, when
@@ -172,7 +175,8 @@ class ModalModel:
     """
 
     def __init__(self, rig: Rig, modes: int = 8, *, zeta=DEFAULT_ZETA, axial_softening: bool = True,
-                 centrifugal: bool = False, rotating_frame: bool = True, foreshortening: bool = False):
+                 centrifugal: bool = False, rotating_frame: bool = True, foreshortening: bool = False,
+                 layout: LinkLayout | None = None):
         if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)):
             raise ParameterError("modes", f"must be an integer, got {modes!r}")
         if not 1 <= int(modes) <= 60:
@@ -183,9 +187,15 @@ class ModalModel:
         self.axial_softening = bool(axial_softening) or self.foreshortening
         self.centrifugal = bool(centrifugal)
         self.rotating_frame = bool(rotating_frame)
-        # the stations and bands (module docstring: a piecewise link); the uniform link has none
-        self.layout = layout = layout_of(rig)
-        self.shapes = ms = mode_shapes(rig, n) if layout.is_plain else layout_mode_shapes(rig, n, layout)
+        # the stations and bands (module docstring: a piecewise link); the uniform link has none. A
+        # ``layout`` given (bands of other EI, rho: ``layout_of(rig, segments=...)``) must hold the rig's own
+        if layout is None:
+            layout = layout_of(rig)
+        else:
+            check_layout_matches(rig, layout)
+        self.layout = layout
+        uniform = layout.is_plain and (layout.segments[0].EI, layout.segments[0].rho) == (rig.EI, rig.rho)
+        self.shapes = ms = mode_shapes(rig, n) if uniform else layout_mode_shapes(rig, n, layout)
         self.omega = ms.omega.copy()
         self.zeta = zeta_array(zeta, n)
         L, e = rig.L, rig.e

@@ -13,6 +13,7 @@ import pytest
 
 from cablelink.solver.fe_transient import fe_simulate
 from cablelink.solver.fem import assemble
+from cablelink.solver.link_layout import Segment, layout_of
 from cablelink.solver.parameters import Rig
 from cablelink.solver.simulation import ModalModel, simulate
 
@@ -27,6 +28,10 @@ TOLERANCE = 0.01
 POINT_MASS = STEEL.replace(m_s=0.010, s_m=0.5 * L)                   # the issue's 10 g at 0.5 L
 POINT_MASS_INERTIA = STEEL.replace(m_s=0.010, J_s=3e-4, s_m=0.5 * L)  # its rotary inertia ~ Jp/10
 HINGE = STEEL.replace(k_s=0.05, s_k=0.3 * L)                         # a loose joint at 0.3 L
+#: a clamp: a band from 0.2 L to 0.4 L twice as stiff and three times as heavy, and 5 g at 0.75 L
+BAND_RIG = STEEL.replace(m_s=0.005, s_m=0.75 * L)
+BAND = (Segment(0.2 * L, STEEL.EI, STEEL.rho), Segment(0.2 * L, 2 * STEEL.EI, 3 * STEEL.rho),
+        Segment(0.6 * L, STEEL.EI, STEEL.rho))
 
 
 def fe_run(rig, **kw):
@@ -72,6 +77,16 @@ def test_hinge_manoeuvre_tip_and_mid_link_within_one_percent_of_the_fe_integrati
     assert relative_error(intact.q @ intact.model.shapes(0.5 * L)[:, 0], mid_fe) > 1.5 * TOLERANCE
 
 
+def test_a_band_of_other_ei_and_rho_with_a_point_mass_within_one_percent_of_the_fe_integration():
+    """A layout given beside the rig (``layout_of(rig, segments=...)``): rho(s) in the forcing, the quadrature
+    by segments, the band's own wavenumber."""
+    layout = layout_of(BAND_RIG, segments=BAND)
+    fe = fe_run(BAND_RIG, layout=layout)
+    mo = modal_run(BAND_RIG, model=ModalModel(BAND_RIG, 8, zeta=ZETA, layout=layout))
+    assert relative_error(mo.tip_m, fe.tip_m) < TOLERANCE
+    assert relative_error(modal_run(BAND_RIG).tip_m, fe.tip_m) > 10 * TOLERANCE     # the band matters
+
+
 def test_modal_convergence_with_a_point_mass_and_a_hinge():
     """The modes kept: the error against 14 modes falls with the modes and is below 1e-3 of the peak at 8."""
     rig = POINT_MASS_INERTIA.replace(k_s=0.5, s_k=0.25 * L)
@@ -84,19 +99,23 @@ def test_modal_convergence_with_a_point_mass_and_a_hinge():
 def test_modes_are_mass_normalised_with_the_stations_inertia_terms():
     """The couplings' station terms (mass, rotary inertia at the outboard slope) and the quadrature by pieces
     rebuild the identity from the segmented solver's own normalisation (a different quadrature)."""
-    for rig in (POINT_MASS_INERTIA, HINGE, POINT_MASS_INERTIA.replace(k_s=0.5, s_k=0.5 * L)):
-        model = ModalModel(rig, 10)
+    for rig, layout in ((POINT_MASS_INERTIA, None), (HINGE, None), (POINT_MASS_INERTIA.replace(k_s=0.5, s_k=0.5 * L), None),
+                        (BAND_RIG, layout_of(BAND_RIG, segments=BAND))):
+        model = ModalModel(rig, 10, layout=layout)
         assert np.max(np.abs(model.modal_mass() - np.eye(10))) < 1e-9
 
 
-@pytest.mark.parametrize("rig", [POINT_MASS_INERTIA.replace(k_hub=50.0),
-                                 POINT_MASS_INERTIA.replace(k_hub=50.0, k_s=0.5, s_k=0.25 * L, e=0.02)])
-def test_rigid_inertia_is_the_fe_mass_matrix_on_the_rigid_rotation(rig):
+@pytest.mark.parametrize("rig, segments", [
+    (POINT_MASS_INERTIA.replace(k_hub=50.0), None),
+    (POINT_MASS_INERTIA.replace(k_hub=50.0, k_s=0.5, s_k=0.25 * L, e=0.02), None),
+    (BAND_RIG.replace(k_hub=50.0), BAND)], ids=["mass", "mass-hinge-offset", "band"])
+def test_rigid_inertia_is_the_fe_mass_matrix_on_the_rigid_rotation(rig, segments):
     """The torque drive's rigid inertia: r^T M r of the FE mass matrix, r the rigid rotation (deflection s,
     slope 1 on every slope DOF; a finite hub spring keeps the hub's slope DOF), exact for Hermite cubics."""
-    fe = assemble(rig, 12)
+    layout = layout_of(rig, segments=segments)
+    fe = assemble(rig, 12, layout=layout)
     rotation = np.ones(int(fe.dofs.max()) + 1)
     rotation[0:2 * (fe.n_elements + 1):2] = fe.nodes
     r = rotation[fe.dofs]
-    assert ModalModel(rig, 4).rigid_inertia == pytest.approx(float(r @ fe.M @ r), rel=1e-12)
+    assert ModalModel(rig, 4, layout=layout).rigid_inertia == pytest.approx(float(r @ fe.M @ r), rel=1e-12)
 

@@ -77,6 +77,17 @@ def test_hinge_manoeuvre_tip_and_mid_link_within_one_percent_of_the_fe_integrati
     assert relative_error(intact.q @ intact.model.shapes(0.5 * L)[:, 0], mid_fe) > 1.5 * TOLERANCE
 
 
+@pytest.mark.parametrize("changes", [
+    dict(m_s=0.010, J_s=1e-4, s_m=L),                           # at the tip: beside the payload
+    dict(m_s=0.010, J_s=1e-4, s_m=0.4 * L, k_s=0.5, s_k=0.4 * L),   # at a hinge: turns with the outboard slope
+    dict(k_s=0.5, s_k=0.0),                                     # a hinge at the hub: in series with k_hub
+    dict(m_s=0.010, s_m=0.5 * L, k_hub=30.0, e=0.02)], ids=["tip", "at-hinge", "hinge-at-hub", "hub-spring-offset"])
+def test_stations_at_the_ends_and_together_within_one_percent_of_the_fe_integration(changes):
+    rig = STEEL.replace(**changes)
+    fe = fe_run(rig)
+    assert relative_error(modal_run(rig).tip_m, fe.tip_m) < TOLERANCE
+
+
 def test_a_band_of_other_ei_and_rho_with_a_point_mass_within_one_percent_of_the_fe_integration():
     """A layout given beside the rig (``layout_of(rig, segments=...)``): rho(s) in the forcing, the quadrature
     by segments, the band's own wavenumber."""

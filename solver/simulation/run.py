@@ -128,6 +128,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     if drive not in ("angle", "torque"):
         raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
     inert = inert_cables_hint(rig if model is None else model.rig)
+    layout = None if model is None else model.layout       # a model's own layout (a band) is kept
     if inert is not None:            # k = 0 or D = 0 without pretension: the rig without cables (cables_inert)
         if model is not None:        # a model of it given: the same settings, cables off
             rig, modes, zeta = model.rig, model.n, model.zeta
@@ -137,7 +138,7 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
         rig = without_inert_cables(rig)
     if model is None:
         model = ModalModel(rig, modes, zeta=zeta, axial_softening=axial_softening, centrifugal=centrifugal,
-                           rotating_frame=rotating_frame, foreshortening=foreshortening)
+                           rotating_frame=rotating_frame, foreshortening=foreshortening, layout=layout)
     n = model.n
     z0 = np.zeros(2 * n)
     if q0 is not None:

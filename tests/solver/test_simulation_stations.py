@@ -130,3 +130,13 @@ def test_rigid_inertia_is_the_fe_mass_matrix_on_the_rigid_rotation(rig, segments
     r = rotation[fe.dofs]
     assert ModalModel(rig, 4, layout=layout).rigid_inertia == pytest.approx(float(r @ fe.M @ r), rel=1e-12)
 
+
+
+def test_a_model_with_a_band_keeps_it_when_the_cables_are_inert():
+    """k = 0 without pretension: simulate() rebuilds the model without cables, with the model's own layout."""
+    rig = BAND_RIG.replace(k=0.0)
+    layout = layout_of(rig, segments=BAND)
+    res = simulate(rig, duration=0.5, model=ModalModel(rig, 6, layout=layout))
+    assert res.options["cables_inert"] and res.model.layout == layout
+    plain = simulate(rig, duration=0.5)
+    assert abs(res.modal_frequencies_hz[0] / plain.modal_frequencies_hz[0] - 1) > 0.01     # the band's modes

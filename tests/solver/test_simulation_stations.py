@@ -5,6 +5,8 @@ Checked against what the modal simulator does not compute: the FE time integrati
 station, Newmark) with the same stations, on the paper's manoeuvre (0 -> 90 deg in 1 s, then free
 vibration, both cables); the FE model's rigid-body inertia; and the convergence in the modes kept.
 Each case is one the stations change: the uniform link's run is far from the FE run with them.
+The issue's 10 g at 0.5 L and the hinge run in the quick lane (an FE run is about 2 s at load 12 on
+the 2 cores); the rotary inertia, the end stations and the band are marked slow (``make test``).
 """
 from __future__ import annotations
 
@@ -47,7 +49,8 @@ def relative_error(modal, fe) -> float:
     return float(np.max(np.abs(modal - fe)) / np.max(np.abs(fe)))
 
 
-@pytest.mark.parametrize("rig", [POINT_MASS, POINT_MASS_INERTIA], ids=["10g-at-half-L", "with-rotary-inertia"])
+@pytest.mark.parametrize("rig", [POINT_MASS, pytest.param(POINT_MASS_INERTIA, marks=pytest.mark.slow)],
+                         ids=["10g-at-half-L", "with-rotary-inertia"])
 def test_point_mass_manoeuvre_tip_within_one_percent_of_the_fe_integration(rig):
     fe = fe_run(rig)
     mo = modal_run(rig)
@@ -82,12 +85,14 @@ def test_hinge_manoeuvre_tip_and_mid_link_within_one_percent_of_the_fe_integrati
     dict(m_s=0.010, J_s=1e-4, s_m=0.4 * L, k_s=0.5, s_k=0.4 * L),   # at a hinge: turns with the outboard slope
     dict(k_s=0.5, s_k=0.0),                                     # a hinge at the hub: in series with k_hub
     dict(m_s=0.010, s_m=0.5 * L, k_hub=30.0, e=0.02)], ids=["tip", "at-hinge", "hinge-at-hub", "hub-spring-offset"])
+@pytest.mark.slow
 def test_stations_at_the_ends_and_together_within_one_percent_of_the_fe_integration(changes):
     rig = STEEL.replace(**changes)
     fe = fe_run(rig)
     assert relative_error(modal_run(rig).tip_m, fe.tip_m) < TOLERANCE
 
 
+@pytest.mark.slow
 def test_a_band_of_other_ei_and_rho_with_a_point_mass_within_one_percent_of_the_fe_integration():
     """A layout given beside the rig (``layout_of(rig, segments=...)``): rho(s) in the forcing, the quadrature
     by segments, the band's own wavenumber."""

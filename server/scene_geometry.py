@@ -11,7 +11,8 @@ What is here and why it is kept apart from :mod:`server.scene`:
   (:func:`auto_magnification`) and the small-deflection warning (:func:`deflection_warning`);
 * the camera framed on the rig's swept area (:func:`frame_camera`);
 * mode shapes of a rig with located effects from the FE model's eigenvectors
-  (:class:`FEModeShapes`), since :func:`solver.mode_shapes.mode_shapes` refuses them;
+  (:class:`FEModeShapes`; the explorer now draws the segmented link's modes of
+  :func:`solver.mode_shapes.mode_shapes`, the simulator's basis, and the tests keep these as its check);
 * the frequency figure as plotly JSON built without plotly's validation (:func:`frequency_figure`).
 """
 from __future__ import annotations
@@ -302,8 +303,9 @@ def frame_camera(rig: Rig, view: str, aspect: float, fov: float, theta_max: floa
 class FEModeShapes:
     """Mode shapes of a rig from the FE model's eigenvectors (mass-normalised), for drawing.
 
-    :func:`solver.mode_shapes.mode_shapes` refuses located effects (a point mass or a hinge on the
-    link); the independent FE model (:func:`solver.fem.assemble`) honours them. ``M x = mu K x`` is
+    The independent FE model (:func:`solver.fem.assemble`) with its located effects (a point mass or
+    a hinge on the link); the explorer draws :func:`solver.mode_shapes.mode_shapes` (the segmented
+    link's, issue 22), and the tests check them against these. ``M x = mu K x`` is
     solved as the FE module does (``eigh(M, K)``, w^2 = 1/mu), each vector scaled to x^T M x = 1 and
     signed so the tip deflects positively. Between nodes the shape is the elements' own Hermite cubic
     (DOF 2 j the deflection of node j, 2 j + 1 its slope; a hinge's outboard slope is the extra DOF

@@ -47,3 +47,14 @@ def test_cli_simulates_a_point_mass(tmp_path, capsys):
     assert data["params"]["m_s"] == POINT_MASS["m_s"] and data["params"]["s_m"] == POINT_MASS["s_m"]
     ref = reference_tip("tang2021-steel", POINT_MASS, 1.5, 200.0)
     assert np.max(np.abs(np.array(data["tip_m"]) - ref)) < 1e-9 * np.max(np.abs(ref))
+
+
+def test_api_shapes_a_move_on_a_rig_with_a_point_mass(client):
+    """The shaper is designed from the segmented link's frequencies, and its runs are simulated on them."""
+    from cablelink.solver.frequencies import natural_frequencies
+
+    r = client.post("/api/shape", json={"scenario": "tang2021-steel", "params": POINT_MASS, "duration": 2.0, "fs": 100})
+    assert r.status_code == 200, r.text
+    design = np.array(r.json()["design_frequencies_hz"])
+    exact = natural_frequencies(load_scenario("tang2021-steel").rig.replace(**POINT_MASS), modes=design.size)
+    assert np.allclose(design, exact, rtol=1e-9)

@@ -6,9 +6,11 @@ same physics as :mod:`solver.simulation` written again from the FE side:
 
     M u'' + C u' + K_b u = - theta'' M r + theta'^2 S u + F_cables(u)
 
-* ``r`` interpolates the rigid field ``s`` (node deflection s_j, slope 1), so
-  ``M r`` is the inertial forcing of the link and the payload;
-* ``S = M`` minus the payload's rotational inertia ``Jp`` (rotating-frame term);
+* ``r`` interpolates the rigid field ``s`` (node deflection s_j, slope 1, on both sides of a
+  hinge), so ``M r`` is the inertial forcing of the link, its stations and the payload;
+* ``S = M`` minus the rotary inertias (the payload's ``Jp``, the stations' ``J``; rotating-frame term);
+* located effects (point masses, rotary inertias, hinges: ``layout_of(rig)``) as
+  :func:`solver.fem.assemble` meshes them (a node at every station);
 * the cables as they are: tip at ``(L, u_tip)`` (or, with ``foreshortening``,
   ``x = L - 1/2 u^T Kg u``), anchors at ``(0, +-D)``,
   ``T_i = max(0, T0 + k (l_i - l0))``, transverse pull at the tip and, with
@@ -30,6 +32,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import eigh, lu_factor, lu_solve
 
 from .fem import assemble
+from .link_layout import LinkLayout
 from .manoeuvre import Manoeuvre
 from .parameters import Rig, rig_tip_spring_and_axial_load
 
@@ -51,21 +54,20 @@ class FETransient:
 def fe_simulate(rig: Rig, *, duration: float, dt: float = 5e-4, n_elements: int = 40,
                 manoeuvre: Manoeuvre | None = None, zeta=0.0, axial_softening: bool = True,
                 foreshortening: bool = False, rotating_frame: bool = True, u0=None,
-                keep_states: bool = False, tol: float = 1e-11) -> FETransient:
-    """Integrate the FE model through the manoeuvre; outputs at every step (``dt``)."""
+                keep_states: bool = False, tol: float = 1e-11, layout: LinkLayout | None = None) -> FETransient:
+    """Integrate the FE model through the manoeuvre; outputs at every step (``dt``). ``layout``: the
+    link's segments and stations as :func:`solver.fem.assemble` takes them (default the rig's own)."""
     man = manoeuvre or Manoeuvre()
-    model = assemble(rig, n_elements, cables=False)
+    model = assemble(rig, n_elements, cables=False, layout=layout)
     M, Kb, Kg = model.M, model.K_bending, model.K_geometric_unit
     dofs = model.dofs
     nd = len(dofs)
     tip = model.tip_index
-    slope_tip = int(np.flatnonzero(dofs == 2 * model.n_elements + 1)[0])
-    full_r = np.zeros(2 * (model.n_elements + 1))
-    full_r[0::2] = model.nodes
-    full_r[1::2] = 1.0
+    # the rigid rotation: deflection s at every node, slope 1 on every slope DOF (both sides of a hinge)
+    full_r = np.ones(int(dofs.max()) + 1)
+    full_r[0:2 * (model.n_elements + 1):2] = model.nodes
     b = M @ full_r[dofs]
-    S = M.copy()
-    S[slope_tip, slope_tip] -= rig.Jp
+    S = M.copy() if model.M_rotary is None else M - model.M_rotary
     if not rotating_frame:
         S[:] = 0.0
     L, D, k, T0 = rig.L, rig.D, rig.k, rig.T0

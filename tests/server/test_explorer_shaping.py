@@ -157,12 +157,13 @@ def test_bad_combinations_are_said_beside_the_picker_and_the_unshaped_run_comes_
     settle(e)
     assert "**Not shown: the shaped move.**" in e.shaper_note.content and "6 s" in e.shaper_note.content
     assert e.shaped is None and not e.ghost_frame.visible
-    # a rig the simulator refuses, and a show that is not the manoeuvre
+    # a point mass on the link: simulated on the segmented link's modes and shaped too (no longer refused);
+    # then a show that is not the manoeuvre
     e.w_material.value = "steel"
     e.w_cables.value = True
     e.w_point.value = True
     settle(e)
-    assert "**Not shown: m_s.**" in e.shaper_note.content and e.shaped is None
+    assert e.shaped is not None and e.ghost_frame.visible and "Not shown" not in e.shaper_note.content
     e.w_point.value = False
     e.w_show.value = "free vibration"
     settle(e)

@@ -157,6 +157,7 @@ def test_simulate_validates(client):
     assert client.post("/api/simulate", json={"params": {"k": -1}}).status_code == 422
 
 
+@pytest.mark.slow          # the paper's experiment calibrated in a worker: 5.6 s at load 2 on 2 cores
 def test_calibrate_upload(client):
     from cablelink.solver.scenario import scenario_dir
     manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
@@ -165,7 +166,12 @@ def test_calibrate_upload(client):
     a = r.json()
     assert {"effect", "parameters", "uncertainty", "error_before", "error_after", "records", "candidates"} <= set(a)
     assert a["error_before"]["rms_pct"] > 0 and len(a["records"]) == 4
-    # names with a path are refused, a record can't point outside the upload
+
+
+def test_calibrate_upload_refusals(client):
+    """Names with a path are refused, a record can't point outside the upload, an upload over the limit is 413."""
+    from cablelink.solver.scenario import scenario_dir
+    manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
     r = client.post("/api/calibrate", files=[("manifest", ("../m.toml", manifest))])
     assert r.status_code == 422 and "manifest" in fields(r)
     evil = b'[[record]]\nname = "x"\nfile = "/etc/passwd"\ncables = false\n[params]\nEI = 0.1775\n'
@@ -376,14 +382,19 @@ def test_browser_leaving_while_its_explorer_is_built_is_not_kept(monkeypatch, fr
         hub.stop()
 
 
-def test_reports_html(client):
+def test_simulation_report_html(client):
     r = client.post("/api/simulate/report", json={"scenario": "tang2021-steel", "duration": 2.0, "fs": 100})
     assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
     assert "<html" in r.text.lower() and "<script src=\"http" not in r.text
+
+
+@pytest.mark.slow          # the paper's experiment calibrated in a worker: 6.5 s at load 2 on 2 cores
+def test_calibration_report_html(client):
     from cablelink.solver.scenario import scenario_dir
     manifest = (scenario_dir() / "tang2021-experiment.toml").read_bytes()
     r = client.post("/api/calibrate/report", files=[("manifest", ("tang2021-experiment.toml", manifest))])
-    assert r.status_code == 200 and "error before" in r.text
+    assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+    assert "error before" in r.text and "<script src=\"http" not in r.text
 
 
 def test_simulate_option_limits(client):

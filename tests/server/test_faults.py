@@ -207,6 +207,7 @@ def _upload_server(tmp: Path):
     return proc, port
 
 
+@pytest.mark.slow          # it waits out the server's 5 s graceful time by design: 8-12 s
 def test_sigterm_during_an_upload_stops_the_server_and_leaves_nothing(tmp_path):
     tmp = tmp_path / "tmp"
     tmp.mkdir()

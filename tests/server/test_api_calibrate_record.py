@@ -27,6 +27,16 @@ def phone():
     return truth, phyphox_csv(t, a).encode(), columns
 
 
+@pytest.fixture(scope="module")
+def experiment(client):
+    """The paper's experiment calibrated through POST /api/calibrate, once for the tests that read its answer."""
+    from cablelink.solver.scenario import scenario_dir
+    manifest = scenario_dir() / "tang2021-experiment.toml"
+    r = client.post("/api/calibrate", files={"manifest": (manifest.name, manifest.read_bytes())})
+    assert r.status_code == 200, r.text
+    return r.json()
+
+
 def _post(client, data: bytes, name="Raw Data.csv", **form):
     fields = {"scenario": SCENARIO, "params": json.dumps(FORM_PARAMS), "quantity": "acceleration", **form}
     return client.post("/api/calibrate/record", files={"record": (name, data)}, data=fields)
@@ -122,14 +132,12 @@ def _emoji(text: str) -> list[str]:
     return sorted({c for c in text if 0x2300 <= ord(c) <= 0x2BFF or ord(c) >= 0x1F000 or ord(c) == 0xFE0F})
 
 
-def test_the_reports_put_what_to_measure_next_right_after_the_verdict_and_need_no_emoji_font(client):
+def test_the_reports_put_what_to_measure_next_right_after_the_verdict_and_need_no_emoji_font(client, experiment):
     """The paper's experiment (not explained; six measurements that would tell the candidates apart): in the
     CLI's text and the HTML report, "what to measure next" follows the headline, before the records' table."""
     from cablelink.server.commands.calibrate import format_answer
     from cablelink.server.reports.calibration import calibration_html
-    from cablelink.solver.calibration import calibrate_manifest
-    from cablelink.solver.scenario import scenario_dir
-    answer = calibrate_manifest(str(scenario_dir() / "tang2021-experiment.toml"))
+    answer = experiment
     assert answer["measure_next"]
     text = format_answer(answer).splitlines()
     head = text.index(answer["headline"])
@@ -144,14 +152,11 @@ def test_the_reports_put_what_to_measure_next_right_after_the_verdict_and_need_n
         assert _emoji(client.get(name).text) == [], name
 
 
-def test_a_profile_flat_within_the_noise_is_marked_flat(client):
+def test_a_profile_flat_within_the_noise_is_marked_flat(experiment):
     """The experiment's point mass: chi2 over the stations varies by 2.5 (chi2 about 5236 for 6 components),
     far below what tells two stations apart (s^2 chi2_1(0.99), s^2 = chi2/dof): flat, no minimum."""
     from cablelink.solver.calibration.located import profile_is_flat, station_noise
-    from cablelink.solver.scenario import scenario_dir
-    manifest = scenario_dir() / "tang2021-experiment.toml"
-    a = client.post("/api/calibrate", files={"manifest": (manifest.name, manifest.read_bytes())}).json()
-    pm = next(c for c in a["candidates"] if c["effect"] == "point_mass")
+    pm = next(c for c in experiment["candidates"] if c["effect"] == "point_mass")
     assert pm["profile"]["flat"] is True
     # the rule itself: a dip deeper than the noise is a minimum, a shallower one is not
     assert station_noise(1.0) == pytest.approx(6.634897, rel=1e-6)          # chi2(1) at 99 %

@@ -20,7 +20,8 @@ __all__ = [
     "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
     "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
-    "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "physical_of_group", "GROUP_PARAMETER",
+    "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "hub_group", "axial_group",
+    "taut_cables_spring", "cables_taut_count", "physical_of_group", "GROUP_PARAMETER",
 ]
 
 
@@ -96,6 +97,16 @@ def stiffness_group(k, L, EI):
     arrays; also the cables' linearised tip spring, ``Kt`` of the frequency equation)."""
     return k * L**3 / EI
 
+
+def hub_group(k_rot, L, EI):
+    """``kh = k_rot L/EI``: a rotational spring [N m/rad] (the hub's ``k_hub``, a hinge's ``k_s``) against the
+    link's bending stiffness (floats or arrays; ``inf`` stays ``inf``, the clamped root or the intact link)."""
+    return k_rot * L / EI
+
+
+def axial_group(P, L, EI):
+    """``p = P L^2/EI``: the link's compression [N] against its bending stiffness (floats or arrays)."""
+    return P * L**2 / EI
 
 
 @dataclass(frozen=True)
@@ -199,11 +210,11 @@ class Rig:
             if not math.isfinite(value):
                 raise ParameterError(name, f"{getattr(self, name):g} is out of range with rho = {self.rho:g}, "
                                            f"L = {self.L:g} (the scaled problem overflows)")
-        if self.k_s * self.L / self.EI < HUB_STIFFNESS_MIN:
+        if hub_group(self.k_s, self.L, self.EI) < HUB_STIFFNESS_MIN:
             raise ParameterError("k_s", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
                                         f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hinge is free "
                                         f"(its rigid-body frequency is below what the solver resolves)")
-        if self.k_hub * self.L / self.EI < HUB_STIFFNESS_MIN:
+        if hub_group(self.k_hub, self.L, self.EI) < HUB_STIFFNESS_MIN:
             raise ParameterError("k_hub", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
                                           f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hub is free "
                                           f"(its rigid-body frequency is below what the solver resolves)")
@@ -319,14 +330,42 @@ def physical_of_group(name: str, value, rig: Rig):
 
 
 def paper_cable_spring(rig: Rig) -> float:
-    """Eq. 6: the tip spring of the one taut cable, k D^2/(D^2 + L^2) [N/m]."""
-    return rig.k * rig.D**2 / (rig.D**2 + rig.L**2)
+    """Eq. 6: the tip spring of the one taut cable, k D^2/(D^2 + L^2) [N/m] (:func:`taut_cables_spring`, one cable, no T0)."""
+    return taut_cables_spring(1, rig.k, rig.D, rig.L, 0.0)[0]
 
 
 def cable_taut(tension):
     """The one taut predicate: a cable is taut when its tension by the cable law, ``T0 + k (l - l0)``
     before clipping at 0, is positive (a slack cable's clipped tension is exactly 0). Floats or arrays."""
     return tension > 0
+
+
+def _sqrt(x):
+    """``math.sqrt`` of a float, ``numpy.sqrt`` of an array: the same formula on one rig or a sweep."""
+    return math.sqrt(x) if isinstance(x, (int, float)) else np.sqrt(x)
+
+
+def taut_cables_spring(count, k, D, L, T0):
+    """Transverse tip spring K_tip [N/m] and link compression P [N] of ``count`` taut cables at rest.
+
+    The linearisation of the cable law ``T = T0 + k (l - l0)`` (docs/conventions.md, ``cable_pretension``)
+    about the straight link, each taut cable adding the same (floats or arrays)::
+
+        K_tip = count (k D^2/l^2 + T0 L^2/l^3),   P = count T0 L / l,   l = sqrt(D^2 + L^2).
+
+    ``count = 1, T0 = 0`` is the paper's Eq. 6, ``k D^2/(D^2 + L^2)``. The one place this law is written: the
+    frequency solver (:func:`tip_spring_and_axial_load`), the buckling search and the simulator's linearised
+    cable spring (``solver/simulation/cables.py``) take it from here.
+    """
+    l2 = D * D + L * L
+    l = _sqrt(l2)
+    return count * (k * D * D / l2 + T0 * L * L / (l2 * l)), count * T0 * L / l
+
+
+def cables_taut_count(cables, T0):
+    """How many cables are taut at rest (floats or arrays): none without cables; one with ``T0 = 0`` (the
+    paper's model: the cable on the side the tip moves away from); both with a pretension ``T0 > 0``."""
+    return cables * (1 + (T0 > 0))
 
 
 def tip_spring_and_axial_load(cables, k, D, L, T0):
@@ -342,24 +381,14 @@ def tip_spring_and_axial_load(cables, k, D, L, T0):
     the *linear* frequencies (with T0 tiny the second cable slackens at tiny
     amplitude); the simulator's backbone curve bridges it.
 
-    Works element-wise on numpy arrays as well as on floats.
+    :func:`taut_cables_spring` with :func:`cables_taut_count` cables, element-wise on numpy arrays as well
+    as on floats (one formula for both).
     """
     if all(isinstance(x, (bool, int, float)) for x in (cables, k, D, L, T0)):   # one rig: plain floats
-        if not cables:
-            return 0.0, 0.0
-        l2 = D * D + L * L
-        one = k * D * D / l2
-        if T0 == 0:
-            return one, 0.0
-        return 2.0 * (one + T0 * L * L / (l2 * math.sqrt(l2))), 2.0 * T0 * L / math.sqrt(l2)
+        return taut_cables_spring(cables_taut_count(cables, T0), k, D, L, T0)
     cables, k, D, L, T0 = (np.asarray(x, dtype=float) for x in (cables, k, D, L, T0))
-    l2 = D**2 + L**2
-    l = np.sqrt(l2)
-    one_taut = k * D**2 / l2
-    both_taut = 2.0 * (one_taut + T0 * L**2 / (l2 * l))
-    K_tip = np.where(cables > 0, np.where(T0 > 0, both_taut, one_taut), 0.0)
-    P = np.where(cables > 0, 2.0 * T0 * L / l, 0.0)
-    return K_tip[()], P[()]
+    K_tip, P = taut_cables_spring(cables_taut_count(cables > 0, T0), k, D, L, T0)
+    return np.asarray(K_tip)[()], np.asarray(P)[()]
 
 
 def cables_inert(rig: Rig) -> bool:

@@ -73,6 +73,7 @@ from .frequency_equation import (
     _check_modes, _element_stiffness, _element_stiffness_scalar, _grid_list, _isolated_roots,
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
+from .beam_column import beam_column_wavenumbers as _wave    # wavenumbers a, g of a piece: one owner
 from .link_layout import LinkLayout, check_layout_matches, layout_of
 from .parameters import ParameterError, Rig, inertia_group, mass_group
 
@@ -168,18 +169,6 @@ def layout_groups(rigs, layouts=None) -> list:
 
 # --------------------------------------------------------------------------
 # the determinant (one transcription for floats and arrays)
-
-
-def _wave(lam4, p, xp):
-    """Wavenumbers ``a, g`` of ``psi'''' + p psi'' - lam4 psi = 0`` (as :func:`wavenumbers`)."""
-    root = xp.sqrt(p * p + 4.0 * lam4)
-    a = xp.sqrt(0.5 * (root + p))
-    if xp is math:
-        g = math.sqrt(2.0 * lam4 / (root + p)) if root + p > 0 else 0.0
-    else:
-        denom = root + p
-        g = np.sqrt(np.where(denom > 0, 2.0 * lam4 / np.where(denom > 0, denom, 1.0), 0.0))
-    return a, g
 
 
 def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c):

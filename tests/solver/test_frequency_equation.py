@@ -1,10 +1,11 @@
-"""The frequency equation's vector and scalar twins (solver/frequency_equation.py) against each other.
+"""The frequency equation's determinant against an independent transcription, and its remaining twins.
 
-Each quantity has an array form (sweeps, batches) and a plain-float form written out for speed (one
-configuration): the determinant, the Wittrick-Williams count, a sub-element's dynamic stiffness and
-the roots. Nothing else checks that the two forms agree, so they are compared here on random rigs
-(with hub springs, pretension, payload offset) and random points: the floats within a few ulps of
-the determinant's scale, the counts exactly.
+The determinant is written once (solver/beam_column.py, for floats and arrays alike): its roots are
+checked against the boundary conditions written again here in the classical sin/cos/sinh/cosh basis.
+The Wittrick-Williams count's sub-element stiffness and the root refinement still have an array form
+(sweeps, batches) and a plain-float form written out for speed (one configuration); nothing else checks
+that those agree, so they are compared here on random rigs (with hub springs, pretension, payload
+offset) and random points: the floats within a few ulps, the counts exactly.
 """
 from __future__ import annotations
 
@@ -34,19 +35,52 @@ def _random_configurations(seed, n=12):
         yield groups, Groups(*(np.array([x]) for x in groups)), rng
 
 
+def _boundary_matrix(lam, p, Kt, kh, Mp, Gamma, eps):
+    """The four boundary conditions (Eqs. 23-25 with the effects) on ``A sin(a x) + B cos(a x) + C sinh(g x) +
+    E cosh(g x)``, written here from the conventions in the classical basis the solver does not use, with ``a^2,
+    g^2`` the roots of their characteristic polynomials ``z^2 -+ p z - lam^4`` (numpy's polynomial roots)."""
+    lam4 = lam**4
+    a = math.sqrt(max(np.roots([1.0, -p, -lam4]).real))
+    g = math.sqrt(max(np.roots([1.0, p, -lam4]).real))
+    s, c, S, C = math.sin(a), math.cos(a), math.sinh(g), math.cosh(g)
+    d = [[s, c, S, C], [a * c, -a * s, g * C, g * S], [-a * a * s, -a * a * c, g * g * S, g * g * C],
+         [-a**3 * c, a**3 * s, g**3 * C, g**3 * S]]                       # derivatives 0..3 at x = 1
+    root_moment = [0.0, -a * a, 0.0, g * g]                                 # psi''(0)
+    root_slope = [a, 0.0, g, 0.0]                                           # psi'(0)
+    rows = [[0.0, 1.0, 0.0, 1.0],                                           # psi(0) = 0
+            root_slope if math.isinf(kh) else [m - kh * r for m, r in zip(root_moment, root_slope)],
+            [d[3][j] + p * d[1][j] + lam4 * Mp * (d[0][j] + eps * d[1][j]) - Kt * d[0][j] for j in range(4)],
+            [d[2][j] - lam4 * (Mp * eps * d[0][j] + (Mp * eps * eps + Gamma) * d[1][j]) for j in range(4)]]
+    A = np.array(rows)
+    return A / np.linalg.norm(A, axis=1, keepdims=True)
+
+
+def _singularity(lam, groups):
+    """Smallest over largest singular value of the (row-scaled) boundary matrix: 0 at a natural frequency."""
+    sv = np.linalg.svd(_boundary_matrix(lam, *groups), compute_uv=False)
+    return sv[-1] / sv[0]
+
+
 @pytest.mark.parametrize("seed", [1, 2])
-def test_determinant_vector_and_scalar_forms_agree(seed):
+def test_the_one_determinant_vanishes_where_the_classical_boundary_matrix_is_singular(seed):
+    """The determinant (solver.beam_column, one transcription for floats and arrays) against the boundary
+    conditions written again in the classical sin/cos/sinh/cosh basis: its roots, by the single-configuration
+    path (floats) and the array path, make that matrix singular; half-way between two roots it is not."""
     for (p, Kt, kh, Mp, Gamma, eps, _), G, rng in _random_configurations(seed):
+        groups = (p, Kt, kh, Mp, Gamma, eps)
+        scalar = np.array(feq.eigenvalues_scalar(*groups, 4))
+        vector = feq.eigenvalues(G, 4)[0]
+        for lam in np.concatenate([scalar, vector]):
+            assert _singularity(float(lam), groups) < 1e-12
+        for lam in 0.5 * (scalar[:-1] + scalar[1:]):
+            assert _singularity(float(lam), groups) > 1e-7
+        # one determinant: a float evaluation and an array evaluation are the same function of lam
+        lam = np.sort(rng.uniform(0.05, 12.0, 20))
         c1, c2 = feq._hub_weights(kh)
-        lam = np.sort(rng.uniform(0.05, 30.0, 40))
-        vector = feq.determinant(lam, G)
-        scalar = np.array([feq.determinant_scalar(x, p, Kt, c1, c2, Mp, Gamma, eps) for x in lam])
-        bound = feq._scalar_determinant(p, Kt, c1, c2, Mp, Gamma, eps)
-        inlined = np.array([bound(x) for x in lam])
-        # the determinant is O(1) by construction (bounded basis); near a root its value is all rounding
-        scale = np.maximum(np.abs(vector), 1e-3 * np.max(np.abs(vector)))
-        np.testing.assert_array_less(np.abs(scalar - vector) / scale, 1e-11)
-        np.testing.assert_array_less(np.abs(inlined - vector) / scale, 1e-11)
+        floats = np.array([feq.determinant_scalar(float(x), p, Kt, c1, c2, Mp, Gamma, eps) for x in lam])
+        arrays = feq.determinant(lam, G)
+        scale = np.maximum(np.abs(arrays), 1e-3 * np.max(np.abs(arrays)))
+        np.testing.assert_array_less(np.abs(floats - arrays) / scale, 1e-11)
 
 
 @pytest.mark.parametrize("seed", [3, 4])

@@ -1,0 +1,235 @@
+r"""The beam-column of the link: its wavenumbers, bounded basis, tip conditions and determinant.
+
+The one owner of these formulas (issue 22): :mod:`solver.frequency_equation` (one uniform link)
+and :mod:`solver.segmented` (pieces of their own EI and rho) import them from here, so neither
+writes them again. Each is written once for floats (``xp = math``: one configuration, no numpy
+wrappers) and arrays (``xp = numpy``: a sweep), the same operations in the same order.
+
+With the cables' compression ``P`` the link obeys ``EI Psi'''' + P Psi'' - rho w^2 Psi = 0``
+(Eq. 22 with ``cable_pretension``); in ``xi = s/L``, ``lam = beta L`` (Eq. 29), ``p = P L^2/EI``::
+
+    psi'''' + p psi'' - lam^4 psi = 0,
+    psi = A sin(a xi) + B cos(a xi) + C exp(-g xi) + D' 2 exp(-g) sinh(g xi)/g,
+    a^2 = (sqrt(p^2 + 4 lam^4) + p)/2,   g^2 = (sqrt(p^2 + 4 lam^4) - p)/2.
+
+The derivation of the boundary conditions and of the 2x2 determinant (Eq. 35 generalised) is in
+the docstring of :mod:`solver.frequency_equation`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import (Rig, axial_group, hub_group, inertia_group, mass_group, rig_tip_spring_and_axial_load,
+                         stiffness_group, tip_spring_and_axial_load)
+
+__all__ = ["Groups", "groups_of", "scalar_groups", "group_values", "wavenumbers", "beam_column_wavenumbers",
+           "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
+
+
+# --------------------------------------------------------------------------
+# the non-dimensional groups
+
+
+def group_values(EI, rho, L, mp, Jp, K_tip, P, k_hub, e, sqrt=math.sqrt):
+    """``(p, Kt, kh, Mp, Gamma, eps, omega_scale)`` of physical parameters (floats, or arrays with
+    ``sqrt = numpy.sqrt``): ``p = P L^2/EI``, ``Kt = K_tip L^3/EI``, ``kh = k_hub L/EI``, Eq. 39's
+    ``Mp, Gamma``, ``eps = e/L`` and ``omega_scale = sqrt(EI/(rho L^4))`` [rad/s] so that
+    ``omega = lam^2 omega_scale``. The one place the frequency equation's groups are formed."""
+    return (axial_group(P, L, EI), stiffness_group(K_tip, L, EI), hub_group(k_hub, L, EI),
+            mass_group(mp, rho, L), inertia_group(Jp, rho, L), e / L, sqrt(EI / (rho * L**4)))
+
+
+@dataclass(frozen=True)
+class Groups:
+    """Non-dimensional boundary data of one or many configurations (arrays).
+
+    ``p`` compression ``P L^2/EI``; ``Kt`` tip spring ``K_tip L^3/EI``;
+    ``kh`` hub stiffness ``k_hub L/EI`` (inf = clamped); ``Mp``, ``Gamma`` as
+    Eq. 39; ``eps = e/L``; ``omega_scale = sqrt(EI/(rho L^4))`` so that
+    ``omega = lam^2 omega_scale`` (:func:`group_values`).
+    """
+
+    p: np.ndarray
+    Kt: np.ndarray
+    kh: np.ndarray
+    Mp: np.ndarray
+    Gamma: np.ndarray
+    eps: np.ndarray
+    omega_scale: np.ndarray
+
+    @property
+    def size(self) -> int:
+        return int(np.size(self.p))
+
+    def take(self, index) -> "Groups":
+        return Groups(*(np.asarray(getattr(self, f))[index] for f in self.__dataclass_fields__))
+
+    @classmethod
+    def from_arrays(cls, *, EI, rho, L, mp, Jp, D, k, cables, k_hub, T0, e) -> "Groups":
+        """Groups from (broadcastable) arrays of physical parameters."""
+        EI, rho, L, mp, Jp, k_hub, e = np.broadcast_arrays(*(np.asarray(x, float) for x in (EI, rho, L, mp, Jp, k_hub, e)))
+        K_tip, P = tip_spring_and_axial_load(cables, k, D, L, T0)
+        values = group_values(EI, rho, L, mp, Jp, K_tip, P, k_hub, e, np.sqrt)
+        shape = np.broadcast_shapes(*(np.shape(v) for v in values))
+        return cls(*(np.broadcast_to(np.asarray(v, float), shape).ravel().copy() for v in values))
+
+
+def groups_of(rig: Rig, *, cables: bool | None = None) -> Groups:
+    """The :class:`Groups` of one rig (``cables`` overrides ``rig.cables``)."""
+    if cables is not None and cables != rig.cables:
+        rig = rig.replace(cables=cables)
+    return Groups(*(np.array([x], dtype=float) for x in scalar_groups(rig)))
+
+
+def scalar_groups(rig: Rig) -> tuple[float, float, float, float, float, float, float]:
+    """:func:`group_values` of one rig as floats, in the order of :class:`Groups`' fields:
+    ``(p, Kt, kh, Mp, Gamma, eps, omega_scale)``."""
+    K_tip, P = rig_tip_spring_and_axial_load(rig)
+    return group_values(rig.EI, rig.rho, rig.L, rig.mp, rig.Jp, K_tip, P, rig.k_hub, rig.e)
+
+
+# --------------------------------------------------------------------------
+# wavenumbers and the bounded basis
+
+
+def beam_column_wavenumbers(lam4, p, xp=np):
+    """Wavenumbers ``a, g`` of ``psi'''' + p psi'' - lam4 psi = 0`` (module docstring): ``a^4 - p a^2 =
+    lam4 = g^4 + p g^2``; ``lam4 >= 0``, floats (``xp = math``) or arrays (``xp = numpy``).
+
+    ``g^2 = 2 lam^4/(root + p)`` instead of ``(root - p)/2`` avoids cancelling for ``p >> lam^2``.
+    The one place these are written (the uniform link and every piece of a segmented one).
+    """
+    root = xp.sqrt(p * p + 4.0 * lam4)
+    a = xp.sqrt(0.5 * (root + p))
+    denom = root + p
+    if xp is math:
+        g = math.sqrt(2.0 * lam4 / denom) if denom > 0 else 0.0
+    else:
+        g = np.sqrt(np.where(denom > 0, 2.0 * lam4 / np.where(denom > 0, denom, 1.0), 0.0))
+    return a, g
+
+
+def wavenumbers(lam, p):
+    """``a, g`` of the beam-column at ``lam = beta L`` (arrays; :func:`beam_column_wavenumbers`)."""
+    return beam_column_wavenumbers(np.asarray(lam, float) ** 4, p, np)
+
+
+def _basis_table(x, a, g, h, xp):
+    """Values and derivatives 0..3 of the four basis functions, as ``[derivative][function]``.
+
+    Functions ``sin(a x), cos(a x), exp(-g x), exp(-g (h-x)) (1 - exp(-2 g x))/g`` on [0, h];
+    ``xp`` is ``math`` (floats) or ``numpy`` (arrays): one formula for both paths.
+    """
+    s, c = xp.sin(a * x), xp.cos(a * x)
+    e_root = xp.exp(-g * x)
+    e_tip = xp.exp(-g * (h - x))
+    m = -xp.expm1(-2.0 * g * x)          # 1 - exp(-2 g x), accurate for small g x
+    pl = 2.0 - m                          # 1 + exp(-2 g x)
+    if xp is math:
+        shape_fn = m / g if g > 0 else 2.0 * x
+    else:
+        shape_fn = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0 * x)   # -> 2x as g -> 0
+    a2, g2 = a * a, g * g
+    return [
+        [s, c, e_root, e_tip * shape_fn],
+        [a * c, -a * s, -g * e_root, e_tip * pl],
+        [-a2 * s, -a2 * c, g2 * e_root, e_tip * g * m],
+        [-a2 * a * c, a2 * a * s, -g2 * g * e_root, e_tip * g2 * pl],
+    ]
+
+
+def _basis(x, a, g, h=1.0):
+    """:func:`_basis_table` as an array ``(4 derivatives, 4 functions) + shape``."""
+    x, a, g = np.broadcast_arrays(np.asarray(x, float), np.asarray(a, float), np.asarray(g, float))
+    return np.array(_basis_table(x, a, g, h, np))
+
+
+# --------------------------------------------------------------------------
+# root and tip conditions, the determinant
+
+
+def _root_coefficients(a, g, kh):
+    """Coefficients (2 solutions x 4 basis functions) satisfying the root conditions.
+
+    ``phi1 = 2 e^-g u1 - a u4`` and ``phi2 = q u1 + c2 a (u2 - u3)`` with
+    ``q = -(c1 (a^2 + g^2) + c2 g)``, where the root condition is written
+    ``c1 psi''(0) - c2 psi'(0) = 0``, ``c1 = 1/(1 + kh)``, ``c2 = kh/(1 + kh)``.
+    """
+    c1, c2 = _hub_weights(kh)
+    zero = np.zeros_like(a)
+    phi1 = np.stack([2.0 * np.exp(-g), zero, zero, -a])
+    phi2 = np.stack([-(c1 * (a * a + g * g) + c2 * g), c2 * a, -c2 * a, zero])
+    return phi1, phi2
+
+
+def _hub_weights(kh):
+    """``c1, c2`` of the root condition (floats or arrays)."""
+    if isinstance(kh, float) or np.ndim(kh) == 0:
+        kh = float(kh)
+        return (0.0, 1.0) if math.isinf(kh) else (1.0 / (1.0 + kh), kh / (1.0 + kh))
+    clamped = np.isinf(kh)
+    safe = np.where(clamped, 0.0, kh)
+    return np.where(clamped, 0.0, 1.0 / (1.0 + safe)), np.where(clamped, 1.0, safe / (1.0 + safe))
+
+
+def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
+    """Tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a solution with
+    derivatives ``d0..d3`` at xi = 1, with the effects (:mod:`solver.frequency_equation`)."""
+    T1 = d3 + p * d1 + lam4 * Mp * (d0 + eps * d1) - Kt * d0
+    T2 = d2 - lam4 * (Mp * eps * d0 + (Mp * eps * eps + Gamma) * d1)
+    return T1, T2
+
+
+def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
+    """``lam -> D``: the 2x2 determinant of the tip conditions on the root pair ``phi1, phi2`` at
+    xi = 1 (generalised Eq. 35), for one configuration in floats (``xp = math``) or for arrays of
+    configurations (``xp = numpy``, ``lam`` broadcast with them). The one transcription of the
+    determinant: the sweep, a single configuration and the buckling search all evaluate it.
+
+    At ``p = 0`` (the paper's model) the wavenumbers are ``lam`` itself, without square roots.
+    """
+    paper = not np.any(p) if xp is np else p == 0
+
+    def det(lam):
+        a, g = (lam, lam) if paper else beam_column_wavenumbers(lam**4, p, xp)
+        s, c = xp.sin(a), xp.cos(a)
+        E = xp.exp(-g)
+        m = -xp.expm1(-2.0 * g)
+        if xp is math:
+            S = m / g if g > 0 else 2.0            # (1 - exp(-2 g))/g -> 2 as g -> 0
+        else:
+            S = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0)
+        pl = 2.0 - m
+        a2, g2 = a * a, g * g
+        q = -(c1 * (a2 + g2) + c2 * g)
+        ca = c2 * a
+        E2 = 2.0 * E
+        # phi1 = 2E u1 - a u4 ; phi2 = q u1 + c2 a (u2 - u3): values and derivatives at xi = 1
+        f0 = E2 * s - a * S
+        f1 = E2 * a * c - a * pl
+        f2 = -E2 * a2 * s - a * g * m
+        f3 = -E2 * a2 * a * c - a * g2 * pl
+        h0 = q * s + ca * (c - E)
+        h1 = q * a * c + ca * (-a * s + g * E)
+        h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
+        h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
+        lam4 = lam * lam * lam * lam
+        T1f, T2f = tip_conditions(f0, f1, f2, f3, lam4, p, Kt, Mp, Gamma, eps)
+        T1h, T2h = tip_conditions(h0, h1, h2, h3, lam4, p, Kt, Mp, Gamma, eps)
+        return T1f * T2h - T1h * T2f
+
+    return det
+
+
+def determinant(lam, G: Groups):
+    """The frequency determinant (generalised Eq. 35) at ``lam`` (broadcast with G): :func:`determinant_function`."""
+    c1, c2 = (0.0, 1.0) if np.isinf(G.kh).all() else _hub_weights(G.kh)
+    return determinant_function(G.p, G.Kt, c1, c2, G.Mp, G.Gamma, G.eps, np)(np.asarray(lam, float))
+
+
+def determinant_scalar(lam, p, Kt, c1, c2, Mp, Gamma, eps):
+    """:func:`determinant` of one configuration at one ``lam`` in plain floats: :func:`determinant_function`."""
+    return determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, math)(lam)

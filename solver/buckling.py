@@ -16,13 +16,12 @@ segmented link of :mod:`solver.segmented` (point masses do not enter).
 """
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 
 import numpy as np
 
 from .frequency_equation import P_CLAMPED_PINNED, Groups, SolverError, _hub_weights, determinant_scalar, eigen_count
-from .parameters import Rig, stiffness_group, tip_spring_and_axial_load
+from .parameters import Rig, axial_group, hub_group, stiffness_group, tip_spring_and_axial_load
 from .roots import brent_root
 
 __all__ = ["critical_load", "buckling_pretension", "buckling_pretension_layout"]
@@ -86,23 +85,26 @@ def _critical_p(Kt, kh):
 
 def critical_load(rig: Rig, tip_spring: float = 0.0) -> float:
     """Buckling load P_cr [N] of the link with a fixed transverse tip spring [N/m]."""
-    p = _critical_p(stiffness_group(tip_spring, rig.L, rig.EI), rig.k_hub * rig.L / rig.EI)
-    return p * rig.EI / rig.L**2
+    p = _critical_p(stiffness_group(tip_spring, rig.L, rig.EI), hub_group(rig.k_hub, rig.L, rig.EI))
+    return p / axial_group(1.0, rig.L, rig.EI)
+
+
+def _compression_per_pretension(k, D, L) -> float:
+    """The compression P [N] of both cables taut per newton of pretension (P is linear in T0: the cable law)."""
+    return float(tip_spring_and_axial_load(1.0, k, D, L, 1.0)[1])
 
 
 @lru_cache(maxsize=4096)
 def _critical_pretension(EI, L, k, D, k_hub):
-    l2 = D * D + L * L
-    l = math.sqrt(l2)
-    kh = k_hub * L / EI
+    kh = hub_group(k_hub, L, EI)
 
     def data_at(T0):
         K_tip, P = tip_spring_and_axial_load(1.0, k, D, L, T0)
-        return float(P) * L * L / EI, stiffness_group(float(K_tip), L, EI), kh
+        return axial_group(float(P), L, EI), stiffness_group(float(K_tip), L, EI), kh
 
-    T_upper = _P_UPPER * EI / L**2 * l / (2.0 * L)
+    T_upper = _P_UPPER / axial_group(1.0, L, EI) / _compression_per_pretension(k, D, L)
     T0 = _first_root(data_at, T_upper)
-    return T0, 2.0 * T0 * L / l
+    return T0, float(tip_spring_and_axial_load(1.0, k, D, L, T0)[1])
 
 
 def buckling_pretension(rig: Rig) -> tuple[float, float]:
@@ -122,11 +124,12 @@ def _critical_pretension_layout(rig: Rig, layout):
     [(_, LG)] = layout_groups([rig], None if layout is None else [layout])
     pieces = tuple(tuple(float(x) for x in np.ravel(getattr(LG, n))) for n in ("h", "f", "r", "M", "G", "c"))
     EI, L, kh = rig.EI, rig.L, float(LG.base.kh[0])
-    l = math.sqrt(rig.D**2 + L**2)
+    def compression(T0):
+        return float(tip_spring_and_axial_load(1.0, rig.k, rig.D, L, T0)[1])
 
     def groups(T0):                   # (p, Kt, kh, Mp, Gamma, eps): the masses do not enter at w = 0
         K_tip, P = tip_spring_and_axial_load(1.0, rig.k, rig.D, L, T0)
-        return (float(P) * L * L / EI, stiffness_group(float(K_tip), L, EI), kh, 0.0, 0.0, 0.0)
+        return (axial_group(float(P), L, EI), stiffness_group(float(K_tip), L, EI), kh, 0.0, 0.0, 0.0)
 
     def static_det(T0):
         return _scalar_layout_determinant(groups(T0), pieces)(0.0)
@@ -135,11 +138,11 @@ def _critical_pretension_layout(rig: Rig, layout):
         return _count_one(0.0, groups(T0), pieces) > 0
 
     # p_cr of the clamped-pinned link with the stiffest segment everywhere bounds every layout
-    T_upper = _P_UPPER * max(pieces[1]) * EI / L**2 * l / (2.0 * L)
+    T_upper = _P_UPPER * max(pieces[1]) / axial_group(1.0, L, EI) / _compression_per_pretension(rig.k, rig.D, L)
     ts = T_upper * np.arange(1, 49) / 48
     K_tip, P = tip_spring_and_axial_load(1.0, rig.k, rig.D, L, ts)
     n = ts.size
-    grid = LayoutGroups(Groups(p=P * L * L / EI, Kt=stiffness_group(K_tip, L, EI), kh=np.full(n, kh), Mp=np.zeros(n),
+    grid = LayoutGroups(Groups(p=axial_group(P, L, EI), Kt=stiffness_group(K_tip, L, EI), kh=np.full(n, kh), Mp=np.zeros(n),
                                Gamma=np.zeros(n), eps=np.zeros(n), omega_scale=np.ones(n)),
                         *(np.broadcast_to(np.asarray(getattr(LG, name)), (n, LG.n_pieces - (name in "MGc")))
                           for name in ("h", "f", "r", "M", "G", "c")))
@@ -152,7 +155,7 @@ def _critical_pretension_layout(rig: Rig, layout):
     if f_lo != 0 and f_hi != 0 and (f_lo < 0) != (f_hi < 0):
         try:
             T0 = brent_root(static_det, lo, hi, xtol=1e-300, rtol=8.9e-16)
-            return T0, 2.0 * T0 * L / l
+            return T0, compression(T0)
         except ValueError:
             pass
     for _ in range(60):                # the loss of definiteness by the count alone (robust, linear)
@@ -164,7 +167,7 @@ def _critical_pretension_layout(rig: Rig, layout):
         if hi - lo <= 4e-16 * hi:
             break
     T0 = 0.5 * (lo + hi)
-    return T0, 2.0 * T0 * L / l
+    return T0, compression(T0)
 
 
 def buckling_pretension_layout(rig: Rig, layout=None) -> tuple[float, float]:

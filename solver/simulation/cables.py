@@ -38,6 +38,8 @@ import math
 
 import numpy as np
 
+from ..parameters import cable_taut, taut_cables_spring
+
 
 def rest_length(L: float, D: float) -> float:
     """Length l0 = sqrt(L^2 + D^2) [m] of each cable with the link straight."""
@@ -54,7 +56,7 @@ def cables_at(x: float, y: float, D: float, T0: float, k: float, l0: float):
     xx = x * x
     l1, l2 = math.sqrt(xx + d1 * d1), math.sqrt(xx + d2 * d2)
     g1, g2 = T0 + k * (l1 - l0), T0 + k * (l2 - l0)
-    return d1, d2, l1, l2, g1, g2, (g1 if g1 > 0 else 0.0), (g2 if g2 > 0 else 0.0)
+    return d1, d2, l1, l2, g1, g2, (g1 if cable_taut(g1) else 0.0), (g2 if cable_taut(g2) else 0.0)
 
 
 def cable_arrays(x, y, D: float, T0: float, k: float, l0: float):
@@ -65,7 +67,7 @@ def cable_arrays(x, y, D: float, T0: float, k: float, l0: float):
     l2 = np.sqrt(xx + d2 * d2)
     g1 = T0 + k * (l1 - l0)
     g2 = T0 + k * (l2 - l0)
-    return d1, d2, l1, l2, g1, g2, np.maximum(g1, 0.0), np.maximum(g2, 0.0)
+    return d1, d2, l1, l2, g1, g2, np.where(cable_taut(g1), g1, 0.0), np.where(cable_taut(g2), g2, 0.0)
 
 
 def transverse_pull(T1, T2, d1, d2, l1, l2):
@@ -81,10 +83,13 @@ def compression(T1, T2, l1, l2, x):
 def linearised_spring(cables: bool, k: float, D: float, L: float, T0: float, l0: float, count: int,
                       axial_softening: bool = True) -> tuple[float, float]:
     """``(kappa [N/m], mu [N])`` of the linearised cable spring ``K_r = kappa a a^T - mu G`` (module docstring)
-    with ``count`` cables taut; mu is 0 without the compression (``axial_softening`` off)."""
-    kappa = count * (k * D**2 / l0**2 + T0 * L**2 / l0**3) if cables else 0.0
-    mu = count * T0 * L / l0 if (cables and axial_softening) else 0.0
-    return kappa, mu
+    with ``count`` cables taut; mu is 0 without the compression (``axial_softening`` off). The law is
+    :func:`solver.parameters.taut_cables_spring` (the frequency solver's); ``l0`` is :func:`rest_length`, which
+    that law forms itself."""
+    if not cables:
+        return 0.0, 0.0
+    kappa, mu = taut_cables_spring(count, k, D, L, T0)
+    return kappa, (mu if axial_softening else 0.0)
 
 
 def cable_energy(T1, T2, l1, l2, k: float, T0: float, l0: float):

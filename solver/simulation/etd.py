@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from ..manoeuvre import HubMotion
+from ..parameters import cable_taut
 from .cables import cables_at, compression, transverse_pull
 from .events import diverged, first_switch, swap_states, switched
 from .phi import phis
@@ -193,10 +194,10 @@ class EigenbasisETD2:
 
         reg = regime(self.lin_key(0))
         g1, g2 = evaluate(reg, reg.Vinv @ z0, 0.0)[1:3]
-        reg = regime(self.lin_key(int(g1 > 0) + int(g2 > 0)))
+        reg = regime(self.lin_key(int(cable_taut(g1)) + int(cable_taut(g2))))
         eta = reg.Vinv @ z0
         nu0, g1, g2, gd1, gd2 = evaluate(reg, eta, 0.0)
-        taut = [g1 > 0, g2 > 0]
+        taut = [cable_taut(g1), cable_taut(g2)]
 
         events = []
         lim_g = (self.T0 + self.k * self.L + 1.0) if track else self.L   # |switching function| beyond: |v(L)| > L
@@ -217,7 +218,7 @@ class EigenbasisETD2:
                 nu_n, g1n, g2n, gd1n, gd2n = evaluate(reg, eta_n, t + tau)
             if cables and not (abs(g1n) < lim_g and abs(g2n) < lim_g):
                 raise diverged(t)
-            if cables and ((g1n > 0) != taut[0] or (g2n > 0) != taut[1]):
+            if cables and (cable_taut(g1n) != taut[0] or cable_taut(g2n) != taut[1]):
                 root, i = first_switch(((g1, g1n, gd1, gd1n), (g2, g2n, gd2, gd2n)), taut, tau)
                 if root > 1e-10:
                     # the constants of the cut step and of the remainder to the grid, in one go

@@ -9,7 +9,7 @@ interpolant (:func:`hermite_root`), the step is cut there (or, T0 = 0 in the hol
 """
 from __future__ import annotations
 
-from ..parameters import ParameterError
+from ..parameters import ParameterError, cable_taut
 
 
 def diverged(t: float) -> ParameterError:
@@ -26,7 +26,7 @@ def swap_states(g1, g2, yd):
     """Cable states after a T0 = 0 swap with the tip at (L, v(L)): the cables swap where v(L) = 0,
     both at once, to the side v(L) is heading (cable 1 taut for v(L) < 0); at the step's start
     (``yd`` None) the tensions before clipping at the step's end decide."""
-    return [g1 > 0, g2 > 0] if yd is None else [yd < 0, yd > 0]
+    return [cable_taut(g1), cable_taut(g2)] if yd is None else [yd < 0, yd > 0]
 
 
 def switched(taut, new, t, events):
@@ -42,9 +42,9 @@ def first_switch(ends, taut, tau):
     cable ``(g_start, g_end, g'_start, g'_end)`` (tension before clipping), ``taut`` the states at the start."""
     best = None
     for i, (ga, gb, va, vb) in enumerate(ends):
-        if (gb > 0) == taut[i]:
+        if cable_taut(gb) == taut[i]:
             continue
-        root = hermite_root(ga, gb, va, vb, tau) if (ga > 0) != (gb > 0) else 0.0
+        root = hermite_root(ga, gb, va, vb, tau) if cable_taut(ga) != cable_taut(gb) else 0.0
         if best is None or root < best[0]:
             best = (root, i)
     return best
@@ -68,7 +68,7 @@ def hermite_root(ga, gb, va, vb, tau):
         f = ((c3 * u + c2) * u + c1) * u + c0
         if f == 0.0:
             break
-        if (f > 0) == (ga > 0):
+        if cable_taut(f) == cable_taut(ga):
             lo = u
         else:
             hi = u

@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from ..manoeuvre import HubMotion
+from ..parameters import cable_taut
 from .cables import cables_at, compression, transverse_pull
 from .events import diverged, first_switch, hermite_root, swap_states, switched
 from .schedule import next_step, step_phases
@@ -190,9 +191,9 @@ class RealETD2:
 
         reg = model.regime(self.lin_key(0))
         _, v0 = self.evaluate_z(reg, z0, 0.0)
-        reg = model.regime(self.lin_key(int(v0[2] > 0) + int(v0[3] > 0)))
+        reg = model.regime(self.lin_key(int(cable_taut(v0[2])) + int(cable_taut(v0[3]))))
         X, (y0, yd0, g1, g2) = self.evaluate_z(reg, z0, 0.0)
-        taut = [g1 > 0, g2 > 0]
+        taut = [cable_taut(g1), cable_taut(g2)]
         t = 0.0
         bi = 0
         guard = 0
@@ -220,7 +221,7 @@ class RealETD2:
                     gb = self.switching(ya, yda, g1n, g2n)
                     if not (abs(gb[0]) < lim_g and abs(gb[1]) < lim_g):
                         raise diverged(t)
-                if not cables or ((gb[0] > 0) == taut[0] and (gb[1] > 0) == taut[1]):
+                if not cables or (cable_taut(gb[0]) == taut[0] and cable_taut(gb[1]) == taut[1]):
                     slopes[len(rec_t)] = (reg, slope)
                     rec_t.append(t); rec_tau.append(tau); rec_key.append(reg.count); rec_X.append(X)
                     t += tau
@@ -327,7 +328,7 @@ class RealETD2:
                 beta = (compression(T1, T2, l1, l2, L) - mu) if soft else 0.0
                 if not (abs(g1n) < lim_g and abs(g2n) < lim_g):
                     raise diverged(tj)
-                if (g1n > 0) != t1 or (g2n > 0) != t2:
+                if cable_taut(g1n) != t1 or cable_taut(g2n) != t2:
                     cut = (tj, ya, U.item(iy + 1), g1n, g2n)
                     break
             else:

@@ -1,0 +1,85 @@
+"""The formulas with one owner (issue 22 item 2) against what they are derived from.
+
+- the linearised cable spring and compression (solver.parameters.taut_cables_spring, used by the
+  frequency solver, the buckling search and the simulator) against the cable law itself, differentiated
+  numerically about the straight link (solver.simulation.cables.cables_at: lengths and tensions, no
+  linearisation);
+- the beam-column wavenumbers (solver.beam_column.beam_column_wavenumbers, used by the uniform and the
+  segmented link) against their characteristic polynomials, also where the compression dwarfs the
+  frequency (the cancellation the formula avoids);
+each on floats and on arrays, which are one formula.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cablelink.solver.beam_column import beam_column_wavenumbers
+from cablelink.solver.parameters import cables_taut_count, taut_cables_spring, tip_spring_and_axial_load
+from cablelink.solver.simulation.cables import cables_at, compression, rest_length, transverse_pull
+
+
+def _pull(y, L, D, T0, k):
+    """The cables' transverse pull on the tip at v(L) = y [N] and their compression of the link [N], by the law."""
+    l0 = rest_length(L, D)
+    d1, d2, l1, l2, _, _, T1, T2 = cables_at(L, y, D, T0, k, l0)
+    return transverse_pull(T1, T2, d1, d2, l1, l2), compression(T1, T2, l1, l2, L)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_cable_spring_is_the_derivative_of_the_cable_law(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        L, D, k = rng.uniform(0.2, 1.5), rng.uniform(0.01, 0.3), rng.uniform(10.0, 1e4)
+        T0 = float(rng.choice([0.0, rng.uniform(0.01, 5.0)]))
+        count = cables_taut_count(True, T0)
+        K_tip, P = taut_cables_spring(count, k, D, L, T0)
+        # central differences of the pull, extrapolated (Richardson): with T0 = 0 the pull's curvature jumps at
+        # y = 0 (the other cable takes over), an O(h) term that 2 s(h) - s(2h) removes; the pull varies on the
+        # scale D, so h = 1e-4 D leaves O(1e-8) of truncation and eps (l0/D)^2 D/h < 1e-7 of rounding
+        h = 1e-4 * D
+
+        def central(step):
+            return (_pull(step, L, D, T0, k)[0] - _pull(-step, L, D, T0, k)[0]) / (2 * step)
+
+        assert K_tip == pytest.approx(2 * central(h) - central(2 * h), rel=1e-6)
+        # (the law's lengths at rest round to an ulp of l0: a tension of k ulp(l0) is its floor)
+        assert P == pytest.approx(_pull(0.0, L, D, T0, k)[1], rel=1e-12, abs=8 * k * np.spacing(rest_length(L, D)))
+        # the frequency solver's cables: this law with one cable taut at T0 = 0 (Eq. 6) and both with T0 > 0
+        assert count == (2 if T0 > 0 else 1)
+        assert tip_spring_and_axial_load(True, k, D, L, T0) == (K_tip, P)
+        assert tip_spring_and_axial_load(False, k, D, L, T0) == (0.0, 0.0)
+        if T0 == 0:
+            assert K_tip == pytest.approx(k * D * D / (D * D + L * L), rel=1e-15)
+
+
+def test_the_cable_spring_of_a_sweep_is_the_same_formula_as_of_one_rig():
+    rng = np.random.default_rng(4)
+    n = 200
+    cables = rng.uniform(size=n) < 0.8
+    k, D, L = rng.uniform(0, 1e4, n), rng.uniform(0, 0.3, n), rng.uniform(0.2, 1.5, n)
+    T0 = np.where(rng.uniform(size=n) < 0.5, 0.0, rng.uniform(0, 5, n))
+    K_tip, P = tip_spring_and_axial_load(cables.astype(float), k, D, L, T0)
+    for i in range(n):
+        one = tip_spring_and_axial_load(bool(cables[i]), float(k[i]), float(D[i]), float(L[i]), float(T0[i]))
+        np.testing.assert_allclose([K_tip[i], P[i]], one, rtol=4e-16, atol=0.0)
+
+
+@pytest.mark.parametrize("p_scale", [0.0, 1.0, 1e3, 1e8])
+def test_the_wavenumbers_solve_their_characteristic_polynomials(p_scale):
+    """``sin(a x)`` and ``exp(-g x)`` solve ``psi'''' + p psi'' - lam^4 psi = 0`` when ``a^4 - p a^2 = lam^4`` and
+    ``g^4 + p g^2 = lam^4``: each residual within a few ulps of the terms' size, on floats and on arrays."""
+    rng = np.random.default_rng(5)
+    lam = np.concatenate([rng.uniform(1e-3, 1.0, 30), rng.uniform(1.0, 200.0, 30)])
+    p = p_scale * rng.uniform(0.0, 1.0, lam.size)
+    lam4 = lam**4
+    a, g = beam_column_wavenumbers(lam4, p, np)
+    floats = [beam_column_wavenumbers(float(x4), float(pp), math) for x4, pp in zip(lam4, p)]
+    np.testing.assert_allclose(np.array(floats), np.array([a, g]).T, rtol=4e-16, atol=0.0)
+    for z, sign in ((a * a, -1.0), (g * g, 1.0)):
+        residual = z * z + sign * p * z - lam4
+        size = z * z + p * z + lam4
+        np.testing.assert_array_less(np.abs(residual), 1e-14 * size)
+        assert np.all(z > 0)

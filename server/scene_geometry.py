@@ -25,7 +25,7 @@ from scipy.linalg import eigh
 
 from cablelink.solver.fem import assemble
 from cablelink.solver.frames import rotation
-from cablelink.solver.parameters import MATERIALS, Rig, cable_taut, paper_material, paper_modulus
+from cablelink.solver.parameters import MATERIALS, Rig, cable_taut, material_scaled, paper_material, paper_modulus
 from cablelink.solver.simulation import SMALL_DEFLECTION_LIMIT
 
 #: the drawn deflection aimed at by the automatic magnification, as a fraction of L
@@ -77,8 +77,8 @@ def material_rig(base: Rig, material: str, E_custom: float, density_custom: floa
     m = MATERIALS.get(material)
     E = m.E if m is not None else float(E_custom)
     density = m.density if m is not None else float(density_custom)
-    EI = base.EI * E / E_base
-    rho = base.rho * density / density_base if scale_rho else base.rho
+    EI = material_scaled(base.EI, E_base, E)
+    rho = material_scaled(base.rho, density_base, density) if scale_rho else base.rho
     return base.replace(EI=EI, rho=rho)
 
 

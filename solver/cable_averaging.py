@@ -54,7 +54,7 @@ import math
 import numpy as np
 
 from .frequency_equation import Groups, eigenvalues, groups_of
-from .parameters import ParameterError, Rig, stiffness_group
+from .parameters import ParameterError, Rig, axial_group, stiffness_group
 from .simulation.cables import cable_arrays, compression, rest_length, transverse_pull
 
 __all__ = ["equivalent_cables", "amplitude_frequencies", "slack_amplitude", "PHASE_POINTS", "MAX_AVERAGED_MODES"]
@@ -138,7 +138,7 @@ def amplitude_frequencies(rig: Rig, tip_amplitudes_m, *, modes: int | None = Non
     if not rig.cables or not np.any(A > 0):
         lam = eigenvalues(G0, n)[0]
         return lam**2 * float(G0.omega_scale[0]) / (2 * math.pi)
-    G = Groups(p=P * rig.L**2 / rig.EI, Kt=stiffness_group(K, rig.L, rig.EI),
+    G = Groups(p=axial_group(P, rig.L, rig.EI), Kt=stiffness_group(K, rig.L, rig.EI),
                **{f: np.repeat(getattr(G0, f), n) for f in ("kh", "Mp", "Gamma", "eps", "omega_scale")})
     lam = eigenvalues(G, n)
     return lam[np.arange(n), np.arange(n)] ** 2 * float(G0.omega_scale[0]) / (2 * math.pi)

@@ -17,7 +17,7 @@ from .errors import ParameterError
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
-    "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
+    "PAPER_RIG", "with_material", "material_scaled", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
     "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
     "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "hub_group", "axial_group",
@@ -45,11 +45,18 @@ PAPER_EI_STEEL = 0.1775
 PAPER_EI_RTOL = 1e-6
 
 
+def material_scaled(value, old, new):
+    """The same section made of another material: ``value x new/old``, a bending stiffness EI [N m^2] scaled by
+    the moduli E (``old``, ``new`` [Pa]) or a mass per length rho [kg/m] by the densities [kg/m^3]. The one place
+    this scaling is written (:func:`paper_EI`, the explorer's material choice, the calibration's density effect)."""
+    return value * new / old
+
+
 def paper_EI(E: float, steel_EI: float = PAPER_EI_STEEL) -> float:
     """The paper's EI scaling (Tables 2 and 4): a steel section of bending stiffness ``steel_EI``
     [N m^2] (Table 1's by default) made of a material of Young's modulus ``E`` [Pa], rho kept:
-    ``EI = steel_EI x E/E_steel`` [N m^2]. The one place this scaling is written."""
-    return steel_EI * E / MATERIALS["steel"].E
+    ``EI = steel_EI x E/E_steel`` [N m^2] (:func:`material_scaled`)."""
+    return material_scaled(steel_EI, MATERIALS["steel"].E, E)
 
 
 def paper_modulus(EI: float) -> float:

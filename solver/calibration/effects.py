@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 
 from ..buckling import buckling_pretension
-from ..parameters import MATERIALS, ParameterError
+from ..parameters import MATERIALS, ParameterError, material_scaled
 
 __all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "parse_effects", "is_located"]
 
@@ -72,7 +72,7 @@ def _density_applies(recs):
 
 
 def _density_apply(rig, phys, rec):
-    return rig.replace(rho=rig.rho * MATERIALS[rec.material].density / MATERIALS["steel"].density)
+    return rig.replace(rho=material_scaled(rig.rho, MATERIALS["steel"].density, MATERIALS[rec.material].density))
 
 
 def _link_length(recs):

@@ -26,7 +26,7 @@ from .parameters import (Rig, axial_group, hub_group, inertia_group, mass_group,
                          stiffness_group, tip_spring_and_axial_load)
 
 __all__ = ["Groups", "groups_of", "scalar_groups", "group_values", "wavenumbers", "beam_column_wavenumbers",
-           "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
+           "payload_inertia", "tip_block", "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
 
 
 # --------------------------------------------------------------------------
@@ -175,12 +175,41 @@ def _hub_weights(kh):
     return np.where(clamped, 0.0, 1.0 / (1.0 + safe)), np.where(clamped, 1.0, safe / (1.0 + safe))
 
 
+def payload_inertia(Mp, Gamma, eps):
+    """``(m11, m12, m22) = (Mp, Mp eps, Mp eps^2 + Gamma)``: the inertia on ``(psi(1), psi'(1))`` of a payload of
+    mass Mp and inertia Gamma about its centre, offset eps beyond the tip along the tip tangent (Eqs. 23-24 with
+    ``payload_offset``; floats or arrays)."""
+    return Mp, Mp * eps, Mp * eps * eps + Gamma
+
+
+def _block(lam4, Kt, m11, m12, m22):
+    """:func:`tip_block` from the payload's inertia of :func:`payload_inertia`: ``K - lam^4 M``."""
+    return Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
+
+
+def tip_block(lam4, Kt, Mp, Gamma, eps):
+    """The payload's and the cables' terms at the tip: the symmetric 2x2 ``(b11, b12, b22)`` acting on
+    ``(psi(1), psi'(1))``, ``b11 = Kt - lam^4 Mp``, ``b12 = -lam^4 Mp eps``, ``b22 = -lam^4 (Mp eps^2 + Gamma)``
+    (the cables' tip spring Kt less ``lam^4`` times :func:`payload_inertia`; floats or arrays). The one place
+    these are written: the tip conditions (:func:`tip_conditions`, the determinant) and the Wittrick-Williams
+    count's tip block use it."""
+    return _block(lam4, Kt, *payload_inertia(Mp, Gamma, eps))
+
+
+def _tip_rows(d0, d1, d2, d3, p, b11, b12, b22):
+    """Tip shear and moment of :func:`tip_conditions` with the tip block ``b`` of :func:`tip_block`."""
+    return d3 + p * d1 - (b11 * d0 + b12 * d1), d2 + (b12 * d0 + b22 * d1)
+
+
 def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
-    """Tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a solution with
-    derivatives ``d0..d3`` at xi = 1, with the effects (:mod:`solver.frequency_equation`)."""
-    T1 = d3 + p * d1 + lam4 * Mp * (d0 + eps * d1) - Kt * d0
-    T2 = d2 - lam4 * (Mp * eps * d0 + (Mp * eps * eps + Gamma) * d1)
-    return T1, T2
+    """Tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a solution with derivatives ``d0..d3`` at
+    xi = 1, with the effects (:mod:`solver.frequency_equation`): with ``d_k`` the k-th derivative,
+
+        T1 = d3 + p d1 + lam^4 Mp (d0 + eps d1) - Kt d0 = d3 + p d1 - (b11 d0 + b12 d1),
+        T2 = d2 - lam^4 (Mp eps d0 + (Mp eps^2 + Gamma) d1) = d2 + b12 d0 + b22 d1,
+
+    with the block ``b`` of :func:`tip_block`."""
+    return _tip_rows(d0, d1, d2, d3, p, *tip_block(lam4, Kt, Mp, Gamma, eps))
 
 
 def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
@@ -192,13 +221,17 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
     At ``p = 0`` (the paper's model) the wavenumbers are ``lam`` itself, without square roots.
     """
     paper = not np.any(p) if xp is np else p == 0
+    floats = xp is math
+    sin, cos, exp, expm1 = xp.sin, xp.cos, xp.exp, xp.expm1     # bound once: the scalar path is call-bound
+    wave, block, rows = beam_column_wavenumbers, _block, _tip_rows
+    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
 
     def det(lam):
-        a, g = (lam, lam) if paper else beam_column_wavenumbers(lam**4, p, xp)
-        s, c = xp.sin(a), xp.cos(a)
-        E = xp.exp(-g)
-        m = -xp.expm1(-2.0 * g)
-        if xp is math:
+        a, g = (lam, lam) if paper else wave(lam**4, p, xp)
+        s, c = sin(a), cos(a)
+        E = exp(-g)
+        m = -expm1(-2.0 * g)
+        if floats:
             S = m / g if g > 0 else 2.0            # (1 - exp(-2 g))/g -> 2 as g -> 0
         else:
             S = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0)
@@ -216,9 +249,9 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
         h1 = q * a * c + ca * (-a * s + g * E)
         h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
         h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
-        lam4 = lam * lam * lam * lam
-        T1f, T2f = tip_conditions(f0, f1, f2, f3, lam4, p, Kt, Mp, Gamma, eps)
-        T1h, T2h = tip_conditions(h0, h1, h2, h3, lam4, p, Kt, Mp, Gamma, eps)
+        b11, b12, b22 = block(lam * lam * lam * lam, Kt, m11, m12, m22)
+        T1f, T2f = rows(f0, f1, f2, f3, p, b11, b12, b22)        # tip_conditions of phi1 and phi2
+        T1h, T2h = rows(h0, h1, h2, h3, p, b11, b12, b22)
         return T1f * T2h - T1h * T2f
 
     return det

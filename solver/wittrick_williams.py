@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .beam_column import Groups, _basis, _basis_table, beam_column_wavenumbers, wavenumbers
+from .beam_column import Groups, _basis, _basis_table, beam_column_wavenumbers, tip_block, wavenumbers
 
 __all__ = ["eigen_count", "P_CLAMPED_PINNED"]
 
@@ -129,9 +129,8 @@ def _sub_elements(lam_max: float, p_max: float) -> int:
 
 
 def _tip_block(lam, Kt, Mp, Gamma, eps):
-    """The payload and cable terms on (psi(1), psi'(1)) of the dynamic stiffness."""
-    lam4 = lam**4
-    return Kt - lam4 * Mp, -lam4 * Mp * eps, -lam4 * (Mp * eps * eps + Gamma)
+    """The payload and cable terms on (psi(1), psi'(1)) of the dynamic stiffness (:func:`tip_block`)."""
+    return tip_block(lam**4, Kt, Mp, Gamma, eps)
 
 
 def _count_point(lam: float, p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float) -> int:

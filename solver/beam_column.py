@@ -182,34 +182,27 @@ def payload_inertia(Mp, Gamma, eps):
     return Mp, Mp * eps, Mp * eps * eps + Gamma
 
 
-def _block(lam4, Kt, m11, m12, m22):
-    """:func:`tip_block` from the payload's inertia of :func:`payload_inertia`: ``K - lam^4 M``."""
-    return Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
-
-
 def tip_block(lam4, Kt, Mp, Gamma, eps):
     """The payload's and the cables' terms at the tip: the symmetric 2x2 ``(b11, b12, b22)`` acting on
-    ``(psi(1), psi'(1))``, ``b11 = Kt - lam^4 Mp``, ``b12 = -lam^4 Mp eps``, ``b22 = -lam^4 (Mp eps^2 + Gamma)``
-    (the cables' tip spring Kt less ``lam^4`` times :func:`payload_inertia`; floats or arrays). The one place
-    these are written: the tip conditions (:func:`tip_conditions`, the determinant) and the Wittrick-Williams
-    count's tip block use it."""
-    return _block(lam4, Kt, *payload_inertia(Mp, Gamma, eps))
-
-
-def _tip_rows(d0, d1, d2, d3, p, b11, b12, b22):
-    """Tip shear and moment of :func:`tip_conditions` with the tip block ``b`` of :func:`tip_block`."""
-    return d3 + p * d1 - (b11 * d0 + b12 * d1), d2 + (b12 * d0 + b22 * d1)
+    ``(psi(1), psi'(1))``, ``b11 = Kt - lam^4 Mp``, ``b12 = -lam^4 Mp eps``, ``b22 = -lam^4 (Mp eps^2 + Gamma)``:
+    the cables' tip spring Kt less ``lam^4`` times :func:`payload_inertia` (floats or arrays). The tip
+    conditions (:func:`tip_conditions`) are ``T1 = d3 + p d1 - (b11 d0 + b12 d1)`` and
+    ``T2 = d2 + b12 d0 + b22 d1`` (derivatives ``d_k`` at the tip); the Wittrick-Williams count adds the block to its tip node."""
+    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
+    return Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
 
 
 def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
     """Tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a solution with derivatives ``d0..d3`` at
-    xi = 1, with the effects (:mod:`solver.frequency_equation`): with ``d_k`` the k-th derivative,
+    xi = 1, with the effects (:mod:`solver.frequency_equation`)::
 
         T1 = d3 + p d1 + lam^4 Mp (d0 + eps d1) - Kt d0 = d3 + p d1 - (b11 d0 + b12 d1),
         T2 = d2 - lam^4 (Mp eps d0 + (Mp eps^2 + Gamma) d1) = d2 + b12 d0 + b22 d1,
 
     with the block ``b`` of :func:`tip_block`."""
-    return _tip_rows(d0, d1, d2, d3, p, *tip_block(lam4, Kt, Mp, Gamma, eps))
+    lam4Mp = lam4 * Mp          # tip_block written out: segmented's inner loop calls this once per evaluation
+    b11, b12, b22 = Kt - lam4Mp, -lam4Mp * eps, -lam4 * (Mp * eps * eps + Gamma)
+    return d3 + p * d1 - (b11 * d0 + b12 * d1), d2 + (b12 * d0 + b22 * d1)
 
 
 def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
@@ -223,11 +216,14 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
     paper = not np.any(p) if xp is np else p == 0
     floats = xp is math
     sin, cos, exp, expm1 = xp.sin, xp.cos, xp.exp, xp.expm1     # bound once: the scalar path is call-bound
-    wave, block, rows = beam_column_wavenumbers, _block, _tip_rows
+    wave = beam_column_wavenumbers
     m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
 
     def det(lam):
-        a, g = (lam, lam) if paper else wave(lam**4, p, xp)
+        if paper:
+            a = g = lam
+        else:
+            a, g = wave(lam**4, p, xp)
         s, c = sin(a), cos(a)
         E = exp(-g)
         m = -expm1(-2.0 * g)
@@ -249,10 +245,12 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
         h1 = q * a * c + ca * (-a * s + g * E)
         h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
         h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
-        b11, b12, b22 = block(lam * lam * lam * lam, Kt, m11, m12, m22)
-        T1f, T2f = rows(f0, f1, f2, f3, p, b11, b12, b22)        # tip_conditions of phi1 and phi2
-        T1h, T2h = rows(h0, h1, h2, h3, p, b11, b12, b22)
-        return T1f * T2h - T1h * T2f
+        # tip_conditions of phi1 and phi2 with tip_block, written out here: this closure is the single
+        # configuration's inner loop, where each Python call costs about 4 % (docs/performance.md)
+        lam4 = lam * lam * lam * lam
+        b11, b12, b22 = Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
+        return ((f3 + p * f1 - (b11 * f0 + b12 * f1)) * (h2 + (b12 * h0 + b22 * h1))
+                - (h3 + p * h1 - (b11 * h0 + b12 * h1)) * (f2 + (b12 * f0 + b22 * f1)))
 
     return det
 

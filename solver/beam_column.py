@@ -102,9 +102,10 @@ def beam_column_wavenumbers(lam4, p, xp=np):
     ``g^2 = 2 lam^4/(root + p)`` instead of ``(root - p)/2`` avoids cancelling for ``p >> lam^2``.
     The one place these are written (the uniform link and every piece of a segmented one).
     """
-    root = xp.sqrt(p * p + 4.0 * lam4)
-    a = xp.sqrt(0.5 * (root + p))
+    sqrt = xp.sqrt
+    root = sqrt(p * p + 4.0 * lam4)
     denom = root + p
+    a = sqrt(0.5 * denom)
     if xp is math:
         g = math.sqrt(2.0 * lam4 / denom) if denom > 0 else 0.0
     else:

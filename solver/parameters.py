@@ -347,12 +347,7 @@ def cable_taut(tension):
     return tension > 0
 
 
-def _sqrt(x):
-    """``math.sqrt`` of a float, ``numpy.sqrt`` of an array: the same formula on one rig or a sweep."""
-    return math.sqrt(x) if isinstance(x, (int, float)) else np.sqrt(x)
-
-
-def taut_cables_spring(count, k, D, L, T0):
+def taut_cables_spring(count, k, D, L, T0, sqrt=math.sqrt):
     """Transverse tip spring K_tip [N/m] and link compression P [N] of ``count`` taut cables at rest.
 
     The linearisation of the cable law ``T = T0 + k (l - l0)`` (docs/conventions.md, ``cable_pretension``)
@@ -360,12 +355,13 @@ def taut_cables_spring(count, k, D, L, T0):
 
         K_tip = count (k D^2/l^2 + T0 L^2/l^3),   P = count T0 L / l,   l = sqrt(D^2 + L^2).
 
-    ``count = 1, T0 = 0`` is the paper's Eq. 6, ``k D^2/(D^2 + L^2)``. The one place this law is written: the
+    ``count = 1, T0 = 0`` is the paper's Eq. 6, ``k D^2/(D^2 + L^2)``; arrays want ``sqrt = numpy.sqrt``.
+    The one place this law is written: the
     frequency solver (:func:`tip_spring_and_axial_load`), the buckling search and the simulator's linearised
     cable spring (``solver/simulation/cables.py``) take it from here.
     """
     l2 = D * D + L * L
-    l = _sqrt(l2)
+    l = sqrt(l2)
     return count * (k * D * D / l2 + T0 * L * L / (l2 * l)), count * T0 * L / l
 
 
@@ -394,7 +390,7 @@ def tip_spring_and_axial_load(cables, k, D, L, T0):
     if all(isinstance(x, (bool, int, float)) for x in (cables, k, D, L, T0)):   # one rig: plain floats
         return taut_cables_spring(cables_taut_count(cables, T0), k, D, L, T0)
     cables, k, D, L, T0 = (np.asarray(x, dtype=float) for x in (cables, k, D, L, T0))
-    K_tip, P = taut_cables_spring(cables_taut_count(cables > 0, T0), k, D, L, T0)
+    K_tip, P = taut_cables_spring(cables_taut_count(cables > 0, T0), k, D, L, T0, np.sqrt)
     return np.asarray(K_tip)[()], np.asarray(P)[()]
 
 

@@ -201,9 +201,10 @@ def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
         T2 = d2 - lam^4 (Mp eps d0 + (Mp eps^2 + Gamma) d1) = d2 + b12 d0 + b22 d1,
 
     with the block ``b`` of :func:`tip_block`."""
-    lam4Mp = lam4 * Mp          # tip_block written out: segmented's inner loop calls this once per evaluation
-    b11, b12, b22 = Kt - lam4Mp, -lam4Mp * eps, -lam4 * (Mp * eps * eps + Gamma)
-    return d3 + p * d1 - (b11 * d0 + b12 * d1), d2 + (b12 * d0 + b22 * d1)
+    # tip_block written out (segmented's inner loop calls this once per evaluation: no nested call)
+    T1 = d3 + p * d1 + lam4 * Mp * (d0 + eps * d1) - Kt * d0
+    T2 = d2 - lam4 * (Mp * eps * d0 + (Mp * eps * eps + Gamma) * d1)
+    return T1, T2
 
 
 def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):

@@ -263,9 +263,9 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
     """
     _check_modes(modes)
     c1, c2 = _hub_weights(kh)
-    if not _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps):
-        raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
     det = determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, math)
+    if not _stable_scalar(p, Kt, kh, Mp, Gamma, eps, det):
+        raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
     for refine in _GRID_REFINEMENTS:
         brackets = _sign_changes(det, _grid_list(modes, refine), modes)
         if len(brackets) == modes and (not verify or _count_point(brackets[-1][2], p, Kt, kh, Mp, Gamma, eps) == modes):
@@ -291,12 +291,12 @@ def _sign_changes(det, grid: list, modes: int) -> list:
     return brackets
 
 
-def _stable_scalar(p, Kt, kh, c1, c2, Mp, Gamma, eps) -> bool:
-    """:func:`check_stable` of one configuration in plain floats."""
+def _stable_scalar(p, Kt, kh, Mp, Gamma, eps, det) -> bool:
+    """:func:`check_stable` of one configuration in plain floats (``det``: its :func:`determinant_function`)."""
     if not p < P_CLAMPED_PINNED:
         return False
     if p > 0:
-        return _count_point(0.0, p, Kt, kh, Mp, Gamma, eps) == 0 and determinant_scalar(0.0, p, Kt, c1, c2, Mp, Gamma, eps) != 0
+        return _count_point(0.0, p, Kt, kh, Mp, Gamma, eps) == 0 and det(0.0) != 0
     return True
 
 

@@ -426,6 +426,5 @@ def inert_cables_hint(rig: Rig) -> dict | None:
 
 
 def rig_tip_spring_and_axial_load(rig: Rig) -> tuple[float, float]:
-    """:func:`tip_spring_and_axial_load` of a :class:`Rig`."""
-    K_tip, P = tip_spring_and_axial_load(rig.cables, rig.k, rig.D, rig.L, rig.T0)
-    return float(K_tip), float(P)
+    """:func:`tip_spring_and_axial_load` of a :class:`Rig` (its fields are floats by construction: the law on floats)."""
+    return taut_cables_spring(cables_taut_count(rig.cables, rig.T0), rig.k, rig.D, rig.L, rig.T0)

@@ -25,7 +25,7 @@ import numpy as np
 from .parameters import (Rig, axial_group, hub_group, inertia_group, mass_group, rig_tip_spring_and_axial_load,
                          stiffness_group, tip_spring_and_axial_load)
 
-__all__ = ["Groups", "groups_of", "scalar_groups", "group_values", "wavenumbers", "beam_column_wavenumbers",
+__all__ = ["Groups", "groups_of", "scalar_groups", "group_values", "frequency_hz", "wavenumbers", "beam_column_wavenumbers",
            "payload_inertia", "tip_block", "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
 
 
@@ -75,6 +75,16 @@ class Groups:
         values = group_values(EI, rho, L, mp, Jp, K_tip, P, k_hub, e, np.sqrt)
         shape = np.broadcast_shapes(*(np.shape(v) for v in values))
         return cls(*(np.broadcast_to(np.asarray(v, float), shape).ravel().copy() for v in values))
+
+
+_TWO_PI = 2 * math.pi
+
+
+def frequency_hz(lam, omega_scale):
+    """Eq. 29: the natural frequency [Hz] of the root ``lam = beta L``, ``f = lam^2 omega_scale/(2 pi)`` with
+    ``omega_scale = sqrt(EI/(rho L^4))`` [rad/s] of :func:`group_values` (floats or broadcasting arrays). The
+    one place this conversion is written."""
+    return lam * lam * omega_scale / _TWO_PI
 
 
 def groups_of(rig: Rig, *, cables: bool | None = None) -> Groups:

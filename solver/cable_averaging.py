@@ -53,6 +53,7 @@ import math
 
 import numpy as np
 
+from .beam_column import frequency_hz
 from .frequency_equation import Groups, eigenvalues, groups_of
 from .parameters import ParameterError, Rig, axial_group, stiffness_group
 from .simulation.cables import cable_arrays, compression, rest_length, transverse_pull
@@ -137,8 +138,8 @@ def amplitude_frequencies(rig: Rig, tip_amplitudes_m, *, modes: int | None = Non
     G0 = groups_of(rig)
     if not rig.cables or not np.any(A > 0):
         lam = eigenvalues(G0, n)[0]
-        return lam**2 * float(G0.omega_scale[0]) / (2 * math.pi)
+        return frequency_hz(lam, float(G0.omega_scale[0]))
     G = Groups(p=axial_group(P, rig.L, rig.EI), Kt=stiffness_group(K, rig.L, rig.EI),
                **{f: np.repeat(getattr(G0, f), n) for f in ("kh", "Mp", "Gamma", "eps", "omega_scale")})
     lam = eigenvalues(G, n)
-    return lam[np.arange(n), np.arange(n)] ** 2 * float(G0.omega_scale[0]) / (2 * math.pi)
+    return frequency_hz(lam[np.arange(n), np.arange(n)], float(G0.omega_scale[0]))

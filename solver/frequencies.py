@@ -21,6 +21,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .buckling import buckling_pretension, buckling_pretension_layout
+from .beam_column import frequency_hz
 from .frequency_equation import (BucklingError, Groups, _check_modes, check_stable, eigenvalues, eigenvalues_scalar,
                                  scalar_groups)
 from .parameters import (GROUP_PARAMETER, PARAMETER_NAMES, ParameterError, Rig, inert_cables_hint, nondimensional,
@@ -71,7 +72,7 @@ def natural_frequencies(rig: Rig, modes: int = 5, *, cables: bool | None = None,
         lams = layout_eigenvalues_scalar(rig, modes)
     else:
         lams = eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, modes)
-    return np.array([lam * lam * omega_scale / _TWO_PI for lam in lams])
+    return np.array([frequency_hz(lam, omega_scale) for lam in lams])
 
 
 def natural_frequencies_many(rigs: Sequence[Rig], modes: int = 5) -> np.ndarray:
@@ -95,15 +96,13 @@ def natural_frequencies_many(rigs: Sequence[Rig], modes: int = 5) -> np.ndarray:
     if plain:
         G = Groups(*(np.array(col, dtype=float) for col in zip(*(scalar_groups(rigs[i]) for i in plain))))
         lam = eigenvalues(G, modes)
-        out[plain] = lam**2 * G.omega_scale[:, None] / _TWO_PI
+        out[plain] = frequency_hz(lam, G.omega_scale[:, None])
     if located:
         for idx, LG in layout_groups([rigs[i] for i in located]):
             lam = layout_eigenvalues(LG, modes)
-            out[np.asarray(located)[idx]] = lam**2 * LG.base.omega_scale[:, None] / _TWO_PI
+            out[np.asarray(located)[idx]] = frequency_hz(lam, LG.base.omega_scale[:, None])
     return out
 
-
-_TWO_PI = 2 * math.pi
 
 
 def chi(with_cables, without_cables):
@@ -234,7 +233,7 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
             if cables_only and not cables:
                 if start == 0:      # one solve serves every row: without cables they are one configuration
                     G = Groups.from_arrays(cables=0.0, **{n: v[:1] for n, v in phys.items() if n in _GROUP_PARAMS})
-                    out[False][:] = eigenvalues(G, modes) ** 2 * G.omega_scale[:, None] / (2 * math.pi)
+                    out[False][:] = frequency_hz(eigenvalues(G, modes), G.omega_scale[:, None])
                 continue
             G = Groups.from_arrays(cables=float(cables), **{n: v[sl] for n, v in phys.items() if n in _GROUP_PARAMS})
             stable = check_stable(G)
@@ -243,7 +242,7 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
                 raise BucklingError(param, f"value {grid[i]:g}: the cables' pretension T0 = {phys['T0'][i]:g} N "
                                            f"buckles the link (see `cablelink freq` for the buckling pretension)")
             lam = eigenvalues(G, modes)
-            out[cables][sl] = lam**2 * G.omega_scale[:, None] / (2 * math.pi)
+            out[cables][sl] = frequency_hz(lam, G.omega_scale[:, None])
         if progress:
             progress(sl.stop, total)
     return SweepAnswer(

@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
-import math
 from typing import Annotated
 
 import numpy as np
@@ -14,6 +13,7 @@ from fastapi.responses import Response
 
 from cablelink.solver.buckling import buckling_pretension
 from cablelink.solver.frequencies import analyse, chi, empirical_fundamental, natural_frequencies_many
+from cablelink.solver.beam_column import frequency_hz
 from cablelink.solver.frequency_equation import BucklingError, Groups, check_stable, eigenvalues
 from cablelink.solver.parameters import ParameterError, Rig, nondimensional, with_material
 
@@ -130,7 +130,7 @@ def batch_frequencies(rigs: list[Rig], modes: int) -> dict:
     def solve(rows):
         for cables, G in groups.items():
             lam = eigenvalues(G.take(rows), modes)
-            hz[cables][rows] = lam**2 * G.omega_scale[rows, None] / (2 * math.pi)
+            hz[cables][rows] = frequency_hz(lam, G.omega_scale[rows, None])
 
     # located effects (a point mass, a hinge along the link) are not in the Groups: the segmented solver
     located = np.array([r.has_located_effects for r in rigs], bool)

@@ -49,22 +49,21 @@ import math
 
 import numpy as np
 
-from .beam_column import (Groups, _basis, _basis_table, _hub_weights, _root_coefficients, beam_column_wavenumbers,
-                          determinant, determinant_function, determinant_scalar, groups_of, scalar_groups,
-                          tip_conditions, wavenumbers)
+# the owners of the formulas; the names they had here stay importable from here (solver.segmented,
+# solver.mode_shapes, solver.buckling and scripts import them so), hence the names not used below
+from .beam_column import (Groups, _basis, _basis_table, _hub_weights, _root_coefficients,  # noqa: F401
+                          beam_column_wavenumbers, determinant, determinant_function, determinant_scalar, groups_of,
+                          scalar_groups, tip_conditions, wavenumbers)
 from .parameters import ParameterError
-from .wittrick_williams import (_EPS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, _count_point, _element_rows,
-                                _element_stiffness, _element_stiffness_scalar, _eliminate, _negatives_2x2, _nonzero,
-                                _sub_elements, _tip_block, eigen_count)
+from .wittrick_williams import (_EPS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, _count_point,  # noqa: F401
+                                _element_rows, _element_stiffness, _element_stiffness_scalar, _eliminate,
+                                _negatives_2x2, _nonzero, _sub_elements, _tip_block, _COUNT_FIELDS, eigen_count)
 
 __all__ = [
     "Groups", "BucklingError", "groups_of", "wavenumbers", "determinant", "eigen_count",
     "eigenvalues", "eigenvalues_scalar", "scalar_groups", "SolverError", "EIGEN_MODES_MAX",
-    # re-exported from solver.beam_column and solver.wittrick_williams (their import paths of before)
+    # (from solver.beam_column and solver.wittrick_williams)
     "beam_column_wavenumbers", "determinant_function", "determinant_scalar", "tip_conditions", "P_CLAMPED_PINNED",
-    "_basis", "_basis_table", "_hub_weights", "_root_coefficients", "_count_point", "_element_rows",
-    "_element_stiffness", "_element_stiffness_scalar", "_eliminate", "_negatives_2x2", "_nonzero", "_sub_elements",
-    "_tip_block", "_LAM_H_MAX", "_P_H2_MAX",
 ]
 
 EIGEN_MODES_MAX = 200

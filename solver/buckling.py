@@ -124,7 +124,8 @@ def _critical_pretension_layout(rig: Rig, layout):
     [(_, LG)] = layout_groups([rig], None if layout is None else [layout])
     pieces = tuple(tuple(float(x) for x in np.ravel(getattr(LG, n))) for n in ("h", "f", "r", "M", "G", "c"))
     EI, L, kh = rig.EI, rig.L, float(LG.base.kh[0])
-    def compression(T0):
+
+    def compression(T0):              # P [N] of both cables taut (the cable law)
         return float(tip_spring_and_axial_load(1.0, rig.k, rig.D, L, T0)[1])
 
     def groups(T0):                   # (p, Kt, kh, Mp, Gamma, eps): the masses do not enter at w = 0

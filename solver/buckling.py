@@ -120,7 +120,7 @@ def _critical_pretension_layout(rig: Rig, layout):
     from .segmented import _count_one, _scalar_layout_determinant, layout_count, layout_groups, LayoutGroups
 
     [(_, LG)] = layout_groups([rig], None if layout is None else [layout])
-    pieces = tuple(tuple(float(x) for x in np.ravel(getattr(LG, n))) for n in ("h", "f", "r", "M", "G", "c"))
+    pieces = tuple(tuple(float(x) for x in np.ravel(getattr(LG, n))) for n in ("h", "f", "r", "M", "G", "c", "S"))
     EI, L, kh = rig.EI, rig.L, float(LG.base.kh[0])
     l = math.sqrt(rig.D**2 + L**2)
 
@@ -141,8 +141,8 @@ def _critical_pretension_layout(rig: Rig, layout):
     n = ts.size
     grid = LayoutGroups(Groups(p=P * L * L / EI, Kt=stiffness_group(K_tip, L, EI), kh=np.full(n, kh), Mp=np.zeros(n),
                                Gamma=np.zeros(n), eps=np.zeros(n), omega_scale=np.ones(n)),
-                        *(np.broadcast_to(np.asarray(getattr(LG, name)), (n, LG.n_pieces - (name in "MGc")))
-                          for name in ("h", "f", "r", "M", "G", "c")))
+                        *(np.broadcast_to(np.asarray(getattr(LG, name)), (n, LG.n_pieces - (name in "MGcS")))
+                          for name in ("h", "f", "r", "M", "G", "c", "S")))
     bad = np.flatnonzero(layout_count(np.zeros(n), grid) > 0)      # one count per grid point, vectorised
     if bad.size == 0:
         raise SolverError("params", "no buckling load below the clamped-pinned bound: inconsistent stiffness data")

@@ -25,7 +25,7 @@ equal elements). Each element's matrices are integrated by 4-point
 Gauss-Legendre quadrature of ``EI(s) N''^T N''`` and ``rho(s) N^T N`` (exact
 for a uniform segment and for a cubic profile); the geometric stiffness uses
 the constant compression. A point mass adds ``m`` on the station's deflection
-and ``J`` on its slope; a hinge gives its node two slope DOFs (hub side,
+and ``J`` on its slope, a spring to ground ``k_g`` its stiffness on the deflection; a hinge gives its node two slope DOFs (hub side,
 outboard side) joined by the spring ``[[k, -k], [-k, k]]``; a mass at a hinge
 turns with the outboard slope. The extra slope DOFs are numbered after the
 ``2 (n + 1)`` regular ones, so DOF ``2 j`` is still the deflection of node j
@@ -211,6 +211,7 @@ def _assemble_layout(rig: Rig, layout: LinkLayout, n_elements: int, K_tip: float
                 size += 1
             masses.append((2 * j, st.mass))
             masses.append((slope, st.inertia))
+            springs.append((2 * j, None, st.spring))
         out_slope[j] = slope
     Kb = np.zeros((size, size))
     Kg1 = np.zeros((size, size))
@@ -238,6 +239,9 @@ def _assemble_layout(rig: Rig, layout: LinkLayout, n_elements: int, K_tip: float
         Kg1[ix] += kg1
         M[ix] += me
     for a_dof, b_dof, k in springs:
+        if b_dof is None:              # to ground
+            Kb[a_dof, a_dof] += k
+            continue
         Kb[a_dof, a_dof] += k
         Kb[b_dof, b_dof] += k
         Kb[a_dof, b_dof] -= k

@@ -39,7 +39,8 @@ SWEEP_PARAMETERS = tuple(n for n in PARAMETER_NAMES if n != "cables") + NONDIMEN
 
 def _buckling(rig: Rig) -> tuple[float, float]:
     """``(T0_cr, P_cr)``: a hinge changes the static stiffness (point masses do not)."""
-    return buckling_pretension(rig) if math.isinf(rig.k_s) else buckling_pretension_layout(rig)
+    plain = math.isinf(rig.k_s) and not rig.stations      # masses alone do not move the buckling load
+    return buckling_pretension(rig) if plain else buckling_pretension_layout(rig)
 
 
 def _check_pretension(rig: Rig):
@@ -214,7 +215,7 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
     phys = _physical_values(rig, param, grid)
     for i in np.unique([np.argmin(grid), np.argmax(grid)]):   # domain rules are intervals
         try:
-            Rig(cables=rig.cables, **{n: float(v[i]) for n, v in phys.items()})
+            rig.replace(**{n: float(v[i]) for n, v in phys.items()})
         except ParameterError as err:
             raise ParameterError(param, f"value {grid[i]:g}: {err}") from None
     out = {False: np.empty((grid.size, modes)), True: np.empty((grid.size, modes))}
@@ -225,7 +226,8 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
         sl = slice(start, min(start + chunk, total))
         for cables in (False, True):
             if located:
-                rigs = [Rig(cables=cables, **{n: float(v[i]) for n, v in phys.items()}) for i in range(sl.start, sl.stop)]
+                rigs = [rig.replace(cables=cables, **{n: float(v[i]) for n, v in phys.items()})  # stations kept
+                        for i in range(sl.start, sl.stop)]
                 try:
                     out[cables][sl] = natural_frequencies_many(rigs, modes)
                 except ParameterError as err:          # named by the swept parameter, as the plain sweep

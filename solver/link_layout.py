@@ -4,9 +4,11 @@ One description shared by the exact solver (:mod:`solver.segmented`) and the
 independent FE model (:mod:`solver.fem`), so both solve the same link:
 
 * **segments** ``(length, EI, rho)`` from the hub to the tip, each uniform;
-* **stations** at a position ``s`` from the hub, each with a point mass
+* **stations** at a position ``s`` from the hub, each the generic junction every
+  kind of :mod:`solver.stations` is written against: a point mass
   ``mass`` [kg], its rotary inertia ``inertia`` [kg m^2] about its own centre,
-  and a rotational hinge of stiffness ``hinge`` [N m/rad] (``inf``: none).
+  a rotational hinge of stiffness ``hinge`` [N m/rad] (``inf``: none) and a
+  transverse spring to ground ``spring`` [N/m] (0: none).
 
 The FE model also accepts smooth profiles ``EI_profile(s)``, ``rho_profile(s)``
 (a tapered link), which the exact solver refuses (it needs uniform segments).
@@ -18,7 +20,7 @@ the cables' compression ``P``; moment ``M = EI Psi''``, transverse force
     Psi(s+) = Psi(s-)                                   deflection continuous
     Psi'(s+) - Psi'(s-) = M(s-) / k_s                   the hinge (k_s = inf: slope continuous)
     M(s+) - M(s-) = -J_s w^2 Psi'(s+)                   rotary inertia
-    Q(s+) - Q(s-) = m_s w^2 Psi(s)                      point mass
+    Q(s+) - Q(s-) = (m_s w^2 - k_g) Psi(s)              point mass, spring to ground k_g
 
 The signs are those of the tip (:func:`solver.frequency_equation.tip_conditions`):
 the tip is a station with nothing beyond it (``M(L+) = Q(L+) = 0``). When a
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 from typing import Callable, Optional
 
 from .parameters import ParameterError, Rig, check_number
+from .stations import FLAT_VIEW
 
 __all__ = ["Segment", "Station", "LinkLayout", "layout_of"]
 
@@ -56,21 +59,24 @@ class Segment:
 @dataclass(frozen=True)
 class Station:
     """Located effects at ``s`` [m] from the hub: point ``mass`` [kg], rotary ``inertia``
-    [kg m^2], rotational ``hinge`` [N m/rad] (``inf``: intact). See the module docstring."""
+    [kg m^2], rotational ``hinge`` [N m/rad] (``inf``: intact), transverse ``spring`` to ground [N/m].
+    See the module docstring."""
 
     s: float
     mass: float = 0.0
     inertia: float = 0.0
     hinge: float = math.inf
     #: the Rig parameter names, for error messages (``s_m``, ``m_s`` ...)
-    names: tuple = ("station.s", "station.mass", "station.inertia", "station.hinge")
+    names: tuple = ("station.s", "station.mass", "station.inertia", "station.hinge", "station.spring")
+    spring: float = 0.0
 
     def __post_init__(self):
-        s_name, m_name, j_name, k_name = self.names
+        s_name, m_name, j_name, k_name, g_name = (*self.names, "station.spring")[:5]
         object.__setattr__(self, "s", check_number(s_name, self.s))
         object.__setattr__(self, "mass", check_number(m_name, self.mass, nonnegative=True))
         object.__setattr__(self, "inertia", check_number(j_name, self.inertia, nonnegative=True))
         object.__setattr__(self, "hinge", check_number(k_name, self.hinge, positive=True, allow_inf=True))
+        object.__setattr__(self, "spring", check_number(g_name, self.spring, nonnegative=True))
 
     @property
     def has_hinge(self) -> bool:
@@ -130,7 +136,7 @@ class LinkLayout:
     def is_plain(self) -> bool:
         """One uniform segment and no station with an effect: today's link."""
         return (len(self.segments) == 1 and not self.has_profiles
-                and not any(st.mass > 0 or st.inertia > 0 or st.has_hinge for st in self.stations))
+                and not any(st.mass > 0 or st.inertia > 0 or st.has_hinge or st.spring > 0 for st in self.stations))
 
     def segment_at(self, s: float, *, right: bool = True) -> Segment:
         """The segment holding ``s`` (at a boundary the outboard one, or the inboard one if not ``right``)."""
@@ -145,7 +151,9 @@ class LinkLayout:
 def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> LinkLayout:
     """The layout of ``rig``: its uniform link (or ``segments``, which must span ``rig.L``)
     and its located effects as stations (the hinge ``k_s`` at ``s_k``, then the point mass
-    ``m_s, J_s`` at ``s_m``; a station without an effect is left out).
+    ``m_s, J_s`` at ``s_m``, then ``rig.stations`` in their order, each kind's
+    :meth:`solver.stations.StationKind.junction`; a station without an effect is left out).
+    The one bridge from a rig to its stations.
 
     ``segments`` (a sequence of :class:`Segment`) and the profiles let a caller add a band of
     changed EI or rho, or a taper, to the rig's own effects (the FE model's synthetic data).
@@ -162,6 +170,10 @@ def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> 
         stations.append(Station(rig.s_k, hinge=rig.k_s, names=("s_k", "m_s", "J_s", "k_s")))
     if rig.m_s > 0 or rig.J_s > 0:
         stations.append(Station(rig.s_m, mass=rig.m_s, inertia=rig.J_s, names=("s_m", "m_s", "J_s", "k_s")))
+    for i, st in enumerate(rig.stations, start=1):
+        if st.acts:
+            where = f"stations[{i}]"
+            stations.append(Station(st.s, **st.junction(), names=(f"{where}.s",) + (where,) * 4))
     return LinkLayout(segments=segments, stations=tuple(stations), EI_profile=EI_profile, rho_profile=rho_profile)
 
 
@@ -171,8 +183,8 @@ def check_layout_matches(rig: Rig, layout: LinkLayout):
     if abs(layout.L - rig.L) > 1e-12 * rig.L:
         raise ParameterError("layout", f"spans {layout.L:g} m but the rig's link is L = {rig.L:g} m")
     if rig.has_located_effects:
-        have = [(st.s, st.mass, st.inertia, st.hinge) for st in layout.stations]
+        have = [(st.s, st.mass, st.inertia, st.hinge, st.spring) for st in layout.stations]
         for st in layout_of(rig).stations:
-            if (st.s, st.mass, st.inertia, st.hinge) not in have:
-                raise ParameterError("layout", "the rig's located effects (m_s, J_s, s_m, k_s, s_k) are not in the "
-                                               "layout: build it with layout_of(rig, segments=...)")
+            if (st.s, st.mass, st.inertia, st.hinge, st.spring) not in have:
+                raise ParameterError("layout", f"the rig's located effects ({', '.join(FLAT_VIEW)}, stations) are "
+                                               "not in the layout: build it with layout_of(rig, segments=...)")

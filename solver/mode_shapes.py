@@ -31,8 +31,8 @@ __all__ = ["ModeShapes", "mode_shapes", "refuse_located_effects"]
 def refuse_located_effects(rig: Rig, what: str = "the time simulator"):
     """One clear ParameterError naming the first located field set (never silently ignored)."""
     if rig.has_located_effects:
-        name = "m_s" if rig.m_s > 0 else "J_s" if rig.J_s > 0 else "k_s"
-        raise ParameterError(name, f"{what} does not model located effects yet (m_s, J_s, k_s); "
+        name = "m_s" if rig.m_s > 0 else "J_s" if rig.J_s > 0 else "k_s" if rig.k_s < float("inf") else "stations"
+        raise ParameterError(name, f"{what} does not model located effects yet (m_s, J_s, k_s, stations); "
                                    f"their frequencies are available from `cablelink freq`")
 
 

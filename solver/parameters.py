@@ -14,6 +14,7 @@ import numpy as np
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError
+from .stations import FLAT_VIEW, StationKind, station_from_dict
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
@@ -140,6 +141,10 @@ class Rig:
     s_k : float
         Station of the hinge from the hub [m], 0 <= s_k <= L. When
         ``s_k == s_m`` the hinge is on the hub side of the point mass.
+    stations : tuple
+        Further located effects of any kind (:mod:`solver.stations`: point masses, hinges, ...), beyond the
+        first point mass and the first hinge that the flat fields above describe (a view kept for the REST
+        and TOML forms that exist); a list of tables ``{kind = ..., s = ...}`` is read too.
 
     The physics of a station and the solver of a link with located effects
     are in :mod:`solver.link_layout` and :mod:`solver.segmented`.
@@ -162,10 +167,13 @@ class Rig:
     s_m: float = 0.0
     k_s: float = math.inf
     s_k: float = 0.0
+    stations: tuple = ()
 
     def __post_init__(self):
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "stations":
+                continue
             if f.name == "cables":
                 if not isinstance(value, bool):
                     raise ParameterError("cables", f"must be true or false, got {value!r}")
@@ -207,31 +215,59 @@ class Rig:
             raise ParameterError("k_hub", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
                                           f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hub is free "
                                           f"(its rigid-body frequency is below what the solver resolves)")
+        object.__setattr__(self, "stations", self._checked_stations())
+
+    def _checked_stations(self) -> tuple:
+        """``stations`` as a tuple of :class:`solver.stations.StationKind`, every field checked by its kind's
+        rule (:class:`solver.stations.FieldRule`), named ``stations[i].field`` (i from 1)."""
+        items = self.stations
+        if isinstance(items, StationKind) or not isinstance(items, (list, tuple)):
+            raise ParameterError("stations", f"must be a list of stations, got {items!r}")
+        out = []
+        for i, st in enumerate(items, start=1):
+            where = f"stations[{i}]"
+            st = station_from_dict(st, where)
+            values = {}
+            for rule in st.FIELDS:
+                name = f"{where}.{rule.name}"
+                value = check_number(name, getattr(st, rule.name), **rule.number)
+                if rule.within_link and not 0.0 <= value <= self.L:
+                    raise ParameterError(name, f"must be within the link, 0 <= s <= L = {self.L:g} m, got {value:g}")
+                if rule.rigid_body_floor and value * self.L / self.EI < HUB_STIFFNESS_MIN:
+                    raise ParameterError(name, f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
+                                               f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} {rule.unit}: softer is free "
+                                               f"(its rigid-body frequency is below what the solver resolves)")
+                values[rule.name] = value
+            out.append(dataclasses.replace(st, **values))
+        return tuple(out)
 
     def replace(self, **changes) -> "Rig":
         """A copy with ``changes`` applied; unknown names raise ParameterError."""
         for name in changes:
-            if name not in PARAMETER_NAMES:
+            if name not in PARAMETER_NAMES and name != "stations":
                 raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES)})")
         return dataclasses.replace(self, **changes)
 
     @property
     def has_located_effects(self) -> bool:
-        """A point mass (``m_s`` or ``J_s`` > 0) or a hinge (finite ``k_s``) on the link."""
-        return self.m_s > 0 or self.J_s > 0 or not math.isinf(self.k_s)
+        """A point mass (``m_s`` or ``J_s`` > 0), a hinge (finite ``k_s``) or a station that acts on the link."""
+        return self.m_s > 0 or self.J_s > 0 or not math.isinf(self.k_s) or any(st.acts for st in self.stations)
 
     def to_dict(self) -> dict:
-        """JSON-ready parameters (``k_hub = inf`` and ``k_s = inf`` become ``None``)."""
-        out = dataclasses.asdict(self)
+        """JSON-ready parameters (``k_hub = inf`` and ``k_s = inf`` become ``None``); ``stations`` (a list of
+        :meth:`solver.stations.StationKind.to_dict`) only when the rig has any."""
+        out = {name: getattr(self, name) for name in PARAMETER_NAMES}
         for name in INF_IS_NONE:
             if math.isinf(out[name]):
                 out[name] = None
+        if self.stations:
+            out["stations"] = [st.to_dict() for st in self.stations]
         return out
 
     @classmethod
     def from_dict(cls, values: dict, base: "Rig | None" = None) -> "Rig":
         """A rig from ``values`` over ``base`` (default: Table 1); ``k_hub=None`` is clamped,
-        ``k_s=None`` the intact link."""
+        ``k_s=None`` the intact link; ``stations`` a list of tables (:func:`solver.stations.station_from_dict`)."""
         values = dict(values)
         for name in INF_IS_NONE:
             if name in values and values[name] is None:
@@ -253,10 +289,11 @@ _RULES = {
     "mp": dict(nonnegative=True), "Jp": dict(nonnegative=True), "D": dict(nonnegative=True),
     "k": dict(nonnegative=True), "Jm": dict(nonnegative=True),
     "k_hub": dict(positive=True, allow_inf=True), "T0": dict(nonnegative=True), "e": dict(),
-    "m_s": dict(nonnegative=True), "J_s": dict(nonnegative=True), "s_m": dict(),
-    "k_s": dict(positive=True, allow_inf=True), "s_k": dict(),
+    # the flat view's rules are its station kinds' (solver.stations)
+    **{flat: kind.rule(field).number for flat, (kind, field) in FLAT_VIEW.items()},
 }
-PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig))
+#: the scalar parameters (every field but the list of ``stations``)
+PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig) if f.name != "stations")
 
 #: Table 1, steel link, cables on.
 PAPER_RIG = Rig()

@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .stations import stations_from_list
 from .parameters import INF_IS_NONE, MATERIALS, PARAMETER_NAMES, ParameterError, Rig, check_number, paper_material
 from .scenario import _NAME as _SCENARIO_NAME
 from .identification import QUANTITIES
@@ -168,8 +169,11 @@ def _check_params(table, where: str, allow_cables: bool = False) -> dict:
     where ``allow_cables`` (the manifest's ``[params]``; a record says it with its own ``cables``)."""
     if not isinstance(table, dict):
         raise ParameterError(where, "must be a table of parameters")
-    out: dict[str, float | bool] = {}
+    out: dict[str, float | bool | tuple] = {}
     for key, value in table.items():
+        if key == "stations":                  # a list of station tables (solver.stations, docs/conventions.md)
+            out[key] = stations_from_list(value, f"{where}.stations")
+            continue
         if key == "cables":
             if not allow_cables:
                 raise ParameterError(f"{where}.cables", "cables belongs to the record itself (cables = true/false)")

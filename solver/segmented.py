@@ -22,12 +22,13 @@ then the 4 coefficients of each further piece. Rows: the 4 conditions of
 each junction j between pieces j (left, at ``x = h_j``) and j + 1 (right, at
 ``x = 0``), from the station physics of :mod:`solver.link_layout` (moment
 ``f psi''``, transverse force ``f psi''' + p psi'``; ``M = m/(rho L)``,
-``G = J/(rho L^3)``, ``c = EI/(k L)`` the hinge compliance, 0 when intact)::
+``G = J/(rho L^3)``, ``c = EI/(k L)`` the hinge compliance, 0 when intact,
+``S = k_g L^3/EI`` a transverse spring to ground)::
 
     psi_R = psi_L                                                     deflection
     psi'_R = psi'_L + c f_L psi''_L                                   hinge (moment continuous)
     f_R psi''_R = f_L psi''_L - lam^4 G psi'_R                        rotary inertia (outboard slope)
-    f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + lam^4 M psi_L point mass
+    f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + (lam^4 M - S) psi_L   point mass, spring
 
 solved for the outboard state by :func:`junction_state` (the one
 transcription of the junction, used by every path), each row being
@@ -74,7 +75,7 @@ from .frequency_equation import (
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
 from .link_layout import LinkLayout, check_layout_matches, layout_of
-from .parameters import ParameterError, Rig, inertia_group, mass_group
+from .parameters import ParameterError, Rig, inertia_group, mass_group, stiffness_group
 
 __all__ = ["LayoutGroups", "layout_groups", "layout_determinant", "layout_count", "layout_eigenvalues",
            "layout_eigenvalues_scalar", "pieces_of", "junction_state", "global_determinant",
@@ -85,15 +86,16 @@ _H_MIN = 1e-4
 
 
 def pieces_of(layout: LinkLayout, EI_ref: float, rho_ref: float) -> tuple:
-    """``(h, f, r, M, G, c)``: piece lengths [L], EI and rho factors, and per junction the station's
-    mass ``m/(rho L)``, inertia ``J/(rho L^3)`` and hinge compliance ``EI/(k L)`` (0: intact)."""
+    """``(h, f, r, M, G, c, S)``: piece lengths [L], EI and rho factors, and per junction the station's
+    mass ``m/(rho L)``, inertia ``J/(rho L^3)``, hinge compliance ``EI/(k L)`` (0: intact) and spring to
+    ground ``k_g L^3/EI``."""
     if layout.has_profiles:
         raise ParameterError("layout", "the exact solver needs uniform segments (a profile is for the FE model only)")
     L = layout.L
     station_s = [min(max(st.s, 0.0), L) for st in layout.stations]
-    junctions = [(b, 0.0, 0.0, math.inf) for b in layout.boundaries
+    junctions = [(b, 0.0, 0.0, math.inf, 0.0) for b in layout.boundaries
                  if not any(abs(b - s) <= 1e-12 * L for s in station_s)]
-    junctions += [(s, st.mass, st.inertia, st.hinge) for s, st in zip(station_s, layout.stations)]
+    junctions += [(s, st.mass, st.inertia, st.hinge, st.spring) for s, st in zip(station_s, layout.stations)]
     junctions.sort(key=lambda j: j[0])            # stable: stations at one s keep their order
     xs = [0.0] + [j[0] for j in junctions] + [L]
     h, f, r = [], [], []
@@ -103,10 +105,11 @@ def pieces_of(layout: LinkLayout, EI_ref: float, rho_ref: float) -> tuple:
         h.append(length / L)
         f.append(seg.EI / EI_ref)
         r.append(seg.rho / rho_ref)
-    M = [mass_group(m, rho_ref, L) for _, m, _, _ in junctions]          # Eq. 39, with the reference rho
-    G = [inertia_group(J, rho_ref, L) for _, _, J, _ in junctions]
-    c = [0.0 if math.isinf(k) else EI_ref / (k * L) for _, _, _, k in junctions]
-    return tuple(h), tuple(f), tuple(r), tuple(M), tuple(G), tuple(c)
+    M = [mass_group(m, rho_ref, L) for _, m, _, _, _ in junctions]          # Eq. 39, with the reference rho
+    G = [inertia_group(J, rho_ref, L) for _, _, J, _, _ in junctions]
+    c = [0.0 if math.isinf(k) else EI_ref / (k * L) for _, _, _, k, _ in junctions]
+    S = [stiffness_group(k_g, L, EI_ref) for *_, k_g in junctions]
+    return tuple(h), tuple(f), tuple(r), tuple(M), tuple(G), tuple(c), tuple(S)
 
 
 @dataclass(frozen=True)
@@ -114,7 +117,7 @@ class LayoutGroups:
     """Non-dimensional data of configurations that share one piece structure.
 
     ``base`` holds the boundary groups of :class:`Groups` (shape ``(...)``);
-    ``h, f, r`` are ``(..., pieces)`` and ``M, G, c`` ``(..., pieces - 1)``.
+    ``h, f, r`` are ``(..., pieces)`` and ``M, G, c, S`` ``(..., pieces - 1)``.
     """
 
     base: Groups
@@ -124,6 +127,7 @@ class LayoutGroups:
     M: np.ndarray
     G: np.ndarray
     c: np.ndarray
+    S: np.ndarray
 
     @property
     def size(self) -> int:
@@ -135,7 +139,7 @@ class LayoutGroups:
 
     def take(self, index) -> "LayoutGroups":
         return LayoutGroups(self.base.take(index), *(np.asarray(getattr(self, n))[index]
-                                                     for n in ("h", "f", "r", "M", "G", "c")))
+                                                     for n in ("h", "f", "r", "M", "G", "c", "S")))
 
     @property
     def scale(self) -> np.ndarray:
@@ -154,14 +158,14 @@ def layout_groups(rigs, layouts=None) -> list:
         layout = layout_of(rig) if layouts is None or layouts[i] is None else layouts[i]
         if layouts is not None and layouts[i] is not None:
             check_layout_matches(rig, layout)
-        h, f, r, M, G, c = pieces_of(layout, rig.EI, rig.rho)
+        h, f, r, M, G, c, S = pieces_of(layout, rig.EI, rig.rho)
         key = (len(h), tuple(x < _H_MIN for x in h), tuple(x > 0 for x in c), math.isinf(rig.k_hub))
-        rows.setdefault(key, []).append((i, scalar_groups(rig), h, f, r, M, G, c))
+        rows.setdefault(key, []).append((i, scalar_groups(rig), h, f, r, M, G, c, S))
     out = []
     for items in rows.values():
         idx = np.array([it[0] for it in items])
         base = Groups(*(np.array(col, dtype=float) for col in zip(*(it[1] for it in items))))
-        arrays = [np.array([it[k] for it in items], dtype=float).reshape(len(items), -1) for k in range(2, 8)]
+        arrays = [np.array([it[k] for it in items], dtype=float).reshape(len(items), -1) for k in range(2, 9)]
         out.append((idx, LayoutGroups(base, *arrays)))
     return out
 
@@ -182,7 +186,7 @@ def _wave(lam4, p, xp):
     return a, g
 
 
-def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c):
+def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c, S):
     """The state ``(psi, psi', psi'', psi''')`` just outboard of a junction from the state ``d0..d3``
     just inboard (floats or arrays): the station physics of :mod:`solver.link_layout` solved for
     the outboard side (moment ``f psi''``, transverse force ``f psi''' + p psi'``)::
@@ -190,10 +194,10 @@ def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c):
         psi_R = psi_L
         psi'_R = psi'_L + c f_L psi''_L                                   (hinge, c = EI/(k L))
         f_R psi''_R = f_L psi''_L - lam^4 G psi'_R                        (rotary inertia)
-        f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + lam^4 M psi_L (point mass)
+        f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + (lam^4 M - S) psi_L   (point mass, spring S)
     """
     e1 = d1 + c * fL * d2
-    return d0, e1, (fL * d2 - lam4 * G * e1) / fR, (fL * d3 + p * d1 + lam4 * M * d0 - p * e1) / fR
+    return d0, e1, (fL * d2 - lam4 * G * e1) / fR, (fL * d3 + p * d1 + (lam4 * M - S) * d0 - p * e1) / fR
 
 
 def _piece_end(a, g, h, xp):
@@ -225,13 +229,13 @@ def _root_pair_state(a, g, h0, c1, c2, xp):
              -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)))
 
 
-def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
+def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     """The non-zero entries ``{(row, column): value}`` of the global matrix and its size.
 
     Columns: the root pair of piece 0, then the 4 basis functions of each further piece. Rows:
     per junction the 4 components of ``state_R - junction_state(state_L)`` (equivalent to the
     module docstring's rows: :func:`junction_state` is their solution for the outboard side, an
-    invertible map), then the 2 tip conditions. ``h, f, r`` (per piece) and ``M, G, c`` (per
+    invertible map), then the 2 tip conditions. ``h, f, r`` (per piece) and ``M, G, c, S`` (per
     junction) are sequences of floats or arrays.
     """
     lam4 = lam * lam * lam * lam
@@ -244,7 +248,7 @@ def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
         a, g = _wave(lam4 * r[k] / f[k], p / f[k], xp)
         b0 = _basis_table(0.0, a, g, h[k], xp)
         for cc, d in zip(left_cols, left):
-            for i, e in enumerate(junction_state(*d, f[j], f[k], p, lam4, M[j], G[j], c[j])):
+            for i, e in enumerate(junction_state(*d, f[j], f[k], p, lam4, M[j], G[j], c[j], S[j])):
                 out[row + i, cc] = -e
         for fn in range(4):
             for i in range(4):
@@ -262,7 +266,7 @@ def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
     return out, col
 
 
-def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
+def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     r"""The determinant of a link of two pieces (one junction) without the global matrix.
 
     The root pair's states at the junction, carried across it by :func:`junction_state`, are
@@ -285,15 +289,15 @@ def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c,
     function and the constant-sign determinant of the local solve: the same zeros, continuous,
     without poles.
     """
-    return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp)(lam)
+    return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp)(lam)
 
 
-def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
+def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     """``lam -> D`` of :func:`_two_piece_determinant` with the configuration's constants bound
     once (the scalar path calls it about 50 times per solve; the vector path once per step)."""
     h0, h1 = h
     f0, f1 = f
-    M0, G0, C0 = M[0], G[0], c[0]
+    M0, G0, C0, S0 = M[0], G[0], c[0], S[0]
     p0, p1 = p / f0, p / f1
     w0, w1 = r[0] / f0, r[1] / f1
     paper = xp is math and p == 0           # a = g = lam_k: no square roots (the paper's model)
@@ -321,7 +325,7 @@ def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
         aag = a * ag
         cols = []
         for d0, d1, d2, d3 in left:
-            e0, e1, e2, e3 = junction_state(d0, d1, d2, d3, f0, f1, p, lam4, M0, G0, C0)
+            e0, e1, e2, e3 = junction_state(d0, d1, d2, d3, f0, f1, p, lam4, M0, G0, C0, S0)
             k2 = (e2 + a2 * e0) / ag
             k1 = e0 - k2
             r1 = e1 + g * k2
@@ -373,7 +377,7 @@ def layout_determinant(lam, LG: LayoutGroups):
     c1, c2 = _hub_weights(B.kh)
     P = LG.n_pieces
     pieces = [[np.asarray(getattr(LG, n))[..., k] for k in range(P)] for n in ("h", "f", "r")]
-    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c")]
+    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c", "S")]
     if P == 2:
         return _two_piece_determinant(lam, B.p, B.Kt, c1, c2, B.Mp, B.Gamma, B.eps, *pieces, *junctions, np)
     return global_determinant(lam, LG)
@@ -387,7 +391,7 @@ def global_determinant(lam, LG: LayoutGroups):
     c1, c2 = _hub_weights(B.kh)
     P = LG.n_pieces
     pieces = [[np.asarray(getattr(LG, n))[..., k] for k in range(P)] for n in ("h", "f", "r")]
-    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c")]
+    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c", "S")]
     entries, N = _layout_entries(lam, B.p, B.Kt, c1, c2, B.Mp, B.Gamma, B.eps, *pieces, *junctions, np)
     shape = np.broadcast_shapes(lam.shape, np.shape(B.p), *(np.shape(v) for v in entries.values()))
     A = np.zeros(shape + (N, N))
@@ -402,12 +406,12 @@ def _scalar_layout_determinant(groups: tuple, pieces: tuple):
     """``lam -> D`` of one configuration in plain floats: :func:`_layout_entries` with ``xp = math``."""
     p, Kt, kh, Mp, Gamma, eps = groups
     c1, c2 = _hub_weights(kh)
-    h, f, r, M, G, c = pieces
+    h, f, r, M, G, c, S = pieces
     if len(h) == 2:
-        return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, math)
+        return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, math)
 
     def det(lam):
-        entries, N = _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, math)
+        entries, N = _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, math)
         A = [[0.0] * N for _ in range(N)]
         for (i, j), v in entries.items():
             A[i][j] = v
@@ -420,7 +424,7 @@ def _scalar_layout_determinant(groups: tuple, pieces: tuple):
 # Wittrick-Williams count across junctions
 
 
-def _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, structure, element_stiffness):
+def _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, S, structure, element_stiffness):
     """The assembled dynamic stiffness of the count as entries ``[(i, j, value)]`` and its size.
 
     One transcription for floats (one point) and arrays (many): values are floats or arrays,
@@ -440,7 +444,7 @@ def _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, structure, 
         if k > 0:
             j = k - 1
             if v is not None:
-                entries.append((v, v, -lam4 * M[j]))
+                entries.append((v, v, S[j] - lam4 * M[j]))
             if hinges[j]:               # two slope DOFs joined by the hinge's spring k L/EI = 1/c
                 kk = 1.0 / c[j]
                 t_new, n_dof = n_dof, n_dof + 1
@@ -477,10 +481,10 @@ def _count_one(lam: float, groups, pieces) -> int:
     """:func:`layout_count` of one configuration at one point: the assembly in plain floats with the
     sub-element matrices of :func:`_element_stiffness_scalar`, one symmetric eigenvalue call."""
     p, Kt, kh, Mp, Gamma, eps = groups
-    h, f, r, M, G, c = pieces
+    h, f, r, M, G, c, S = pieces
     n_subs = [_n_sub(lam * (rk / fk) ** 0.25 * hk, p / fk * hk * hk) for hk, fk, rk in zip(h, f, r)]
     structure = (math.isinf(kh), tuple(x > 0 for x in c), tuple(x < _H_MIN for x in h), n_subs)
-    entries, n_dof = _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, structure,
+    entries, n_dof = _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, S, structure,
                                     _element_stiffness_scalar)
     K = [[0.0] * n_dof for _ in range(n_dof)]
     for i, j, val in entries:
@@ -498,7 +502,8 @@ def layout_count(lam, LG: LayoutGroups) -> np.ndarray:
     n = LG.size
     B = LG.base
     base = [np.asarray(getattr(B, name), float).reshape(n) for name in ("p", "Kt", "kh", "Mp", "Gamma", "eps")]
-    h, f, r, M, G, c = (np.asarray(getattr(LG, name), float).reshape(n, -1) for name in ("h", "f", "r", "M", "G", "c"))
+    h, f, r, M, G, c, S = (np.asarray(getattr(LG, name), float).reshape(n, -1)
+                           for name in ("h", "f", "r", "M", "G", "c", "S"))
     clamped = np.isinf(base[2])
     hinges = c > 0
     shorts = h < _H_MIN
@@ -509,12 +514,12 @@ def layout_count(lam, LG: LayoutGroups) -> np.ndarray:
     scale = (r / f) ** 0.25
     if n == 1:                          # one point: plain floats
         return np.array([_count_one(float(lam[0]), [float(x[0]) for x in base],
-                                    [[float(x) for x in arr[0]] for arr in (h, f, r, M, G, c)])])
+                                    [[float(x) for x in arr[0]] for arr in (h, f, r, M, G, c, S)])])
     n_subs = [_n_sub(float(np.max(lam * scale[:, k] * h[:, k])), float(np.max(p / f[:, k] * h[:, k] ** 2)))
               for k in range(h.shape[1])]
     structure = (bool(clamped[0]), tuple(hinges[0]), tuple(shorts[0]), n_subs)
     element = lambda lam_k, p_k, h_k: np.moveaxis(_element_stiffness(lam_k, p_k, h_k), (-2, -1), (0, 1))
-    entries, n_dof = _count_entries(lam, *base, *(list(x.T) for x in (h, f, r, M, G, c)), structure, element)
+    entries, n_dof = _count_entries(lam, *base, *(list(x.T) for x in (h, f, r, M, G, c, S)), structure, element)
     K = np.zeros((n, n_dof, n_dof))
     for i, j, val in entries:
         K[:, i, j] += val
@@ -574,7 +579,7 @@ def layout_eigenvalues_scalar(rig: Rig, modes: int, layout: LinkLayout | None = 
         check_layout_matches(rig, layout)
     *groups, omega_scale = scalar_groups(rig)
     pieces = pieces_of(layout, rig.EI, rig.rho)
-    h, f, r, M, G, c = pieces
+    h, f, r, M, G, c, S = pieces
     if groups[0] > 0:
         _raise_if_buckled(_one(groups, omega_scale, pieces))
     det = _scalar_layout_determinant(tuple(groups), pieces)
@@ -659,13 +664,13 @@ def layout_mode_shapes(rig: Rig, modes: int = 6, layout: LinkLayout | None = Non
     *groups, omega_scale = scalar_groups(rig)
     p, Kt, kh, Mp, Gamma, eps = groups
     c1, c2 = _hub_weights(kh)
-    h, f, r, M, G, c = pieces_of(layout, rig.EI, rig.rho)
+    h, f, r, M, G, c, S = pieces_of(layout, rig.EI, rig.rho)
     P = len(h)
     starts = tuple(np.concatenate([[0.0], np.cumsum(h)[:-1]]).tolist())
     coef = [np.zeros((modes, 4)) for _ in range(P)]
     waves = [[None] * modes for _ in range(P)]
     for i, x in enumerate(lam.tolist()):
-        entries, N = _layout_entries(x, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, math)
+        entries, N = _layout_entries(x, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, math)
         A = np.zeros((N, N))
         for (row, col), v in entries.items():
             A[row, col] = v

@@ -6,8 +6,9 @@ parameters shared by all records (one physical rig, one payload, one pair of
 cables). Positive parameters are fitted in log space (``log_params``): the
 internal coordinates ``x`` are their logarithms, ``to_phys`` gives the named
 values. **Located effects** (``point_mass``: ``m_s`` at ``s_m``; ``hinge``:
-``k_s`` at ``s_k``) have a station along the link (``station``), scanned by
-:mod:`.located`.
+``k_s`` at ``s_k``; one per station kind of :mod:`solver.stations`, from its
+:class:`solver.stations.LibraryEntry`) have a station along the link
+(``station``), scanned by :mod:`.located`.
 """
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ import numpy as np
 
 from ..buckling import buckling_pretension
 from ..parameters import MATERIALS, ParameterError
+from ..stations import STATION_KINDS, LibraryEntry
 
-__all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "parse_effects", "is_located"]
+__all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "AUTO_EFFECTS", "parse_effects", "is_located"]
 
 
 @dataclass(frozen=True)
@@ -83,8 +85,20 @@ def _link_mass(recs):
     return min(r.rig.rho * r.rig.L for r in recs)
 
 
-def _located_effect(name, amp, station, physics, lo, hi, apply):
-    """A located effect: amplitude ``amp`` (fitted in log space) at the station ``station`` [m]."""
+def _located_effect(entry: LibraryEntry):
+    """The located effect of a station kind's library ``entry``: its amplitude (fitted in log space) at its
+    station [m]."""
+    name, amp, station, physics = entry.name, entry.amplitude, entry.station, entry.physics
+
+    def lo(recs):
+        return entry.lo([r.rig for r in recs])
+
+    def hi(recs):
+        return entry.hi([r.rig for r in recs])
+
+    def apply(rig, ph, rec):
+        return entry.apply(rig, ph[amp], ph[station])
+
     return Effect(
         name=name, params=(amp, station), physics=physics, applies=lambda recs: True,
         bounds=lambda recs: (np.array([math.log(lo(recs)), 0.0]), np.array([math.log(hi(recs)), _link_length(recs)])),
@@ -159,31 +173,23 @@ _LIBRARY = (
         bounds=lambda recs: (np.zeros(0), np.zeros(0)), grid=lambda recs: [np.zeros(0)],
         to_phys=lambda x, recs: {}, from_phys=lambda d, recs: np.zeros(0),
         apply=_density_apply),
-    _located_effect(
-        "point_mass", "m_s", "s_m",
-        "a point mass m_s at the station s_m from the hub (a sensor, a clamp, a fitting): it lowers most the modes "
-        "that move much at s_m and leaves alone a mode with its node there",
-        lambda recs: 1e-4 * _link_mass(recs), lambda recs: 2.0 * _link_mass(recs),
-        lambda rig, ph, rec: rig.replace(m_s=ph["m_s"], s_m=min(ph["s_m"], rig.L))),
-    _located_effect(
-        "hinge", "k_s", "s_k",
-        "a rotational hinge of stiffness k_s at the station s_k (a crack, a loose joint; at s_k = 0 it is the "
-        "hub's compliance): it lowers most the modes that bend much at s_k",
-        lambda recs: 0.05 * min(r.rig.EI / r.rig.L for r in recs),
-        lambda recs: 1e4 * max(r.rig.EI / r.rig.L for r in recs),
-        lambda rig, ph, rec: rig.replace(k_s=ph["k_s"], s_k=min(ph["s_k"], rig.L))),
+    # the located effects: one per station kind of solver.stations, from its library entry
+    *(_located_effect(kind.LIBRARY) for kind in STATION_KINDS.values() if kind.LIBRARY is not None),
 )
 
 #: the library by name, in the order candidates are fitted
 EFFECTS: dict[str, Effect] = {e.name: e for e in _LIBRARY}
 EFFECT_NAMES = tuple(EFFECTS)
+#: the effects of ``--effects auto``: every one but the located effects of kinds whose entry is not ``auto``
+AUTO_EFFECTS = tuple(nm for nm in EFFECT_NAMES
+                     if all(k.LIBRARY is None or k.LIBRARY.name != nm or k.LIBRARY.auto for k in STATION_KINDS.values()))
 
 
 def parse_effects(effects) -> list[str]:
-    """The effect names of ``--effects``: ``auto`` (or None) the whole library, ``none`` nothing, else the
-    names given; an unknown name is a ParameterError naming ``--effects``."""
+    """The effect names of ``--effects``: ``auto`` (or None) the library's :data:`AUTO_EFFECTS`, ``none``
+    nothing, else the names given; an unknown name is a ParameterError naming ``--effects``."""
     if effects in (None, "auto"):
-        return list(EFFECT_NAMES)
+        return list(AUTO_EFFECTS)
     if effects == "none" or effects == ["none"]:
         return []
     names = [effects] if isinstance(effects, str) else list(effects)

@@ -1,0 +1,226 @@
+r"""The kinds of station a link can carry, each defined once (issue 22, item 3).
+
+A **station** is a located effect at ``s`` [m] from the hub. Each kind is one class here holding all that is
+particular to it:
+
+* its fields, with units, meanings, rules and slider ranges (:class:`FieldRule`, ``FIELDS``): the rules are
+  data, checked by :class:`solver.parameters.Rig` (the one place a rig is validated) and meant to be folded into
+  the one table of parameter rules;
+* its **junction**, :meth:`StationKind.junction`: the terms it adds to the generic junction of
+  :class:`solver.link_layout.Station` (a point mass ``mass`` and rotary ``inertia``, a rotational ``hinge``, a
+  transverse ``spring`` to ground). The exact solver (:mod:`solver.segmented`, the junction condition) and the
+  FE model (:mod:`solver.fem`, the element at a node) treat every term of that junction, so a kind is written
+  against it, never against the solvers;
+* its effect-library entry (:class:`LibraryEntry`, ``LIBRARY``): the calibration's amplitude, range and how a
+  fitted value goes into a rig (:mod:`solver.calibration.effects` builds the located effects from it).
+
+Kinds register themselves in :data:`STATION_KINDS` by their ``kind`` name (the TOML and JSON form
+``{kind = "point_mass", s = 0.15, m = 0.008}``, docs/conventions.md "Stations"). A new kind is one class here
+(plus its test and its documentation); nothing else changes.
+
+The rig's flat fields ``m_s, J_s, s_m`` and ``k_s, s_k`` (the REST and TOML forms that exist) are a view of its
+*first* point mass and *first* hinge (:data:`FLAT_VIEW`); ``Rig.stations`` holds any further stations of any
+kind, and :func:`solver.link_layout.layout_of` is the one bridge from a rig to all of them.
+
+This module needs nothing of the rig (only the error type), so the rig can import it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Callable, ClassVar
+
+from .errors import ParameterError
+
+__all__ = ["FieldRule", "LibraryEntry", "StationKind", "PointMass", "Hinge", "STATION_KINDS", "FLAT_VIEW",
+           "register", "station_from_dict", "stations_from_list", "slider_descriptions"]
+
+
+@dataclass(frozen=True)
+class FieldRule:
+    """One field of a station kind: ``name`` (the TOML/JSON key), ``unit``, ``meaning`` and its rule.
+
+    ``number`` holds the keywords of :func:`solver.parameters.check_number` (``positive``, ``nonnegative``,
+    ``allow_inf``); ``within_link``: 0 <= value <= L; ``rigid_body_floor``: the value must be at least
+    :data:`solver.parameters.HUB_STIFFNESS_MIN` EI/L (a hinge softer than that is free). ``slider`` is ``(lo, hi)`` in units of the field's scale
+    ``slider_scale`` (``"L"`` [m], ``"rho L"`` [kg], ``"EI/L"`` [N m/rad], ``"EI/L^3"`` [N/m], ``"rho L^3"``
+    [kg m^2]) for the explorer, ``log`` when the slider is logarithmic."""
+
+    name: str
+    unit: str
+    meaning: str
+    number: dict
+    default: float | None = None
+    within_link: bool = False
+    rigid_body_floor: bool = False
+    slider: tuple | None = None
+    slider_scale: str = ""
+    log: bool = False
+
+
+@dataclass(frozen=True)
+class LibraryEntry:
+    """A kind's entry in the calibration's effect library (:mod:`solver.calibration.effects`): the effect
+    ``name``, its fitted ``amplitude`` (a positive field, fitted in log space) and ``station`` parameter names,
+    the ``physics`` sentence, the amplitude's range ``lo(rigs), hi(rigs)`` over the records' rigs, and
+    ``apply(rig, amplitude, s)``: the rig with the effect. ``auto``: part of ``--effects auto`` (a kind added
+    later joins it when the golden answers are regenerated; until then it is chosen by name)."""
+
+    name: str
+    amplitude: str
+    station: str
+    physics: str
+    lo: Callable
+    hi: Callable
+    apply: Callable
+    auto: bool = True
+
+
+#: the registered kinds by name, in the order they were defined
+STATION_KINDS: dict[str, type[StationKind]] = {}
+
+
+def register(cls):
+    """Class decorator: the kind ``cls`` known by its ``kind`` name (TOML, JSON)."""
+    STATION_KINDS[cls.kind] = cls
+    return cls
+
+
+@dataclass(frozen=True)
+class StationKind:
+    """A located effect at ``s`` [m] from the hub (a subclass per kind, module docstring)."""
+
+    kind: ClassVar[str] = ""
+    FIELDS: ClassVar[tuple] = ()
+    LIBRARY: ClassVar[LibraryEntry | None] = None
+
+    s: float
+
+    def junction(self) -> dict:
+        """The terms this station adds to the generic junction: any of ``mass`` [kg], ``inertia`` [kg m^2],
+        ``hinge`` [N m/rad] (inf: none), ``spring`` [N/m] (:class:`solver.link_layout.Station`)."""
+        raise NotImplementedError
+
+    @property
+    def acts(self) -> bool:
+        """False when the station changes nothing (every term at its neutral value)."""
+        j = self.junction()
+        return any(j.get(n, 0.0) > 0 for n in ("mass", "inertia", "spring")) or not math.isinf(j.get("hinge", math.inf))
+
+    def to_dict(self) -> dict:
+        """The JSON/TOML form: ``kind`` and every field (``inf`` as None)."""
+        out: dict = {"kind": self.kind}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = None if isinstance(v, float) and math.isinf(v) else v
+        return out
+
+    @classmethod
+    def rule(cls, name: str) -> FieldRule:
+        for r in cls.FIELDS:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+
+_S_RULE = FieldRule("s", "m", "station from the hub", {}, within_link=True, slider=(0.0, 1.0), slider_scale="L")
+
+
+@register
+@dataclass(frozen=True)
+class PointMass(StationKind):
+    """A point mass ``m`` [kg] with rotary inertia ``J`` [kg m^2] about its own centre at ``s`` (a sensor, a
+    clamp, a cable tie). Junction: ``Q(s+) - Q(s-) = -m w^2 Psi(s)``, ``M(s+) - M(s-) = -J w^2 Psi'(s+)``."""
+
+    kind: ClassVar[str] = "point_mass"
+    FIELDS: ClassVar[tuple] = (
+        _S_RULE,
+        FieldRule("m", "kg", "point mass", {"nonnegative": True}, default=0.0, slider=(0.0, 0.5),
+                  slider_scale="rho L"),
+        FieldRule("J", "kg m^2", "its rotary inertia about its own centre", {"nonnegative": True}, default=0.0,
+                  slider=(0.0, 0.01), slider_scale="rho L^3"),
+    )
+    LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
+        "point_mass", "m_s", "s_m",
+        "a point mass m_s at the station s_m from the hub (a sensor, a clamp, a fitting): it lowers most the modes "
+        "that move much at s_m and leaves alone a mode with its node there",
+        lambda rigs: 1e-4 * min(r.rho * r.L for r in rigs), lambda rigs: 2.0 * min(r.rho * r.L for r in rigs),
+        lambda rig, amplitude, s: rig.replace(m_s=amplitude, s_m=min(s, rig.L)))
+
+    m: float = 0.0
+    J: float = 0.0
+
+    def junction(self) -> dict:
+        return {"mass": self.m, "inertia": self.J}
+
+
+@register
+@dataclass(frozen=True)
+class Hinge(StationKind):
+    """A rotational hinge of stiffness ``k`` [N m/rad] at ``s`` (a crack, a loose joint; ``inf``: intact).
+    Junction: ``Psi'(s+) - Psi'(s-) = M(s-)/k``; at ``s = 0`` it is in series with ``k_hub``."""
+
+    kind: ClassVar[str] = "hinge"
+    FIELDS: ClassVar[tuple] = (
+        _S_RULE,
+        FieldRule("k", "N m/rad", "rotational hinge stiffness (inf: intact)", {"positive": True, "allow_inf": True},
+                  default=math.inf, rigid_body_floor=True, slider=(0.1, 1e4), slider_scale="EI/L", log=True),
+    )
+    LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
+        "hinge", "k_s", "s_k",
+        "a rotational hinge of stiffness k_s at the station s_k (a crack, a loose joint; at s_k = 0 it is the "
+        "hub's compliance): it lowers most the modes that bend much at s_k",
+        lambda rigs: 0.05 * min(r.EI / r.L for r in rigs), lambda rigs: 1e4 * max(r.EI / r.L for r in rigs),
+        lambda rig, amplitude, s: rig.replace(k_s=amplitude, s_k=min(s, rig.L)))
+
+    k: float = math.inf
+
+    def junction(self) -> dict:
+        return {"hinge": self.k}
+
+
+#: the rig's flat fields as a view of its first station of a kind: flat name -> (kind, field)
+FLAT_VIEW: dict[str, tuple] = {"m_s": (PointMass, "m"), "J_s": (PointMass, "J"), "s_m": (PointMass, "s"),
+                               "k_s": (Hinge, "k"), "s_k": (Hinge, "s")}
+
+
+def station_from_dict(values, where: str = "stations") -> StationKind:
+    """A station from its TOML/JSON form ``{kind = ..., s = ..., <fields>}`` (``None`` or ``"inf"`` for an
+    infinite field); unknown kinds and keys are ParameterErrors naming ``where``. The numbers are checked
+    when the station joins a rig."""
+    if isinstance(values, StationKind):
+        return values
+    if not isinstance(values, dict):
+        raise ParameterError(where, f"must be a table {{kind = ..., s = ...}}, got {values!r}")
+    kind = values.get("kind")
+    if kind not in STATION_KINDS:
+        raise ParameterError(f"{where}.kind", f"unknown station kind {kind!r} (known: {', '.join(STATION_KINDS)})")
+    cls = STATION_KINDS[kind]
+    known = [r.name for r in cls.FIELDS]
+    args = {}
+    for key, v in values.items():
+        if key == "kind":
+            continue
+        if key not in known:
+            raise ParameterError(f"{where}.{key}", f"unknown field of a {kind} (known: {', '.join(known)})")
+        if v is None or (isinstance(v, str) and v.lower() == "inf"):
+            v = math.inf
+        args[key] = v
+    if "s" not in args:
+        raise ParameterError(f"{where}.s", "missing: the station from the hub [m]")
+    return cls(**args)
+
+
+def stations_from_list(items, where: str = "stations") -> tuple:
+    """Stations from a list of TOML/JSON tables (:func:`station_from_dict`), named ``where[i]`` (from 1)."""
+    if isinstance(items, StationKind) or not isinstance(items, (list, tuple)):
+        raise ParameterError(where, "must be a list of station tables ([[rig.stations]] or stations = [...])")
+    return tuple(station_from_dict(v, f"{where}[{i}]") for i, v in enumerate(items, start=1))
+
+
+def slider_descriptions() -> list[dict]:
+    """Per kind and field the explorer's slider: ``kind``, ``field``, ``unit``, ``meaning``, ``range``
+    (``[lo, hi]`` in units of ``scale``), ``scale`` and ``log`` (module docstring, :class:`FieldRule`)."""
+    return [{"kind": cls.kind, "field": r.name, "unit": r.unit, "meaning": r.meaning, "range": list(r.slider),
+             "scale": r.slider_scale, "log": r.log}
+            for cls in STATION_KINDS.values() for r in cls.FIELDS if r.slider is not None]

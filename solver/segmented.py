@@ -49,7 +49,8 @@ global matrix to 200 modes by the tests; more junctions use
 configuration in plain floats; the global matrix eliminated in Python by
 :func:`_det_dense`) and ``xp = numpy`` (arrays of configurations; LAPACK).
 
-Counting (Wittrick-Williams across junctions, :func:`layout_count`): each
+Counting (Wittrick-Williams across junctions, :func:`layout_count` in
+:mod:`solver.segmented_count`; the pieces in :mod:`solver.segmented_layout`): each
 piece is cut into sub-elements short enough that their clamped-clamped count
 is 0 with the piece's own ``lam_k, p_k`` (the bounds of
 :mod:`solver.frequency_equation`); the assembled dynamic stiffness carries
@@ -70,104 +71,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frequency_equation import (
-    _GRID_REFINEMENTS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
-    _check_modes, _element_stiffness, _element_stiffness_scalar, _grid_list, _isolated_roots,
+    _GRID_REFINEMENTS, P_CLAMPED_PINNED, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
+    _check_modes, _grid_list, _isolated_roots,
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
 from .link_layout import LinkLayout, check_layout_matches, layout_of
-from .parameters import ParameterError, Rig, inertia_group, mass_group, stiffness_group
+from .parameters import Rig
+# the pieces and the count live in their own modules (issue 22, item 4); their public names stay importable here
+from .segmented_count import _count_one, layout_count
+from .segmented_layout import LayoutGroups, layout_groups, pieces_of
 
 __all__ = ["LayoutGroups", "layout_groups", "layout_determinant", "layout_count", "layout_eigenvalues",
            "layout_eigenvalues_scalar", "pieces_of", "junction_state", "global_determinant",
            "SegmentedModeShapes", "layout_mode_shapes", "check_stable_layout"]
-
-#: pieces shorter than this (in xi = s/L) are rigid and massless in the count only (module docstring)
-_H_MIN = 1e-4
-
-
-def pieces_of(layout: LinkLayout, EI_ref: float, rho_ref: float) -> tuple:
-    """``(h, f, r, M, G, c, S)``: piece lengths [L], EI and rho factors, and per junction the station's
-    mass ``m/(rho L)``, inertia ``J/(rho L^3)``, hinge compliance ``EI/(k L)`` (0: intact) and spring to
-    ground ``k_g L^3/EI``."""
-    if layout.has_profiles:
-        raise ParameterError("layout", "the exact solver needs uniform segments (a profile is for the FE model only)")
-    L = layout.L
-    station_s = [min(max(st.s, 0.0), L) for st in layout.stations]
-    junctions = [(b, 0.0, 0.0, math.inf, 0.0) for b in layout.boundaries
-                 if not any(abs(b - s) <= 1e-12 * L for s in station_s)]
-    junctions += [(s, st.mass, st.inertia, st.hinge, st.spring) for s, st in zip(station_s, layout.stations)]
-    junctions.sort(key=lambda j: j[0])            # stable: stations at one s keep their order
-    xs = [0.0] + [j[0] for j in junctions] + [L]
-    h, f, r = [], [], []
-    for a, b in zip(xs[:-1], xs[1:]):
-        length = max(b - a, 0.0)
-        seg = layout.segment_at(0.5 * (a + b) if length > 0 else a)
-        h.append(length / L)
-        f.append(seg.EI / EI_ref)
-        r.append(seg.rho / rho_ref)
-    M = [mass_group(m, rho_ref, L) for _, m, _, _, _ in junctions]          # Eq. 39, with the reference rho
-    G = [inertia_group(J, rho_ref, L) for _, _, J, _, _ in junctions]
-    c = [0.0 if math.isinf(k) else EI_ref / (k * L) for _, _, _, k, _ in junctions]
-    S = [stiffness_group(k_g, L, EI_ref) for *_, k_g in junctions]
-    return tuple(h), tuple(f), tuple(r), tuple(M), tuple(G), tuple(c), tuple(S)
-
-
-@dataclass(frozen=True)
-class LayoutGroups:
-    """Non-dimensional data of configurations that share one piece structure.
-
-    ``base`` holds the boundary groups of :class:`Groups` (shape ``(...)``);
-    ``h, f, r`` are ``(..., pieces)`` and ``M, G, c, S`` ``(..., pieces - 1)``.
-    """
-
-    base: Groups
-    h: np.ndarray
-    f: np.ndarray
-    r: np.ndarray
-    M: np.ndarray
-    G: np.ndarray
-    c: np.ndarray
-    S: np.ndarray
-
-    @property
-    def size(self) -> int:
-        return self.base.size
-
-    @property
-    def n_pieces(self) -> int:
-        return int(self.h.shape[-1])
-
-    def take(self, index) -> "LayoutGroups":
-        return LayoutGroups(self.base.take(index), *(np.asarray(getattr(self, n))[index]
-                                                     for n in ("h", "f", "r", "M", "G", "c", "S")))
-
-    @property
-    def scale(self) -> np.ndarray:
-        """Upper-bound factor on lam_n: ``(max f / min r)^(1/4)`` over the pieces (Rayleigh)."""
-        long = self.h > 0
-        f = np.where(long, self.f, 0.0).max(axis=-1)
-        r = np.where(long, self.r, np.inf).min(axis=-1)
-        return np.maximum((f / r) ** 0.25, 1.0)
-
-
-def layout_groups(rigs, layouts=None) -> list:
-    """``[(indices, LayoutGroups)]``: the rigs (with their layouts, default ``layout_of(rig)``)
-    grouped by piece structure (count of pieces, hinges, short pieces, clamped hub)."""
-    rows = {}
-    for i, rig in enumerate(rigs):
-        layout = layout_of(rig) if layouts is None or layouts[i] is None else layouts[i]
-        if layouts is not None and layouts[i] is not None:
-            check_layout_matches(rig, layout)
-        h, f, r, M, G, c, S = pieces_of(layout, rig.EI, rig.rho)
-        key = (len(h), tuple(x < _H_MIN for x in h), tuple(x > 0 for x in c), math.isinf(rig.k_hub))
-        rows.setdefault(key, []).append((i, scalar_groups(rig), h, f, r, M, G, c, S))
-    out = []
-    for items in rows.values():
-        idx = np.array([it[0] for it in items])
-        base = Groups(*(np.array(col, dtype=float) for col in zip(*(it[1] for it in items))))
-        arrays = [np.array([it[k] for it in items], dtype=float).reshape(len(items), -1) for k in range(2, 9)]
-        out.append((idx, LayoutGroups(base, *arrays)))
-    return out
 
 
 # --------------------------------------------------------------------------
@@ -418,112 +334,6 @@ def _scalar_layout_determinant(groups: tuple, pieces: tuple):
         return _det_dense(A)
 
     return det
-
-
-# --------------------------------------------------------------------------
-# Wittrick-Williams count across junctions
-
-
-def _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, S, structure, element_stiffness):
-    """The assembled dynamic stiffness of the count as entries ``[(i, j, value)]`` and its size.
-
-    One transcription for floats (one point) and arrays (many): values are floats or arrays,
-    ``element_stiffness(lam, p, h)`` the matching sub-element matrix of
-    :mod:`solver.frequency_equation` (nested lists or an array ``(..., 4, 4)``). ``structure`` is
-    ``(clamped hub, hinge per junction, short per piece, sub-elements per piece)``.
-    """
-    clamped, hinges, shorts, n_subs = structure
-    lam4 = lam * lam * lam * lam
-    entries = []
-    n_dof = 0
-    v = t = None                        # psi(0) = 0; psi'(0) = 0 too when the hub is clamped
-    if not clamped:
-        t, n_dof = 0, 1
-        entries.append((t, t, kh))
-    for k in range(len(h)):
-        if k > 0:
-            j = k - 1
-            if v is not None:
-                entries.append((v, v, S[j] - lam4 * M[j]))
-            if hinges[j]:               # two slope DOFs joined by the hinge's spring k L/EI = 1/c
-                kk = 1.0 / c[j]
-                t_new, n_dof = n_dof, n_dof + 1
-                if t is not None:
-                    entries += [(t, t, kk), (t, t_new, -kk), (t_new, t, -kk)]
-                entries.append((t_new, t_new, kk))
-                t = t_new
-            if t is not None:
-                entries.append((t, t, -lam4 * G[j]))
-        if shorts[k]:
-            continue
-        n_sub = n_subs[k]
-        Ke = element_stiffness(lam * (r[k] / f[k]) ** 0.25, p / f[k], h[k] / n_sub)
-        for _ in range(n_sub):
-            v2, t2, n_dof = n_dof, n_dof + 1, n_dof + 2
-            ends = (v, t, v2, t2)
-            for ia, da in enumerate(ends):
-                if da is not None:
-                    for ib, db in enumerate(ends):
-                        if db is not None:
-                            entries.append((da, db, f[k] * Ke[ia][ib]))
-            v, t = v2, t2
-    entries += [(v, v, Kt - lam4 * Mp), (v, t, -lam4 * Mp * eps), (t, v, -lam4 * Mp * eps),
-                (t, t, -lam4 * (Mp * eps * eps + Gamma))]
-    return entries, n_dof
-
-
-def _n_sub(lam_k_h, p_k_h2) -> int:
-    """Sub-elements of a piece: each with ``lam_k h < _LAM_H_MAX`` and ``p_k h^2 <= _P_H2_MAX`` (J_m = 0)."""
-    return int(max(1, math.ceil(lam_k_h / _LAM_H_MAX), math.ceil(math.sqrt(max(p_k_h2, 0.0) / _P_H2_MAX))))
-
-
-def _count_one(lam: float, groups, pieces) -> int:
-    """:func:`layout_count` of one configuration at one point: the assembly in plain floats with the
-    sub-element matrices of :func:`_element_stiffness_scalar`, one symmetric eigenvalue call."""
-    p, Kt, kh, Mp, Gamma, eps = groups
-    h, f, r, M, G, c, S = pieces
-    n_subs = [_n_sub(lam * (rk / fk) ** 0.25 * hk, p / fk * hk * hk) for hk, fk, rk in zip(h, f, r)]
-    structure = (math.isinf(kh), tuple(x > 0 for x in c), tuple(x < _H_MIN for x in h), n_subs)
-    entries, n_dof = _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, S, structure,
-                                    _element_stiffness_scalar)
-    K = [[0.0] * n_dof for _ in range(n_dof)]
-    for i, j, val in entries:
-        K[i][j] += val
-    return int(np.count_nonzero(np.linalg.eigvalsh(np.array(K)) < 0))
-
-
-def layout_count(lam, LG: LayoutGroups) -> np.ndarray:
-    """Number of natural frequencies strictly below ``lam`` (module docstring), per configuration.
-
-    ``lam`` broadcasts with ``LG`` (1-D). All configurations must share the piece structure of
-    :func:`layout_groups` (the same hinges, short pieces and hub clamping). The count is the
-    number of negative eigenvalues of the assembled dynamic stiffness (:func:`_count_entries`;
-    every sub-element's clamped-clamped count is 0)."""
-    n = LG.size
-    B = LG.base
-    base = [np.asarray(getattr(B, name), float).reshape(n) for name in ("p", "Kt", "kh", "Mp", "Gamma", "eps")]
-    h, f, r, M, G, c, S = (np.asarray(getattr(LG, name), float).reshape(n, -1)
-                           for name in ("h", "f", "r", "M", "G", "c", "S"))
-    clamped = np.isinf(base[2])
-    hinges = c > 0
-    shorts = h < _H_MIN
-    if not ((clamped == clamped[0]).all() and (hinges == hinges[0]).all() and (shorts == shorts[0]).all()):
-        raise ValueError("layout_count: configurations of different structure in one batch (use layout_groups)")
-    lam = np.broadcast_to(np.asarray(lam, float), (n,))
-    p = base[0]
-    scale = (r / f) ** 0.25
-    if n == 1:                          # one point: plain floats
-        return np.array([_count_one(float(lam[0]), [float(x[0]) for x in base],
-                                    [[float(x) for x in arr[0]] for arr in (h, f, r, M, G, c, S)])])
-    n_subs = [_n_sub(float(np.max(lam * scale[:, k] * h[:, k])), float(np.max(p / f[:, k] * h[:, k] ** 2)))
-              for k in range(h.shape[1])]
-    structure = (bool(clamped[0]), tuple(hinges[0]), tuple(shorts[0]), n_subs)
-    element = lambda lam_k, p_k, h_k: np.moveaxis(_element_stiffness(lam_k, p_k, h_k), (-2, -1), (0, 1))
-    entries, n_dof = _count_entries(lam, *base, *(list(x.T) for x in (h, f, r, M, G, c, S)), structure, element)
-    K = np.zeros((n, n_dof, n_dof))
-    for i, j, val in entries:
-        K[:, i, j] += val
-    return np.count_nonzero(np.linalg.eigvalsh(K) < 0, axis=-1)
 
 
 # --------------------------------------------------------------------------

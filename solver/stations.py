@@ -61,18 +61,21 @@ class FieldRule:
 @dataclass(frozen=True)
 class LibraryEntry:
     """A kind's entry in the calibration's effect library (:mod:`solver.calibration.effects`): the effect
-    ``name``, its fitted ``amplitude`` (a positive field, fitted in log space) and ``station`` parameter names,
-    the ``physics`` sentence, the amplitude's range ``lo(rigs), hi(rigs)`` over the records' rigs, and
-    ``apply(rig, amplitude, s)``: the rig with the effect. ``auto``: part of ``--effects auto`` (a kind added
-    later joins it when the golden answers are regenerated; until then it is chosen by name)."""
+    ``name``, the kind's ``field`` that is fitted (positive, in log space), the names of the fitted
+    ``amplitude`` and ``station`` parameters, the ``physics`` sentence and the amplitude's range
+    ``lo(rigs), hi(rigs)`` over the records' rigs. ``apply(rig, amplitude, s)`` (the rig with the effect) is
+    needed only by a kind with a flat view (the first point mass and hinge are written into ``m_s, s_m``,
+    ``k_s, s_k``); by default the station is added to ``rig.stations``. ``auto``: part of ``--effects auto``
+    (a kind added later joins it when the golden answers are regenerated; until then it is chosen by name)."""
 
     name: str
+    field: str
     amplitude: str
     station: str
     physics: str
     lo: Callable
     hi: Callable
-    apply: Callable
+    apply: Callable | None = None
     auto: bool = True
 
 
@@ -130,7 +133,8 @@ _S_RULE = FieldRule("s", "m", "station from the hub", {}, within_link=True, slid
 @dataclass(frozen=True)
 class PointMass(StationKind):
     """A point mass ``m`` [kg] with rotary inertia ``J`` [kg m^2] about its own centre at ``s`` (a sensor, a
-    clamp, a cable tie). Junction: ``Q(s+) - Q(s-) = -m w^2 Psi(s)``, ``M(s+) - M(s-) = -J w^2 Psi'(s+)``."""
+    clamp, a cable tie). Junction (the signs of :mod:`solver.link_layout`, transverse force ``Q = EI Psi''' + P Psi'``):
+    ``Q(s+) - Q(s-) = m w^2 Psi(s)``, ``M(s+) - M(s-) = -J w^2 Psi'(s+)``."""
 
     kind: ClassVar[str] = "point_mass"
     FIELDS: ClassVar[tuple] = (
@@ -141,7 +145,7 @@ class PointMass(StationKind):
                   slider=(0.0, 0.01), slider_scale="rho L^3"),
     )
     LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
-        "point_mass", "m_s", "s_m",
+        "point_mass", "m", "m_s", "s_m",
         "a point mass m_s at the station s_m from the hub (a sensor, a clamp, a fitting): it lowers most the modes "
         "that move much at s_m and leaves alone a mode with its node there",
         lambda rigs: 1e-4 * min(r.rho * r.L for r in rigs), lambda rigs: 2.0 * min(r.rho * r.L for r in rigs),
@@ -167,7 +171,7 @@ class Hinge(StationKind):
                   default=math.inf, rigid_body_floor=True, slider=(0.1, 1e4), slider_scale="EI/L", log=True),
     )
     LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
-        "hinge", "k_s", "s_k",
+        "hinge", "k", "k_s", "s_k",
         "a rotational hinge of stiffness k_s at the station s_k (a crack, a loose joint; at s_k = 0 it is the "
         "hub's compliance): it lowers most the modes that bend much at s_k",
         lambda rigs: 0.05 * min(r.EI / r.L for r in rigs), lambda rigs: 1e4 * max(r.EI / r.L for r in rigs),

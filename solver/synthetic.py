@@ -25,12 +25,13 @@ from .buckling import buckling_pretension
 from .fem import assemble
 from .parameters import MATERIALS, PAPER_EI_STEEL, Rig, paper_EI
 from .records import RECORD_COLUMNS
+from .stations import PointMass
 
 __all__ = ["free_decay", "generate_set", "SyntheticSet", "HIDDEN_EFFECTS", "write_csv", "write_uff", "write_lvm",
            "tip_response", "instrument_record", "nonlinear_decay"]
 
 HIDDEN_EFFECTS = ("none", "hub_compliance", "cable_pretension", "payload_offset", "payload_inertia", "cable_stiffness",
-                  "point_mass", "hinge")
+                  "point_mass", "hinge", "two_point_masses")
 #: effects the calibration library does not have (issue 11): the truth is an FE layout
 OUTSIDE_EFFECTS = ("tapered_link", "weak_band", "hub_compliance+tapered_link")
 __all__ += ["OUTSIDE_EFFECTS", "truth_layout"]
@@ -157,6 +158,9 @@ def _hidden(effect, rng, rigs) -> dict:
         return {"k": float(rigs[0].k * rng.uniform(0.4, 0.8))}
     if effect == "point_mass":       # a sensor or a clamp: 4-12 g
         return {"m_s": float(rng.uniform(0.004, 0.012)), "s_m": float(rigs[0].L * rng.uniform(0.2, 0.9))}
+    if effect == "two_point_masses":     # a sensor and a cable tie (issue 22): 8 g at 0.25 L and 5 g at 0.7 L
+        L = rigs[0].L
+        return {"m_s": 0.008, "s_m": 0.25 * L, "stations": (PointMass(0.7 * L, m=0.005),)}
     if effect == "hinge":            # a crack or a loose joint along the link
         EI, L = rigs[0].EI, rigs[0].L
         return {"k_s": float(EI / L * rng.uniform(5.0, 20.0)), "s_k": float(L * rng.uniform(0.1, 0.7))}

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .effects import EFFECTS
+from .effects import ALL_EFFECTS, SECOND_STATIONS
 from .fit import Fit
 from .located import MIRROR_NOTE
 from .measured import record_band
@@ -41,15 +41,23 @@ def _full(rec_obs: Obs, values, size):
 #: fields are m_s, s_m, k_s, s_k. An answer uses the conventions' names, except for a pair of both located
 #: effects, whose two stations keep the Rig's names (two keys "s" cannot stand in one table).
 _CONVENTION_NAMES = {"point_mass": {"m_s": "m", "s_m": "s"}, "hinge": {"k_s": "k_s", "s_k": "s"}}
+#: a second station of a kind (two point masses) keeps the Rig's names and its own (m_s2, s_m2), as a pair does
+_SECOND_NAMES = {e.name for e in SECOND_STATIONS.values()}
 
 
 def public_parameters(effect: str, values: dict) -> dict:
     """``values`` (parameters or uncertainties of ``effect``) under the names of docs/conventions.md."""
-    located = [e for e in effect.split("+") if e in _CONVENTION_NAMES]
+    located = [e for e in effect.split("+") if e in _CONVENTION_NAMES or e in _SECOND_NAMES]
     if len(located) != 1:
         return dict(values)
     names = _CONVENTION_NAMES[located[0]]
     return {names.get(k, k): v for k, v in values.items()}
+
+
+def _two_stations(f) -> bool:
+    """A fit of two located effects (:func:`.pairs.two_station_pairs`): its minima are reported as a located
+    single's are."""
+    return sum(1 for e in getattr(f.effect, "effects", ()) if getattr(e, "station", None)) == 2
 
 
 def _named(f) -> dict:
@@ -118,8 +126,9 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
              "chi2": f.chi2, "n_parameters": f.p, "p_value": goodness_of_fit(f, floor)["p_value"],
              "explained": explained(f), "significant": significant(none, f, m), "note": f.note,
              "implausible": f.implausible or None}
-        if f.profile is not None:
-            c["profile"] = f.profile
+        if f.profile is not None or (f.minima and _two_stations(f)):
+            if f.profile is not None:
+                c["profile"] = f.profile
             c["minima"] = [_minimum_json(recs, g) for g in f.minima]
             if len(f.minima) > 1:
                 c["mirror_note"] = MIRROR_NOTE
@@ -127,7 +136,7 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
 
     physics = None
     if reported.name != "none":
-        physics = "; ".join(EFFECTS[nm].physics for nm in reported.name.split("+"))
+        physics = "; ".join(ALL_EFFECTS[nm].physics for nm in reported.name.split("+"))
     partial = None
     if not is_explained and chosen is not none:
         partial = {"effect": chosen.name, **_named(chosen),

@@ -20,9 +20,10 @@ import numpy as np
 
 from ..buckling import buckling_pretension
 from ..parameters import MATERIALS, ParameterError
-from ..stations import STATION_KINDS, LibraryEntry
+from ..stations import STATION_KINDS
 
-__all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "AUTO_EFFECTS", "parse_effects", "is_located"]
+__all__ = ["Effect", "EFFECTS", "EFFECT_NAMES", "AUTO_EFFECTS", "SECOND_STATIONS", "ALL_EFFECTS", "parse_effects",
+           "is_located"]
 
 
 @dataclass(frozen=True)
@@ -85,10 +86,16 @@ def _link_mass(recs):
     return min(r.rig.rho * r.rig.L for r in recs)
 
 
-def _located_effect(entry: LibraryEntry):
-    """The located effect of a station kind's library ``entry``: its amplitude (fitted in log space) at its
-    station [m]."""
-    name, amp, station, physics = entry.name, entry.amplitude, entry.station, entry.physics
+def _located_effect(kind, second: bool = False):
+    """The located effect of a station kind (:class:`solver.stations.LibraryEntry`): its amplitude (fitted in log
+    space) at its station [m]. ``second``: a further station of the kind (the effect ``<name>_2``, parameters
+    ``<amplitude>2``, ``<station>2``), always added to the rig's ``stations``; it is only fitted in a pair with
+    the first (:mod:`.pairs`, two stations)."""
+    entry = kind.LIBRARY
+    suffix = "2" if second else ""
+    name = entry.name + ("_2" if second else "")
+    amp, station = entry.amplitude + suffix, entry.station + suffix
+    physics = entry.physics if not second else f"a second station of the kind: {entry.physics}"
 
     def lo(recs):
         return entry.lo([r.rig for r in recs])
@@ -97,7 +104,10 @@ def _located_effect(entry: LibraryEntry):
         return entry.hi([r.rig for r in recs])
 
     def apply(rig, ph, rec):
-        return entry.apply(rig, ph[amp], ph[station])
+        if entry.apply is not None and not second:
+            return entry.apply(rig, ph[amp], ph[station])
+        added = kind(s=min(ph[station], rig.L), **{entry.field: ph[amp]})
+        return rig.replace(stations=rig.stations + (added,))
 
     return Effect(
         name=name, params=(amp, station), physics=physics, applies=lambda recs: True,
@@ -174,12 +184,18 @@ _LIBRARY = (
         to_phys=lambda x, recs: {}, from_phys=lambda d, recs: np.zeros(0),
         apply=_density_apply),
     # the located effects: one per station kind of solver.stations, from its library entry
-    *(_located_effect(kind.LIBRARY) for kind in STATION_KINDS.values() if kind.LIBRARY is not None),
+    *(_located_effect(kind) for kind in STATION_KINDS.values() if kind.LIBRARY is not None),
 )
 
 #: the library by name, in the order candidates are fitted
 EFFECTS: dict[str, Effect] = {e.name: e for e in _LIBRARY}
 EFFECT_NAMES = tuple(EFFECTS)
+#: a second station of each located kind, by effect name (``point_mass`` -> ``point_mass_2``): fitted only in a
+#: pair with the first (two point masses), never alone nor named in ``--effects``
+SECOND_STATIONS: dict[str, Effect] = {kind.LIBRARY.name: _located_effect(kind, second=True)
+                                      for kind in STATION_KINDS.values() if kind.LIBRARY is not None}
+#: every effect by name, the second stations' too (what a fitted candidate's name is made of)
+ALL_EFFECTS: dict[str, Effect] = {**EFFECTS, **{e.name: e for e in SECOND_STATIONS.values()}}
 #: the effects of ``--effects auto``: every one but the located effects of kinds whose entry is not ``auto``
 AUTO_EFFECTS = tuple(nm for nm in EFFECT_NAMES
                      if all(k.LIBRARY is None or k.LIBRARY.name != nm or k.LIBRARY.auto for k in STATION_KINDS.values()))

@@ -25,7 +25,8 @@ from .fit import Fit
 from .observations import n_components
 from .verdict import ALPHA, chi2_dist
 
-__all__ = ["STATION_GRID", "AMPLITUDE_GRID", "MIRROR_NOTE", "fit_located", "fit_located_pair", "station_noise",
+__all__ = ["STATION_GRID", "AMPLITUDE_GRID", "MIRROR_NOTE", "fit_located", "fit_located_pair", "fit_two_stations",
+           "station_noise",
            "profile_is_flat", "flat_profiles"]
 
 #: stations of the scan, as fractions of the link (then refined by least squares)
@@ -171,3 +172,84 @@ def fit_located_pair(recs, effect, n_modes, starts=None) -> Fit:
         return Fit.failed(effect, n, lo.size, "no valid start", lo)
     fits = refine_batch(recs, effect, n_modes, X0[order], np.tile(lo, (order.size, 1)), np.tile(hi, (order.size, 1)))
     return min(fits, key=lambda f: f.chi2)
+
+
+#: the stations of a two-station pair's start grid, as fractions of the link
+TWO_STATION_GRID = np.linspace(0.1, 1.0, 10)
+#: this many of the best distinct starts of a two-station pair are refined
+TWO_STATION_STARTS = 8
+
+
+def _levels(lo, hi, centre=None) -> list:
+    """Start amplitudes (log) of one station: around ``centre`` (a single fit's), else the quartiles of the range."""
+    if centre is None:
+        return list(np.linspace(lo, hi, 5)[1:-1])
+    return [float(np.clip(centre + d, lo, hi)) for d in (-1.0, 0.0, 1.0)]
+
+
+def _station_key(x, same_kind: bool) -> tuple:
+    """The two stations of a pair's parameters ``x`` = (log a1, s1, log a2, s2); unordered when the two are of one
+    kind (two point masses swapped are one solution)."""
+    s1, s2 = float(x[1]), float(x[3])
+    return tuple(sorted((s1, s2))) if same_kind else (s1, s2)
+
+
+def _distinct(key, others, tol) -> bool:
+    return all(max(abs(a - b) for a, b in zip(key, k)) > tol for k in others)
+
+
+def fit_two_stations(recs, effect, n_modes, single: Fit) -> Fit:
+    """Two located effects at once (:class:`.pairs.Combined` of two, e.g. two point masses, a point mass and a
+    hinge), started from the best located ``single`` fit (its kind first).
+
+    Starts: every pair of stations of :data:`TWO_STATION_GRID` (unordered for one kind) with three amplitudes
+    each (around the single's for its kind, less ln 2 when the two are of one kind and share its effect; the
+    quartiles of the range for the other kind), and the single's own minima with every second station. The
+    :data:`TWO_STATION_STARTS` best starts with distinct stations are refined by :func:`.batch.refine_batch` in
+    the whole range; every refined solution whose chi2 is within :func:`station_noise` of the best and whose
+    stations differ (by more than half a grid step) is kept in ``minima`` (mirror solutions: the answer names
+    them all, ``mirror_note``)."""
+    n = n_components(recs)
+    lo, hi = effect.bounds(recs)
+    L = hi[1]
+    first, second = effect.effects
+    same_kind = second.name == f"{first.name}_2"
+    if not single.ok:
+        return Fit.failed(effect, n, lo.size, "no single fit to start from", lo)
+    centre = float(single.x[0]) - (math.log(2.0) if same_kind else 0.0)
+    levels1 = _levels(lo[0], hi[0], centre)
+    levels2 = _levels(lo[2], hi[2], centre if same_kind else None)
+    grid = TWO_STATION_GRID * L
+    pairs = [(a, b) for i, a in enumerate(grid) for j, b in enumerate(grid) if (j > i if same_kind else True)]
+    starts = [[a1, s1, a2, s2] for s1, s2 in pairs for a1 in levels1 for a2 in levels2]
+    for g in single.minima or [single]:
+        starts += [[float(g.x[0]), float(g.x[1]), a2, s2] for s2 in grid for a2 in levels2]
+    X0 = np.clip(np.array(starts, float), lo, hi)
+    R, _ = batch_residuals(recs, effect, X0, n_modes)
+    c = np.sum(R**2, axis=1)
+    c[~np.isfinite(c)] = np.inf
+    step = (TWO_STATION_GRID[1] - TWO_STATION_GRID[0]) * L
+    chosen: list[int] = []
+    keys: list[tuple] = []
+    for i in np.argsort(c).tolist():
+        if not np.isfinite(c[i]) or len(chosen) == TWO_STATION_STARTS:
+            break
+        key = _station_key(X0[i], same_kind)
+        if _distinct(key, keys, 0.5 * step):
+            chosen.append(i)
+            keys.append(key)
+    if not chosen:
+        return Fit.failed(effect, n, lo.size, "no valid start", lo)
+    fits = [f for f in refine_batch(recs, effect, n_modes, X0[chosen], np.tile(lo, (len(chosen), 1)),
+                                    np.tile(hi, (len(chosen), 1))) if f.ok]
+    if not fits:
+        return Fit.failed(effect, n, lo.size, "diverged", lo)
+    fits.sort(key=lambda f: f.chi2)
+    kept: list[Fit] = []
+    for f in fits:
+        if _within_noise(fits[0], f.chi2) and _distinct(_station_key(f.x, same_kind),
+                                                        [_station_key(g.x, same_kind) for g in kept], 0.5 * step):
+            kept.append(f)
+    best = kept[0]
+    best.minima = kept
+    return best

@@ -52,8 +52,9 @@ def _compared(ranked):
     chosen += singles[:1]
     out = []
     for f in chosen:
-        if f.minima and len(f.minima) > 1:
-            out += [(f"{f.name} at {g.phys[f.effect.station]:.3g} m", g) for g in f.minima]
+        if f.minima and len(f.minima) > 1:       # a located effect, or two (their stations in turn)
+            stations = [e.station for e in getattr(f.effect, "effects", (f.effect,)) if getattr(e, "station", None)]
+            out += [(f"{f.name} at {' and '.join(f'{g.phys[nm]:.3g} m' for nm in stations)}", g) for g in f.minima]
         else:
             out.append((describe(f), f))
     return out

@@ -11,7 +11,7 @@ from ..parameters import ParameterError, Rig
 from .amplitude import backbone_check, corrected_records, with_amplitude_states
 from .answer import calibration_answer
 from .candidate import fit_candidate
-from .effects import EFFECTS, parse_effects
+from .effects import ALL_EFFECTS, EFFECTS, parse_effects
 from .fit import Fit, model_frequencies, residual
 from .matching import MATCH_TOL, match_all
 from .measured import MeasuredRecord, measured_records
@@ -79,8 +79,8 @@ def _rig_of(chosen: Fit, rec) -> Rig:
     """The rig of one record with the chosen candidate's effect(s) applied."""
     rig = rec.rig
     for nm in chosen.name.split("+"):
-        if nm in EFFECTS:                        # "none": the declared rig
-            rig = EFFECTS[nm].apply(rig, chosen.phys, rec)
+        if nm in ALL_EFFECTS:                    # "none": the declared rig
+            rig = ALL_EFFECTS[nm].apply(rig, chosen.phys, rec)
     return rig
 
 

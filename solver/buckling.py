@@ -118,6 +118,7 @@ def buckling_pretension(rig: Rig) -> tuple[float, float]:
 @lru_cache(maxsize=1024)
 def _critical_pretension_layout(rig: Rig, layout):
     from .segmented import _count_one, _scalar_layout_determinant, layout_count, layout_groups, LayoutGroups
+    from .segmented_layout import supported_bound
 
     [(_, LG)] = layout_groups([rig], None if layout is None else [layout])
     pieces = tuple(tuple(float(x) for x in np.ravel(getattr(LG, n))) for n in ("h", "f", "r", "M", "G", "c", "S"))
@@ -134,8 +135,10 @@ def _critical_pretension_layout(rig: Rig, layout):
     def unstable(T0):
         return _count_one(0.0, groups(T0), pieces) > 0
 
-    # p_cr of the clamped-pinned link with the stiffest segment everywhere bounds every layout
-    T_upper = _P_UPPER * max(pieces[1]) * EI / L**2 * l / (2.0 * L)
+    # p_cr of the clamped-pinned link with the stiffest segment everywhere bounds every layout without springs to
+    # ground; with them the clamped-clamped load of the longest span between them (segmented_layout.supported_bound)
+    p_upper = _P_UPPER if not any(pieces[6]) else 1.003 * float(supported_bound(pieces[0], pieces[6])[0])
+    T_upper = p_upper * max(pieces[1]) * EI / L**2 * l / (2.0 * L)
     ts = T_upper * np.arange(1, 49) / 48
     K_tip, P = tip_spring_and_axial_load(1.0, rig.k, rig.D, L, ts)
     n = ts.size

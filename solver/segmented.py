@@ -71,7 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frequency_equation import (
-    _GRID_REFINEMENTS, P_CLAMPED_PINNED, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
+    _GRID_REFINEMENTS, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
     _check_modes, _grid_list, _isolated_roots,
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
@@ -79,7 +79,7 @@ from .link_layout import LinkLayout, check_layout_matches, layout_of
 from .parameters import Rig
 # the pieces and the count live in their own modules (issue 22, item 4); their public names stay importable here
 from .segmented_count import _count_one, layout_count
-from .segmented_layout import LayoutGroups, layout_groups, pieces_of
+from .segmented_layout import LayoutGroups, layout_groups, pieces_of, supported_bound
 
 __all__ = ["LayoutGroups", "layout_groups", "layout_determinant", "layout_count", "layout_eigenvalues",
            "layout_eigenvalues_scalar", "pieces_of", "junction_state", "global_determinant",
@@ -343,10 +343,12 @@ def _scalar_layout_determinant(groups: tuple, pieces: tuple):
 def check_stable_layout(LG: LayoutGroups) -> np.ndarray:
     """True where the static stiffness of the segmented link is positive definite (below buckling):
     :func:`layout_count` at w = 0 is 0 and the static determinant is not 0 (as
-    :func:`solver.frequency_equation.check_stable`). Beyond the clamped-pinned load of the stiffest
-    segment every layout is buckled (no count needed)."""
+    :func:`solver.frequency_equation.check_stable`). Beyond :func:`supported_bound` times the stiffest
+    segment's EI factor (the clamped-pinned load without springs to ground) every layout is buckled (no count
+    needed)."""
     p = np.asarray(LG.base.p, float).reshape(LG.size)
-    stable = p < P_CLAMPED_PINNED * np.asarray(LG.f, float).reshape(LG.size, -1).max(axis=1)
+    bound = supported_bound(np.asarray(LG.h, float).reshape(LG.size, -1), np.asarray(LG.S, float).reshape(LG.size, -1))
+    stable = p < bound * np.asarray(LG.f, float).reshape(LG.size, -1).max(axis=1)
     loaded = np.flatnonzero((p > 0) & stable)
     if loaded.size:
         sub = LG.take(loaded)

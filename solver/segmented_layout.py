@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .frequency_equation import Groups, scalar_groups
+from .frequency_equation import P_CLAMPED_PINNED, Groups, scalar_groups
 from .link_layout import LinkLayout, check_layout_matches, layout_of
 from .parameters import ParameterError, inertia_group, mass_group, stiffness_group
 
-__all__ = ["pieces_of", "LayoutGroups", "layout_groups"]
+__all__ = ["pieces_of", "LayoutGroups", "layout_groups", "supported_bound"]
 
 #: pieces shorter than this (in xi = s/L) are rigid and massless in the count only (module docstring)
 _H_MIN = 1e-4
@@ -102,4 +102,19 @@ def layout_groups(rigs, layouts=None) -> list:
         base = Groups(*(np.array(col, dtype=float) for col in zip(*(it[1] for it in items))))
         arrays = [np.array([it[k] for it in items], dtype=float).reshape(len(items), -1) for k in range(2, 9)]
         out.append((idx, LayoutGroups(base, *arrays)))
+    return out
+
+
+def supported_bound(h, S):
+    """An upper bound on the buckling load ``p = P L^2/EI`` per unit EI factor of a segmented link (per
+    configuration, rows of ``h`` (..., pieces) and ``S`` (..., pieces - 1)): the clamped-pinned load without
+    springs to ground (:data:`solver.frequency_equation.P_CLAMPED_PINNED`; a hinge, a hub spring or a tip spring
+    only lower it), and with them the clamped-clamped load ``4 pi^2/l^2`` of the longest span ``l`` [L] between
+    the hub, the springs and the tip (the springs made rigid and every support clamped only add constraints)."""
+    h, S = np.atleast_2d(np.asarray(h, float)), np.atleast_2d(np.asarray(S, float))
+    out = np.full(h.shape[0], P_CLAMPED_PINNED)
+    for i in np.flatnonzero((S > 0).any(axis=1)):
+        at = np.cumsum(h[i])[:-1][S[i] > 0]
+        span = float(np.max(np.diff(np.concatenate([[0.0], at, [1.0]]))))
+        out[i] = 4.0 * math.pi**2 / span**2
     return out

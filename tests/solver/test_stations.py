@@ -163,3 +163,25 @@ def test_the_time_simulator_refuses_stations_by_name():
     with pytest.raises(ParameterError) as err:
         simulate(PAPER_RIG.replace(stations=(PointMass(0.3, m=0.01),)), duration=0.5)
     assert err.value.name == "stations" and "located effects" in err.value.reason
+
+
+@pytest.mark.parametrize("spring", [40.0, 1e3, 1e5])
+def test_a_spring_to_ground_raises_the_buckling_load_past_the_clamped_pinned_bound(spring):
+    """The generic junction's spring (solver.link_layout.Station.spring, what a spring-to-ground kind adds):
+    just below the segmented link's buckling pretension the FE stiffness (cables' spring and compression at
+    that T0) is positive definite, just above it has one negative eigenvalue; the load is above the uniform
+    link's (which the clamped-pinned bound of the count and the search were derived for)."""
+    from cablelink.solver.buckling import buckling_pretension, buckling_pretension_layout
+    from cablelink.solver.fem import assemble
+    from cablelink.solver.link_layout import LinkLayout, Segment, Station
+
+    layout = LinkLayout(segments=(Segment(PAPER_RIG.L, PAPER_RIG.EI, PAPER_RIG.rho),),
+                        stations=(Station(0.35, spring=spring),))
+    T0_cr, _ = buckling_pretension_layout(PAPER_RIG, layout)
+    assert T0_cr > buckling_pretension(PAPER_RIG)[0]
+    for factor, negatives in ((0.999, 0), (1.001, 1)):
+        K = assemble(PAPER_RIG.replace(T0=factor * T0_cr), 160, layout=layout).K
+        assert np.count_nonzero(np.linalg.eigvalsh(K) < 0) == negatives
+    below = PAPER_RIG.replace(T0=0.99 * T0_cr)
+    np.testing.assert_allclose(natural_frequencies(below, 3, layout=layout),
+                               fe_frequencies(below, 3, n_elements=160, layout=layout), rtol=1e-6)

@@ -32,7 +32,7 @@ from typing import Callable, ClassVar
 
 from .errors import ParameterError
 
-__all__ = ["FieldRule", "LibraryEntry", "StationKind", "PointMass", "Hinge", "STATION_KINDS", "FLAT_VIEW",
+__all__ = ["FieldRule", "LibraryEntry", "StationKind", "PointMass", "Hinge", "GroundSpring", "STATION_KINDS", "FLAT_VIEW",
            "register", "station_from_dict", "stations_from_list", "slider_descriptions"]
 
 
@@ -181,6 +181,33 @@ class Hinge(StationKind):
 
     def junction(self) -> dict:
         return {"hinge": self.k}
+
+
+@register
+@dataclass(frozen=True)
+class GroundSpring(StationKind):
+    """A transverse spring ``k_g`` [N/m] from the link at ``s`` to the ground (a guide, a soft support, a tie
+    to the frame). Junction: the point mass's with ``m w^2 -> -k_g``, ``Q(s+) - Q(s-) = -k_g Psi(s)`` in the
+    signs of :mod:`solver.link_layout` (``Q = EI Psi''' + P Psi'``; with the shear of the opposite sign it
+    reads ``+k_g Psi``); the FE model adds ``k_g`` on the station node's deflection."""
+
+    kind: ClassVar[str] = "ground_spring"
+    FIELDS: ClassVar[tuple] = (
+        _S_RULE,
+        FieldRule("k_g", "N/m", "transverse spring to ground", {"nonnegative": True}, default=0.0,
+                  slider=(0.0, 200.0), slider_scale="EI/L^3"),
+    )
+    LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
+        "ground_spring", "k_g", "k_g", "s_g",
+        "a transverse spring k_g from the station s_g to the ground (a guide, a soft support): it raises most the "
+        "modes that move much at s_g, the fundamental of a link without cables most",
+        lambda rigs: 0.1 * min(r.EI / r.L**3 for r in rigs), lambda rigs: 1e3 * max(r.EI / r.L**3 for r in rigs),
+        auto=False)
+
+    k_g: float = 0.0
+
+    def junction(self) -> dict:
+        return {"spring": self.k_g}
 
 
 #: the rig's flat fields as a view of its first station of a kind: flat name -> (kind, field)

@@ -189,9 +189,8 @@ def encode_batch(scenario: str | None, shared: dict, each: list[dict], modes: in
     _require_finite_rows("frequency answer", hz[False], hz[True], chi_rows, empirical[:, None],
                          np.array([list(d.values()) for d in nondim]))
     answer = {
-        # Rig.to_dict's fields without its deep copy (dataclasses.asdict: 40% of a batch): k_hub = inf
-        # (clamped) is written null by the answer's encoder, as json_safe does (ser_json_inf_nan)
-        "modes": modes, "params": [dict(vars(r)) for r in rigs],
+        # Rig.to_dict (no deep copy since the stations: its stations as tables, present only when the rig has any)
+        "modes": modes, "params": [r.to_dict() for r in rigs],
         "without_cables_hz": hz[False].tolist(), "with_cables_hz": hz[True].tolist(), "chi": chi_rows.tolist(),
         "nondimensional": nondim, "empirical_fundamental_hz": empirical.tolist(),
         "buckling_load_N": None, "buckling_T0_N": None,

@@ -5,6 +5,7 @@ import math
 import sys
 
 from cablelink.solver.calibration import DEFAULT_MODEL_FLOOR_PCT, EFFECT_NAMES, MATCH_TOL, calibrate, check_model_floor
+from cablelink.solver.calibration.effects import AUTO_EFFECTS
 from cablelink.solver.calibration import measured_records
 from cablelink.solver.parameters import ParameterError
 from cablelink.solver.records import load_manifest
@@ -16,7 +17,8 @@ def add_arguments(p):
     """The options of ``cablelink calibrate`` (its one-line help is in server/cli.py)."""
     p.add_argument("manifest", metavar="MANIFEST", help="measurement manifest (TOML)")
     p.add_argument("--effects", default="auto", metavar="auto|NAME,...",
-                   help=f"candidate effects (default auto: {', '.join(EFFECT_NAMES)})")
+                   help=f"candidate effects (default auto: {', '.join(AUTO_EFFECTS)}; by name also: "
+                        f"{', '.join(n for n in EFFECT_NAMES if n not in AUTO_EFFECTS)})")
     p.add_argument("--allow-outside", action="store_true",
                    help="let record files lie outside the manifest's folder (trusted local files only)")
     p.add_argument("--list-se-pct", type=float, default=None, metavar="PCT",

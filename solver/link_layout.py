@@ -156,7 +156,8 @@ def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> 
     The one bridge from a rig to its stations.
 
     ``segments`` (a sequence of :class:`Segment`) and the profiles let a caller add a band of
-    changed EI or rho, or a taper, to the rig's own effects (the FE model's synthetic data).
+    changed EI or rho, or a taper, to the rig's own effects (the FE model's synthetic data). The rig's
+    bands (:class:`solver.stations.Band`) cut the segments at their ends and scale EI and rho inside.
     """
     if segments is None:
         segments = (Segment(rig.L, rig.EI, rig.rho),)
@@ -165,6 +166,10 @@ def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> 
         total = math.fsum(seg.length for seg in segments)
         if abs(total - rig.L) > 1e-12 * rig.L:
             raise ParameterError("layout.segments", f"must span the link, L = {rig.L:g} m; they span {total:g} m")
+    for st in rig.stations:
+        band = st.band()
+        if band is not None and st.acts:
+            segments = _with_band(segments, *band)
     stations = []
     if not math.isinf(rig.k_s):
         stations.append(Station(rig.s_k, hinge=rig.k_s, names=("s_k", "m_s", "J_s", "k_s")))
@@ -175,6 +180,22 @@ def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> 
             where = f"stations[{i}]"
             stations.append(Station(st.s, **st.junction(), names=(f"{where}.s",) + (where,) * 4))
     return LinkLayout(segments=segments, stations=tuple(stations), EI_profile=EI_profile, rho_profile=rho_profile)
+
+
+def _with_band(segments: tuple, start: float, end: float, EI_factor: float, rho_factor: float) -> tuple:
+    """``segments`` cut at ``start`` and ``end`` [m] (cuts closer than 1e-12 of the link to an edge are not
+    made), EI and rho multiplied by the factors between them."""
+    L = math.fsum(seg.length for seg in segments)
+    out, a = [], 0.0
+    for seg in segments:
+        b = a + seg.length
+        cuts = [a] + [x for x in (start, end) if a + 1e-12 * L < x < b - 1e-12 * L] + [b]
+        for x0, x1 in zip(cuts[:-1], cuts[1:]):
+            inside = start - 1e-12 * L <= 0.5 * (x0 + x1) <= end + 1e-12 * L
+            out.append(Segment(x1 - x0, seg.EI * EI_factor, seg.rho * rho_factor) if inside else
+                       Segment(x1 - x0, seg.EI, seg.rho))
+        a = b
+    return tuple(out)
 
 
 def check_layout_matches(rig: Rig, layout: LinkLayout):

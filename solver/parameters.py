@@ -238,7 +238,11 @@ class Rig:
                                                f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} {rule.unit}: softer is free "
                                                f"(its rigid-body frequency is below what the solver resolves)")
                 values[rule.name] = value
-            out.append(dataclasses.replace(st, **values))
+            st = dataclasses.replace(st, **values)
+            if st.extent > self.L * (1 + 1e-12):
+                raise ParameterError(f"{where}.{st.FIELDS[1].name}", f"reaches {st.extent:g} m, beyond the link's "
+                                                                     f"end L = {self.L:g} m")
+            out.append(st)
         return tuple(out)
 
     def replace(self, **changes) -> "Rig":

@@ -32,7 +32,8 @@ from typing import Callable, ClassVar
 
 from .errors import ParameterError
 
-__all__ = ["FieldRule", "LibraryEntry", "StationKind", "PointMass", "Hinge", "GroundSpring", "STATION_KINDS", "FLAT_VIEW",
+__all__ = ["FieldRule", "LibraryEntry", "StationKind", "PointMass", "Hinge", "GroundSpring", "Band", "STATION_KINDS",
+           "FLAT_VIEW",
            "register", "station_from_dict", "stations_from_list", "slider_descriptions"]
 
 
@@ -104,9 +105,23 @@ class StationKind:
         ``hinge`` [N m/rad] (inf: none), ``spring`` [N/m] (:class:`solver.link_layout.Station`)."""
         raise NotImplementedError
 
+    def band(self) -> tuple | None:
+        """A stretch ``(start, end, EI_factor, rho_factor)`` [m, m, 1, 1] of the link this station changes
+        (:func:`solver.link_layout.layout_of` cuts the segments there), or None (a point station)."""
+        return None
+
+    @property
+    def extent(self) -> float:
+        """The farthest point from the hub the station reaches [m] (its ``s``, or a band's end)."""
+        b = self.band()
+        return self.s if b is None else b[1]
+
     @property
     def acts(self) -> bool:
         """False when the station changes nothing (every term at its neutral value)."""
+        b = self.band()
+        if b is not None:
+            return b[1] > b[0] and (b[2] != 1.0 or b[3] != 1.0)
         j = self.junction()
         return any(j.get(n, 0.0) > 0 for n in ("mass", "inertia", "spring")) or not math.isinf(j.get("hinge", math.inf))
 
@@ -208,6 +223,38 @@ class GroundSpring(StationKind):
 
     def junction(self) -> dict:
         return {"spring": self.k_g}
+
+
+@register
+@dataclass(frozen=True)
+class Band(StationKind):
+    """A band of the link from ``s`` to ``s + length`` [m] whose bending stiffness and mass per length are
+    ``EI_factor`` and ``rho_factor`` times the link's there (a sleeve, a clamp's stiffening, a weakened
+    stretch). No junction terms: its ends are segment boundaries (deflection, slope, moment and force
+    continuous); the exact solver and the FE model take the segments (:func:`solver.link_layout.layout_of`).
+    Bands that overlap multiply. No library entry: a band stays outside the calibration's library (the weak
+    band of :mod:`solver.synthetic` is its test of "not explained")."""
+
+    kind: ClassVar[str] = "band"
+    FIELDS: ClassVar[tuple] = (
+        _S_RULE,
+        FieldRule("length", "m", "length of the band (s + length <= L)", {"nonnegative": True}, default=0.0,
+                  slider=(0.0, 1.0), slider_scale="L"),
+        FieldRule("EI_factor", "1", "its bending stiffness over the link's", {"positive": True}, default=1.0,
+                  slider=(0.2, 5.0), log=True),
+        FieldRule("rho_factor", "1", "its mass per length over the link's", {"positive": True}, default=1.0,
+                  slider=(0.2, 5.0), log=True),
+    )
+
+    length: float = 0.0
+    EI_factor: float = 1.0
+    rho_factor: float = 1.0
+
+    def junction(self) -> dict:
+        return {}
+
+    def band(self) -> tuple:
+        return (self.s, self.s + self.length, self.EI_factor, self.rho_factor)
 
 
 #: the rig's flat fields as a view of its first station of a kind: flat name -> (kind, field)

@@ -185,3 +185,32 @@ def test_a_spring_to_ground_raises_the_buckling_load_past_the_clamped_pinned_bou
     below = PAPER_RIG.replace(T0=0.99 * T0_cr)
     np.testing.assert_allclose(natural_frequencies(below, 3, layout=layout),
                                fe_frequencies(below, 3, n_elements=160, layout=layout), rtol=1e-6)
+
+
+def test_a_band_over_the_whole_link_is_the_link_of_those_EI_and_rho():
+    """Eq. 35's single segment of EI x 1.7 and rho x 0.6 against a band from 0 to L (segmented solver)."""
+    from cablelink.solver.stations import Band
+
+    for cables in (False, True):
+        rig = PAPER_RIG.replace(cables=cables)
+        scaled = natural_frequencies(rig.replace(EI=1.7 * rig.EI, rho=0.6 * rig.rho), 6)
+        banded = natural_frequencies(rig.replace(stations=(Band(0.0, length=rig.L, EI_factor=1.7, rho_factor=0.6),)), 6)
+        np.testing.assert_allclose(banded, scaled, rtol=1e-10)
+
+
+@pytest.mark.parametrize("cables", [False, True])
+def test_bands_with_a_mass_and_a_hinge_agree_with_the_fe_model(cables):
+    """Two overlapping bands (a sleeve, a weakened stretch: they multiply) beside a point mass and a hinge."""
+    from cablelink.solver.stations import Band
+
+    rig = PAPER_RIG.replace(cables=cables, m_s=0.006, s_m=0.1, k_s=30.0, s_k=0.5,
+                            stations=(Band(0.2, length=0.15, EI_factor=2.5, rho_factor=1.5),
+                                      Band(0.3, length=0.12, EI_factor=0.4)))
+    assert [round(seg.EI / rig.EI, 12) for seg in layout_of(rig).segments] == [1.0, 2.5, 1.0, 0.4, 1.0]
+    assert_matches_converged_fe(rig)
+
+
+def test_a_band_beyond_the_tip_is_refused_by_its_length():
+    with pytest.raises(ParameterError) as err:
+        Rig.from_dict({"stations": [{"kind": "band", "s": 0.5, "length": 0.2, "EI_factor": 2.0}]})
+    assert err.value.name == "stations[1].length" and "beyond the link's end" in err.value.reason

@@ -22,12 +22,13 @@ then the 4 coefficients of each further piece. Rows: the 4 conditions of
 each junction j between pieces j (left, at ``x = h_j``) and j + 1 (right, at
 ``x = 0``), from the station physics of :mod:`solver.link_layout` (moment
 ``f psi''``, transverse force ``f psi''' + p psi'``; ``M = m/(rho L)``,
-``G = J/(rho L^3)``, ``c = EI/(k L)`` the hinge compliance, 0 when intact)::
+``G = J/(rho L^3)``, ``c = EI/(k L)`` the hinge compliance, 0 when intact,
+``S = k_g L^3/EI`` a transverse spring to ground)::
 
     psi_R = psi_L                                                     deflection
     psi'_R = psi'_L + c f_L psi''_L                                   hinge (moment continuous)
     f_R psi''_R = f_L psi''_L - lam^4 G psi'_R                        rotary inertia (outboard slope)
-    f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + lam^4 M psi_L point mass
+    f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + (lam^4 M - S) psi_L   point mass, spring
 
 solved for the outboard state by :func:`junction_state` (the one
 transcription of the junction, used by every path), each row being
@@ -48,7 +49,8 @@ global matrix to 200 modes by the tests; more junctions use
 configuration in plain floats; the global matrix eliminated in Python by
 :func:`_det_dense`) and ``xp = numpy`` (arrays of configurations; LAPACK).
 
-Counting (Wittrick-Williams across junctions, :func:`layout_count`): each
+Counting (Wittrick-Williams across junctions, :func:`layout_count` in
+:mod:`solver.segmented_count`; the pieces in :mod:`solver.segmented_layout`): each
 piece is cut into sub-elements short enough that their clamped-clamped count
 is 0 with the piece's own ``lam_k, p_k`` (the bounds of
 :mod:`solver.frequency_equation`); the assembled dynamic stiffness carries
@@ -69,109 +71,27 @@ from dataclasses import dataclass
 import numpy as np
 
 from .frequency_equation import (
-    _GRID_REFINEMENTS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
-    _check_modes, _element_stiffness, _element_stiffness_scalar, _grid_list, _isolated_roots,
+    _GRID_REFINEMENTS, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
+    _check_modes, _grid_list, _isolated_roots,
     _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
 )
 from .beam_column import beam_column_wavenumbers as _wave    # wavenumbers a, g of a piece: one owner
 from .link_layout import LinkLayout, check_layout_matches, layout_of
-from .parameters import ParameterError, Rig, inertia_group, mass_group
+from .parameters import Rig
+# the pieces and the count live in their own modules (issue 22, item 4); their public names stay importable here
+from .segmented_count import _count_one, layout_count
+from .segmented_layout import LayoutGroups, layout_groups, pieces_of, supported_bound
 
 __all__ = ["LayoutGroups", "layout_groups", "layout_determinant", "layout_count", "layout_eigenvalues",
            "layout_eigenvalues_scalar", "pieces_of", "junction_state", "global_determinant",
            "SegmentedModeShapes", "layout_mode_shapes", "check_stable_layout"]
-
-#: pieces shorter than this (in xi = s/L) are rigid and massless in the count only (module docstring)
-_H_MIN = 1e-4
-
-
-def pieces_of(layout: LinkLayout, EI_ref: float, rho_ref: float) -> tuple:
-    """``(h, f, r, M, G, c)``: piece lengths [L], EI and rho factors, and per junction the station's
-    mass ``m/(rho L)``, inertia ``J/(rho L^3)`` and hinge compliance ``EI/(k L)`` (0: intact)."""
-    if layout.has_profiles:
-        raise ParameterError("layout", "the exact solver needs uniform segments (a profile is for the FE model only)")
-    L = layout.L
-    station_s = [min(max(st.s, 0.0), L) for st in layout.stations]
-    junctions = [(b, 0.0, 0.0, math.inf) for b in layout.boundaries
-                 if not any(abs(b - s) <= 1e-12 * L for s in station_s)]
-    junctions += [(s, st.mass, st.inertia, st.hinge) for s, st in zip(station_s, layout.stations)]
-    junctions.sort(key=lambda j: j[0])            # stable: stations at one s keep their order
-    xs = [0.0] + [j[0] for j in junctions] + [L]
-    h, f, r = [], [], []
-    for a, b in zip(xs[:-1], xs[1:]):
-        length = max(b - a, 0.0)
-        seg = layout.segment_at(0.5 * (a + b) if length > 0 else a)
-        h.append(length / L)
-        f.append(seg.EI / EI_ref)
-        r.append(seg.rho / rho_ref)
-    M = [mass_group(m, rho_ref, L) for _, m, _, _ in junctions]          # Eq. 39, with the reference rho
-    G = [inertia_group(J, rho_ref, L) for _, _, J, _ in junctions]
-    c = [0.0 if math.isinf(k) else EI_ref / (k * L) for _, _, _, k in junctions]
-    return tuple(h), tuple(f), tuple(r), tuple(M), tuple(G), tuple(c)
-
-
-@dataclass(frozen=True)
-class LayoutGroups:
-    """Non-dimensional data of configurations that share one piece structure.
-
-    ``base`` holds the boundary groups of :class:`Groups` (shape ``(...)``);
-    ``h, f, r`` are ``(..., pieces)`` and ``M, G, c`` ``(..., pieces - 1)``.
-    """
-
-    base: Groups
-    h: np.ndarray
-    f: np.ndarray
-    r: np.ndarray
-    M: np.ndarray
-    G: np.ndarray
-    c: np.ndarray
-
-    @property
-    def size(self) -> int:
-        return self.base.size
-
-    @property
-    def n_pieces(self) -> int:
-        return int(self.h.shape[-1])
-
-    def take(self, index) -> "LayoutGroups":
-        return LayoutGroups(self.base.take(index), *(np.asarray(getattr(self, n))[index]
-                                                     for n in ("h", "f", "r", "M", "G", "c")))
-
-    @property
-    def scale(self) -> np.ndarray:
-        """Upper-bound factor on lam_n: ``(max f / min r)^(1/4)`` over the pieces (Rayleigh)."""
-        long = self.h > 0
-        f = np.where(long, self.f, 0.0).max(axis=-1)
-        r = np.where(long, self.r, np.inf).min(axis=-1)
-        return np.maximum((f / r) ** 0.25, 1.0)
-
-
-def layout_groups(rigs, layouts=None) -> list:
-    """``[(indices, LayoutGroups)]``: the rigs (with their layouts, default ``layout_of(rig)``)
-    grouped by piece structure (count of pieces, hinges, short pieces, clamped hub)."""
-    rows = {}
-    for i, rig in enumerate(rigs):
-        layout = layout_of(rig) if layouts is None or layouts[i] is None else layouts[i]
-        if layouts is not None and layouts[i] is not None:
-            check_layout_matches(rig, layout)
-        h, f, r, M, G, c = pieces_of(layout, rig.EI, rig.rho)
-        key = (len(h), tuple(x < _H_MIN for x in h), tuple(x > 0 for x in c), math.isinf(rig.k_hub))
-        rows.setdefault(key, []).append((i, scalar_groups(rig), h, f, r, M, G, c))
-    out = []
-    for items in rows.values():
-        idx = np.array([it[0] for it in items])
-        base = Groups(*(np.array(col, dtype=float) for col in zip(*(it[1] for it in items))))
-        arrays = [np.array([it[k] for it in items], dtype=float).reshape(len(items), -1) for k in range(2, 8)]
-        out.append((idx, LayoutGroups(base, *arrays)))
-    return out
 
 
 # --------------------------------------------------------------------------
 # the determinant (one transcription for floats and arrays)
 
 
-def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c):
+def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c, S):
     """The state ``(psi, psi', psi'', psi''')`` just outboard of a junction from the state ``d0..d3``
     just inboard (floats or arrays): the station physics of :mod:`solver.link_layout` solved for
     the outboard side (moment ``f psi''``, transverse force ``f psi''' + p psi'``)::
@@ -179,10 +99,10 @@ def junction_state(d0, d1, d2, d3, fL, fR, p, lam4, M, G, c):
         psi_R = psi_L
         psi'_R = psi'_L + c f_L psi''_L                                   (hinge, c = EI/(k L))
         f_R psi''_R = f_L psi''_L - lam^4 G psi'_R                        (rotary inertia)
-        f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + lam^4 M psi_L (point mass)
+        f_R psi'''_R + p psi'_R = f_L psi'''_L + p psi'_L + (lam^4 M - S) psi_L   (point mass, spring S)
     """
     e1 = d1 + c * fL * d2
-    return d0, e1, (fL * d2 - lam4 * G * e1) / fR, (fL * d3 + p * d1 + lam4 * M * d0 - p * e1) / fR
+    return d0, e1, (fL * d2 - lam4 * G * e1) / fR, (fL * d3 + p * d1 + (lam4 * M - S) * d0 - p * e1) / fR
 
 
 def _piece_end(a, g, h, xp):
@@ -214,13 +134,13 @@ def _root_pair_state(a, g, h0, c1, c2, xp):
              -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)))
 
 
-def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
+def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     """The non-zero entries ``{(row, column): value}`` of the global matrix and its size.
 
     Columns: the root pair of piece 0, then the 4 basis functions of each further piece. Rows:
     per junction the 4 components of ``state_R - junction_state(state_L)`` (equivalent to the
     module docstring's rows: :func:`junction_state` is their solution for the outboard side, an
-    invertible map), then the 2 tip conditions. ``h, f, r`` (per piece) and ``M, G, c`` (per
+    invertible map), then the 2 tip conditions. ``h, f, r`` (per piece) and ``M, G, c, S`` (per
     junction) are sequences of floats or arrays.
     """
     lam4 = lam * lam * lam * lam
@@ -233,7 +153,7 @@ def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
         a, g = _wave(lam4 * r[k] / f[k], p / f[k], xp)
         b0 = _basis_table(0.0, a, g, h[k], xp)
         for cc, d in zip(left_cols, left):
-            for i, e in enumerate(junction_state(*d, f[j], f[k], p, lam4, M[j], G[j], c[j])):
+            for i, e in enumerate(junction_state(*d, f[j], f[k], p, lam4, M[j], G[j], c[j], S[j])):
                 out[row + i, cc] = -e
         for fn in range(4):
             for i in range(4):
@@ -251,7 +171,7 @@ def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
     return out, col
 
 
-def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
+def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     r"""The determinant of a link of two pieces (one junction) without the global matrix.
 
     The root pair's states at the junction, carried across it by :func:`junction_state`, are
@@ -274,15 +194,15 @@ def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c,
     function and the constant-sign determinant of the local solve: the same zeros, continuous,
     without poles.
     """
-    return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp)(lam)
+    return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp)(lam)
 
 
-def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
+def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     """``lam -> D`` of :func:`_two_piece_determinant` with the configuration's constants bound
     once (the scalar path calls it about 50 times per solve; the vector path once per step)."""
     h0, h1 = h
     f0, f1 = f
-    M0, G0, C0 = M[0], G[0], c[0]
+    M0, G0, C0, S0 = M[0], G[0], c[0], S[0]
     p0, p1 = p / f0, p / f1
     w0, w1 = r[0] / f0, r[1] / f1
     paper = xp is math and p == 0           # a = g = lam_k: no square roots (the paper's model)
@@ -310,7 +230,7 @@ def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, xp):
         aag = a * ag
         cols = []
         for d0, d1, d2, d3 in left:
-            e0, e1, e2, e3 = junction_state(d0, d1, d2, d3, f0, f1, p, lam4, M0, G0, C0)
+            e0, e1, e2, e3 = junction_state(d0, d1, d2, d3, f0, f1, p, lam4, M0, G0, C0, S0)
             k2 = (e2 + a2 * e0) / ag
             k1 = e0 - k2
             r1 = e1 + g * k2
@@ -362,7 +282,7 @@ def layout_determinant(lam, LG: LayoutGroups):
     c1, c2 = _hub_weights(B.kh)
     P = LG.n_pieces
     pieces = [[np.asarray(getattr(LG, n))[..., k] for k in range(P)] for n in ("h", "f", "r")]
-    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c")]
+    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c", "S")]
     if P == 2:
         return _two_piece_determinant(lam, B.p, B.Kt, c1, c2, B.Mp, B.Gamma, B.eps, *pieces, *junctions, np)
     return global_determinant(lam, LG)
@@ -376,7 +296,7 @@ def global_determinant(lam, LG: LayoutGroups):
     c1, c2 = _hub_weights(B.kh)
     P = LG.n_pieces
     pieces = [[np.asarray(getattr(LG, n))[..., k] for k in range(P)] for n in ("h", "f", "r")]
-    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c")]
+    junctions = [[np.asarray(getattr(LG, n))[..., j] for j in range(P - 1)] for n in ("M", "G", "c", "S")]
     entries, N = _layout_entries(lam, B.p, B.Kt, c1, c2, B.Mp, B.Gamma, B.eps, *pieces, *junctions, np)
     shape = np.broadcast_shapes(lam.shape, np.shape(B.p), *(np.shape(v) for v in entries.values()))
     A = np.zeros(shape + (N, N))
@@ -391,12 +311,12 @@ def _scalar_layout_determinant(groups: tuple, pieces: tuple):
     """``lam -> D`` of one configuration in plain floats: :func:`_layout_entries` with ``xp = math``."""
     p, Kt, kh, Mp, Gamma, eps = groups
     c1, c2 = _hub_weights(kh)
-    h, f, r, M, G, c = pieces
+    h, f, r, M, G, c, S = pieces
     if len(h) == 2:
-        return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, math)
+        return _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, math)
 
     def det(lam):
-        entries, N = _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, math)
+        entries, N = _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, math)
         A = [[0.0] * N for _ in range(N)]
         for (i, j), v in entries.items():
             A[i][j] = v
@@ -406,121 +326,18 @@ def _scalar_layout_determinant(groups: tuple, pieces: tuple):
 
 
 # --------------------------------------------------------------------------
-# Wittrick-Williams count across junctions
-
-
-def _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, structure, element_stiffness):
-    """The assembled dynamic stiffness of the count as entries ``[(i, j, value)]`` and its size.
-
-    One transcription for floats (one point) and arrays (many): values are floats or arrays,
-    ``element_stiffness(lam, p, h)`` the matching sub-element matrix of
-    :mod:`solver.frequency_equation` (nested lists or an array ``(..., 4, 4)``). ``structure`` is
-    ``(clamped hub, hinge per junction, short per piece, sub-elements per piece)``.
-    """
-    clamped, hinges, shorts, n_subs = structure
-    lam4 = lam * lam * lam * lam
-    entries = []
-    n_dof = 0
-    v = t = None                        # psi(0) = 0; psi'(0) = 0 too when the hub is clamped
-    if not clamped:
-        t, n_dof = 0, 1
-        entries.append((t, t, kh))
-    for k in range(len(h)):
-        if k > 0:
-            j = k - 1
-            if v is not None:
-                entries.append((v, v, -lam4 * M[j]))
-            if hinges[j]:               # two slope DOFs joined by the hinge's spring k L/EI = 1/c
-                kk = 1.0 / c[j]
-                t_new, n_dof = n_dof, n_dof + 1
-                if t is not None:
-                    entries += [(t, t, kk), (t, t_new, -kk), (t_new, t, -kk)]
-                entries.append((t_new, t_new, kk))
-                t = t_new
-            if t is not None:
-                entries.append((t, t, -lam4 * G[j]))
-        if shorts[k]:
-            continue
-        n_sub = n_subs[k]
-        Ke = element_stiffness(lam * (r[k] / f[k]) ** 0.25, p / f[k], h[k] / n_sub)
-        for _ in range(n_sub):
-            v2, t2, n_dof = n_dof, n_dof + 1, n_dof + 2
-            ends = (v, t, v2, t2)
-            for ia, da in enumerate(ends):
-                if da is not None:
-                    for ib, db in enumerate(ends):
-                        if db is not None:
-                            entries.append((da, db, f[k] * Ke[ia][ib]))
-            v, t = v2, t2
-    entries += [(v, v, Kt - lam4 * Mp), (v, t, -lam4 * Mp * eps), (t, v, -lam4 * Mp * eps),
-                (t, t, -lam4 * (Mp * eps * eps + Gamma))]
-    return entries, n_dof
-
-
-def _n_sub(lam_k_h, p_k_h2) -> int:
-    """Sub-elements of a piece: each with ``lam_k h < _LAM_H_MAX`` and ``p_k h^2 <= _P_H2_MAX`` (J_m = 0)."""
-    return int(max(1, math.ceil(lam_k_h / _LAM_H_MAX), math.ceil(math.sqrt(max(p_k_h2, 0.0) / _P_H2_MAX))))
-
-
-def _count_one(lam: float, groups, pieces) -> int:
-    """:func:`layout_count` of one configuration at one point: the assembly in plain floats with the
-    sub-element matrices of :func:`_element_stiffness_scalar`, one symmetric eigenvalue call."""
-    p, Kt, kh, Mp, Gamma, eps = groups
-    h, f, r, M, G, c = pieces
-    n_subs = [_n_sub(lam * (rk / fk) ** 0.25 * hk, p / fk * hk * hk) for hk, fk, rk in zip(h, f, r)]
-    structure = (math.isinf(kh), tuple(x > 0 for x in c), tuple(x < _H_MIN for x in h), n_subs)
-    entries, n_dof = _count_entries(lam, p, Kt, kh, Mp, Gamma, eps, h, f, r, M, G, c, structure,
-                                    _element_stiffness_scalar)
-    K = [[0.0] * n_dof for _ in range(n_dof)]
-    for i, j, val in entries:
-        K[i][j] += val
-    return int(np.count_nonzero(np.linalg.eigvalsh(np.array(K)) < 0))
-
-
-def layout_count(lam, LG: LayoutGroups) -> np.ndarray:
-    """Number of natural frequencies strictly below ``lam`` (module docstring), per configuration.
-
-    ``lam`` broadcasts with ``LG`` (1-D). All configurations must share the piece structure of
-    :func:`layout_groups` (the same hinges, short pieces and hub clamping). The count is the
-    number of negative eigenvalues of the assembled dynamic stiffness (:func:`_count_entries`;
-    every sub-element's clamped-clamped count is 0)."""
-    n = LG.size
-    B = LG.base
-    base = [np.asarray(getattr(B, name), float).reshape(n) for name in ("p", "Kt", "kh", "Mp", "Gamma", "eps")]
-    h, f, r, M, G, c = (np.asarray(getattr(LG, name), float).reshape(n, -1) for name in ("h", "f", "r", "M", "G", "c"))
-    clamped = np.isinf(base[2])
-    hinges = c > 0
-    shorts = h < _H_MIN
-    if not ((clamped == clamped[0]).all() and (hinges == hinges[0]).all() and (shorts == shorts[0]).all()):
-        raise ValueError("layout_count: configurations of different structure in one batch (use layout_groups)")
-    lam = np.broadcast_to(np.asarray(lam, float), (n,))
-    p = base[0]
-    scale = (r / f) ** 0.25
-    if n == 1:                          # one point: plain floats
-        return np.array([_count_one(float(lam[0]), [float(x[0]) for x in base],
-                                    [[float(x) for x in arr[0]] for arr in (h, f, r, M, G, c)])])
-    n_subs = [_n_sub(float(np.max(lam * scale[:, k] * h[:, k])), float(np.max(p / f[:, k] * h[:, k] ** 2)))
-              for k in range(h.shape[1])]
-    structure = (bool(clamped[0]), tuple(hinges[0]), tuple(shorts[0]), n_subs)
-    element = lambda lam_k, p_k, h_k: np.moveaxis(_element_stiffness(lam_k, p_k, h_k), (-2, -1), (0, 1))
-    entries, n_dof = _count_entries(lam, *base, *(list(x.T) for x in (h, f, r, M, G, c)), structure, element)
-    K = np.zeros((n, n_dof, n_dof))
-    for i, j, val in entries:
-        K[:, i, j] += val
-    return np.count_nonzero(np.linalg.eigvalsh(K) < 0, axis=-1)
-
-
-# --------------------------------------------------------------------------
 # roots
 
 
 def check_stable_layout(LG: LayoutGroups) -> np.ndarray:
     """True where the static stiffness of the segmented link is positive definite (below buckling):
     :func:`layout_count` at w = 0 is 0 and the static determinant is not 0 (as
-    :func:`solver.frequency_equation.check_stable`). Beyond the clamped-pinned load of the stiffest
-    segment every layout is buckled (no count needed)."""
+    :func:`solver.frequency_equation.check_stable`). Beyond :func:`supported_bound` times the stiffest
+    segment's EI factor (the clamped-pinned load without springs to ground) every layout is buckled (no count
+    needed)."""
     p = np.asarray(LG.base.p, float).reshape(LG.size)
-    stable = p < P_CLAMPED_PINNED * np.asarray(LG.f, float).reshape(LG.size, -1).max(axis=1)
+    bound = supported_bound(np.asarray(LG.h, float).reshape(LG.size, -1), np.asarray(LG.S, float).reshape(LG.size, -1))
+    stable = p < bound * np.asarray(LG.f, float).reshape(LG.size, -1).max(axis=1)
     loaded = np.flatnonzero((p > 0) & stable)
     if loaded.size:
         sub = LG.take(loaded)
@@ -563,7 +380,7 @@ def layout_eigenvalues_scalar(rig: Rig, modes: int, layout: LinkLayout | None = 
         check_layout_matches(rig, layout)
     *groups, omega_scale = scalar_groups(rig)
     pieces = pieces_of(layout, rig.EI, rig.rho)
-    h, f, r, M, G, c = pieces
+    h, f, r, M, G, c, S = pieces
     if groups[0] > 0:
         _raise_if_buckled(_one(groups, omega_scale, pieces))
     det = _scalar_layout_determinant(tuple(groups), pieces)
@@ -648,13 +465,13 @@ def layout_mode_shapes(rig: Rig, modes: int = 6, layout: LinkLayout | None = Non
     *groups, omega_scale = scalar_groups(rig)
     p, Kt, kh, Mp, Gamma, eps = groups
     c1, c2 = _hub_weights(kh)
-    h, f, r, M, G, c = pieces_of(layout, rig.EI, rig.rho)
+    h, f, r, M, G, c, S = pieces_of(layout, rig.EI, rig.rho)
     P = len(h)
     starts = tuple(np.concatenate([[0.0], np.cumsum(h)[:-1]]).tolist())
     coef = [np.zeros((modes, 4)) for _ in range(P)]
     waves = [[None] * modes for _ in range(P)]
     for i, x in enumerate(lam.tolist()):
-        entries, N = _layout_entries(x, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, math)
+        entries, N = _layout_entries(x, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, math)
         A = np.zeros((N, N))
         for (row, col), v in entries.items():
             A[row, col] = v

@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from ..parameters import INF_IS_NONE, PARAMETER_NAMES, ParameterError, Rig, check_number
+from ..stations import stations_from_list
 from .record import DEFAULT_LIST_SE_PCT, MAX_MODES_LIMIT, RECORD_QUANTITIES, Record
 
 __all__ = ["RIG_PARAMS", "MIN_WINDOW_SAMPLES", "unknown_parameter", "check_params", "reading_keys", "record_options",
@@ -33,8 +34,11 @@ def check_params(table, where: str, allow_cables: bool = False) -> dict:
     where ``allow_cables`` (the manifest's ``[params]``; a record says it with its own ``cables``)."""
     if not isinstance(table, dict):
         raise ParameterError(where, "must be a table of parameters")
-    out: dict[str, float | bool] = {}
+    out: dict[str, float | bool | tuple] = {}
     for key, value in table.items():
+        if key == "stations":                  # a list of station tables (solver.stations, docs/conventions.md)
+            out[key] = stations_from_list(value, f"{where}.stations")
+            continue
         if key == "cables":
             if not allow_cables:
                 raise ParameterError(f"{where}.cables", "cables belongs to the record itself (cables = true/false)")

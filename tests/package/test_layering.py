@@ -77,7 +77,6 @@ MAX_MODULE_LINES = 600
 #: list at merge, and an entry whose module is gone or short again fails (it must not outlive its reason)
 LONG_MODULES_BEING_SPLIT = {
     "solver/identification.py": "identpkg: a package, identify() in steps",
-    "solver/segmented.py": "stations: Rig stations, split",
 }
 #: the folders of the package's code (the repository's root is the package's directory)
 CODE_FOLDERS = ("solver", "server")

@@ -157,12 +157,18 @@ def test_every_kind_describes_its_fields_and_sliders():
     assert {(r["kind"], r["field"]) for r in rows} >= {("point_mass", "m"), ("hinge", "k"), ("point_mass", "s")}
 
 
-def test_the_time_simulator_refuses_stations_by_name():
+def test_the_time_simulator_takes_a_station_of_the_list_as_the_flat_point_mass():
+    """A point mass in ``stations`` reaches the simulator through ``layout_of`` as the flat ``m_s, s_m`` do (whose
+    run is checked against the FE time integration in tests/solver/test_simulation_stations.py): the same tip
+    history to 1e-9 of its peak (round-off only), and both differ from the link without it."""
     from cablelink.solver.simulation import simulate
 
-    with pytest.raises(ParameterError) as err:
-        simulate(PAPER_RIG.replace(stations=(PointMass(0.3, m=0.01),)), duration=0.5)
-    assert err.value.name == "stations" and "located effects" in err.value.reason
+    listed = simulate(PAPER_RIG.replace(stations=(PointMass(0.3, m=0.01),)), duration=0.5, fs=200.0)
+    flat = simulate(PAPER_RIG.replace(m_s=0.01, s_m=0.3), duration=0.5, fs=200.0)
+    bare = simulate(PAPER_RIG, duration=0.5, fs=200.0)
+    peak = float(np.max(np.abs(flat.tip_m)))
+    assert np.max(np.abs(listed.tip_m - flat.tip_m)) < 1e-9 * peak
+    assert np.max(np.abs(bare.tip_m - flat.tip_m)) > 1e-3 * peak
 
 
 @pytest.mark.parametrize("spring", [40.0, 1e3, 1e5])

@@ -1,0 +1,148 @@
+"""Spectra of a record: the band of interest, decimation to it, peaks above the noise, the reported spectrum."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .constants import BAND_PEAK_FACTOR, DECIMATE_FS_OVER_FMAX, PEAK_FALSE_ALARM
+from .model import _unpack, damped_sinusoids
+
+
+def band_of_interest(y, fs) -> float:
+    """Top of the band where the record has content [Hz]: 1.3 times the highest spectral peak above the noise.
+
+    Max-hold of Hann-windowed periodograms (a decaying mode stands out in the
+    first segments even when the record is mostly noise), against the median
+    over frequency as the noise floor: a peak counts at :data:`BAND_PEAK_FACTOR`
+    times the floor, far above the largest noise bin (about ln(bins x
+    segments) / ln(segments) times the median).
+    """
+    y = np.asarray(y, float) - np.mean(y)
+    nper = int(min(y.size, 4096))
+    step = nper // 2
+    w = np.hanning(nper)
+    starts = range(0, max(y.size - nper, 0) + 1, step)
+    hold = None
+    for k, i in enumerate(starts):
+        if k >= 256:
+            break
+        P = np.abs(np.fft.rfft((y[i:i + nper] - y[i:i + nper].mean()) * w)) ** 2
+        hold = P if hold is None else np.maximum(hold, P)
+    f = np.fft.rfftfreq(nper, 1.0 / fs)
+    floor = float(np.median(hold[1:])) or 1e-300
+    over = np.flatnonzero(hold[1:] > BAND_PEAK_FACTOR * floor) + 1
+    if over.size == 0:
+        return 0.45 * fs
+    return float(min(0.45 * fs, 1.3 * f[over[-1]] + 3 * fs / nper))
+
+
+def _decimate(y, fs, fmax):
+    """``(y, q)``: ``y`` low-passed and down-sampled by ``q`` so that the new rate is about 4 fmax.
+
+    A zero-phase FIR (:func:`scipy.signal.resample_poly`, Kaiser window)
+    multiplies each damped exponential ``e^{s t}`` by the constant ``H(s)``: the
+    poles are kept; the filter's start and end transients (10 output samples
+    each) are cut off.
+    """
+    from scipy.signal import resample_poly
+
+    q = int(fs // (DECIMATE_FS_OVER_FMAX * fmax))
+    if q < 2:
+        return y, 1
+    mean = float(np.mean(y))
+    out = resample_poly(y - mean, 1, q, window=("kaiser", 8.0)) + mean
+    edge = 12
+    return out[edge:out.size - edge], q
+
+
+def spectral_peaks(y, fs, fmin, fmax, false_alarm: float = None):
+    """Peaks of the Hann periodogram of ``y`` that noise would not make: ``[(f_hz, ratio_to_floor), ...]``.
+
+    For white noise each bin is an exponential variable (chi-square with two
+    degrees of freedom): ``P(bin > x mean) = e^{-x}``, and the median is ``ln 2``
+    times the mean. Over the ``K`` bins of the band ``[fmin, fmax]`` the
+    largest noise bin exceeds ``ln(K / alpha) / ln 2`` times the median with
+    probability ``alpha`` (:data:`PEAK_FALSE_ALARM`): a local maximum above
+    that is a peak. The floor is the median over the band (a record that is
+    all modes makes it high: peaks are then missed, never invented).
+    """
+    alpha = PEAK_FALSE_ALARM if false_alarm is None else false_alarm
+    y = np.asarray(y, float) - np.mean(y)
+    P = np.abs(np.fft.rfft(y * np.hanning(y.size))) ** 2
+    f = np.fft.rfftfreq(y.size, 1.0 / fs)
+    band = np.flatnonzero((f >= max(fmin, 2.0 * fs / y.size)) & (f <= fmax))
+    if band.size < 8:
+        return []
+    floor = float(np.median(P[band])) or 1e-300
+    level = math.log(band.size / alpha) / math.log(2.0)
+    Pb = P[band]
+    loc = np.flatnonzero((Pb[1:-1] > Pb[:-2]) & (Pb[1:-1] >= Pb[2:]) & (Pb[1:-1] > level * floor)) + 1
+    return [(float(f[band[i]]), float(Pb[i] / floor)) for i in loc]
+
+
+def _uncovered(peaks, components, resolution_hz):
+    """The peaks no component explains: none within three resolutions or two half-power bandwidths."""
+    out = []
+    for fp, ratio in peaks:
+        if not any(abs(fp - fc) < max(3.0 * resolution_hz, 4.0 * abs(zc) * fc) for fc, zc in components):
+            out.append((fp, ratio))
+    return out
+
+
+def _missed_peaks(tf, yf, fs, fmin, fmax, p, n, rejected):
+    """Peaks of the fit's residual above the noise (:func:`spectral_peaks`) that no component is near."""
+    if p is None:
+        resid = yf
+        comps = []
+    else:
+        c, sig, om, a, b = _unpack(p, n)
+        resid = yf - damped_sinusoids(tf, c, sig, om, a, b)
+        comps = [(math.hypot(s_, w_) / (2 * math.pi), s_ / max(math.hypot(s_, w_), 1e-300)) for s_, w_ in zip(sig, om)]
+    comps += [(r["frequency_hz"], r["damping_ratio"] or 0.0) for r in rejected]
+    peaks = _uncovered(spectral_peaks(resid, fs, fmin, fmax), comps, fs / max(yf.size, 1))
+    if not peaks or p is None:
+        return peaks
+    # a peak the model left is most of the record's power there; a mode's misfit (a frequency moving with
+    # the amplitude) leaves residual peaks on its skirt that are a small part of the power the model explains
+    w = np.hanning(yf.size)
+    P_res = np.abs(np.fft.rfft((resid - resid.mean()) * w)) ** 2
+    P_rec = np.abs(np.fft.rfft((yf - yf.mean()) * w)) ** 2
+    df = fs / yf.size
+    level = math.log(max(P_rec.size, 2) / PEAK_FALSE_ALARM) / math.log(2.0)
+    out = []
+    for fp, r in peaks:
+        i = int(round(fp / df))
+        half = max(20, int(0.1 * i))
+        # and a peak of the record itself against its neighbourhood (a hump of a nonstationary mode is no peak)
+        local = float(np.median(P_rec[max(i - half, 1):i + half + 1]))
+        if P_res[i] >= 0.5 * P_rec[i] and P_rec[i] >= level * local:
+            out.append((fp, r))
+    return out
+
+
+# --------------------------------------------------------------------------
+# signal artefacts: clipping, repeated taps, close pairs (issue 23)
+
+
+def _dominant_frequency(y, fs) -> float:
+    """The highest periodogram bin's frequency above two record-resolutions [Hz]."""
+    y = np.asarray(y, float) - np.mean(y)
+    P = np.abs(np.fft.rfft(y * np.hanning(y.size))) ** 2
+    f = np.fft.rfftfreq(y.size, 1.0 / fs)
+    ok = f > 2.0 * fs / y.size
+    if not ok.any():
+        return fs / 4
+    return float(f[ok][np.argmax(P[ok])])
+
+
+def _spectrum(y, fs):
+    y = np.asarray(y, float) - np.mean(y)
+    n = 1 << int(math.ceil(math.log2(max(4 * y.size, 16))))
+    w = np.hanning(y.size)
+    Y = np.abs(np.fft.rfft(y * w, n)) * 2.0 / w.sum()
+    return np.fft.rfftfreq(n, 1.0 / fs), Y
+
+
+# --------------------------------------------------------------------------
+# references: plain FFT peak, Cramer-Rao bound

@@ -14,7 +14,7 @@ from .flags import _flag_close_pairs, _flag_harmonics, _flag_interference
 from .model import _to_displacement
 from .pencil import _low_order_poles, matrix_pencil
 from .results import Identification, Mode
-from .segments import _backbone, _damping_moves_with_amplitude, _segment_analysis
+from .segments import _modes_from_segments
 from .significance import _fit_with_drops, _reject_band_edge
 from .spectrum import _decimate, _missed_peaks, _spectrum, band_of_interest
 
@@ -68,34 +68,14 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
         if progress:
             progress(stage, frac)
 
-    t = np.asarray(t, float)
-    y = np.asarray(y, float)
-    if t.shape != y.shape or t.ndim != 1 or t.size < 16:
-        raise ParameterError(label, "needs matching time and signal arrays of at least 16 samples")
-    if not (np.isfinite(t).all() and np.isfinite(y).all()):
-        raise ParameterError(label, "has NaN or infinite samples")
-    if quantity not in QUANTITIES:
-        raise ParameterError("quantity", f"must be one of {', '.join(QUANTITIES)}, got {quantity!r}")
-    if not (isinstance(max_modes, (int, np.integer)) and max_modes >= 1):
-        raise ParameterError("max_modes", f"must be a positive integer, got {max_modes!r}")
+    t, y = _checked_record(t, y, label=label, quantity=quantity, max_modes=max_modes)
     tell("time base", 0.0)
     tb, problem = check_time_base(t)
     if problem is not None:
         raise ParameterError(f"{label}:sample {problem[0]}", problem[1])
     t, y, tb = uniform_samples(t, y, tb)
     fs = 1.0 / tb.step_s
-    # window: explicit, else the decay after a tap
-    lo, hi = 0, t.size
-    if t_start is not None:
-        if not t[0] - 0.5 * tb.step_s <= t_start < t[-1]:
-            raise ParameterError("t_start", f"{t_start:g} s is outside the record ({t[0]:.6g} to {t[-1]:.6g} s)")
-        lo = int(np.searchsorted(t, t_start - 1e-9 * tb.step_s))
-    if t_end is not None:
-        if not t[0] < t_end <= t[-1] + 0.5 * tb.step_s:
-            raise ParameterError("t_end", f"{t_end:g} s is outside the record ({t[0]:.6g} to {t[-1]:.6g} s)")
-        hi = int(np.searchsorted(t, t_end + 1e-9 * tb.step_s, side="right"))
-    if hi - lo < 16:
-        raise ParameterError("t_end" if t_end is not None else "t_start", "the window holds fewer than 16 samples")
+    lo, hi = _analysis_window(t, tb.step_s, t_start, t_end)
     if taps and t_start is None and t_end is None:
         windows = find_taps(y[lo:hi], fs)
         if len(windows) >= 2:
@@ -112,117 +92,28 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
     if clipped is not None:
         lo = clipped.pop("resume")
     t, y = t[lo:hi], y[lo:hi]
-    nyq = 0.5 * fs
-    fmin = 0.0 if fmin is None else float(fmin)
-    band_auto = fmax is None
-    if fmax is None:
-        fmax = band_of_interest(y, fs) if y.size > MAX_IDENT_SAMPLES else 0.45 * fs
-    fmax = float(min(fmax, 0.45 * fs)) if band_auto else float(min(fmax, nyq))
-    if not 0 <= fmin < fmax:
-        raise ParameterError("fmin", f"must be from 0 to below fmax = {fmax:g} Hz, got {fmin:g}")
-    q = 1
+    fmin, fmax, band_auto = _band(y, fs, fmin, fmax)
     if y.size > MAX_IDENT_SAMPLES:
         tell("decimating", 0.05)
-        y, q = _decimate(y, fs, fmax)
-        if q > 1:
-            t = t[0] + 12 * q / fs + (q / fs) * np.arange(y.size)
-            fs = fs / q
+    t, y, fs, q = _decimated(t, y, fs, fmax)
     tt = t - t[0]
-    n_all = y.size
     # the whole-record fit on the first MAX_FIT_SAMPLES (the decay's strongest part)
-    nfit = min(n_all, MAX_FIT_SAMPLES)
+    nfit = min(y.size, MAX_FIT_SAMPLES)
     tf, yf = tt[:nfit], y[:nfit]
     tell("poles (matrix pencil)", 0.1)
-    poles, used, stab = matrix_pencil(yf, fs, order=order, diagram=True)
-    if poles.size == 0:
-        poles, used = matrix_pencil(yf, fs, order=order, stabilise=False)
-    f = np.abs(poles) / (2 * math.pi)
-    poles = poles[(f >= fmin) & (f <= fmax)]
-    poles = poles[np.argsort(np.abs(poles.imag))]
-    merged = []
-    for p in poles:
-        if merged and abs(p.imag - merged[-1].imag) < 1e-3 * abs(p.imag):
-            continue
-        merged.append(p)
-    poles = np.array(merged, dtype=complex)
-    if order is None:
-        poles = _low_order_poles(poles, stab, fmin, fmax)
+    poles, used, stab = _initial_poles(yf, fs, order, fmin, fmax)
     tell("least-squares fit", 0.3)
-    ms, p, cov, rss, rejected = _fit_with_drops(tf, yf, poles, fmin, fmax, max_nfev=MAX_NFEV)
-    # a peak of the residual above the noise that no component is near: listed, not lost (a refit with its
-    # pole added made the real record's fit wander off its strongest mode)
-    for fp, ratio in _missed_peaks(tf, yf, fs, fmin, fmax, p, len(ms), rejected):
-        rejected.append({"frequency_hz": fp, "damping_ratio": None, "snr": None, "peak_to_floor": ratio,
-                         "reason": f"spectral peak {ratio:.0f} x the noise floor of the residual that no "
-                                   "significant damped sinusoid fits"})
-    if p is not None:
-        offset, offset_se = float(p[0]), float(math.sqrt(max(cov[0, 0], 0.0)))
-    else:
-        offset, offset_se = float(yf.mean()), float(np.std(yf) / math.sqrt(yf.size))
+    ms, p, cov, rss, rejected = _whole_record_fit(tf, yf, fs, fmin, fmax, poles)
+    offset, offset_se = _offset(p, cov, yf)
     ms = _reject_band_edge(ms, fmin, fmax, rejected)
-    ms = _to_displacement(ms, quantity)
-    ms = [Mode(**{**m.__dict__, "frequency_se_fit_hz": m.frequency_se_hz}) for m in ms]
+    ms = [Mode(**{**m.__dict__, "frequency_se_fit_hz": m.frequency_se_hz}) for m in _to_displacement(ms, quantity)]
     backbone, seg_info = [], None
     if segments and ms:
         tell("segments", 0.6)
-        groups, per, seg_info = _segment_analysis(tt, y, ms, fs, fmin, fmax, quantity, progress)
-        new = [] if seg_info is not None else list(ms)
-        for g, pts in zip(groups, per):
-            bb = _backbone(pts)
-            bb["damping_amplitude_dependent"] = _damping_moves_with_amplitude(pts)
-            comps = [ms[k] for k in g]
-            if len(g) > 1 and bb["amplitude_dependent"]:
-                # one mode whose frequency moves with its amplitude, split by a constant-frequency fit
-                fk = np.asarray(bb["frequency_hz"])
-                sek = np.asarray(bb["frequency_se_hz"])
-                fbar = float(np.mean(fk))
-                se_tot = float(math.sqrt(np.var(fk, ddof=1) + np.mean(sek**2)))
-                zk = np.asarray(bb["damping_ratio"])
-                strongest = max(comps, key=lambda m: m.amplitude)
-                mode = Mode(**{**strongest.__dict__, "frequency_hz": fbar, "frequency_se_hz": se_tot,
-                               "frequency_scatter_hz": float(np.std(fk, ddof=1)),
-                               "damping_ratio": float(np.mean(zk)),
-                               "damping_se": float(max(np.std(zk, ddof=1), strongest.damping_se)),
-                               # the first segment's amplitude, carried back to the record's start
-                               "amplitude": float(bb["amplitude_m"][0] * math.exp(
-                                   2 * math.pi * fbar * float(np.mean(zk)) * bb["t_s"][0])),
-                               "amplitude_dependent": True, "amplitude_dependence": ("frequency",),
-                               "n_segments": bb["n_segments"],
-                               "merged_hz": tuple(m.frequency_hz for m in comps)})
-                bb_mode = [mode]
-                bb["mode_frequency_hz"] = fbar
-            else:
-                bb_mode = []
-                for m in comps:
-                    extra = bb["excess_var"] if len(g) == 1 else 0.0
-                    kw = {"n_segments": bb["n_segments"] if len(g) == 1 else 0}
-                    if extra > 0:
-                        kw.update(frequency_se_hz=float(math.sqrt(m.frequency_se_hz**2 + extra)),
-                                  frequency_scatter_hz=float(math.sqrt(extra)))
-                    if len(g) == 1 and (bb["amplitude_dependent"] or bb["damping_amplitude_dependent"]):
-                        kw["amplitude_dependent"] = True
-                        kw["amplitude_dependence"] = tuple(
-                            q for q, on in (("frequency", bb["amplitude_dependent"]),
-                                            ("damping", bb["damping_amplitude_dependent"])) if on)
-                    if len(g) > 1:
-                        kw["close_to_hz"] = tuple(c.frequency_hz for c in comps if c is not m)
-                    bb_mode.append(Mode(**{**m.__dict__, **kw}))
-                bb["mode_frequency_hz"] = bb_mode[0].frequency_hz if len(g) == 1 else None
-            new.extend(bb_mode)
-            if bb["n_segments"] >= 3:
-                backbone.append({k: v for k, v in bb.items() if k != "excess_var"} |
-                                {"frequency_mean_hz": float(np.mean(bb["frequency_hz"])),
-                                 "components_hz": [c.frequency_hz for c in comps]})
-        ms = new
+        ms, backbone, seg_info = _modes_from_segments(tt, y, ms, fs, fmin, fmax, quantity, progress)
     ms = _flag_interference(ms)
     ms = _flag_close_pairs(ms, 1.0 / (seg_info["length_s"] if seg_info else max(float(tf[-1]), 1.0 / fs)))
-    if len(ms) > max_modes:
-        ranked = sorted(ms, key=lambda m: -m.amplitude / max(m.amplitude_se, 1e-300))
-        ms = ranked[:max_modes]
-        rejected += [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
-                      "snr": m.amplitude / max(m.amplitude_se, 1e-300), "reason": f"beyond max_modes = {max_modes}"}
-                     for m in ranked[max_modes:]]
-    modes = _flag_harmonics(ms)
+    modes = _flag_harmonics(_keep_most_significant(ms, max_modes, rejected))
     for bb in backbone:
         bb["mode"] = next((i for i, m in enumerate(modes) if m.frequency_hz == bb["mode_frequency_hz"]), None)
     dof = max(yf.size - (1 + 4 * len(modes)), 1)
@@ -230,11 +121,137 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
     freqs, spec = _spectrum(y[:min(y.size, 1 << 16)], fs)
     tell("done", 1.0)
     return Identification(modes=modes, offset=offset, offset_se=offset_se, noise_rms=math.sqrt(rss / dof), fs=fs,
-                          n_samples=int(n_all), order=int(used), spectrum_hz=freqs, spectrum=spec,
+                          n_samples=int(y.size), order=int(used), spectrum_hz=freqs, spectrum=spec,
                           band_hz=(fmin, fmax), band_auto=band_auto, decimation=q, quantity=quantity,
                           time_base=tb, window_s=(float(t[0]), float(t[-1])), tap_s=tap,
                           segments=seg_info, backbone=tuple(backbone), rejected=tuple(rejected),
                           stabilisation=stab, clipped=clipped)
+
+
+# --------------------------------------------------------------------------
+# the steps, each a function of its own
+
+
+def _checked_record(t, y, *, label, quantity, max_modes):
+    """``(t, y)`` as float arrays, or ParameterError naming what is wrong (shape, NaN, quantity, max_modes)."""
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    if t.shape != y.shape or t.ndim != 1 or t.size < 16:
+        raise ParameterError(label, "needs matching time and signal arrays of at least 16 samples")
+    if not (np.isfinite(t).all() and np.isfinite(y).all()):
+        raise ParameterError(label, "has NaN or infinite samples")
+    if quantity not in QUANTITIES:
+        raise ParameterError("quantity", f"must be one of {', '.join(QUANTITIES)}, got {quantity!r}")
+    if not (isinstance(max_modes, (int, np.integer)) and max_modes >= 1):
+        raise ParameterError("max_modes", f"must be a positive integer, got {max_modes!r}")
+    return t, y
+
+
+def _analysis_window(t, step_s, t_start, t_end):
+    """``(lo, hi)``: the samples ``t[lo:hi]`` of the window ``[t_start, t_end]`` (either may be None) [s].
+
+    A bound half a step outside the record is on its first or last sample; farther out, or a window of
+    fewer than 16 samples, is a ParameterError naming ``t_start`` or ``t_end``.
+    """
+    lo, hi = 0, t.size
+    if t_start is not None:
+        if not t[0] - 0.5 * step_s <= t_start < t[-1]:
+            raise ParameterError("t_start", f"{t_start:g} s is outside the record ({t[0]:.6g} to {t[-1]:.6g} s)")
+        lo = int(np.searchsorted(t, t_start - 1e-9 * step_s))
+    if t_end is not None:
+        if not t[0] < t_end <= t[-1] + 0.5 * step_s:
+            raise ParameterError("t_end", f"{t_end:g} s is outside the record ({t[0]:.6g} to {t[-1]:.6g} s)")
+        hi = int(np.searchsorted(t, t_end + 1e-9 * step_s, side="right"))
+    if hi - lo < 16:
+        raise ParameterError("t_end" if t_end is not None else "t_start", "the window holds fewer than 16 samples")
+    return lo, hi
+
+
+def _band(y, fs, fmin, fmax):
+    """``(fmin, fmax, band_auto)`` [Hz]: the band searched.
+
+    ``fmax=None``: found in the spectrum (:func:`band_of_interest`) for a record that will be decimated
+    (over :data:`MAX_IDENT_SAMPLES`), else 0.45 fs; a given ``fmax`` is capped at the Nyquist frequency.
+    """
+    fmin = 0.0 if fmin is None else float(fmin)
+    band_auto = fmax is None
+    if fmax is None:
+        fmax = band_of_interest(y, fs) if y.size > MAX_IDENT_SAMPLES else 0.45 * fs
+    fmax = float(min(fmax, 0.45 * fs)) if band_auto else float(min(fmax, 0.5 * fs))
+    if not 0 <= fmin < fmax:
+        raise ParameterError("fmin", f"must be from 0 to below fmax = {fmax:g} Hz, got {fmin:g}")
+    return fmin, fmax, band_auto
+
+
+def _decimated(t, y, fs, fmax):
+    """``(t, y, fs, q)``: a record over :data:`MAX_IDENT_SAMPLES` decimated by ``q`` to about 4 fmax (:func:`_decimate`).
+
+    The times are the kept samples': the filter's first 12 output samples are cut, so the record starts
+    ``12 q`` input steps later.
+    """
+    if y.size <= MAX_IDENT_SAMPLES:
+        return t, y, fs, 1
+    y, q = _decimate(y, fs, fmax)
+    if q > 1:
+        t = t[0] + 12 * q / fs + (q / fs) * np.arange(y.size)
+        fs = fs / q
+    return t, y, fs, q
+
+
+def _initial_poles(yf, fs, order, fmin, fmax):
+    """``(poles, order_used, stabilisation)``: the matrix pencil's poles in ``[fmin, fmax]``, ascending.
+
+    The stable poles (all of them when none is stable), poles within 0.1 % of the one below merged, and
+    with ``order=None`` the poles stable over the low orders of the diagram added (:func:`_low_order_poles`).
+    """
+    poles, used, stab = matrix_pencil(yf, fs, order=order, diagram=True)
+    if poles.size == 0:
+        poles, used = matrix_pencil(yf, fs, order=order, stabilise=False)
+    f = np.abs(poles) / (2 * math.pi)
+    poles = poles[(f >= fmin) & (f <= fmax)]
+    poles = poles[np.argsort(np.abs(poles.imag))]
+    merged: list = []
+    for p in poles:
+        if merged and abs(p.imag - merged[-1].imag) < 1e-3 * abs(p.imag):
+            continue
+        merged.append(p)
+    poles = np.array(merged, dtype=complex)
+    if order is None:
+        poles = _low_order_poles(poles, stab, fmin, fmax)
+    return poles, used, stab
+
+
+def _whole_record_fit(tf, yf, fs, fmin, fmax, poles):
+    """``(modes, params, cov, rss, rejected)``: the drop-and-refit (:func:`_fit_with_drops`) from ``poles``.
+
+    A peak of the residual above the noise that no component is near (:func:`_missed_peaks`) is listed among
+    the rejected, not lost (a refit with its pole added made the real record's fit wander off its strongest
+    mode).
+    """
+    ms, p, cov, rss, rejected = _fit_with_drops(tf, yf, poles, fmin, fmax, max_nfev=MAX_NFEV)
+    for fp, ratio in _missed_peaks(tf, yf, fs, fmin, fmax, p, len(ms), rejected):
+        rejected.append({"frequency_hz": fp, "damping_ratio": None, "snr": None, "peak_to_floor": ratio,
+                         "reason": f"spectral peak {ratio:.0f} x the noise floor of the residual that no "
+                                   "significant damped sinusoid fits"})
+    return ms, p, cov, rss, rejected
+
+
+def _offset(p, cov, yf):
+    """``(offset, offset_se)``: the fit's constant ``c`` and its standard error, or the mean without a fit."""
+    if p is not None:
+        return float(p[0]), float(math.sqrt(max(cov[0, 0], 0.0)))
+    return float(yf.mean()), float(np.std(yf) / math.sqrt(yf.size))
+
+
+def _keep_most_significant(modes, max_modes, rejected):
+    """The ``max_modes`` components of highest amplitude/standard error; the others appended to ``rejected``."""
+    if len(modes) <= max_modes:
+        return list(modes)
+    ranked = sorted(modes, key=lambda m: -m.amplitude / max(m.amplitude_se, 1e-300))
+    rejected += [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
+                  "snr": m.amplitude / max(m.amplitude_se, 1e-300), "reason": f"beyond max_modes = {max_modes}"}
+                 for m in ranked[max_modes:]]
+    return ranked[:max_modes]
 
 
 def _identify_taps(t, y, windows, tb, *, label, **options):

@@ -7,6 +7,7 @@ import numpy as np
 
 from .constants import BACKBONE_T, MAX_SEGMENTS, MAX_ZETA, MIN_AMPLITUDE_SNR, SEGMENT_CYCLES, SEGMENT_SAMPLES
 from .model import _modes_from, _to_displacement
+from .results import Mode
 from .varpro import fit_damped_sinusoids
 
 
@@ -180,3 +181,82 @@ def _damping_moves_with_amplitude(points) -> bool:
     s2 = max(1.0, float(np.sum(w * r**2)) / max(K - 2, 1))
     cov = s2 * np.linalg.pinv((X * w[:, None]).T @ X)
     return bool(abs(coef[1]) > BACKBONE_T * math.sqrt(cov[1, 1]))
+
+
+def _modes_from_segments(tt, y, modes, fs, fmin, fmax, quantity, progress=None):
+    """``(modes, backbone, seg_info)``: the whole-record ``modes`` revised by the segments (section 5).
+
+    Per group of close components (:func:`_segment_analysis`), the segments' frequencies against the
+    amplitude (:func:`_backbone`, :func:`_damping_moves_with_amplitude`): a group of several components
+    whose frequency moves with the amplitude is one mode (:func:`_merged_mode`); otherwise each component is
+    kept with the segments' verdicts (:func:`_kept_modes`). ``backbone`` lists the groups seen in at least
+    three segments; ``seg_info`` is None (and ``modes`` unchanged) when the record is too short for three.
+    """
+    groups, per, seg_info = _segment_analysis(tt, y, modes, fs, fmin, fmax, quantity, progress)
+    new = [] if seg_info is not None else list(modes)
+    backbone = []
+    for g, pts in zip(groups, per):
+        bb = _backbone(pts)
+        bb["damping_amplitude_dependent"] = _damping_moves_with_amplitude(pts)
+        comps = [modes[k] for k in g]
+        if len(g) > 1 and bb["amplitude_dependent"]:
+            kept = [_merged_mode(comps, bb)]
+            bb["mode_frequency_hz"] = kept[0].frequency_hz
+        else:
+            kept = _kept_modes(comps, bb)
+            bb["mode_frequency_hz"] = kept[0].frequency_hz if len(g) == 1 else None
+        new.extend(kept)
+        if bb["n_segments"] >= 3:
+            backbone.append({k: v for k, v in bb.items() if k != "excess_var"} |
+                            {"frequency_mean_hz": float(np.mean(bb["frequency_hz"])),
+                             "components_hz": [c.frequency_hz for c in comps]})
+    return new, backbone, seg_info
+
+
+def _merged_mode(comps, bb):
+    """One mode whose frequency moves with its amplitude, split into ``comps`` by a constant-frequency fit.
+
+    Its frequency is the segments' mean, its standard error their spread and their own standard errors
+    combined; its damping ratio the segments' mean; its amplitude the first segment's carried back to the
+    record's start.
+    """
+    fk = np.asarray(bb["frequency_hz"])
+    sek = np.asarray(bb["frequency_se_hz"])
+    fbar = float(np.mean(fk))
+    se_tot = float(math.sqrt(np.var(fk, ddof=1) + np.mean(sek**2)))
+    zk = np.asarray(bb["damping_ratio"])
+    strongest = max(comps, key=lambda m: m.amplitude)
+    return Mode(**{**strongest.__dict__, "frequency_hz": fbar, "frequency_se_hz": se_tot,
+                   "frequency_scatter_hz": float(np.std(fk, ddof=1)),
+                   "damping_ratio": float(np.mean(zk)),
+                   "damping_se": float(max(np.std(zk, ddof=1), strongest.damping_se)),
+                   "amplitude": float(bb["amplitude_m"][0] * math.exp(
+                       2 * math.pi * fbar * float(np.mean(zk)) * bb["t_s"][0])),
+                   "amplitude_dependent": True, "amplitude_dependence": ("frequency",),
+                   "n_segments": bb["n_segments"],
+                   "merged_hz": tuple(m.frequency_hz for m in comps)})
+
+
+def _kept_modes(comps, bb):
+    """The components of one group kept, each with what its segments say.
+
+    A group of one gets the segments' count, their excess scatter added to its frequency's standard error in
+    quadrature, and the amplitude-dependence flags; a group of several (a close pair whose frequency does not
+    move with the amplitude) is flagged ``close_to_hz``.
+    """
+    out = []
+    for m in comps:
+        extra = bb["excess_var"] if len(comps) == 1 else 0.0
+        kw: dict = {"n_segments": bb["n_segments"] if len(comps) == 1 else 0}
+        if extra > 0:
+            kw.update(frequency_se_hz=float(math.sqrt(m.frequency_se_hz**2 + extra)),
+                      frequency_scatter_hz=float(math.sqrt(extra)))
+        if len(comps) == 1 and (bb["amplitude_dependent"] or bb["damping_amplitude_dependent"]):
+            kw["amplitude_dependent"] = True
+            kw["amplitude_dependence"] = tuple(
+                q for q, on in (("frequency", bb["amplitude_dependent"]),
+                                ("damping", bb["damping_amplitude_dependent"])) if on)
+        if len(comps) > 1:
+            kw["close_to_hz"] = tuple(c.frequency_hz for c in comps if c is not m)
+        out.append(Mode(**{**m.__dict__, **kw}))
+    return out

@@ -29,7 +29,7 @@ wall time and the identification's share; and the shared real record
 ``identify`` (fmax = 250 Hz, and the band found) beside sdypy-EMA's LSCF on the same segment's FFT, its
 poles picked at the FFT's peaks (``scipy.signal.find_peaks``, prominence 2 % of the largest) as starting
 values, polynomial orders to 30 and to 100 (its default): CPU seconds (``time.process_time``, warm: the
-second of two runs) and the ratio ours / peer. The peer is skipped, with a line, when not installed.
+median of three runs, ours and the peer interleaved so both see the same load) and the ratio ours / peer. The peer is skipped, with a line, when not installed.
 
 Run: ``python benchmarks/bench_identification.py [--seeds N] [--part accuracy|scaling|set4|peer|all]``.
 """
@@ -258,41 +258,64 @@ def _peer_on_segment(t, y, upper, order):
     return np.array(model.nat_freq), np.array(model.nat_xi)
 
 
-def peer():
-    """The shared real record: ours against sdypy-EMA's LSCF, CPU seconds and the ratio."""
+def peer(repeats: int = 3):
+    """The shared real record: ours against sdypy-EMA's LSCF, CPU seconds and the ratio.
+
+    Ours and the peer run interleaved (each repeat runs every configuration once, in turn), so both see the
+    same load; each time is the median over ``repeats`` warm runs (``time.process_time``).
+    """
     if not REAL.exists():
         print(f"peer comparison skipped: {REAL} not found")
         return
     d = np.loadtxt(REAL, delimiter=",", skiprows=2)
     i0, i1 = np.searchsorted(d[:, 0], [1.105, 11.105])
     t, y = d[i0:i1, 0], d[i0:i1, 1]
-
-    def cpu(fn):
+    try:
+        import sdypy.EMA  # noqa: F401
+        have_peer = True
+    except ImportError:
+        have_peer = False
+    runs = {("ours", "fmax = 250 Hz"): lambda: identify(t, y, quantity="acceleration", fmax=250.0),
+            ("ours", "band found"): lambda: identify(t, y, quantity="acceleration")}
+    if have_peer:
+        for order in (30, 100):
+            runs[("peer", f"orders to {order}")] = lambda order=order: _peer_on_segment(t, y, 250.0, order)
+    for fn in runs.values():
         fn()                                  # imports and first calls
-        c0 = time.process_time()
-        out = fn()
-        return time.process_time() - c0, out
-
-    ours = {}
-    for label, kw in (("fmax = 250 Hz", {"fmax": 250.0}), ("band found", {})):
-        ours[label] = cpu(lambda kw=kw: identify(t, y, quantity="acceleration", **kw))
-        sec, ident = ours[label]
+    times: dict = {key: [] for key in runs}
+    out: dict = {}
+    for _ in range(repeats):
+        for key, fn in runs.items():
+            c0 = time.process_time()
+            out[key] = fn()
+            times[key].append(time.process_time() - c0)
+    sec = {key: float(np.median(v)) for key, v in times.items()}
+    print(f"median CPU seconds of {repeats} interleaved warm runs (load {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores)")
+    for key in runs:
+        if key[0] != "ours":
+            continue
+        ident = out[key]
         modes = "; ".join(f"{m.frequency_hz:.4f} +- {m.frequency_se_hz:.2g} Hz, zeta {100 * m.damping_ratio:.3f} %"
                           + (" (amplitude-dependent)" if m.amplitude_dependent else "")
                           + (f" [{m.interference}]" if m.interference else "")
+                          + (f" [harmonic of mode {m.harmonic_of + 1}]" if m.harmonic_of is not None else "")
                           for m in ident.modes if m.frequency_hz < 250)
-        print(f"ours, {label}: {sec:.3f} s CPU; below 250 Hz: {modes}")
-    try:
-        import sdypy.EMA  # noqa: F401
-    except ImportError:
+        listed = [r["frequency_hz"] for r in ident.rejected if r.get("peak_to_floor") is not None]
+        print(f"ours, {key[1]} ({ident.band_hz[1]:.0f} Hz): {sec[key]:.3f} s CPU; below 250 Hz: {modes}; "
+              f"residual peaks listed: {', '.join(f'{f:.1f}' for f in listed) or 'none'} Hz")
+    if not have_peer:
         print("peer skipped: sdypy-EMA is not installed (pip install sdypy-EMA; a benchmark peer, not a dependency)")
         return
-    for order in (30, 100):
-        sec, (fp, zp) = cpu(lambda order=order: _peer_on_segment(t, y, 250.0, order))
-        print(f"sdypy-EMA LSCF, orders to {order}: {sec:.3f} s CPU; "
+    for key in runs:
+        if key[0] != "peer":
+            continue
+        fp, zp = out[key]
+        print(f"sdypy-EMA LSCF, {key[1]}: {sec[key]:.3f} s CPU; "
               + ", ".join(f"{a:.4f} Hz ({100 * b:.2f} %)" for a, b in zip(fp, zp)))
-        for label, (ours_s, _) in ours.items():
-            print(f"  ratio ours ({label}) / peer (orders to {order}): {ours_s / sec:.2f}")
+        for ours_key in runs:
+            if ours_key[0] == "ours":
+                print(f"  ratio ours ({ours_key[1]}) / peer ({key[1]}): {sec[ours_key] / sec[key]:.2f}")
 
 
 if __name__ == "__main__":

@@ -14,6 +14,9 @@ MAX_IDENT_SAMPLES = 20000
 DECIMATE_FS_OVER_FMAX = 4.0
 #: the whole-record fit (poles and least squares) uses at most this many samples from the start
 MAX_FIT_SAMPLES = 32768
+#: Levenberg-Marquardt stops when a step would move the estimate by less than this fraction of its standard
+#: error: its relative cost reduction k^2/N (k standard errors, N samples) is below ftol = STEP_SE_FRACTION^2/N
+STEP_SE_FRACTION = 1e-3
 #: Levenberg-Marquardt evaluations per fit: a bounded cost (a well-started fit converges in 5-20)
 MAX_NFEV = 150
 #: segments: at most this many, each at least SEGMENT_CYCLES periods of the lowest mode, at most SEGMENT_SAMPLES

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 
+from .constants import STEP_SE_FRACTION
 from .model import _jacobian
 
 
@@ -33,24 +34,26 @@ def _orthonormal_columns(A):
     """``(Q, R)``, ``A = Q R``: classical Gram-Schmidt applied twice ("twice is enough", Giraud et al. 2005).
 
     In numpy's own loops (einsum), not LAPACK: with the machine's other work, OpenBLAS's threads made one
-    Householder QR of a 16 000 x 13 matrix take 1.4 s instead of 1.4 ms. A column in the span of the ones
-    before it gets a zero (its ``R`` diagonal too: the solve then falls back to ``lstsq``).
+    Householder QR of a 16 000 x 13 matrix take 1.4 s instead of 1.4 ms. The columns are worked on as
+    contiguous rows of ``A^T`` (a quarter faster than strided columns: memory, not arithmetic, is the cost);
+    ``Q`` is returned as the transpose's view. A column in the span of the ones before it gets a zero (its
+    ``R`` diagonal too: the solve then falls back to ``lstsq``).
     """
     N, m = A.shape
-    Q = np.empty_like(A)
+    At = np.ascontiguousarray(A.T)
+    Qt = np.empty_like(At)
     R = np.zeros((m, m))
     for j in range(m):
-        v = A[:, j].copy()
+        v = At[j].copy()
         for _ in range(2):
             if j:
-                r = np.einsum("ij,i->j", Q[:, :j], v)
-                v -= np.einsum("ij,j->i", Q[:, :j], r)
+                r = np.einsum("ji,i->j", Qt[:j], v)
+                v -= np.einsum("ji,j->i", Qt[:j], r)
                 R[:j, j] += r
         norm = math.sqrt(float(np.einsum("i,i->", v, v)))
         R[j, j] = norm
-        Q[:, j] = v / norm if norm > 1e-13 * max(math.sqrt(float(np.einsum("i,i->", A[:, j], A[:, j]))), 1e-300) \
-            else 0.0
-    return Q, R
+        Qt[j] = v / norm if norm > 1e-13 * max(math.sqrt(float(np.einsum("i,i->", At[j], At[j]))), 1e-300) else 0.0
+    return Qt.T, R
 
 
 def _upper_solve(R, b):
@@ -126,6 +129,16 @@ def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
     RSS/(N - P)``. ``max_nfev`` bounds the evaluations (default ``100 (1 + 2 n)``):
     a badly conditioned fit (components split by a drifting frequency) otherwise
     iterates for minutes.
+
+    Stopping: near the minimum a Gauss-Newton step of ``k`` standard errors
+    lowers the cost ``RSS/2 ~ N sigma^2/2`` by about ``k^2 sigma^2/2``, a
+    relative reduction of ``k^2/N``; ``ftol = STEP_SE_FRACTION^2 / N`` stops
+    when the step left is below :data:`STEP_SE_FRACTION` of a standard error
+    (``xtol = 1e-10``, relative, stops only a fit whose standard errors are
+    below that). ``ftol = 1e-12`` spent 13 % of the real record's evaluations
+    creeping within 1e-3 of a standard error; 1e-2 would save 30 %, but it
+    moved the calibration golden's damping ratios by 1.7e-5 (relative, under
+    1 % of their standard errors) beyond the golden's 1e-5 tolerance.
     """
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -136,7 +149,8 @@ def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
 
     model = _SeparableModel(t, y)
     res = least_squares(model.residual, np.concatenate([sig0, om0]), jac=model.jacobian, method="lm",
-                        x_scale="jac", xtol=1e-12, ftol=1e-12, max_nfev=max_nfev or 100 * (1 + 2 * n))
+                        x_scale="jac", xtol=1e-10,
+                        ftol=STEP_SE_FRACTION**2 / max(t.size, 1), max_nfev=max_nfev or 100 * (1 + 2 * n))
     p = model.parameters(res.x)
     r = model.residual(res.x)
     dof = max(t.size - p.size, 1)

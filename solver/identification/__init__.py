@@ -76,7 +76,8 @@ from .pencil import (  # noqa: F401
     matrix_pencil, _hankel_gram, _hankel_svd, _low_order_poles, _poles_of,
 )
 from .spectrum import (  # noqa: F401
-    band_of_interest, spectral_peaks, _decimate, _dominant_frequency, _missed_peaks, _spectrum, _uncovered,
+    band_of_interest, spectral_peaks, _decimate, _dominant_frequency, _missed_peaks, _near_components, _residual_peaks,
+    _spectrum, _uncovered,
 )
 from .significance import (  # noqa: F401
     _fit_with_drops, _reject_band_edge,

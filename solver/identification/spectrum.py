@@ -82,16 +82,54 @@ def spectral_peaks(y, fs, fmin, fmax, false_alarm: float = None):
 
 
 def _uncovered(peaks, components, resolution_hz):
-    """The peaks no component explains: none within three resolutions or two half-power bandwidths."""
-    out = []
-    for fp, ratio in peaks:
-        if not any(abs(fp - fc) < max(3.0 * resolution_hz, 4.0 * abs(zc) * fc) for fc, zc in components):
-            out.append((fp, ratio))
-    return out
+    """The peaks ``[(f_hz, ratio), ...]`` no component explains: outside :func:`_near_components`."""
+    return [(fp, r) for fp, r in peaks if not _near_components(np.array(fp), components, resolution_hz)]
+
+
+def _near_components(f, components, resolution_hz):
+    """Mask of the frequencies ``f`` within three resolutions or two half-power bandwidths of a component
+    ``(frequency_hz, damping_ratio)``: where a component's own misfit lies (:func:`_uncovered`'s zone)."""
+    near = np.zeros(np.shape(f), bool)
+    for fc, zc in components:
+        near |= np.abs(f - fc) < max(3.0 * resolution_hz, 4.0 * abs(zc) * fc)
+    return near
+
+
+def _residual_peaks(resid, fs, fmin, fmax, components=(), false_alarm: float | None = None):
+    """Lines of a fit's residual above the residual's noise: ``[(f_hz, ratio_to_noise), ...]``.
+
+    The residual's noise is its mean Hann-periodogram power over the band *away from the components*
+    (outside :func:`_near_components`): there the residual is what the model does not describe, noise and
+    lines, while next to a component it is that component's misfit (a frequency moving with the amplitude,
+    a beat), which is said by the mode's own flags. For white noise each bin is exponential about that mean,
+    so the largest of the band's ``K`` bins exceeds ``ln(K / alpha)`` means with probability ``alpha``
+    (:data:`PEAK_FALSE_ALARM`); each run of bins above that, away from every component, is one line,
+    listed at its highest bin. A line
+    of amplitude ``A`` in noise of standard deviation ``sigma`` stands ``A^2 N / (6 sigma^2)`` means high.
+    """
+    alpha = PEAK_FALSE_ALARM if false_alarm is None else false_alarm
+    resid = np.asarray(resid, float) - np.mean(resid)
+    P = np.abs(np.fft.rfft(resid * np.hanning(resid.size))) ** 2
+    f = np.fft.rfftfreq(resid.size, 1.0 / fs)
+    in_band = (f >= max(fmin, 2.0 * fs / resid.size)) & (f <= fmax)
+    away = in_band & ~_near_components(f, components, fs / resid.size)
+    if np.count_nonzero(away) < 8:
+        return []
+    noise = float(np.mean(P[away])) or 1e-300
+    level = math.log(np.count_nonzero(in_band) / alpha)
+    over = away & (P > level * noise)
+    # one line per run of bins above the level (its side lobes and a hump's ripples are not lines of their own)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], over.view(np.int8), [0]])))
+    peaks = [a + int(np.argmax(P[a:b])) for a, b in zip(edges[::2], edges[1::2])]
+    return [(float(f[i]), float(P[i] / noise)) for i in peaks]
 
 
 def _missed_peaks(tf, yf, fs, fmin, fmax, p, n, rejected):
-    """Peaks of the fit's residual above the noise (:func:`spectral_peaks`) that no component is near."""
+    """Lines of the fit's residual above its noise (:func:`_residual_peaks`) that no component explains.
+
+    Listed only away from every component, fitted or rejected, and when the residual holds at least half
+    of the record's power in that bin (the model left the line, rather than a skirt of what it explains).
+    """
     if p is None:
         resid = yf
         comps = []
@@ -100,25 +138,14 @@ def _missed_peaks(tf, yf, fs, fmin, fmax, p, n, rejected):
         resid = yf - damped_sinusoids(tf, c, sig, om, a, b)
         comps = [(math.hypot(s_, w_) / (2 * math.pi), s_ / max(math.hypot(s_, w_), 1e-300)) for s_, w_ in zip(sig, om)]
     comps += [(r["frequency_hz"], r["damping_ratio"] or 0.0) for r in rejected]
-    peaks = _uncovered(spectral_peaks(resid, fs, fmin, fmax), comps, fs / max(yf.size, 1))
+    peaks = _residual_peaks(resid, fs, fmin, fmax, comps)
     if not peaks or p is None:
         return peaks
-    # a peak the model left is most of the record's power there; a mode's misfit (a frequency moving with
-    # the amplitude) leaves residual peaks on its skirt that are a small part of the power the model explains
     w = np.hanning(yf.size)
     P_res = np.abs(np.fft.rfft((resid - resid.mean()) * w)) ** 2
     P_rec = np.abs(np.fft.rfft((yf - yf.mean()) * w)) ** 2
     df = fs / yf.size
-    level = math.log(max(P_rec.size, 2) / PEAK_FALSE_ALARM) / math.log(2.0)
-    out = []
-    for fp, r in peaks:
-        i = int(round(fp / df))
-        half = max(20, int(0.1 * i))
-        # and a peak of the record itself against its neighbourhood (a hump of a nonstationary mode is no peak)
-        local = float(np.median(P_rec[max(i - half, 1):i + half + 1]))
-        if P_res[i] >= 0.5 * P_rec[i] and P_rec[i] >= level * local:
-            out.append((fp, r))
-    return out
+    return [(fp, r) for fp, r in peaks if P_res[int(round(fp / df))] >= 0.5 * P_rec[int(round(fp / df))]]
 
 
 # --------------------------------------------------------------------------

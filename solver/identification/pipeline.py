@@ -82,15 +82,8 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
             return _identify_taps(t[lo:hi], y[lo:hi], windows, tb, label=label, max_modes=max_modes, fmin=fmin,
                                   fmax=fmax, order=order, quantity=quantity, segments=segments,
                                   clip_range=clip_range)
-    tap = None
-    if t_start is None and find_start:
-        k = find_tap(y[lo:hi], fs)
-        if k > 0:
-            lo += k
-            tap = float(t[lo])
-    clipped = _leave_out_clipped(t, y, lo, hi, fs, clip_range, label)
-    if clipped is not None:
-        lo = clipped.pop("resume")
+    lo, tap, clipped = _start_of_decay(t, y, lo, hi, fs, find_start=t_start is None and find_start,
+                                       clip_range=clip_range, label=label)
     t, y = t[lo:hi], y[lo:hi]
     fmin, fmax, band_auto = _band(y, fs, fmin, fmax)
     if y.size > MAX_IDENT_SAMPLES:
@@ -165,6 +158,25 @@ def _analysis_window(t, step_s, t_start, t_end):
     if hi - lo < 16:
         raise ParameterError("t_end" if t_end is not None else "t_start", "the window holds fewer than 16 samples")
     return lo, hi
+
+
+def _start_of_decay(t, y, lo, hi, fs, *, find_start, clip_range, label):
+    """``(lo, tap_s, clipped)``: where the analysis of ``y[lo:hi]`` starts.
+
+    With ``find_start``, after a quiet stretch before the tap (:func:`find_tap`; ``tap_s`` its time, else
+    None); then after the clipped span at the decay's start (:func:`_leave_out_clipped`; ``clipped`` says
+    what was left out, None when nothing was).
+    """
+    tap = None
+    if find_start:
+        k = find_tap(y[lo:hi], fs)
+        if k > 0:
+            lo += k
+            tap = float(t[lo])
+    clipped = _leave_out_clipped(t, y, lo, hi, fs, clip_range, label)
+    if clipped is not None:
+        lo = clipped.pop("resume")
+    return lo, tap, clipped
 
 
 def _band(y, fs, fmin, fmax):

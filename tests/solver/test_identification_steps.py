@@ -11,7 +11,7 @@ import pytest
 from cablelink.solver.identification.constants import MAX_IDENT_SAMPLES, MIN_AMPLITUDE_SNR
 from cablelink.solver.identification.pipeline import (
     _analysis_window, _band, _checked_record, _decimated, _initial_poles, _keep_most_significant, _offset,
-    _whole_record_fit,
+    _start_of_decay, _whole_record_fit,
 )
 from cablelink.solver.identification.results import Mode
 from cablelink.solver.identification.segments import _modes_from_segments
@@ -54,6 +54,25 @@ def test_analysis_window_holds_the_samples_of_the_stated_times():
         _analysis_window(t, step, None, 3.5)
     with pytest.raises(ParameterError, match="fewer than 16"):
         _analysis_window(t, step, 2.1, 2.105)
+
+
+def test_start_of_decay_is_after_the_quiet_lead_in_and_after_the_clipped_span():
+    """A decay struck at 1.5 s after a quiet second and a half starts there (plus the hammer's 1 ms); the same
+    decay clipped at +-0.6 starts after its last clipped sample, and says what was left out."""
+    fs = 1000.0
+    t = np.arange(int(6 * fs)) / fs
+    struck = 1.5
+    rng = np.random.default_rng(2)
+    y = np.where(t >= struck, decay(t - struck, [12.0], [0.01], [1.0], [math.pi / 2]), 0.0)
+    y = y + rng.normal(0, 1e-4, t.size)
+    lo, tap, clipped = _start_of_decay(t, y, 0, t.size, fs, find_start=True, clip_range=None, label="r")
+    assert clipped is None and tap is not None and struck <= tap <= struck + 0.03 and t[lo] == tap
+    assert _start_of_decay(t, y, 0, t.size, fs, find_start=False, clip_range=None, label="r")[:2] == (0, None)
+    clip = np.clip(y, -0.6, 0.6)
+    last_clipped = float(t[np.flatnonzero(np.abs(clip) >= 0.6)[-1]])
+    lo, tap, clipped = _start_of_decay(t, clip, 0, t.size, fs, find_start=False, clip_range=(-0.6, 0.6), label="r")
+    assert clipped is not None and clipped["last_s"] == pytest.approx(last_clipped)
+    assert last_clipped < t[lo] <= last_clipped + 0.003 and "resume" not in clipped
 
 
 def test_band_top_is_above_the_highest_mode_of_a_long_record():

@@ -299,7 +299,8 @@ def peer(repeats: int = 3):
         modes = "; ".join(f"{m.frequency_hz:.4f} +- {m.frequency_se_hz:.2g} Hz, zeta {100 * m.damping_ratio:.3f} %"
                           + (" (amplitude-dependent)" if m.amplitude_dependent else "")
                           + (f" [{m.interference}]" if m.interference else "")
-                          + (f" [harmonic of mode {m.harmonic_of + 1}]" if m.harmonic_of is not None else "")
+                          + (f" [{m.harmonic_order} x {ident.modes[m.harmonic_of].frequency_hz:.2f} Hz]"
+                             if m.harmonic_of is not None else "")
                           for m in ident.modes if m.frequency_hz < 250)
         listed = [r["frequency_hz"] for r in ident.rejected if r.get("peak_to_floor") is not None]
         print(f"ours, {key[1]} ({ident.band_hz[1]:.0f} Hz): {sec[key]:.3f} s CPU; below 250 Hz: {modes}; "

@@ -52,6 +52,14 @@ r"""Modal identification of a free-decay record: poles, then a least-squares fit
 
 Frequencies are natural (undamped) ones, ``f = |s|/2 pi``, and the damping
 ratio is ``zeta = -Re(s)/|s|``, so they compare with a model's eigenvalues.
+
+Where each part lives: :mod:`.pipeline` (:func:`identify` and its steps, in
+the order above), :mod:`.artefacts` (0: the tap, clipping, repeated taps),
+:mod:`.spectrum` (0: the band, decimation; spectral and residual peaks),
+:mod:`.pencil` (1), :mod:`.varpro` (2), :mod:`.model` (the model, 4),
+:mod:`.significance` (3), :mod:`.segments` (5), :mod:`.flags` (6, 7 and close
+pairs), :mod:`.results` (what is returned), :mod:`.references` (the FFT peak
+and the Cramer-Rao bound), :mod:`.constants` (every threshold, once).
 """
 from __future__ import annotations
 

@@ -91,8 +91,8 @@ from .significance import (  # noqa: F401
     _fit_with_drops, _reject_band_edge,
 )
 from .segments import (  # noqa: F401
-    _backbone, _damping_moves_with_amplitude, _groups, _kept_modes, _merged_mode, _modes_from_segments,
-    _segment_analysis,
+    _backbone, _damping_moves_with_amplitude, _fit_segment, _groups, _kept_modes, _merged_mode,
+    _modes_from_segments, _record_segment, _segment_analysis,
 )
 from .flags import (  # noqa: F401
     _flag_close_pairs, _flag_harmonics, _flag_interference, _mains,

@@ -77,39 +77,58 @@ def _segment_analysis(tt, y, modes, fs, fmin, fmax, quantity, progress=None):
         starts.append(float(seg_t[0]))
         # a component gone below the noise in a free decay does not come back: later segments leave it out
         idx = [j for j in range(len(groups)) if active[j]]
-        for _ in range(3):
-            if not idx:
-                break
-            p, cov, _ = fit_damped_sinusoids(seg_t - seg_t[0], seg_y, sig0[idx], om0[idx], max_nfev=60)
-            ms = _modes_from(p, cov, len(idx))
-            snr = np.array([m.amplitude / max(m.amplitude_se, 1e-300) for m in ms])
-            fr = np.array([m.frequency_hz for m in ms])
-            zz = np.array([m.damping_ratio for m in ms])
-            wandered = np.abs(fr - f_init[idx]) > tol[idx]
-            bad = (snr < MIN_AMPLITUDE_SNR) | (fr < fmin) | (fr > fmax) | (zz > MAX_ZETA) | (zz < -0.01) | wandered
-            if not bad.any():
-                break
-            for j, b in zip(idx, bad):
-                if b and k > 0:
-                    active[j] = False
-            idx = [j for j, b in zip(idx, bad) if not b]
-        else:
-            idx = []
+        idx, ms = _fit_segment(seg_t, seg_y, idx, (sig0, om0, f_init, tol), fmin, fmax,
+                               active if k > 0 else None)
         if not idx:
             if not any(active):
                 break
             continue
-        mid = 0.5 * (seg_t[-1] - seg_t[0])
-        for j, m in zip(idx, _to_displacement(ms, quantity)):
-            sig = m.damping_ratio * 2 * math.pi * m.frequency_hz
-            per[j]["t_s"].append(float(seg_t[0] + mid))
-            per[j]["frequency_hz"].append(m.frequency_hz)
-            per[j]["frequency_se_hz"].append(m.frequency_se_hz)
-            per[j]["damping_ratio"].append(m.damping_ratio)
-            per[j]["damping_se"].append(m.damping_se)
-            per[j]["amplitude_m"].append(m.amplitude * math.exp(-sig * mid))
+        _record_segment(per, idx, ms, seg_t, quantity)
     info = {"count": K, "length_s": ls / fs, "starts_s": starts}
     return groups, per, info
+
+
+def _fit_segment(seg_t, seg_y, idx, start, fmin, fmax, active=None):
+    """``(idx, modes)``: the groups ``idx`` significant in one segment and their fitted components.
+
+    The segment is fitted from the groups' start poles (``start = (sig0, om0, f_init, tol)``, per group);
+    components insignificant, outside the band or the damping range, or gone off their group's frequency by
+    more than its ``tol`` are dropped and the rest refitted, at most three fits. Dropped groups are marked
+    inactive in ``active`` (for the later segments) when it is given. ``([], None)`` when none is left.
+    """
+    sig0, om0, f_init, tol = start
+    for _ in range(3):
+        if not idx:
+            break
+        p, cov, _ = fit_damped_sinusoids(seg_t - seg_t[0], seg_y, sig0[idx], om0[idx], max_nfev=60)
+        ms = _modes_from(p, cov, len(idx))
+        snr = np.array([m.amplitude / max(m.amplitude_se, 1e-300) for m in ms])
+        fr = np.array([m.frequency_hz for m in ms])
+        zz = np.array([m.damping_ratio for m in ms])
+        wandered = np.abs(fr - f_init[idx]) > tol[idx]
+        bad = (snr < MIN_AMPLITUDE_SNR) | (fr < fmin) | (fr > fmax) | (zz > MAX_ZETA) | (zz < -0.01) | wandered
+        if not bad.any():
+            return idx, ms
+        if active is not None:
+            for j, b in zip(idx, bad):
+                if b:
+                    active[j] = False
+        idx = [j for j, b in zip(idx, bad) if not b]
+    return [], None
+
+
+def _record_segment(per, idx, modes, seg_t, quantity):
+    """Append each group's component of one segment to ``per[group]``: the segment's middle time, frequency,
+    damping ratio (with standard errors) and displacement amplitude at the middle."""
+    mid = 0.5 * (seg_t[-1] - seg_t[0])
+    for j, m in zip(idx, _to_displacement(modes, quantity)):
+        sig = m.damping_ratio * 2 * math.pi * m.frequency_hz
+        per[j]["t_s"].append(float(seg_t[0] + mid))
+        per[j]["frequency_hz"].append(m.frequency_hz)
+        per[j]["frequency_se_hz"].append(m.frequency_se_hz)
+        per[j]["damping_ratio"].append(m.damping_ratio)
+        per[j]["damping_se"].append(m.damping_se)
+        per[j]["amplitude_m"].append(m.amplitude * math.exp(-sig * mid))
 
 
 def _backbone(points):

@@ -192,3 +192,25 @@ def test_segments_flag_a_frequency_that_moves_with_the_amplitude_and_not_a_const
             natural = f0 * math.sqrt(1 + zeta**2)        # the damped frequency is f0, written so above
             assert all(abs(f - natural) < 4 * se for f, se in zip(bb["frequency_hz"], bb["frequency_se_hz"]))
         assert all(m.amplitude / m.amplitude_se > MIN_AMPLITUDE_SNR for m in new)
+
+
+def test_fit_segment_keeps_the_real_component_and_drops_a_ghost_for_the_later_segments():
+    """One segment holding a 10 Hz decay, fitted from two groups' start poles, 10 Hz and a 23 Hz ghost (no
+    content there): the ghost is dropped, marked inactive when the caller asks, the 10 Hz one fitted to its
+    truth within 4 standard errors."""
+    from cablelink.solver.identification.segments import _fit_segment
+
+    fs = 200.0
+    t = 3.0 + np.arange(1000) / fs
+    y = decay(t - 3.0, [10.0], [0.01], [1.0]) + np.random.default_rng(8).normal(0, 1e-3, t.size)
+    f0 = np.array([10.05, 23.0])
+    wn = 2 * math.pi * f0
+    start = (0.01 * wn, wn, f0, np.array([0.2, 0.2]))
+    active = [True, True]
+    idx, modes = _fit_segment(t, y, [0, 1], start, 0.0, 90.0, active)
+    assert idx == [0] and active == [True, False]
+    assert abs(modes[0].frequency_hz - 10.0) < 4 * modes[0].frequency_se_hz          # the natural frequency
+    active = [True, True]
+    assert _fit_segment(t, y, [0, 1], start, 0.0, 90.0, None)[0] == [0] and active == [True, True]
+    # a band that excludes the mode leaves nothing
+    assert _fit_segment(t, y, [0], start, 15.0, 90.0, None) == ([], None)

@@ -76,7 +76,6 @@ MAX_MODULE_LINES = 600
 #: modules other helpers split this session (issue 22, items 2-4), each with who splits it: the lead empties the
 #: list at merge, and an entry whose module is gone or short again fails (it must not outlive its reason)
 LONG_MODULES_BEING_SPLIT = {
-    "solver/identification.py": "identpkg: a package, identify() in steps",
 }
 #: the folders of the package's code (the repository's root is the package's directory)
 CODE_FOLDERS = ("solver", "server")

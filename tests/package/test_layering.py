@@ -73,9 +73,9 @@ def test_freq_pins_one_blas_thread_unless_the_user_chose():
 
 #: the longest a module of the package may be [lines]
 MAX_MODULE_LINES = 600
-#: modules other helpers split this session (issue 22, items 2-4), each with who splits it: the lead empties the
-#: list at merge, and an entry whose module is gone or short again fails (it must not outlive its reason)
-LONG_MODULES_BEING_SPLIT: dict[str, str] = {}      # none left: the three splits of issue 22 are merged
+#: modules allowed over the limit while they are being split, each with its reason; an entry whose module is gone
+#: or short again fails (it must not outlive its reason). None left since issue 22's splits.
+LONG_MODULES_BEING_SPLIT: dict[str, str] = {}
 #: the folders of the package's code (the repository's root is the package's directory)
 CODE_FOLDERS = ("solver", "server")
 

@@ -14,12 +14,13 @@ import numpy as np
 from dataclasses import dataclass, fields
 
 from .errors import ParameterError
+from .parameter_table import PARAMETERS, RULES, ParameterRule
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
     "PAPER_RIG", "with_material", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
-    "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
+    "rig_tip_spring_and_axial_load", "check_number", "check_rule", "PARAMETERS", "RULES", "paper_EI", "paper_modulus", "paper_material",
     "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "physical_of_group", "GROUP_PARAMETER",
 ]
 
@@ -77,6 +78,19 @@ def check_number(name, value, *, positive=False, nonnegative=False, allow_inf=Fa
         raise ParameterError(name, f"must be > 0, got {value:g}")
     if nonnegative and not value >= 0:
         raise ParameterError(name, f"must be >= 0, got {value:g}")
+    return value
+
+
+def check_rule(rule: ParameterRule, value):
+    """``value`` checked against its rule of :data:`solver.parameter_table.PARAMETERS` (a float, or the bool of
+    a switch), or a ParameterError naming the parameter. The station's ``<= L`` is the rig's (it needs L)."""
+    if rule.kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(rule.name, f"must be true or false, got {value!r}")
+        return value
+    value = check_number(rule.name, value, allow_inf=rule.infinite is not None)
+    if rule.lower is not None and not (value > rule.lower if rule.lower_open else value >= rule.lower):
+        raise ParameterError(rule.name, f"must be {'>' if rule.lower_open else '>='} {rule.lower:g}, got {value:g}")
     return value
 
 
@@ -145,33 +159,28 @@ class Rig:
     are in :mod:`solver.link_layout` and :mod:`solver.segmented`.
     """
 
-    EI: float = 0.1775
-    rho: float = 0.164
-    L: float = 0.6
-    mp: float = 0.01
-    Jp: float = 3.537e-3
-    D: float = 0.1
-    k: float = 3700.0
-    Jm: float = 1e-4
-    cables: bool = True
-    k_hub: float = math.inf
-    T0: float = 0.0
-    e: float = 0.0
-    m_s: float = 0.0
-    J_s: float = 0.0
-    s_m: float = 0.0
-    k_s: float = math.inf
-    s_k: float = 0.0
+    # the defaults are Table 1's, from the one table of rules (solver.parameter_table)
+    EI: float = RULES["EI"].default
+    rho: float = RULES["rho"].default
+    L: float = RULES["L"].default
+    mp: float = RULES["mp"].default
+    Jp: float = RULES["Jp"].default
+    D: float = RULES["D"].default
+    k: float = RULES["k"].default
+    Jm: float = RULES["Jm"].default
+    cables: bool = RULES["cables"].default
+    k_hub: float = RULES["k_hub"].default
+    T0: float = RULES["T0"].default
+    e: float = RULES["e"].default
+    m_s: float = RULES["m_s"].default
+    J_s: float = RULES["J_s"].default
+    s_m: float = RULES["s_m"].default
+    k_s: float = RULES["k_s"].default
+    s_k: float = RULES["s_k"].default
 
     def __post_init__(self):
         for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "cables":
-                if not isinstance(value, bool):
-                    raise ParameterError("cables", f"must be true or false, got {value!r}")
-                continue
-            rule = _RULES[f.name]
-            object.__setattr__(self, f.name, check_number(f.name, value, **rule))
+            object.__setattr__(self, f.name, check_rule(RULES[f.name], getattr(self, f.name)))
         scaled = {
             "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: mass_group(self.mp, self.rho, self.L),
             "Jp": lambda: inertia_group(self.Jp, self.rho, self.L), "k": lambda: stiffness_group(self.k, self.L, self.EI),
@@ -185,7 +194,7 @@ class Rig:
             if not (math.isfinite(value) and (value > 0 or name != "L")):
                 raise ParameterError(name, f"{getattr(self, name):g} is out of range with EI = {self.EI:g}, "
                                            f"rho = {self.rho:g}, L = {self.L:g} (the scaled problem overflows)")
-        for station in ("s_m", "s_k"):
+        for station in (r.name for r in PARAMETERS if r.within_link):
             s = getattr(self, station)
             if not 0.0 <= s <= self.L:
                 raise ParameterError(station, f"must be within the link, 0 <= {station} <= L = {self.L:g} m, got {s:g}")
@@ -239,23 +248,14 @@ class Rig:
         return (base or cls()).replace(**values)
 
 
-#: stiffnesses whose infinite value (rigid) is ``None`` in JSON
 #: parameters whose infinite value (None in JSON, "inf" in a manifest) means "absent": a clamped hub, an intact link
-INF_IS_NONE = ("k_hub", "k_s")
+INF_IS_NONE: tuple[str, ...] = tuple(r.name for r in PARAMETERS if r.infinite)
 
 
 #: smallest hub stiffness, as k_hub L/EI: the rigid-body mode of a softer hub has lam below 1e-4,
 #: where the frequency determinant loses its digits
 HUB_STIFFNESS_MIN = 1e-15
 
-_RULES = {
-    "EI": dict(positive=True), "rho": dict(positive=True), "L": dict(positive=True),
-    "mp": dict(nonnegative=True), "Jp": dict(nonnegative=True), "D": dict(nonnegative=True),
-    "k": dict(nonnegative=True), "Jm": dict(nonnegative=True),
-    "k_hub": dict(positive=True, allow_inf=True), "T0": dict(nonnegative=True), "e": dict(),
-    "m_s": dict(nonnegative=True), "J_s": dict(nonnegative=True), "s_m": dict(),
-    "k_s": dict(positive=True, allow_inf=True), "s_k": dict(),
-}
 PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig))
 
 #: Table 1, steel link, cables on.

@@ -12,7 +12,8 @@ from pydantic import BaseModel, ConfigDict, Field, StrictBool, create_model
 from pydantic.fields import FieldInfo
 
 from cablelink.solver.frequencies import NONDIMENSIONAL_PARAMETERS, SWEEP_PARAMETERS
-from cablelink.solver.parameters import INF_IS_NONE
+from cablelink.solver.parameter_table import PARAMETERS, ParameterRule, rule_text
+from cablelink.solver.parameters import INF_IS_NONE, MATERIALS
 
 from .limits import (MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ, MAX_SWEEP_CELLS, MAX_SWEEP_POINTS)
 
@@ -23,37 +24,38 @@ ScenarioName = Field(None, pattern=SCENARIO_PATTERN, description="a shipped scen
 # --------------------------------------------------------------------------- common
 
 
-class RigParams(BaseModel):
+class _RigParamsBase(BaseModel):
     """Overrides of the scenario's (or Table 1's) parameters, SI units (CONVENTIONS.md); null = not given,
-    except k_hub (null = clamped). The API bounds (wider than any rig) keep denormals and absurd
-    magnitudes out of the solver; the physics (a pretension past buckling) can still refuse a rig, with a 422."""
+    except k_hub (null = clamped) and k_s (null = intact). The API bounds (wider than any rig) keep denormals and
+    absurd magnitudes out of the solver; the physics (a pretension past buckling) can still refuse a rig, with a 422.
+    Every parameter field is generated from the one table of rules (solver/parameter_table.py)."""
 
     model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [{"k": 3700, "material": "copper"}]})
-
-    material: Optional[Literal["steel", "copper", "aluminium"]] = Field(
-        None, description="scales EI by E/E_steel as the paper's Tables 2 and 4 do (rho kept); applied first")
-    EI: Optional[float] = Field(None, ge=1e-9, le=1e9, allow_inf_nan=False, description="bending stiffness [N m^2], > 0", examples=[0.1775])
-    rho: Optional[float] = Field(None, ge=1e-9, le=1e6, allow_inf_nan=False, description="mass per unit length [kg/m], > 0", examples=[0.164])
-    L: Optional[float] = Field(None, ge=1e-3, le=100.0, allow_inf_nan=False, description="link length [m], > 0", examples=[0.6])
-    mp: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="payload mass [kg], >= 0", examples=[0.01])
-    Jp: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="payload inertia about its centre [kg m^2], >= 0", examples=[3.537e-3])
-    D: Optional[float] = Field(None, ge=0, le=100.0, allow_inf_nan=False, description="half-length of the hub bar [m], >= 0", examples=[0.1])
-    k: Optional[float] = Field(None, ge=0, le=1e10, allow_inf_nan=False, description="axial stiffness of each cable [N/m], >= 0", examples=[3700])
-    Jm: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="motor inertia [kg m^2], >= 0", examples=[1e-4])
-    cables: Optional[StrictBool] = Field(None, description="cables attached (true or false; 0 and 1 are refused)")
-    k_hub: Optional[float] = Field(None, ge=1e-6, le=1e12, allow_inf_nan=False, description="hub torsional stiffness [N m/rad], > 0; null = clamped (inf)")
-    T0: Optional[float] = Field(None, ge=0, le=1e6, allow_inf_nan=False, description="cable pretension [N], >= 0, below buckling", examples=[0.0])
-    e: Optional[float] = Field(None, ge=-100.0, le=100.0, allow_inf_nan=False, description="payload centre offset beyond the tip [m]", examples=[0.0])
-    m_s: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="point mass on the link [kg], >= 0 (effect point_mass)", examples=[0.0])
-    J_s: Optional[float] = Field(None, ge=0, le=1e4, allow_inf_nan=False, description="rotary inertia of the point mass about its centre [kg m^2], >= 0", examples=[0.0])
-    s_m: Optional[float] = Field(None, ge=0, le=100.0, allow_inf_nan=False, description="station of the point mass from the hub [m], 0 <= s_m <= L", examples=[0.0])
-    k_s: Optional[float] = Field(None, ge=1e-6, le=1e12, allow_inf_nan=False, description="rotational hinge in the link [N m/rad], > 0 (effect hinge); null = intact (inf)")
-    s_k: Optional[float] = Field(None, ge=0, le=100.0, allow_inf_nan=False, description="station of the hinge from the hub [m], 0 <= s_k <= L", examples=[0.0])
 
     def overrides(self) -> dict:
         """Only the fields the client sent; null means "not given", except ``k_hub: null`` (clamped) and
         ``k_s: null`` (intact)."""
         return {k: v for k, v in self.model_dump(exclude_unset=True).items() if v is not None or k in INF_IS_NONE}
+
+
+def _rig_field(rule: ParameterRule) -> tuple[Any, Any]:
+    """The request field of one rule: optional (null = not given, or the rule's meaning of inf), its description
+    the table's meaning, unit and rule, its bounds the table's ``request_range``."""
+    if rule.kind is bool:
+        return Optional[StrictBool], Field(None, description=f"{rule.meaning} (true or false; 0 and 1 are refused)")
+    if rule.kind is not float:
+        raise TypeError(f"{rule.name}: no request field for a parameter of kind {rule.kind.__name__}")
+    low, high = rule.request_range or (None, None)
+    extra: dict[str, Any] = {} if rule.example is None else {"examples": [rule.example]}
+    return Optional[float], Field(None, ge=low, le=high, allow_inf_nan=False,
+                                  description=f"{rule.meaning} [{rule.unit}], {rule_text(rule)}", **extra)
+
+
+RigParams = create_model(
+    "RigParams", __base__=_RigParamsBase, __doc__=_RigParamsBase.__doc__,
+    material=(Optional[Literal[tuple(MATERIALS)]],  # type: ignore[valid-type]
+              Field(None, description="scales EI by E/E_steel as the paper's Tables 2 and 4 do (rho kept); applied first")),
+    **{rule.name: _rig_field(rule) for rule in PARAMETERS})
 
 
 class Nondimensional(BaseModel):

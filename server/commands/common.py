@@ -6,7 +6,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, Rig
+from cablelink.solver.parameter_table import PARAMETERS, RULES, rule_text
+from cablelink.solver.parameters import MATERIALS, PARAMETER_NAMES, ParameterError, Rig
 from cablelink.solver.scenario import rig_from
 
 from ..json_safe import json_text
@@ -17,7 +18,9 @@ _EXTRA = ("material",)
 def add_rig_options(parser):
     parser.add_argument("--scenario", "-s", metavar="S", help="scenario name (scenarios/) or TOML path")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                        help=f"override a parameter ({', '.join(PARAMETER_NAMES)}, material)")
+                        help="override a parameter (docs/conventions.md): "
+                             + "; ".join(f"{r.label} {rule_text(r, brief=True)}" for r in PARAMETERS)
+                             + f"; material ({', '.join(MATERIALS)})")
 
 
 def add_json_option(parser):
@@ -25,7 +28,7 @@ def add_json_option(parser):
 
 
 def parse_value(name: str, text: str):
-    if name == "cables":
+    if name in RULES and RULES[name].kind is bool:
         low = text.strip().lower()
         if low in ("1", "true", "yes", "on"):
             return True

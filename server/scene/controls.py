@@ -10,6 +10,7 @@ import numpy as np
 import viser
 
 from cablelink.solver.frequencies import analyse
+from cablelink.solver.parameter_table import RULES
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
@@ -114,6 +115,16 @@ def note_for(name: str) -> str:
     return "rig_note"
 
 
+def _rule_slider(gui, name: str, initial_value: float, hint: str):
+    """The slider of the rig parameter ``name``: its label, range and step from the one table of rules
+    (solver/parameter_table.py)."""
+    rule = RULES[name]
+    if rule.slider is None:
+        raise LookupError(f"{name} has no slider in the table of rules")
+    return gui.add_slider(rule.label, min=rule.slider.low, max=rule.slider.high, step=rule.slider.step,
+                          initial_value=initial_value, hint=hint)
+
+
 class Controls:
     """One browser's controls and what they set."""
 
@@ -136,10 +147,10 @@ class Controls:
             self.lesson_freq_md = gui.add_markdown("")
             self.w_cables = gui.add_checkbox("cables", True, hint=H["cables"])
             r = self.rig
-            self.w_k = gui.add_slider("k [N/m]", min=0.0, max=20000.0, step=100.0, initial_value=r.k, hint=H["k"])
-            self.w_T0 = gui.add_slider("T0 [N]", min=0.0, max=6.0, step=0.1, initial_value=0.0, hint=H["T0"])
+            self.w_k = _rule_slider(gui, "k", r.k, H["k"])
+            self.w_T0 = _rule_slider(gui, "T0", 0.0, H["T0"])
             self.t0_note = gui.add_markdown("")
-            self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=r.mp, hint=H["mp"])
+            self.w_mp = _rule_slider(gui, "mp", r.mp, H["mp"])
             self.live = gui.add_uplot(
                 data=(self.trace_t, self.trace[0], self.trace[1], self.trace[2], np.zeros(TRACE_POINTS)),
                 series=({"label": "t [s]"}, {"label": "tip [mm]", "stroke": "#285aaa", "scale": "mm"},
@@ -175,9 +186,9 @@ class Controls:
                                             visible=False, hint=H["density"])
             self.w_consistent = gui.add_checkbox("scale rho with density", VIEW_DEFAULTS["w_consistent"],
                                                  hint=H["scale_rho"])
-            self.w_D = gui.add_slider("D [m]", min=0.0, max=0.3, step=0.01, initial_value=r.D, hint=H["D"])
-            self.w_Jp = gui.add_slider("Jp [kg m^2]", min=0.0, max=0.01, step=1e-6, initial_value=r.Jp, hint=H["Jp"])
-            self.w_e = gui.add_slider("e [m]", min=-0.05, max=0.1, step=0.005, initial_value=0.0, hint=H["e"])
+            self.w_D = _rule_slider(gui, "D", r.D, H["D"])
+            self.w_Jp = _rule_slider(gui, "Jp", r.Jp, H["Jp"])
+            self.w_e = _rule_slider(gui, "e", 0.0, H["e"])
             self.w_clamped = gui.add_checkbox("clamped hub (k_hub = inf)", True, hint=H["clamped"])
             self.w_khub = gui.add_slider("log10 k_hub [N m/rad]", min=-1.0, max=4.0, step=0.1, initial_value=2.0,
                                          disabled=True, hint=H["khub"])

@@ -1,0 +1,70 @@
+"""The front ends take the rig's rules from the one table (solver/parameter_table.py): the REST models' fields and
+bounds, the CLI's ``--set``, the explorer's sliders (issue 22 item 1)."""
+from __future__ import annotations
+
+import pytest
+
+from cablelink.server.cli import main
+from cablelink.solver.parameter_table import PARAMETERS, RULES, rule_text
+
+NUMBERS = [r for r in PARAMETERS if r.is_number]
+
+
+def _rig_properties(schema: dict, model: str) -> dict:
+    return schema["components"]["schemas"][model]["properties"]
+
+
+def _bounds(prop: dict) -> tuple[float, float]:
+    number = next(p for p in prop["anyOf"] if p.get("type") == "number")
+    return number["minimum"], number["maximum"]
+
+
+def test_openapi_rig_params_are_the_tables(client):
+    """Every rule is a field of RigParams in the OpenAPI schema, its bounds the table's request range, its
+    description its unit and rule; nothing else but ``material``."""
+    props = _rig_properties(client.get("/openapi.json").json(), "RigParams")
+    assert set(props) == {r.name for r in PARAMETERS} | {"material"}
+    for rule in NUMBERS:
+        assert _bounds(props[rule.name]) == rule.request_range, rule.name
+        assert f"[{rule.unit}]" in props[rule.name]["description"], rule.name
+        assert props[rule.name]["description"].endswith(rule_text(rule)), rule.name
+    assert {p.get("type") for p in props["cables"]["anyOf"]} == {"boolean", "null"}
+
+
+def test_query_parameters_are_the_tables(client):
+    """GET /api/frequencies takes the same names with the same bounds in its query string."""
+    query = {p["name"]: p for p in client.get("/openapi.json").json()["paths"]["/api/frequencies"]["get"]["parameters"]}
+    for rule in NUMBERS:
+        assert _bounds(query[rule.name]["schema"]) == rule.request_range, rule.name
+
+
+@pytest.mark.parametrize("rule", NUMBERS, ids=lambda r: r.name)
+def test_beyond_the_request_range_is_a_422_naming_the_field(client, rule):
+    low, high = rule.request_range
+    for value in (high * 1.5 + 1.0, low - abs(low) - 1.0):
+        r = client.post("/api/frequencies", json={"params": {rule.name: value}, "modes": 1})
+        assert r.status_code == 422, (rule.name, value, r.text)
+        assert [d["field"] for d in r.json()["detail"]] == [rule.name]
+
+
+def test_cli_set_help_lists_every_parameter_with_its_unit(capsys):
+    with pytest.raises(SystemExit):
+        main(["freq", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for rule in PARAMETERS:
+        assert rule.label in text, rule.label
+
+
+def test_cli_refuses_by_the_tables_rule(capsys):
+    assert main(["freq", "--set", "k_s=0"]) == 2
+    assert capsys.readouterr().err.strip() == "cablelink: error: k_s: must be > 0, got 0"
+    assert main(["freq", "--set", f"D={-1.0}"]) == 2
+    assert capsys.readouterr().err.strip() == "cablelink: error: D: must be >= 0, got -1"
+
+
+def test_sliders_have_the_tables_range():
+    """The explorer's linear rig sliders: the table's range holds the default it starts at."""
+    for name in ("k", "T0", "mp", "D", "Jp", "e"):
+        rule = RULES[name]
+        assert rule.slider is not None and rule.slider.low <= rule.default <= rule.slider.high, name
+        assert rule.slider.step > 0 and rule.request_range[0] <= rule.slider.low < rule.slider.high <= rule.request_range[1]

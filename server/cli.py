@@ -3,8 +3,10 @@
 Each command lives in ``server/commands/NAME.py`` with ``add_arguments(parser)``
 and ``run(args) -> int``; its one-line help is in :data:`COMMANDS`. Only the
 command that runs is imported (``cablelink --help`` imports none), so a
-command pays only for its own imports. Bad input exits with status 2 and one
-line that names the parameter or file and what is wrong, never a traceback.
+command pays only for its own imports. Bad input (a ParameterError, a usage mistake, a file that cannot be
+read or written) exits with status 2 and one line that names the parameter or file and what is wrong, never
+a traceback; any other exception is a bug: exit status 1, one line saying so, the traceback only with
+``CABLELINK_DEBUG=1``.
 """
 from __future__ import annotations
 
@@ -13,8 +15,9 @@ import importlib
 import os
 import signal
 import sys
+import traceback
 
-from cablelink.solver.errors import ParameterError     # (not solver.parameters: --help loads no numpy)
+from cablelink.solver.errors import ParameterError, refusal     # (not solver.parameters: --help loads no numpy)
 
 #: each command's one-line help (``cablelink --help``), in the order listed
 COMMANDS = {
@@ -25,6 +28,10 @@ COMMANDS = {
     "calibrate": "identify measured records and trace the residual to the missing effect",
     "serve": "REST API + static pages (--port) and the 3D explorer (--viser-port)",
 }
+
+
+#: set to 1 (any value but 0), an internal error prints its traceback to standard error after its one line
+DEBUG_VARIABLE = "CABLELINK_DEBUG"
 
 
 class UsageError(Exception):
@@ -98,18 +105,22 @@ def main(argv=None) -> int:
     except UsageError as err:
         print(f"cablelink: error: {err}", file=sys.stderr)
     except ParameterError as err:
-        print(f"cablelink: error: {err.name}: {err.reason}", file=sys.stderr)
+        print(f"cablelink: error: {refusal(err)}", file=sys.stderr)
     except OSError as err:
         where = f"{err.filename}: " if getattr(err, "filename", None) else ""
         print(f"cablelink: error: {where}{err.strerror or err}", file=sys.stderr)
-    except ArithmeticError as err:      # extreme numbers that slipped past validation
-        print(f"cablelink: error: values out of range ({err})", file=sys.stderr)
     except KeyboardInterrupt:
         print("cablelink: interrupted", file=sys.stderr)
         return 130
     except Terminated:
         print("cablelink: terminated (SIGTERM); no partial output left", file=sys.stderr)
         return 143
+    except Exception as err:            # not the input's fault: a bug, said as one (exit 1), never as bad input
+        print(f"cablelink: internal error: {type(err).__name__}: {err} (a bug, not your input; "
+              f"{DEBUG_VARIABLE}=1 shows the traceback)", file=sys.stderr)
+        if os.environ.get(DEBUG_VARIABLE, "") not in ("", "0"):
+            traceback.print_exc(file=sys.stderr)
+        return 1
     return 2
 
 

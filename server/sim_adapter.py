@@ -6,16 +6,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cablelink.solver.parameters import ParameterError, Rig
+from cablelink.solver.errors import check_known
+from cablelink.solver.parameters import Rig
 from cablelink.solver.scenario import load_scenario
 from cablelink.solver.simulation import CSV_COLUMNS, SimulationResult, scenario_settings
 from cablelink.solver.simulation import simulate as _simulate
+from cablelink.solver.simulation.options import SimulationOptions
 
 #: the simulator's CSV columns (docs/conventions.md), the API answer's series
 COLUMNS = CSV_COLUMNS
-#: simulate()'s keywords a request may set as options (the rest are the adapter's own or internal)
-OPTIONS = tuple(p for p in inspect.signature(_simulate).parameters
-                if p not in ("rig", "model", "manoeuvre", "q0", "qd0", "duration", "fs", "zeta"))
+#: simulate()'s keywords a request may set as options: the typed SimulationOptions' fields
+OPTIONS = SimulationOptions.names()
 #: the simulated time when a request gives none [s] (the simulator's own default)
 DEFAULT_DURATION_S = inspect.signature(_simulate).parameters["duration"].default
 #: the modes of the simulator's modal model when a request gives none (the simulator's own default)
@@ -48,13 +49,10 @@ def scenario_zeta(scenario: str | None):
 
 
 def simulate(rig: Rig, *, scenario=None, duration=None, fs=None, zeta=None, frame_fps=30.0, **options) -> Run:
-    for k in options:
-        if k not in OPTIONS:
-            raise ParameterError(k, f"unknown simulation option (known: {', '.join(OPTIONS)})")
+    typed = SimulationOptions.from_mapping({"frame_fps": frame_fps, **options})     # checked once, every name
     tables = load_scenario(scenario, allow_path=False).tables if scenario else {}
     manoeuvre, scenario_zeta_ = scenario_settings(tables)
-    kwargs = dict(options, manoeuvre=manoeuvre, zeta=scenario_zeta_ if zeta is None else zeta)
-    kwargs.setdefault("frame_fps", frame_fps)
+    kwargs = dict(typed.keywords(), manoeuvre=manoeuvre, zeta=scenario_zeta_ if zeta is None else zeta)
     if duration is not None:
         kwargs["duration"] = duration
     if fs is not None:
@@ -99,9 +97,7 @@ def shaped_runs(rig: Rig, *, scenario=None, shaper: str = "zvd", shaper_modes: i
     ``duration`` when the shaped move does not end inside the simulated time)."""
     from cablelink.solver.shaping import compare, design_shaper
 
-    for k in options:
-        if k not in OPTIONS:
-            raise ParameterError(k, f"unknown simulation option (known: {', '.join(OPTIONS)})")
+    SimulationOptions.from_mapping({"frame_fps": frame_fps, **options})       # checked once, every name
     manoeuvre, zeta = _shaping_settings(scenario, zeta)
     modes = options.get("modes", DEFAULT_MODES)
     tol = None if shaper_tolerance_pct is None else shaper_tolerance_pct / 100.0
@@ -123,9 +119,6 @@ def shaped_sensitivity(rig: Rig, *, scenario=None, shaper: str = "zvd", shaper_m
 
     manoeuvre, zeta = _shaping_settings(scenario, zeta)
     tol = None if shaper_tolerance_pct is None else shaper_tolerance_pct / 100.0
-    known = ("sim_modes", "axial_softening", "rotating_frame", "max_step")
-    for k in model_options:
-        if k not in known:
-            raise ParameterError(k, f"unknown option (known: {', '.join(known)})")
+    check_known(model_options, ("sim_modes", "axial_softening", "rotating_frame", "max_step"), what="option")
     return sensitivity(rig, shaper, shaper_modes, deltas=DEFAULT_DELTAS if deltas is None else deltas, zeta=zeta,
                        tolerance=tol, manoeuvre=manoeuvre, **model_options)

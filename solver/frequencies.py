@@ -21,6 +21,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .buckling import buckling_pretension, buckling_pretension_layout
+from .errors import unknown_name
 from .frequency_equation import (BucklingError, Groups, _check_modes, check_stable, eigenvalues, eigenvalues_scalar,
                                  scalar_groups)
 from .parameters import (GROUP_PARAMETER, PARAMETER_NAMES, ParameterError, Rig, inert_cables_hint, nondimensional,
@@ -207,7 +208,7 @@ def sweep(rig: Rig, param: str, values: Sequence[float], modes: int = 5, *,
     ``progress(done, total)`` is called after each chunk.
     """
     if param not in SWEEP_PARAMETERS:
-        raise ParameterError("param", f"unknown parameter {param!r} (known: {', '.join(SWEEP_PARAMETERS)})")
+        raise unknown_name("param", param, SWEEP_PARAMETERS)
     grid = np.asarray(values, float)      # the swept values as an array (``values`` may be a list)
     if grid.ndim != 1 or grid.size == 0:
         raise ParameterError("values", "must be a non-empty list of numbers")

@@ -46,6 +46,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .limits import LIMITS
 from .parameters import (ParameterError, Rig, inertia_group, mass_group, rig_tip_spring_and_axial_load, stiffness_group,
                          tip_spring_and_axial_load)
 
@@ -54,7 +55,7 @@ __all__ = [
     "eigenvalues", "eigenvalues_scalar", "scalar_groups", "SolverError", "EIGEN_MODES_MAX",
 ]
 
-EIGEN_MODES_MAX = 200
+EIGEN_MODES_MAX = LIMITS.frequency_modes     # (solver.limits: also `cablelink freq --modes`)
 _EPS = float(np.finfo(float).eps)     # a Python float: numpy scalars would slow the scalar paths down
 
 

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["ParameterRule", "Slider", "PARAMETERS", "RULES", "TIP_SPRING", "rule_text", "markdown_table",
+__all__ = ["ParameterRule", "Slider", "PARAMETERS", "RULES", "rule_text", "markdown_table",
            "DOCS_BEGIN", "DOCS_END"]
 
 
@@ -126,11 +126,6 @@ PARAMETERS: tuple[ParameterRule, ...] = (
 
 #: the rules by name
 RULES: dict[str, ParameterRule] = {p.name: p for p in PARAMETERS}
-
-#: the cables' linearised transverse tip spring [N/m] (Eq. 6 and its pretensioned form), one name from
-#: the rig to the determinant: ``k_tip`` (docs/conventions.md, "The tip spring")
-TIP_SPRING = "k_tip"
-
 
 def rule_text(rule: ParameterRule, *, brief: bool = False) -> str:
     """The domain as the docs and the API's descriptions write it: ``> 0``, ``>= 0``, ``0 <= s_m <= L``,

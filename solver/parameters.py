@@ -13,7 +13,7 @@ import math
 import numpy as np
 from dataclasses import dataclass, fields
 
-from .errors import ParameterError
+from .errors import ParameterError, check_known
 from .parameter_table import PARAMETERS, RULES, ParameterRule
 
 __all__ = [
@@ -219,9 +219,7 @@ class Rig:
 
     def replace(self, **changes) -> "Rig":
         """A copy with ``changes`` applied; unknown names raise ParameterError."""
-        for name in changes:
-            if name not in PARAMETER_NAMES:
-                raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES)})")
+        check_known(changes, PARAMETER_NAMES)
         return dataclasses.replace(self, **changes)
 
     @property
@@ -330,13 +328,13 @@ def cable_taut(tension):
 
 
 def tip_spring_and_axial_load(cables, k, D, L, T0):
-    """Transverse tip spring K_tip [N/m] and link compression P [N] of the cables.
+    """Transverse tip spring k_tip [N/m] and link compression P [N] of the cables.
 
     Without cables both are 0. With ``T0 = 0`` one cable is taut at a time and
     the spring is Eq. 6 with no axial load. With ``T0 > 0`` both cables stay
     taut for small motion (``cable_pretension``, CONVENTIONS.md)::
 
-        K_tip = 2 (k D^2/l^2 + T0 L^2/l^3),   P = 2 T0 L / l,   l = sqrt(D^2 + L^2).
+        k_tip = 2 (k D^2/l^2 + T0 L^2/l^3),   P = 2 T0 L / l,   l = sqrt(D^2 + L^2).
 
     The limit T0 -> 0+ doubles the spring of T0 = 0: a real discontinuity of
     the *linear* frequencies (with T0 tiny the second cable slackens at tiny
@@ -357,15 +355,15 @@ def tip_spring_and_axial_load(cables, k, D, L, T0):
     l = np.sqrt(l2)
     one_taut = k * D**2 / l2
     both_taut = 2.0 * (one_taut + T0 * L**2 / (l2 * l))
-    K_tip = np.where(cables > 0, np.where(T0 > 0, both_taut, one_taut), 0.0)
+    k_tip = np.where(cables > 0, np.where(T0 > 0, both_taut, one_taut), 0.0)
     P = np.where(cables > 0, 2.0 * T0 * L / l, 0.0)
-    return K_tip[()], P[()]
+    return k_tip[()], P[()]
 
 
 def cables_inert(rig: Rig) -> bool:
     """True when the rig's cables are on but do nothing: no stiffness (k = 0) or no lever (D = 0), and no pretension.
 
-    Then the cables give no tip spring and no compression (:func:`tip_spring_and_axial_load`: K_tip = k D^2/l^2
+    Then the cables give no tip spring and no compression (:func:`tip_spring_and_axial_load`: k_tip = k D^2/l^2
     = 0 and P = 0 at T0 = 0), so the rig is the same as with the cables off (its frequencies are; the simulator's
     nonlinear cable law along the link, D = 0, only adds a compression of second order that feeds flutter, which the
     linear model does not have). With T0 > 0 the pretension alone stiffens the tip (2 T0 L^2/l^3): not inert.
@@ -395,5 +393,5 @@ def inert_cables_hint(rig: Rig) -> dict | None:
 
 def rig_tip_spring_and_axial_load(rig: Rig) -> tuple[float, float]:
     """:func:`tip_spring_and_axial_load` of a :class:`Rig`."""
-    K_tip, P = tip_spring_and_axial_load(rig.cables, rig.k, rig.D, rig.L, rig.T0)
-    return float(K_tip), float(P)
+    k_tip, P = tip_spring_and_axial_load(rig.cables, rig.k, rig.D, rig.L, rig.T0)
+    return float(k_tip), float(P)

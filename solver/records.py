@@ -48,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import unknown_name
 from .parameters import INF_IS_NONE, MATERIALS, PARAMETER_NAMES, ParameterError, Rig, check_number, paper_material
 from .scenario import _NAME as _SCENARIO_NAME
 from .identification import QUANTITIES
@@ -139,11 +140,7 @@ _MANIFEST_KEYS = _MANIFEST_KEYS | {"model_floor_pct"}
 
 
 def _unknown(where: str, key: str, known) -> ParameterError:
-    lower = {k.lower(): k for k in known}
-    near = [lower[key.lower()]] if key.lower() in lower else \
-        [lower[m] for m in difflib.get_close_matches(key.lower(), list(lower), n=1, cutoff=0.6)]
-    hint = f"did you mean {near[0]}? " if near else ""
-    return ParameterError(where, f"unknown parameter {key!r} ({hint}known: {', '.join(known)})")
+    return unknown_name(where, key, known)
 
 
 def _confined(base: Path, rel: str, where: str, confine: bool) -> Path:

@@ -552,6 +552,9 @@ def sensitivity(rig: Rig, kind: str = "zvd", modes: int = 1, *, deltas=DEFAULT_D
 
     ref = run_through(base)
     r0 = residual(ref, base.end, window)
+    if not (r0["tip_amplitude_m"] > 0 and r0["tip_peak_m"] > 0):     # the percentages below would be 0/0
+        raise ParameterError("angle", "the unshaped move leaves no residual vibration to compare a shaped one with "
+                                      f"(a rotation of {math.degrees(base.angle):g} degrees); give the move an angle")
     out_amp, out_peak, out_cf = [], [], []
     for d in deltas:
         sh = design_shaper(rig, kind, modes, zeta=z[:modes], tolerance=tolerance, frequencies_hz=f, design_scale=1 + d)

@@ -22,6 +22,7 @@ import numpy as np
 from scipy.linalg import eigh
 
 from .buckling import buckling_pretension
+from .errors import unknown_name
 from .fem import assemble
 from .parameters import MATERIALS, PAPER_EI_STEEL, Rig, paper_EI
 from .records import RECORD_COLUMNS
@@ -168,7 +169,7 @@ def _hidden(effect, rng, rigs) -> dict:
                 "band_EI_factor": 1.0 / 3.0}
     if effect == "hub_compliance+tapered_link":
         return {**_hidden("hub_compliance", rng, rigs), **_hidden("tapered_link", rng, rigs)}
-    raise ValueError(f"unknown hidden effect {effect!r} (known: {', '.join(HIDDEN_EFFECTS + OUTSIDE_EFFECTS)})")
+    raise unknown_name("effect", effect, HIDDEN_EFFECTS + OUTSIDE_EFFECTS, what="hidden effect")
 
 
 _LAYOUT_KEYS = ("taper", "band_start", "band_length", "band_EI_factor")
@@ -266,7 +267,7 @@ def tip_response(t, freqs_hz, zetas, amps_m, quantity: str = "displacement"):
     elif quantity == "acceleration":
         r = e * ((sig**2 - wd**2) * s - 2 * sig * wd * c)
     else:
-        raise ValueError(f"unknown quantity {quantity!r}")
+        raise unknown_name("quantity", quantity, ("displacement", "velocity", "acceleration"), what="quantity")
     return np.where(t >= 0, r, 0.0) @ np.asarray(amps_m, float)
 
 
@@ -496,4 +497,4 @@ def instrument_file(kind: str, folder, info, *, duration: float = 6.0, rng=None)
                        "Absolute acceleration (m/s^2)"], quote=True, formats=["{:.9E}"] * 5)
         return {"file": "phyphox.csv", "keys": 'quantity = "acceleration"\n', "truth_hz": truth,
                 "quantity": "acceleration"}
-    raise ValueError(f"unknown instrument {kind!r} (known: {', '.join(INSTRUMENTS)})")
+    raise unknown_name("instrument", kind, INSTRUMENTS, what="instrument")

@@ -30,6 +30,7 @@ from cablelink.solver.records import RECORD_COLUMNS
 
 from ..json_safe import json_safe
 from .calibrate import Effects, ModelFloor, _calibrate, _check_effects, _floor_arg, mark_flat_profiles
+from .errors import schema_error_words
 from .deps import off_process, rig_of
 from .limits import MAX_UPLOAD_BYTES, heavy_job
 from .schemas import ERRORS, SCENARIO_PATTERN, CalibrateRecordAnswer, RigParams
@@ -127,7 +128,7 @@ def form_rig(scenario: str, params: str) -> tuple[str | None, Rig, dict]:
     except ValidationError as err:
         e = err.errors()[0]
         field = next((p for p in reversed(e.get("loc", ())) if isinstance(p, str)), "params")
-        raise ParameterError(field, e.get("msg", "invalid")) from None
+        raise ParameterError(field, schema_error_words(["params", *e.get("loc", ())], field, e)[1]) from None
     base = rig_of(name, {})
     rig = rig_of(name, overrides)
     changed = {n: getattr(rig, n) for n in PARAMETER_NAMES

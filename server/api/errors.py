@@ -1,4 +1,9 @@
-"""Exception handlers: invalid input is a 422 with the field and the reason, never a 500."""
+"""Exception handlers: invalid input is a 422 with the field and the reason, never a 500.
+
+Invalid input is a :class:`ParameterError` (the solver's, naming the parameter) or a request the schema refuses
+(pydantic's); nothing else is: any other exception, a ``ValueError`` or an ``ArithmeticError`` included, is a bug,
+answered 500 with a log line (``cablelink.api``), so that a bug never reaches a user as "bad input".
+"""
 from __future__ import annotations
 
 import logging
@@ -10,7 +15,9 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError
+from cablelink.solver.errors import refusal, unknown_name
+from cablelink.solver.parameter_table import RULES
+from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, check_rule
 
 from .limits import MAX_BODY_BYTES, MAX_UPLOAD_BYTES
 
@@ -42,8 +49,13 @@ class RigError(ParameterError):
         return (self.__class__, (self.index, self.name, self.rig_reason, self.kind))
 
 
+#: the 422 ``type`` of the ParameterError subclasses that have their own (docs/api.md): a pretension at or past
+#: buckling; valid parameters the solver cannot compute to full precision (an extreme but schema-valid rig)
+_KINDS = {"BucklingError": "buckling", "SolverError": "solver_range"}
+
+
 def _kind(err: ParameterError) -> str:
-    return "buckling" if type(err).__name__ == "BucklingError" else "parameter_error"
+    return _KINDS.get(type(err).__name__, "parameter_error")
 
 
 def parameter_error_answer(err: ParameterError, where: str = "body") -> JSONResponse:
@@ -54,7 +66,45 @@ def parameter_error_answer(err: ParameterError, where: str = "body") -> JSONResp
     else:   # a query string (GET /api/frequencies) has its parameters flat: ["query", "k"]
         loc = [where, "params", name] if name in _PARAM_FIELDS and where != "query" else [where, name]
         kind = _kind(err)
-    return JSONResponse(status_code=422, content={"detail": [_item(loc, f"{name}: {err.reason}", kind, name, err.reason)]})
+    return JSONResponse(status_code=422, content={"detail": [_item(loc, refusal(err), kind, name, err.reason)]})
+
+
+def schema_error_words(loc: list, field, error: dict) -> tuple[str, str]:
+    """``msg`` and ``reason`` of one error pydantic found at ``loc`` (``field`` its last name): at a rig parameter
+    (``params``, a batch's ``rigs``, the query), the CLI's words for the same mistake (an unknown name:
+    :func:`solver.errors.unknown_name`; a value outside the domain: the rig's refusal); else pydantic's."""
+    msg = error.get("msg", "invalid")
+    in_params = "params" in loc or "rigs" in loc
+    if error.get("type") == "extra_forbidden" and in_params and isinstance(field, str):
+        unknown = unknown_name(field, field, PARAMETER_NAMES + ("material",))       # as `--set`'s
+        return refusal(unknown), unknown.reason
+    if field in RULES and (in_params or loc[:1] == ["query"]):
+        return _rule_words(field, error, msg, msg)
+    return msg, msg
+
+
+def _rule_words(name: str, error: dict, msg: str, reason: str) -> tuple[str, str]:
+    """The words of a rig parameter the schema refused by its bounds: the solver's refusal when the value is
+    outside the parameter's domain (the CLI's words: ``k: must be >= 0, got -1``), else the request range
+    (solver/parameter_table.py), both as the table says them; other errors (a string for a number) keep
+    pydantic's words."""
+    rule, value = RULES.get(name), error.get("input")
+    if isinstance(value, str):          # a query string's number
+        try:
+            value = float(value)
+        except ValueError:
+            return msg, reason
+    if rule is None or not rule.is_number or isinstance(value, bool) or not isinstance(value, (int, float)):
+        return msg, reason
+    try:
+        check_rule(rule, value)
+    except ParameterError as err:
+        return refusal(err), err.reason
+    if rule.request_range is None:
+        return msg, reason
+    low, high = rule.request_range
+    words = f"must be from {low:g} to {high:g} in an API request, got {value:g}"
+    return f"{name}: {words}", words
 
 
 def _allowed(request: Request, default: str) -> str:
@@ -77,12 +127,9 @@ def install(app: FastAPI) -> None:
             loc = [p for p in e.get("loc", ())]
             names = [p for p in loc if isinstance(p, str) and p not in ("body", "query", "path")]
             field = names[-1] if names else None
-            items.append(_item(loc, e.get("msg", "invalid"), e.get("type", "value_error"), field, e.get("msg")))
+            msg, reason = schema_error_words(loc, field, e)
+            items.append(_item(loc, msg, e.get("type", "value_error"), field, reason))
         return JSONResponse(status_code=422, content={"detail": items})
-
-    @app.exception_handler(ValueError)
-    async def _value_error(request: Request, err: ValueError):   # a solver domain error that is not a ParameterError
-        return JSONResponse(status_code=422, content={"detail": [_item(["body"], str(err), "value_error", None, str(err))]})
 
     @app.exception_handler(StarletteHTTPException)
     async def _http_error(request: Request, err: StarletteHTTPException):
@@ -95,13 +142,6 @@ def install(app: FastAPI) -> None:
             headers.pop("allow", None)
             return await http_exception_handler(request, StarletteHTTPException(405, err.detail, headers=headers))
         return await http_exception_handler(request, err)
-
-    @app.exception_handler(ArithmeticError)
-    async def _arithmetic_error(request: Request, err: ArithmeticError):
-        # Extreme but schema-valid parameters (L = 5e-324, k_hub = 5e-324, ...) that the solver's
-        # root bracketing or float range cannot handle: the input's fault, so a 422, never a 500.
-        reason = f"the solver cannot handle these parameters ({type(err).__name__}: {err})"
-        return JSONResponse(status_code=422, content={"detail": [_item(["body", "params"], reason, "solver_range", "params", reason)]})
 
     @app.exception_handler(Exception)
     async def _unexpected(request: Request, err: Exception):

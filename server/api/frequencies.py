@@ -107,9 +107,6 @@ def _one_by_one(rigs: list[Rig], rows, modes: int, hz: dict) -> None:
             answer = analyse(rigs[i], modes)
         except ParameterError as err:
             raise RigError.of(i, err) from None
-        except ArithmeticError as err:
-            raise RigError(i, "params", f"the solver cannot handle these parameters ({type(err).__name__})",
-                           "solver_range") from None
         hz[False][i], hz[True][i] = answer.without_cables_hz, answer.with_cables_hz
 
 

@@ -12,14 +12,19 @@ from contextlib import contextmanager
 
 from fastapi import HTTPException
 
-MAX_MODES = 50                   #: modes of /api/frequencies and /api/sweep
+from cablelink.solver.limits import LIMITS
+
+#: the caps the API shares with the solver and the CLI are solver.limits.LIMITS' (one settings object, read from
+#: the environment once); these names keep the API's own words for them
+MAX_MODES = LIMITS.request_modes                 #: modes of /api/frequencies, /api/sweep, a simulation's options
 MAX_SWEEP_POINTS = 2000          #: values of one sweep
 MAX_SWEEP_CELLS = 20000          #: values x modes of one sweep
 MAX_SIM_DURATION_S = 60.0        #: simulated time of /api/simulate
 MAX_SIM_FS_HZ = 5000.0           #: output sample rate of /api/simulate
-MAX_SIM_SAMPLES = 200_000        #: duration x fs
-MIN_SIM_STEP_S = 1e-4            #: the smallest integration step a request may ask for (options.max_step)
-MAX_SIM_STEPS = 20_000           #: duration / max_step: one request's integration steps
+MAX_SIM_SAMPLES = LIMITS.request_samples         #: duration x fs
+MIN_SIM_STEP_S = LIMITS.request_min_step_s       #: the smallest integration step a request may ask for (options.max_step)
+MAX_SIM_STEPS = LIMITS.request_steps             #: duration / max_step: one request's integration steps
+MAX_FRAME_FPS = LIMITS.request_frame_fps         #: options.frame_fps
 MAX_BODY_BYTES = 1_000_000       #: any JSON request body
 MAX_UPLOAD_BYTES = 20_000_000    #: the whole multipart body of /api/calibrate
 MAX_UPLOAD_FILES = 50            #: files of one calibration

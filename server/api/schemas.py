@@ -6,7 +6,9 @@ Here live the shapes, the types and the API's size limits.
 """
 from __future__ import annotations
 
-from typing import Any, Literal, Optional
+import dataclasses
+import json
+from typing import Any, Literal, Optional, get_type_hints
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, create_model
 from pydantic.fields import FieldInfo
@@ -14,8 +16,10 @@ from pydantic.fields import FieldInfo
 from cablelink.solver.frequencies import NONDIMENSIONAL_PARAMETERS, SWEEP_PARAMETERS
 from cablelink.solver.parameter_table import PARAMETERS, ParameterRule, rule_text
 from cablelink.solver.parameters import INF_IS_NONE, MATERIALS
+from cablelink.solver.simulation.options import DRIVES, SimulationOptions
 
-from .limits import (MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ, MAX_SWEEP_CELLS, MAX_SWEEP_POINTS)
+from .limits import (MAX_FRAME_FPS, MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ, MAX_SWEEP_CELLS, MAX_SWEEP_POINTS,
+                     MIN_SIM_STEP_S)
 
 SCENARIO_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 ScenarioName = Field(None, pattern=SCENARIO_PATTERN, description="a shipped scenario name (see GET /api/scenarios); never a path",
@@ -269,6 +273,38 @@ class SweepAnswer(BaseModel):
 # --------------------------------------------------------------------------- simulate
 
 
+#: the request's bounds of the options beyond the simulator's own (a shared server: solver.limits' request caps)
+_OPTION_BOUNDS: dict[str, dict[str, Any]] = {
+    "modes": {"ge": 1, "le": MAX_MODES}, "max_step": {"ge": MIN_SIM_STEP_S}, "frame_fps": {"gt": 0, "le": MAX_FRAME_FPS},
+    "frame_points": {"ge": 2}, "drive": {}, "initial_tip": {"allow_inf_nan": False}}
+
+
+def _option_fields() -> dict[str, Any]:
+    """The fields of :class:`SimulationOptions`, each optional (null or absent: the simulator's default), typed
+    as the dataclass types it, its description the dataclass field's ``doc``."""
+    hints = get_type_hints(SimulationOptions)
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(SimulationOptions):
+        annotation = Literal[DRIVES] if f.name == "drive" else hints[f.name]
+        bounds = dict(_OPTION_BOUNDS.get(f.name, {}))
+        if f.name in ("max_step", "frame_fps"):
+            bounds.setdefault("allow_inf_nan", False)
+        description = f"{f.metadata['doc']}" + (f" (at most {bounds['le']:g} in a request)" if "le" in bounds else "")
+        description += f"; default {json.dumps(f.default)}"
+        out[f.name] = (Optional[annotation], Field(None, description=description, **bounds))
+    return out
+
+
+#: ``options`` of a simulation request: the solver's :class:`SimulationOptions`, typed, unknown names refused
+SimulationOptionsRequest = create_model(
+    "SimulationOptionsRequest", __config__=ConfigDict(extra="forbid", strict=True), **_option_fields())
+
+
+def option_overrides(options: BaseModel) -> dict[str, Any]:
+    """The options a request gave (null: not given)."""
+    return {k: v for k, v in options.model_dump(exclude_unset=True).items() if v is not None}
+
+
 class SimulateRequest(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [
         {"scenario": "tang2021-steel", "duration": 5.0, "fs": 200.0}]})
@@ -279,8 +315,9 @@ class SimulateRequest(BaseModel):
                                       description=f"simulated time [s], at most {MAX_SIM_DURATION_S:g}; default: the scenario's")
     fs: float = Field(200.0, gt=0, le=MAX_SIM_FS_HZ, description=f"output sample rate [Hz], at most {MAX_SIM_FS_HZ:g}")
     zeta: Optional[float] = Field(None, ge=0, lt=1, description="modal damping ratio of every mode; default: the scenario's")
-    options: dict[str, Any] = Field(default_factory=dict,
-                                    description="further keyword arguments of solver.simulation.simulate (numbers, strings, booleans)")
+    options: SimulationOptionsRequest = Field(default_factory=lambda: SimulationOptionsRequest(),
+                                              description="further options of solver.simulation.simulate "
+                                                          "(solver.simulation.options.SimulationOptions)")
 
 
 class SimulateAnswer(BaseModel):

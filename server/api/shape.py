@@ -14,6 +14,7 @@ from cablelink.solver.simulation import scenario_settings
 from ..json_safe import json_safe
 from .deps import off_process, require_finite, rig_of
 from .limits import MAX_SIM_SAMPLES, heavy_job
+from cablelink.solver.limits import check_samples
 from .schemas import ERRORS
 from .schemas_shape import ShapeAnswer, ShapeRequest
 
@@ -35,8 +36,7 @@ def compute(req: ShapeRequest) -> dict:
         raise ParameterError("delta_num", f"{runs_of(req)} simulations (shapers x (2 + delta_num), and 75 per shaper and "
                                           f"the unshaped move for shortest_tolerance_mm) is over the limit {MAX_SHAPE_RUNS}")
     rig = rig_of(req.scenario, req.params.overrides())
-    if req.duration * req.fs > MAX_SIM_SAMPLES:
-        raise ParameterError("fs", f"duration x fs = {req.duration * req.fs:.0f} samples is over the limit {MAX_SIM_SAMPLES}")
+    check_samples(req.duration, req.fs, MAX_SIM_SAMPLES)
     tables = load_scenario(req.scenario, allow_path=False).tables if req.scenario else {}
     man, zeta = scenario_settings(tables, profile=req.profile, move_time=req.move_time,
                                   angle=None if req.angle_deg is None else math.radians(req.angle_deg))

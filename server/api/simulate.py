@@ -8,8 +8,9 @@ from .. import sim_adapter
 from ..reports.simulation import simulation_report
 from ..json_safe import json_safe
 from .deps import documented, off_process, require_finite, rig_of
-from .limits import MAX_MODES, MAX_SIM_SAMPLES, MAX_SIM_STEPS, MIN_SIM_STEP_S, heavy_job
-from .schemas import ERRORS, PAGE_ERRORS, SimulateAnswer, SimulateRequest
+from .limits import MAX_SIM_SAMPLES, MAX_SIM_STEPS, MIN_SIM_STEP_S, heavy_job
+from .schemas import ERRORS, PAGE_ERRORS, SimulateAnswer, SimulateRequest, option_overrides
+from cablelink.solver.limits import check_samples, check_steps
 from cablelink.solver.parameters import ParameterError
 
 router = APIRouter(tags=["simulate"])
@@ -17,23 +18,15 @@ router = APIRouter(tags=["simulate"])
 
 def _run(req: SimulateRequest):
     rig = rig_of(req.scenario, req.params.overrides())
-    if req.duration is not None and req.duration * req.fs > MAX_SIM_SAMPLES:
-        raise ParameterError("fs", f"duration x fs = {req.duration * req.fs:.0f} samples is over the limit {MAX_SIM_SAMPLES}")
-    for key, value in req.options.items():
-        if not isinstance(value, (int, float, str, bool)) or value is None:
-            raise ParameterError(key, "options must be numbers, strings or booleans")
-    if "modes" in req.options and not (isinstance(req.options["modes"], int) and 1 <= req.options["modes"] <= MAX_MODES):
-        raise ParameterError("modes", f"must be an integer from 1 to {MAX_MODES}")
-    if "max_step" in req.options and not (isinstance(req.options["max_step"], (int, float)) and req.options["max_step"] >= MIN_SIM_STEP_S):
-        raise ParameterError("max_step", f"must be >= {MIN_SIM_STEP_S:g} s")
-    if "max_step" in req.options and (req.duration or sim_adapter.DEFAULT_DURATION_S) / req.options["max_step"] > MAX_SIM_STEPS:
-        raise ParameterError("max_step", f"duration / max_step is over the limit of {MAX_SIM_STEPS} steps")
-    if "frame_fps" in req.options and not (isinstance(req.options["frame_fps"], (int, float)) and 0 < req.options["frame_fps"] <= 120):
-        raise ParameterError("frame_fps", "must be from 0 to 120")
-    run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **req.options)
+    options = option_overrides(req.options)        # typed and bounded by the schema (SimulationOptions' fields)
+    duration = sim_adapter.DEFAULT_DURATION_S if req.duration is None else req.duration
+    check_samples(duration, req.fs, MAX_SIM_SAMPLES)
+    if "max_step" in options:
+        check_steps(duration, options["max_step"], MAX_SIM_STEPS, MIN_SIM_STEP_S)
+    run = sim_adapter.simulate(rig, scenario=req.scenario, duration=req.duration, fs=req.fs, zeta=req.zeta, **options)
     r = run.result
-    if r.time_s.size > MAX_SIM_SAMPLES:
-        raise ParameterError("duration", f"{r.time_s.size} samples is over the limit {MAX_SIM_SAMPLES}")
+    if r.time_s.size > MAX_SIM_SAMPLES:      # (duration x fs rounds; the samples themselves are the cap)
+        raise ParameterError("duration", f"{r.time_s.size} samples is over the limit of {MAX_SIM_SAMPLES:.3g}")
     require_finite("simulation", r.time_s, r.theta_rad, r.tip_m, r.d_rtp_m, r.tension1_N, r.tension2_N)
     return run
 

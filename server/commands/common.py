@@ -7,12 +7,14 @@ import tempfile
 from pathlib import Path
 
 from cablelink.solver.parameter_table import PARAMETERS, RULES, rule_text
+from cablelink.solver.errors import check_known
 from cablelink.solver.parameters import MATERIALS, PARAMETER_NAMES, ParameterError, Rig
 from cablelink.solver.scenario import rig_from
 
 from ..json_safe import json_text
 
-_EXTRA = ("material",)
+#: the names ``--set`` takes: the rig's parameters and ``material`` (as the API's ``params``)
+SETTABLE = PARAMETER_NAMES + ("material",)
 
 
 def add_rig_options(parser):
@@ -50,8 +52,7 @@ def parse_sets(sets: list[str]) -> dict:
         if "=" not in item:
             raise ParameterError("--set", f"expected NAME=VALUE, got {item!r}")
         name, text = (s.strip() for s in item.split("=", 1))
-        if name not in PARAMETER_NAMES and name not in _EXTRA:
-            raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES + _EXTRA)})")
+        check_known([name], SETTABLE)
         out[name] = parse_value(name, text)
     return out
 

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from cablelink.solver.frequencies import analyse
-from cablelink.solver.parameters import ParameterError
+from cablelink.solver.limits import LIMITS
 
 from .common import add_json_option, add_rig_options, emit_json, print_hints, rig_of, table
 
@@ -10,14 +10,13 @@ from .common import add_json_option, add_rig_options, emit_json, print_hints, ri
 def add_arguments(p):
     """The options of ``cablelink freq`` (its one-line help is in server/cli.py)."""
     add_rig_options(p)
-    p.add_argument("--modes", type=int, default=5, metavar="N", help="number of modes (1-200, default 5)")
+    p.add_argument("--modes", type=int, default=5, metavar="N", help=f"number of modes (1-{LIMITS.frequency_modes}, default 5)")
     add_json_option(p)
     p.set_defaults(run=run)
 
 
 def check_modes(modes):
-    if not 1 <= modes <= 200:
-        raise ParameterError("--modes", f"must be from 1 to 200, got {modes}")
+    LIMITS.check_modes("--modes", modes, LIMITS.frequency_modes)
 
 
 def run(args) -> int:

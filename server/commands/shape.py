@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cablelink.solver.limits import LIMITS, check_samples
 from cablelink.solver.manoeuvre import PROFILES
 from cablelink.solver.parameters import ParameterError
 from cablelink.solver.shaping import SHAPERS, sensitivity_rows, study
@@ -21,7 +22,8 @@ def add_arguments(p):
     add_rig_options(p)
     add_shaper_options(p, metavar="LIST", default=",".join(SHAPERS),
                        help_kind=f"shapers, separated by commas ({', '.join(SHAPERS)}; default all)")
-    p.add_argument("--modes", type=int, default=8, metavar="N", help="modes of the simulation model (1-60, default 8)")
+    p.add_argument("--modes", type=int, default=8, metavar="N",
+                   help=f"modes of the simulation model (1-{LIMITS.model_modes}, default 8)")
     p.add_argument("--profile", metavar="NAME", help=f"hub profile ({', '.join(PROFILES)}; default: the scenario's, else quintic)")
     p.add_argument("--angle", type=float, metavar="DEG", help="hub rotation [deg] (default: the scenario's, else 90)")
     p.add_argument("--move-time", type=float, metavar="S", help="duration of the profile [s] (default: the scenario's, else 1)")
@@ -57,10 +59,10 @@ def run(args) -> int:
         _finite(name, getattr(args, name))
     if not args.duration > 0:
         raise ParameterError("duration", f"must be > 0, got {args.duration:g}")
-    if not args.fs > 0 or args.duration * args.fs > 2e6:
-        raise ParameterError("fs", f"must be > 0 and leave at most 2e6 samples, got {args.fs:g}")
-    if not 1 <= args.modes <= 60:
-        raise ParameterError("modes", f"must be from 1 to 60, got {args.modes}")
+    if not args.fs > 0:
+        raise ParameterError("fs", f"must be > 0, got {args.fs:g}")
+    check_samples(args.duration, args.fs, LIMITS.sweep_run_samples)     # each of the sweep's many runs
+    LIMITS.check_modes("modes", args.modes, LIMITS.model_modes)
     if not 0 <= args.delta_max < 100:
         raise ParameterError("delta_max", f"must be from 0 to below 100 %, got {args.delta_max:g}")
     if not 1 <= args.delta_num <= MAX_DELTA_NUM:

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import math
 
+from cablelink.solver.limits import LIMITS, check_samples
 from cablelink.solver.manoeuvre import PROFILES
 from cablelink.solver.parameters import ParameterError, check_number
 from cablelink.solver.scenario import load_scenario
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, SHAPERS, compare, design_shaper
 from cablelink.solver.simulation import DEFAULT_ZETA, scenario_settings, simulate
+from cablelink.solver.simulation.options import SimulationOptions
 
 from .common import add_json_option, add_rig_options, emit_json, print_hints, rig_of, table, write_atomic
 
@@ -17,7 +19,7 @@ def add_arguments(p):
     add_rig_options(p)
     p.add_argument("--duration", type=float, default=6.0, metavar="T", help="simulated time [s] (default 6)")
     p.add_argument("--fs", type=float, default=1000.0, metavar="HZ", help="output sample rate [Hz] (default 1000)")
-    p.add_argument("--modes", type=int, default=8, metavar="N", help="number of modes (1-60, default 8)")
+    p.add_argument("--modes", type=int, default=8, metavar="N", help=f"number of modes (1-{LIMITS.model_modes}, default 8)")
     p.add_argument("--profile", choices=None, metavar="NAME", help=f"hub profile ({', '.join(PROFILES)}; default: the scenario's, else quintic)")
     p.add_argument("--angle", type=float, metavar="DEG", help="hub rotation [deg] (default: the scenario's, else 90)")
     p.add_argument("--move-time", type=float, metavar="S", help="duration of the hub motion [s] (default: the scenario's, else 1)")
@@ -87,15 +89,12 @@ def run(args) -> int:
         raise ParameterError("duration", f"must be > 0, got {args.duration:g}")
     if not args.fs > 0:
         raise ParameterError("fs", f"must be > 0, got {args.fs:g}")
-    if not 1 <= args.modes <= 60:
-        raise ParameterError("modes", f"must be from 1 to 60, got {args.modes}")
-    if args.duration * args.fs > 2e7:
-        raise ParameterError("fs", f"duration x fs = {args.duration * args.fs:.3g} samples is too many (max 2e7)")
+    check_samples(args.duration, args.fs, LIMITS.run_samples)     # before a shaper is designed (the solver's cap)
+    options = SimulationOptions(modes=args.modes, axial_softening=not args.no_axial_softening,
+                                centrifugal=args.centrifugal, drive=args.drive, max_step=args.max_step)
     rig = rig_of(args)
     man, zeta = manoeuvre_and_zeta(args)
-    sim = dict(duration=args.duration, fs=args.fs, modes=args.modes, zeta=zeta,
-               axial_softening=not args.no_axial_softening, centrifugal=args.centrifugal, drive=args.drive,
-               max_step=args.max_step)
+    sim = dict(options.keywords(), duration=args.duration, fs=args.fs, zeta=zeta)
     shaped = None
     if args.shaper is not None:
         shaper = design_shaper(rig, args.shaper, args.shaper_modes, zeta=zeta, tolerance=shaper_tolerance(args),

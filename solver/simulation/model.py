@@ -56,8 +56,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..limits import LIMITS
 from ..mode_shapes import mode_shapes, refuse_located_effects
-from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
+from ..parameters import Rig, rig_tip_spring_and_axial_load
 from .cables import cable_arrays, cable_energy, linearised_spring, rest_length
 from .damping import DEFAULT_ZETA, zeta_array
 from .products import mm
@@ -87,10 +88,7 @@ class ModalModel:
 
     def __init__(self, rig: Rig, modes: int = 8, *, zeta=DEFAULT_ZETA, axial_softening: bool = True,
                  centrifugal: bool = False, rotating_frame: bool = True, foreshortening: bool = False):
-        if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)):
-            raise ParameterError("modes", f"must be an integer, got {modes!r}")
-        if not 1 <= int(modes) <= 60:
-            raise ParameterError("modes", f"must be from 1 to 60, got {modes}")
+        LIMITS.check_modes("modes", modes, LIMITS.model_modes)
         n = self.n = int(modes)
         self.rig = rig
         self.foreshortening = bool(foreshortening)

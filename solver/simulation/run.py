@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ..limits import LIMITS, check_samples, check_steps
 from ..frames import to_fixed
 from ..manoeuvre import HubMotion, Manoeuvre
 from ..parameters import ParameterError, Rig, inert_cables_hint, without_inert_cables
@@ -114,15 +115,13 @@ def simulate(rig: Rig, *, duration: float = 6.0, fs: float = 1000.0, modes: int 
     frame_fps = check_positive("frame_fps", frame_fps)
     if isinstance(frame_points, bool) or not isinstance(frame_points, (int, np.integer)) or frame_points < 2:
         raise ParameterError("frame_points", f"must be an integer >= 2, got {frame_points!r}")
-    if duration * fs > 5e7:
-        raise ParameterError("fs", f"{duration * fs:.3g} output samples is too many")
+    check_samples(duration, fs, LIMITS.run_samples)
     if manoeuvre is None:
         manoeuvre = Manoeuvre() if profile is None else Manoeuvre(profile=profile)
     elif profile is not None:
         manoeuvre = Manoeuvre(**{**manoeuvre.to_dict(), "profile": profile})
     h = DEFAULT_STEP if max_step is None else check_positive("max_step", max_step)
-    if h < 1e-6 or duration / h > 5e7:
-        raise ParameterError("max_step", f"must be >= 1e-06 s and leave at most 5e7 steps, got {h:g}")
+    check_steps(duration, h, LIMITS.run_steps, LIMITS.min_step_s)
     if drive not in ("angle", "torque"):
         raise ParameterError("drive", f"must be 'angle' or 'torque', got {drive!r}")
     inert = inert_cables_hint(rig if model is None else model.rig)

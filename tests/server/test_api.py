@@ -70,13 +70,13 @@ def test_same_answer_as_cli(client, tmp_path):
 
 
 @pytest.mark.parametrize("body, field, words", [
-    ({"params": {"k": -1}}, "k", "greater than or equal to 0"),
-    ({"params": {"EI": 0}}, "EI", "greater than"),
+    ({"params": {"k": -1}}, "k", "must be >= 0, got -1"),       # the solver's (and the CLI's) words
+    ({"params": {"EI": 0}}, "EI", "must be > 0, got 0"),
     ({"params": {"T0": 6.0}}, "T0", "buckl"),
-    ({"params": {"k_hub": -3}}, "k_hub", "greater than"),
-    ({"params": {"L": 1e308, "rho": 1e-300}}, "L", "less than"),
+    ({"params": {"k_hub": -3}}, "k_hub", "must be > 0, got -3"),
+    ({"params": {"L": 1e308, "rho": 1e-300}}, "L", "must be from 0.001 to 100 in an API request"),
     ({"params": {"material": "wood"}}, "material", "'steel', 'copper' or 'aluminium'"),
-    ({"params": {"kk": 1}}, "kk", "not permitted"),
+    ({"params": {"kk": 1}}, "kk", "unknown parameter 'kk' (did you mean k? known: EI,"),   # the CLI's words
     ({"params": {"k": "soft"}}, "k", "valid number"),
     ({"modes": 0}, "modes", "greater than or equal to 1"),
     ({"modes": limits.MAX_MODES + 1}, "modes", f"less than or equal to {limits.MAX_MODES}"),

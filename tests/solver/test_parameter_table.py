@@ -1,8 +1,8 @@
 """The one table of parameter rules (solver/parameter_table.py): the docs' table is generated from it, and the rig
-validates what it says.
+validates what it says; the limits' table likewise (solver/limits.py).
 
-docs/conventions.md's "Parameters" table is :func:`markdown_table` between its markers; after an intended change
-of the table, one command rewrites it there::
+docs/conventions.md's "Parameters" table is :func:`markdown_table` between its markers, its "Limits" table
+:func:`solver.limits.markdown_table`; after an intended change, one command rewrites both there::
 
     .venv/bin/python tests/solver/test_parameter_table.py --write
 """
@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from cablelink.solver import limits
 from cablelink.solver.parameter_table import DOCS_BEGIN, DOCS_END, PARAMETERS, markdown_table
 from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, Rig
 
@@ -22,9 +23,9 @@ ROOT = Path(__file__).resolve().parents[2]
 CONVENTIONS = ROOT / "docs" / "conventions.md"
 
 
-def _docs_block(text: str) -> str:
-    start, end = text.index(DOCS_BEGIN), text.index(DOCS_END) + len(DOCS_END)
-    return text[start:end]
+def _docs_block(text: str, begin: str = DOCS_BEGIN, end: str = DOCS_END) -> str:
+    start, stop = text.index(begin), text.index(end) + len(end)
+    return text[start:stop]
 
 
 def test_conventions_table_is_the_generated_one():
@@ -32,6 +33,13 @@ def test_conventions_table_is_the_generated_one():
     assert text.count(DOCS_BEGIN) == 1 and text.count(DOCS_END) == 1
     assert _docs_block(text) == markdown_table(), \
         "docs/conventions.md's parameter table is not the table's: run tests/solver/test_parameter_table.py --write"
+
+
+def test_conventions_limits_table_is_the_generated_one():
+    text = CONVENTIONS.read_text()
+    assert text.count(limits.DOCS_BEGIN) == 1 and text.count(limits.DOCS_END) == 1
+    assert _docs_block(text, limits.DOCS_BEGIN, limits.DOCS_END) == limits.markdown_table(), \
+        "docs/conventions.md's limits table is not solver/limits.py's: run tests/solver/test_parameter_table.py --write"
 
 
 def test_every_rig_parameter_is_in_the_docs_table_once():
@@ -88,12 +96,14 @@ def test_switch_refuses_a_number():
 
 def _write() -> None:
     text = CONVENTIONS.read_text()
-    CONVENTIONS.write_text(text.replace(_docs_block(text), markdown_table()))
-    print(f"wrote the parameter table into {CONVENTIONS}")
+    text = text.replace(_docs_block(text), markdown_table())
+    text = text.replace(_docs_block(text, limits.DOCS_BEGIN, limits.DOCS_END), limits.markdown_table())
+    CONVENTIONS.write_text(text)
+    print(f"wrote the parameter and limits tables into {CONVENTIONS}")
 
 
 if __name__ == "__main__":
     if sys.argv[1:] == ["--write"]:
         _write()
     else:
-        sys.exit("usage: test_parameter_table.py --write   (regenerates docs/conventions.md's parameter table)")
+        sys.exit("usage: test_parameter_table.py --write   (regenerates docs/conventions.md's parameter and limits tables)")

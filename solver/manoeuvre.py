@@ -24,6 +24,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from .limits import LIMITS
 from .parameters import ParameterError, check_number
 
 __all__ = ["HubMotion", "Manoeuvre", "PROFILES", "manoeuvre_from_table"]
@@ -82,6 +83,9 @@ class Manoeuvre:
             raise ParameterError("profile", f"unknown profile {self.profile!r} (known: {', '.join(PROFILES)})")
         object.__setattr__(self, "angle", check_number("angle", self.angle))
         object.__setattr__(self, "move_time", check_number("move_time", self.move_time, positive=True))
+        if self.move_time < LIMITS.min_step_s:      # (5e-324 s: t / move_time overflows)
+            raise ParameterError("move_time", f"must be at least {LIMITS.min_step_s:g} s (the smallest integration "
+                                              f"step), got {self.move_time:g}")
         object.__setattr__(self, "start", check_number("start", self.start))
         object.__setattr__(self, "start_angle", check_number("start_angle", self.start_angle))
 

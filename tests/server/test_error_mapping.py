@@ -141,3 +141,11 @@ def test_a_shaping_study_of_a_zero_move_is_refused_not_a_500(client):
     r = client.post("/api/shape", json={"angle_deg": 0.0, "delta_num": 3, "duration": 6.0, "fs": 100.0})
     assert r.status_code == 422, r.text
     assert [d["field"] for d in r.json()["detail"]] == ["angle"] and "no residual vibration" in r.text
+
+
+def test_a_move_shorter_than_the_smallest_step_is_refused_not_a_500(client):
+    """Found by the fuzz run: a move time of 5e-324 s (schema-valid, > 0) overflowed t / move_time into a
+    ZeroDivisionError, once a 422 "cannot handle"; now the manoeuvre refuses it, naming move_time."""
+    r = client.post("/api/shape", json={"move_time": 5e-324, "delta_num": 3})
+    assert r.status_code == 422, r.text
+    assert [d["field"] for d in r.json()["detail"]] == ["move_time"]

@@ -6,6 +6,7 @@ import sys
 
 from cablelink.solver.calibration import DEFAULT_MODEL_FLOOR_PCT, EFFECT_NAMES, MATCH_TOL, calibrate, check_model_floor
 from cablelink.solver.calibration import measured_records
+from cablelink.solver.errors import check_known
 from cablelink.solver.parameters import ParameterError
 from cablelink.solver.records import load_manifest
 
@@ -36,9 +37,7 @@ def parse_effects(text: str):
     names = [t.strip() for t in text.split(",") if t.strip()]
     if not names:
         raise ParameterError("--effects", "empty list of effects")
-    for n in names:
-        if n not in EFFECT_NAMES:
-            raise ParameterError("--effects", f"unknown effect {n!r} (known: auto, {', '.join(EFFECT_NAMES)})")
+    check_known(names, EFFECT_NAMES, what="effect", field_of=lambda _: "--effects")     # before any record is read
     return names
 
 

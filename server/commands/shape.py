@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cablelink.solver.errors import check_known
 from cablelink.solver.limits import LIMITS, check_samples
 from cablelink.solver.manoeuvre import PROFILES
 from cablelink.solver.parameters import ParameterError
@@ -48,9 +49,7 @@ def _kinds(text: str) -> list:
     kinds = [k.strip().lower() for k in text.split(",") if k.strip()]
     if not kinds:
         raise ParameterError("shaper", "give at least one shaper")
-    for k in kinds:
-        if k not in SHAPERS:
-            raise ParameterError("shaper", f"unknown shaper {k!r} (known: {', '.join(SHAPERS)})")
+    check_known(kinds, SHAPERS, what="shaper", field_of=lambda _: "shaper")
     return list(dict.fromkeys(kinds))
 
 

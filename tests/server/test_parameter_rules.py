@@ -62,9 +62,17 @@ def test_cli_refuses_by_the_tables_rule(capsys):
     assert capsys.readouterr().err.strip() == "cablelink: error: D: must be >= 0, got -1"
 
 
-def test_sliders_have_the_tables_range():
-    """The explorer's linear rig sliders: the table's range holds the default it starts at."""
-    for name in ("k", "T0", "mp", "D", "Jp", "e"):
-        rule = RULES[name]
-        assert rule.slider is not None and rule.slider.low <= rule.default <= rule.slider.high, name
-        assert rule.slider.step > 0 and rule.request_range[0] <= rule.slider.low < rule.slider.high <= rule.request_range[1]
+def test_explorer_sliders_have_the_tables_labels_and_ranges():
+    """The explorer's linear rig sliders, as a real ClientExplorer builds them: the table's label, range and step,
+    starting at Table 1's value (T0 and e at 0)."""
+    from test_scene_logic import _explorer       # (tests/server is on the path: prepend import mode)
+
+    server, e = _explorer()
+    try:
+        for widget, name in (("w_k", "k"), ("w_T0", "T0"), ("w_mp", "mp"), ("w_D", "D"), ("w_Jp", "Jp"), ("w_e", "e")):
+            rule, slider = RULES[name], getattr(e, widget)
+            assert slider.label == rule.label, name
+            assert (slider.min, slider.max, slider.step) == (rule.slider.low, rule.slider.high, rule.slider.step), name
+            assert slider.value == rule.default, name
+    finally:
+        server.stop()

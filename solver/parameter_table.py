@@ -131,8 +131,10 @@ def rule_text(rule: ParameterRule, *, brief: bool = False) -> str:
     """The domain as the docs and the API's descriptions write it: ``> 0``, ``>= 0``, ``0 <= s_m <= L``,
     ``true or false``; ``inf`` = what it means when allowed; ``any finite`` without bounds; then the note.
     ``brief`` (a command's help): the domain alone, ``or inf (clamped)`` where inf is allowed."""
-    if not rule.is_number:
+    if rule.kind is bool:
         return "true or false"
+    if not rule.is_number:              # a structured field (a list of stations): its note says its rule
+        return rule.note
     if rule.within_link:
         text = f"0 <= {rule.name} <= L"
     elif rule.lower is not None:

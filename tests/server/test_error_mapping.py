@@ -12,6 +12,7 @@ from cablelink.server.app import create_app
 from cablelink.server.cli import main
 from cablelink.solver.errors import ParameterError, refusal
 from cablelink.solver.frequencies import analyse
+from cablelink.solver.frequency_equation import SolverError
 from cablelink.solver.limits import LIMITS, Limits
 from cablelink.solver.parameters import PARAMETER_NAMES, Rig
 from cablelink.solver.simulation import simulate
@@ -30,6 +31,8 @@ def planted_client():
     def planted(kind: str):
         if kind == "parameter":
             raise ParameterError("k", "planted refusal")
+        if kind == "solver":
+            raise SolverError("params", "planted: cannot be solved to full precision")
         raise PLANTED[kind]
 
     app.add_api_route("/api/planted/{kind}", planted, methods=["GET"])
@@ -51,6 +54,14 @@ def test_parameter_error_is_a_422_naming_the_field(planted_client):
     r = planted_client.get("/api/planted/parameter")
     assert r.status_code == 422
     assert r.json()["detail"][0]["field"] == "k" and r.json()["detail"][0]["msg"] == "k: planted refusal"
+
+
+def test_solver_error_keeps_its_documented_422_type(planted_client):
+    """docs/api.md: ``solver_range`` (field ``params``) when the solver cannot resolve an extreme but valid rig."""
+    r = planted_client.get("/api/planted/solver")
+    assert r.status_code == 422
+    item = r.json()["detail"][0]
+    assert (item["type"], item["field"], item["loc"]) == ("solver_range", "params", ["body", "params"])
 
 
 def test_cli_internal_error_is_exit_1_one_line_traceback_only_with_debug(monkeypatch, capsys):

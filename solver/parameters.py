@@ -88,6 +88,8 @@ def check_rule(rule: ParameterRule, value):
         if not isinstance(value, bool):
             raise ParameterError(rule.name, f"must be true or false, got {value!r}")
         return value
+    if not rule.is_number:          # a structured field (a list of stations) is checked by its own type
+        return value
     value = check_number(rule.name, value, allow_inf=rule.infinite is not None)
     if rule.lower is not None and not (value > rule.lower if rule.lower_open else value >= rule.lower):
         raise ParameterError(rule.name, f"must be {'>' if rule.lower_open else '>='} {rule.lower:g}, got {value:g}")
@@ -156,7 +158,9 @@ class Rig:
         ``s_k == s_m`` the hinge is on the hub side of the point mass.
 
     The physics of a station and the solver of a link with located effects
-    are in :mod:`solver.link_layout` and :mod:`solver.segmented`.
+    are in :mod:`solver.link_layout` and :mod:`solver.segmented`. Each field's unit, domain and default are
+    written once, in :data:`solver.parameter_table.PARAMETERS` (docs/conventions.md's table is generated
+    from it); :func:`check_rule` applies them.
     """
 
     # the defaults are Table 1's, from the one table of rules (solver.parameter_table)

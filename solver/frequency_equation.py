@@ -54,6 +54,7 @@ import numpy as np
 from .beam_column import (Groups, _basis, _basis_table, _hub_weights, _root_coefficients,  # noqa: F401
                           beam_column_wavenumbers, determinant, determinant_function, determinant_scalar, groups_of,
                           scalar_groups, tip_conditions, wavenumbers)
+from .limits import LIMITS
 from .parameters import ParameterError
 from .wittrick_williams import (_EPS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, _count_point,  # noqa: F401
                                 _element_rows, _element_stiffness, _element_stiffness_scalar, _eliminate,
@@ -66,7 +67,7 @@ __all__ = [
     "beam_column_wavenumbers", "determinant_function", "determinant_scalar", "tip_conditions", "P_CLAMPED_PINNED",
 ]
 
-EIGEN_MODES_MAX = 200
+EIGEN_MODES_MAX = LIMITS.frequency_modes     # (solver.limits: also `cablelink freq --modes`)
 
 
 class BucklingError(ParameterError):

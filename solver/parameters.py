@@ -13,16 +13,17 @@ import math
 import numpy as np
 from dataclasses import dataclass, fields
 
-from .errors import ParameterError
-from .stations import FLAT_VIEW, StationKind, station_from_dict
+from .errors import ParameterError, check_known
+from .parameter_table import PARAMETERS, RULES, ParameterRule
+from .stations import StationKind, station_from_dict
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
     "PAPER_RIG", "with_material", "material_scaled", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
-    "rig_tip_spring_and_axial_load", "check_number", "paper_EI", "paper_modulus", "paper_material",
-    "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "hub_group", "axial_group",
-    "taut_cables_spring", "cables_taut_count", "physical_of_group", "GROUP_PARAMETER",
+    "rig_tip_spring_and_axial_load", "check_number", "check_rule", "PARAMETERS", "RULES", "paper_EI", "paper_modulus",
+    "paper_material", "cable_taut", "inert_cables_hint", "mass_group", "inertia_group", "stiffness_group", "hub_group",
+    "axial_group", "taut_cables_spring", "cables_taut_count", "physical_of_group", "GROUP_PARAMETER",
 ]
 
 
@@ -86,6 +87,21 @@ def check_number(name, value, *, positive=False, nonnegative=False, allow_inf=Fa
         raise ParameterError(name, f"must be > 0, got {value:g}")
     if nonnegative and not value >= 0:
         raise ParameterError(name, f"must be >= 0, got {value:g}")
+    return value
+
+
+def check_rule(rule: ParameterRule, value):
+    """``value`` checked against its rule of :data:`solver.parameter_table.PARAMETERS` (a float, or the bool of
+    a switch), or a ParameterError naming the parameter. The station's ``<= L`` is the rig's (it needs L)."""
+    if rule.kind is bool:
+        if not isinstance(value, bool):
+            raise ParameterError(rule.name, f"must be true or false, got {value!r}")
+        return value
+    if not rule.is_number:          # a structured field (a list of stations) is checked by its own type
+        return value
+    value = check_number(rule.name, value, allow_inf=rule.infinite is not None)
+    if rule.lower is not None and not (value > rule.lower if rule.lower_open else value >= rule.lower):
+        raise ParameterError(rule.name, f"must be {'>' if rule.lower_open else '>='} {rule.lower:g}, got {value:g}")
     return value
 
 
@@ -165,39 +181,36 @@ class Rig:
         and TOML forms that exist); a list of tables ``{kind = ..., s = ...}`` is read too.
 
     The physics of a station and the solver of a link with located effects
-    are in :mod:`solver.link_layout` and :mod:`solver.segmented`.
+    are in :mod:`solver.link_layout` and :mod:`solver.segmented`. Each field's unit, domain and default are
+    written once, in :data:`solver.parameter_table.PARAMETERS` (docs/conventions.md's table is generated
+    from it); :func:`check_rule` applies them.
     """
 
-    EI: float = 0.1775
-    rho: float = 0.164
-    L: float = 0.6
-    mp: float = 0.01
-    Jp: float = 3.537e-3
-    D: float = 0.1
-    k: float = 3700.0
-    Jm: float = 1e-4
-    cables: bool = True
-    k_hub: float = math.inf
-    T0: float = 0.0
-    e: float = 0.0
-    m_s: float = 0.0
-    J_s: float = 0.0
-    s_m: float = 0.0
-    k_s: float = math.inf
-    s_k: float = 0.0
+    # the defaults are Table 1's, from the one table of rules (solver.parameter_table)
+    EI: float = RULES["EI"].default
+    rho: float = RULES["rho"].default
+    L: float = RULES["L"].default
+    mp: float = RULES["mp"].default
+    Jp: float = RULES["Jp"].default
+    D: float = RULES["D"].default
+    k: float = RULES["k"].default
+    Jm: float = RULES["Jm"].default
+    cables: bool = RULES["cables"].default
+    k_hub: float = RULES["k_hub"].default
+    T0: float = RULES["T0"].default
+    e: float = RULES["e"].default
+    m_s: float = RULES["m_s"].default
+    J_s: float = RULES["J_s"].default
+    s_m: float = RULES["s_m"].default
+    k_s: float = RULES["k_s"].default
+    s_k: float = RULES["s_k"].default
+    #: any further located effects (solver.stations), each checked by its kind's rules
     stations: tuple = ()
 
     def __post_init__(self):
         for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "stations":
-                continue
-            if f.name == "cables":
-                if not isinstance(value, bool):
-                    raise ParameterError("cables", f"must be true or false, got {value!r}")
-                continue
-            rule = _RULES[f.name]
-            object.__setattr__(self, f.name, check_number(f.name, value, **rule))
+            if f.name != "stations":        # checked last, by its kinds (below)
+                object.__setattr__(self, f.name, check_rule(RULES[f.name], getattr(self, f.name)))
         scaled = {
             "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: mass_group(self.mp, self.rho, self.L),
             "Jp": lambda: inertia_group(self.Jp, self.rho, self.L), "k": lambda: stiffness_group(self.k, self.L, self.EI),
@@ -211,7 +224,7 @@ class Rig:
             if not (math.isfinite(value) and (value > 0 or name != "L")):
                 raise ParameterError(name, f"{getattr(self, name):g} is out of range with EI = {self.EI:g}, "
                                            f"rho = {self.rho:g}, L = {self.L:g} (the scaled problem overflows)")
-        for station in ("s_m", "s_k"):
+        for station in (r.name for r in PARAMETERS if r.within_link):
             s = getattr(self, station)
             if not 0.0 <= s <= self.L:
                 raise ParameterError(station, f"must be within the link, 0 <= {station} <= L = {self.L:g} m, got {s:g}")
@@ -265,9 +278,7 @@ class Rig:
 
     def replace(self, **changes) -> "Rig":
         """A copy with ``changes`` applied; unknown names raise ParameterError."""
-        for name in changes:
-            if name not in PARAMETER_NAMES and name != "stations":
-                raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES)})")
+        check_known((name for name in changes if name != "stations"), PARAMETER_NAMES)
         return dataclasses.replace(self, **changes)
 
     @property
@@ -297,23 +308,14 @@ class Rig:
         return (base or cls()).replace(**values)
 
 
-#: stiffnesses whose infinite value (rigid) is ``None`` in JSON
 #: parameters whose infinite value (None in JSON, "inf" in a manifest) means "absent": a clamped hub, an intact link
-INF_IS_NONE = ("k_hub", "k_s")
+INF_IS_NONE: tuple[str, ...] = tuple(r.name for r in PARAMETERS if r.infinite)
 
 
 #: smallest hub stiffness, as k_hub L/EI: the rigid-body mode of a softer hub has lam below 1e-4,
 #: where the frequency determinant loses its digits
 HUB_STIFFNESS_MIN = 1e-15
 
-_RULES = {
-    "EI": dict(positive=True), "rho": dict(positive=True), "L": dict(positive=True),
-    "mp": dict(nonnegative=True), "Jp": dict(nonnegative=True), "D": dict(nonnegative=True),
-    "k": dict(nonnegative=True), "Jm": dict(nonnegative=True),
-    "k_hub": dict(positive=True, allow_inf=True), "T0": dict(nonnegative=True), "e": dict(),
-    # the flat view's rules are its station kinds' (solver.stations)
-    **{flat: kind.rule(field).number for flat, (kind, field) in FLAT_VIEW.items()},
-}
 #: the scalar parameters (every field but the list of ``stations``)
 PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig) if f.name != "stations")
 
@@ -413,13 +415,13 @@ def cables_taut_count(cables, T0):
 
 
 def tip_spring_and_axial_load(cables, k, D, L, T0):
-    """Transverse tip spring K_tip [N/m] and link compression P [N] of the cables.
+    """Transverse tip spring k_tip [N/m] and link compression P [N] of the cables.
 
     Without cables both are 0. With ``T0 = 0`` one cable is taut at a time and
     the spring is Eq. 6 with no axial load. With ``T0 > 0`` both cables stay
     taut for small motion (``cable_pretension``, CONVENTIONS.md)::
 
-        K_tip = 2 (k D^2/l^2 + T0 L^2/l^3),   P = 2 T0 L / l,   l = sqrt(D^2 + L^2).
+        k_tip = 2 (k D^2/l^2 + T0 L^2/l^3),   P = 2 T0 L / l,   l = sqrt(D^2 + L^2).
 
     The limit T0 -> 0+ doubles the spring of T0 = 0: a real discontinuity of
     the *linear* frequencies (with T0 tiny the second cable slackens at tiny
@@ -438,7 +440,7 @@ def tip_spring_and_axial_load(cables, k, D, L, T0):
 def cables_inert(rig: Rig) -> bool:
     """True when the rig's cables are on but do nothing: no stiffness (k = 0) or no lever (D = 0), and no pretension.
 
-    Then the cables give no tip spring and no compression (:func:`tip_spring_and_axial_load`: K_tip = k D^2/l^2
+    Then the cables give no tip spring and no compression (:func:`tip_spring_and_axial_load`: k_tip = k D^2/l^2
     = 0 and P = 0 at T0 = 0), so the rig is the same as with the cables off (its frequencies are; the simulator's
     nonlinear cable law along the link, D = 0, only adds a compression of second order that feeds flutter, which the
     linear model does not have). With T0 > 0 the pretension alone stiffens the tip (2 T0 L^2/l^3): not inert.

@@ -6,18 +6,23 @@ import sys
 import tempfile
 from pathlib import Path
 
-from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, Rig
+from cablelink.solver.parameter_table import PARAMETERS, RULES, rule_text
+from cablelink.solver.errors import check_known
+from cablelink.solver.parameters import MATERIALS, PARAMETER_NAMES, ParameterError, Rig
 from cablelink.solver.scenario import rig_from
 
 from ..json_safe import json_text
 
-_EXTRA = ("material",)
+#: the names ``--set`` takes: the rig's parameters and ``material`` (as the API's ``params``)
+SETTABLE = PARAMETER_NAMES + ("material",)
 
 
 def add_rig_options(parser):
     parser.add_argument("--scenario", "-s", metavar="S", help="scenario name (scenarios/) or TOML path")
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
-                        help=f"override a parameter ({', '.join(PARAMETER_NAMES)}, material)")
+                        help="override a parameter (docs/conventions.md): "
+                             + "; ".join(f"{r.label} {rule_text(r, brief=True)}" for r in PARAMETERS)
+                             + f"; material ({', '.join(MATERIALS)})")
 
 
 def add_json_option(parser):
@@ -25,7 +30,7 @@ def add_json_option(parser):
 
 
 def parse_value(name: str, text: str):
-    if name == "cables":
+    if name in RULES and RULES[name].kind is bool:
         low = text.strip().lower()
         if low in ("1", "true", "yes", "on"):
             return True
@@ -47,8 +52,7 @@ def parse_sets(sets: list[str]) -> dict:
         if "=" not in item:
             raise ParameterError("--set", f"expected NAME=VALUE, got {item!r}")
         name, text = (s.strip() for s in item.split("=", 1))
-        if name not in PARAMETER_NAMES and name not in _EXTRA:
-            raise ParameterError(name, f"unknown parameter (known: {', '.join(PARAMETER_NAMES + _EXTRA)})")
+        check_known([name], SETTABLE)
         out[name] = parse_value(name, text)
     return out
 

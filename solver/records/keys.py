@@ -2,11 +2,11 @@
 window, band and quantity against its samples, the instrument's rails, a list of frequencies."""
 from __future__ import annotations
 
-import difflib
 import math
 
 import numpy as np
 
+from ..errors import unknown_name
 from ..parameters import INF_IS_NONE, PARAMETER_NAMES, ParameterError, Rig, check_number
 from ..stations import stations_from_list
 from .record import DEFAULT_LIST_SE_PCT, MAX_MODES_LIMIT, RECORD_QUANTITIES, Record
@@ -21,12 +21,9 @@ MIN_WINDOW_SAMPLES = 16
 
 
 def unknown_parameter(where: str, key: str, known) -> ParameterError:
-    """The refusal of an unknown parameter, with the nearest known name when one is near."""
-    lower = {k.lower(): k for k in known}
-    near = [lower[key.lower()]] if key.lower() in lower else \
-        [lower[m] for m in difflib.get_close_matches(key.lower(), list(lower), n=1, cutoff=0.6)]
-    hint = f"did you mean {near[0]}? " if near else ""
-    return ParameterError(where, f"unknown parameter {key!r} ({hint}known: {', '.join(known)})")
+    """The refusal of an unknown parameter, with the nearest known name when one is near (the one checker's
+    words, :func:`solver.errors.unknown_name`)."""
+    return unknown_name(where, key, known)
 
 
 def check_params(table, where: str, allow_cables: bool = False) -> dict:

@@ -92,9 +92,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..limits import LIMITS
 from ..link_layout import LinkLayout, check_layout_matches, layout_of
 from ..mode_shapes import mode_shapes
-from ..parameters import ParameterError, Rig, rig_tip_spring_and_axial_load
+from ..parameters import Rig, rig_tip_spring_and_axial_load
 from ..segmented import layout_mode_shapes
 from .cables import cable_arrays, cable_energy, linearised_spring, rest_length
 from .damping import DEFAULT_ZETA, zeta_array
@@ -177,10 +178,7 @@ class ModalModel:
     def __init__(self, rig: Rig, modes: int = 8, *, zeta=DEFAULT_ZETA, axial_softening: bool = True,
                  centrifugal: bool = False, rotating_frame: bool = True, foreshortening: bool = False,
                  layout: LinkLayout | None = None):
-        if isinstance(modes, bool) or not isinstance(modes, (int, np.integer)):
-            raise ParameterError("modes", f"must be an integer, got {modes!r}")
-        if not 1 <= int(modes) <= 60:
-            raise ParameterError("modes", f"must be from 1 to 60, got {modes}")
+        LIMITS.check_modes("modes", modes, LIMITS.model_modes)
         n = self.n = int(modes)
         self.rig = rig
         self.foreshortening = bool(foreshortening)

@@ -14,6 +14,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from .stations import FLAT_VIEW
+
 __all__ = ["ParameterRule", "Slider", "PARAMETERS", "RULES", "rule_text", "markdown_table",
            "DOCS_BEGIN", "DOCS_END"]
 
@@ -88,6 +90,22 @@ def _p(name, unit, meaning, default, **rule) -> ParameterRule:
     return ParameterRule(name, unit, meaning, default, **rule)
 
 
+def _flat(name, meaning, infinite: str | None = None, **request) -> ParameterRule:
+    """A field of the flat view (the rig's first point mass and first hinge, :data:`solver.stations.FLAT_VIEW`):
+    its unit, default and domain are its station kind's field's (:class:`solver.stations.FieldRule`), written
+    there once; only the meaning as a rig parameter, what ``inf`` means and the API's request range are said
+    here."""
+    kind, field = FLAT_VIEW[name]
+    rule = kind.rule(field)
+    number = rule.number
+    if bool(number.get("allow_inf")) != (infinite is not None):
+        raise TypeError(f"{name}: say what inf means exactly when its kind's field allows it")
+    bounded = number.get("positive") or number.get("nonnegative")
+    return ParameterRule(name, rule.unit, meaning, rule.default if rule.default is not None else 0.0,
+                         lower=0.0 if bounded else None, lower_open=bool(number.get("positive")),
+                         within_link=rule.within_link, infinite=infinite, **request)
+
+
 #: the rig's parameters in :class:`solver.parameters.Rig`'s field order
 PARAMETERS: tuple[ParameterRule, ...] = (
     _p("EI", "N m^2", "bending stiffness of the link (Table 1's: steel)", 0.1775, lower=0.0, lower_open=True,
@@ -112,16 +130,14 @@ PARAMETERS: tuple[ParameterRule, ...] = (
        request_range=(0.0, 1e6), example=0.0, slider=Slider(0.0, 6.0, 0.1), note="below buckling"),
     _p("e", "m", "payload centre offset beyond the tip along the tip tangent (effect payload_offset)", 0.0,
        request_range=(-100.0, 100.0), example=0.0, slider=Slider(-0.05, 0.1, 0.005)),
-    _p("m_s", "kg", "a point mass on the link (effect point_mass)", 0.0, lower=0.0, request_range=(0.0, 1e4),
-       example=0.0),
-    _p("J_s", "kg m^2", "the point mass's rotary inertia about its own centre", 0.0, lower=0.0,
-       request_range=(0.0, 1e4), example=0.0),
-    _p("s_m", "m", "the point mass's station from the hub", 0.0, within_link=True, request_range=(0.0, 100.0),
-       example=0.0),
-    _p("k_s", "N m/rad", "a rotational hinge in the link (effect hinge: a crack, a loose joint)", math.inf,
-       lower=0.0, lower_open=True, infinite="intact", request_range=(1e-6, 1e12)),
-    _p("s_k", "m", "the hinge's station from the hub", 0.0, within_link=True, request_range=(0.0, 100.0),
-       example=0.0, note="on the hub side of the point mass when s_k = s_m"),
+    # the flat view of the first point mass and hinge: their domains are the station kinds' (solver.stations)
+    _flat("m_s", "a point mass on the link (effect point_mass)", request_range=(0.0, 1e4), example=0.0),
+    _flat("J_s", "the point mass's rotary inertia about its own centre", request_range=(0.0, 1e4), example=0.0),
+    _flat("s_m", "the point mass's station from the hub", request_range=(0.0, 100.0), example=0.0),
+    _flat("k_s", "a rotational hinge in the link (effect hinge: a crack, a loose joint)", infinite="intact",
+          request_range=(1e-6, 1e12)),
+    _flat("s_k", "the hinge's station from the hub", request_range=(0.0, 100.0), example=0.0,
+          note="on the hub side of the point mass when s_k = s_m"),
 )
 
 #: the rules by name

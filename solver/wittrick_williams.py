@@ -4,7 +4,8 @@ The link is cut into equal sub-elements short enough that none has a clamped-cla
 below ``lam`` (so every J_m = 0); the count is then the number of negative pivots of the assembled
 dynamic stiffness (Sylvester's law of inertia), with the hub spring at the root and the payload and
 cable terms at the tip. Each sub-element's dynamic stiffness is ``F B^-1`` of the beam-column basis
-of :mod:`solver.beam_column`. :mod:`solver.frequency_equation` proves its brackets with it and
+of :mod:`solver.beam_column`, one elimination for floats (one point) and arrays (many): a count at one
+point and a count at many run the same code. :mod:`solver.frequency_equation` proves its brackets with it and
 :mod:`solver.segmented` reuses its sub-element stiffness and bounds.
 """
 from __future__ import annotations
@@ -13,7 +14,7 @@ import math
 
 import numpy as np
 
-from .beam_column import Groups, _basis, _basis_table, beam_column_wavenumbers, tip_block, wavenumbers
+from .beam_column import Groups, _basis_table, beam_column_wavenumbers, tip_block
 
 __all__ = ["eigen_count", "P_CLAMPED_PINNED"]
 
@@ -41,38 +42,46 @@ def _element_rows(b0, bh, p):
 
 
 def _element_stiffness(lam, p, h):
-    """Dynamic stiffness (4x4, DOFs psi(0), psi'(0), psi(h), psi'(h)) of a sub-element: F B^-1."""
-    a, g = wavenumbers(lam, p)
-    B, F = _element_rows(_basis(0.0, a, g, h), _basis(h, a, g, h), p)
-    B = np.moveaxis(np.array(B), (0, 1), (-2, -1))
-    F = np.moveaxis(np.array(F), (0, 1), (-2, -1))
-    K = np.linalg.solve(np.swapaxes(B, -1, -2), np.swapaxes(F, -1, -2))  # (F B^-1)^T
-    return 0.5 * (K + np.swapaxes(K, -1, -2))
+    """Dynamic stiffness ``F B^-1`` of a sub-element (:func:`_element_stiffness_of`) as an array ``shape + (4, 4)``."""
+    lam, p = np.broadcast_arrays(np.asarray(lam, float), np.asarray(p, float))
+    K = _element_stiffness_of(lam.ravel(), p.ravel(), h, np)
+    return np.moveaxis(np.array(K), (0, 1), (-2, -1)).reshape(lam.shape + (4, 4))
 
 
 def _element_stiffness_scalar(lam, p, h):
-    """:func:`_element_stiffness` of one point in plain floats (nested lists)."""
-    a, g = beam_column_wavenumbers(lam**4, p, math)
-    B, F = _element_rows(_basis_table(0.0, a, g, h, math), _basis_table(h, a, g, h, math), p)
-    # solve B^T X = F^T by Gaussian elimination with partial pivoting; X = K (symmetric).
-    # Written out (no lambdas, generators or sum()): the same operations in the same order.
+    """:func:`_element_stiffness_of` of one point in plain floats (nested lists)."""
+    return _element_stiffness_of(lam, p, h, math)
+
+
+def _element_stiffness_of(lam, p, h, xp):
+    """Dynamic stiffness (4x4, DOFs psi(0), psi'(0), psi(h), psi'(h)) of a sub-element of length ``h``: ``F B^-1``
+    of the basis' displacement rows ``B`` and end-force rows ``F`` (:func:`_element_rows`), as nested lists of
+    floats (``xp = math``, one point) or of arrays (``xp = numpy``, 1-d ``lam``, ``p`` of one shape).
+
+    One transcription for both: ``B^T X = F^T`` solved by Gaussian elimination with partial pivoting, written
+    out (no lambdas, generators or sum(): the scalar path is call-bound); floats and arrays differ only in
+    how a row is stored (a list; one array over the points) and swapped (:func:`_swap_pivot_row`).
+    """
+    a, g = beam_column_wavenumbers(lam * lam * lam * lam, p, xp)
+    B, F = _element_rows(_basis_table(0.0, a, g, h, xp), _basis_table(h, a, g, h, xp), p)
     B0, B1, B2, B3 = B
     F0, F1, F2, F3 = F
     M = [[B0[i], B1[i], B2[i], B3[i], F0[i], F1[i], F2[i], F3[i]] for i in range(4)]
+    floats = xp is math
+    if not floats:
+        M = np.array(M)                  # (row, column, point): a row operation is one array operation
     for col in range(4):
-        piv, best = col, abs(M[col][col])
-        for r in range(col + 1, 4):
-            v = abs(M[r][col])
-            if v > best:
-                piv, best = r, v
-        M[col], M[piv] = M[piv], M[col]
+        _swap_pivot_row(M, col, floats)
         prow = M[col]
         pivot = prow[col]
         for r in range(col + 1, 4):
             row = M[r]
             f = row[col] / pivot
-            if f:     # (columns left of col are never read again)
-                M[r] = [x - f * y for x, y in zip(row, prow)]
+            if floats:                   # (columns left of col are never read again)
+                if f:
+                    M[r] = [x - f * y for x, y in zip(row, prow)]
+            elif np.any(f):
+                M[r] = row - f * prow
     (m00, m01, m02, m03, r04, r05, r06, r07), (_, d1, m12, m13, r14, r15, r16, r17), \
         (_, _, d2, m23, r24, r25, r26, r27), (_, _, _, d3, r34, r35, r36, r37) = M
     x3 = [r34 / d3, r35 / d3, r36 / d3, r37 / d3]
@@ -82,6 +91,25 @@ def _element_stiffness_scalar(lam, p, h):
     k01, k02, k03 = 0.5 * (x0[1] + x1[0]), 0.5 * (x0[2] + x2[0]), 0.5 * (x0[3] + x3[0])
     k12, k13, k23 = 0.5 * (x1[2] + x2[1]), 0.5 * (x1[3] + x3[1]), 0.5 * (x2[3] + x3[2])
     return [[x0[0], k01, k02, k03], [k01, x1[1], k12, k13], [k02, k12, x2[2], k23], [k03, k13, k23, x3[3]]]
+
+
+def _swap_pivot_row(M, col: int, floats: bool):
+    """Partial pivoting: swap into row ``col`` the row ``>= col`` of the largest ``|M[r][col]|`` (the first of
+    equals): ``M`` nested lists of floats, or an array ``(row, column, point)`` pivoted per point."""
+    if floats:
+        piv, best = col, abs(M[col][col])
+        for r in range(col + 1, 4):
+            v = abs(M[r][col])
+            if v > best:
+                piv, best = r, v
+        M[col], M[piv] = M[piv], M[col]
+        return
+    piv = col + np.argmax(np.abs(M[col:, col]), axis=0)      # argmax: the first of equals, as above
+    if np.any(piv != col):
+        points = np.arange(M.shape[2])
+        pivot_rows = M[piv, :, points].T
+        M[piv, :, points] = M[col].T
+        M[col] = pivot_rows
 
 
 def _negatives_2x2(s11, s12, s22):
@@ -116,7 +144,7 @@ def eigen_count(lam, G: Groups) -> np.ndarray:
     lam = np.broadcast_to(lam, shape).ravel()
     Gb = Groups(*(np.broadcast_to(getattr(G, f), shape).ravel() for f in G.__dataclass_fields__))
     n_sub = _sub_elements(float(np.max(lam)), float(np.max(Gb.p)))
-    Ke = _element_stiffness(lam, Gb.p, 1.0 / n_sub)
+    Ke = _element_stiffness_of(lam, Gb.p, 1.0 / n_sub, np)
     count = _eliminate(Ke, Gb.kh, _tip_block(lam, Gb.Kt, Gb.Mp, Gb.Gamma, Gb.eps), n_sub)
     return np.asarray(count).reshape(shape)
 
@@ -136,23 +164,19 @@ def _tip_block(lam, Kt, Mp, Gamma, eps):
 def _count_point(lam: float, p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float) -> int:
     """:func:`eigen_count` of one configuration at one point, in plain floats."""
     n_sub = _sub_elements(lam, p)
-    Ke = _element_stiffness_scalar(lam, p, 1.0 / n_sub)
+    Ke = _element_stiffness_of(lam, p, 1.0 / n_sub, math)
     return _eliminate(Ke, kh, _tip_block(lam, Kt, Mp, Gamma, eps), n_sub)
 
 
 def _eliminate(Ke, kh, tip, n_sub):
     """Negative pivots of the assembled matrix (floats or arrays, see eigen_count)."""
-    if isinstance(Ke, list):
-        (A11, A12, _, _), (_, A22, b21, b22), (_, _, C11, C12), (_, _, _, C22) = Ke
-        b11, b12 = Ke[0][2], Ke[0][3]
+    (A11, A12, b11, b12), (_, A22, b21, b22), (_, _, C11, C12), (_, _, _, C22) = Ke
+    if isinstance(kh, float):
         clamped = math.isinf(kh)
         s0 = A22 + (0.0 if clamped else kh)
         count = 0 if clamped else int(s0 < 0)
         s0_inv = 0.0 if clamped else 1.0 / _nonzero(s0)
     else:
-        A11, A12, A22 = Ke[..., 0, 0], Ke[..., 0, 1], Ke[..., 1, 1]
-        b11, b12, b21, b22 = Ke[..., 0, 2], Ke[..., 0, 3], Ke[..., 1, 2], Ke[..., 1, 3]
-        C11, C12, C22 = Ke[..., 2, 2], Ke[..., 2, 3], Ke[..., 3, 3]
         clamped = np.isinf(kh)
         s0 = A22 + np.where(clamped, 0.0, kh)
         count = ((~clamped) & (s0 < 0)).astype(int)

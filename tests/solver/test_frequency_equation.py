@@ -1,11 +1,13 @@
-"""The frequency equation's determinant against an independent transcription, and its remaining twins.
+"""The frequency equation's determinant, count and sub-element stiffness against independent results.
 
 The determinant is written once (solver/beam_column.py, for floats and arrays alike): its roots are
 checked against the boundary conditions written again here in the classical sin/cos/sinh/cosh basis.
-The Wittrick-Williams count's sub-element stiffness and the root refinement still have an array form
-(sweeps, batches) and a plain-float form written out for speed (one configuration); nothing else checks
-that those agree, so they are compared here on random rigs (with hub springs, pretension, payload
-offset) and random points: the floats within a few ulps, the counts exactly.
+The Wittrick-Williams count and its sub-element stiffness are written once too (solver/wittrick_williams.py,
+one elimination for floats and arrays): the count is checked against the determinant's roots, the
+stiffness against the textbook cubic element (stiffness, geometric stiffness, consistent mass) to second
+order. The root refinement still has an array form (Chandrupatla: sweeps, batches) and a plain-float form
+(Anderson-Bjorck: one configuration); the roots of both are compared here on random rigs (with hub springs,
+pretension, payload offset).
 """
 from __future__ import annotations
 
@@ -84,26 +86,59 @@ def test_the_one_determinant_vanishes_where_the_classical_boundary_matrix_is_sin
 
 
 @pytest.mark.parametrize("seed", [3, 4])
-def test_count_vector_and_scalar_forms_agree(seed):
+def test_the_count_below_lam_is_the_number_of_determinant_roots_below_it(seed):
+    """The Wittrick-Williams count (the sub-element stiffness and Sylvester's law, solver.wittrick_williams)
+    against the zeros of the determinant (solver.beam_column, checked against the classical boundary matrix
+    above): at random points, by the one-point path (floats) and the array path alike, the count is the
+    number of roots below the point."""
     for (p, Kt, kh, Mp, Gamma, eps, _), G, rng in _random_configurations(seed):
+        roots = feq.eigenvalues(G, 18)[0]
         lam = rng.uniform(0.0, 40.0, 30)
-        vector = feq.eigen_count(lam, G)
-        scalar = [feq._count_point(float(x), p, Kt, kh, Mp, Gamma, eps) for x in lam]
-        assert vector.tolist() == scalar
-        assert int(feq.eigen_count(float(lam[0]), G)[0]) == scalar[0]       # the one-point path of eigen_count
-        assert max(scalar) >= 3                                              # probes above several roots
+        lam = lam[np.min(np.abs(lam[:, None] - roots[None, :]), axis=1) > 1e-6 * lam]   # off the roots
+        assert lam.max() < roots[-1]
+        expected = np.searchsorted(roots, lam)
+        assert feq.eigen_count(lam, G).tolist() == expected.tolist()
+        assert [int(feq.eigen_count(float(x), G)[0]) for x in lam] == expected.tolist()   # the one-point path
+        assert expected.max() >= 3                                                          # above several roots
 
 
-@pytest.mark.parametrize("seed", [5])
-def test_element_stiffness_vector_and_scalar_forms_agree(seed):
-    rng = np.random.default_rng(seed)
-    lam = rng.uniform(0.0, 3.0, 50)
-    p = rng.choice([0.0, 1.0], 50) * rng.uniform(0.0, 19.0, 50)
-    h = rng.choice([1.0, 0.5, 0.25, 0.1], 50)
-    vector = feq._element_stiffness(lam, p, h)
-    for i in range(lam.size):
-        scalar = np.array(feq._element_stiffness_scalar(float(lam[i]), float(p[i]), float(h[i])))
-        np.testing.assert_allclose(scalar, vector[i], rtol=0, atol=1e-11 * np.max(np.abs(vector[i])))
+def _classical_element(h):
+    """The Euler-Bernoulli cubic element of length h (EI = rho = 1; DOFs psi(0), psi'(0), psi(h), psi'(h)):
+    its stiffness, its geometric stiffness for a unit axial tension and its consistent mass (textbook)."""
+    KE = np.array([[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                   [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]]) / h**3
+    KG = np.array([[36, 3 * h, -36, 3 * h], [3 * h, 4 * h * h, -3 * h, -h * h],
+                   [-36, -3 * h, 36, -3 * h], [3 * h, -h * h, -3 * h, 4 * h * h]]) / (30 * h)
+    M = np.array([[156, 22 * h, 54, -13 * h], [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                  [54, 13 * h, 156, -22 * h], [-13 * h, -3 * h * h, -22 * h, 4 * h * h]]) * h / 420
+    return KE, KG, M
+
+
+@pytest.mark.parametrize("h", [1.0, 0.25])
+@pytest.mark.parametrize("lam4_h4, p_h2", [(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (2.0, -1.0)])
+def test_sub_element_stiffness_tends_to_the_classical_element_at_second_order(h, lam4_h4, p_h2):
+    """The exact dynamic stiffness of a sub-element (one elimination, floats and arrays) against the textbook
+    cubic element: ``K(lam, p) = KE - p KG - lam^4 M + O(t^2)`` as ``lam^4, p ~ t -> 0``, so the residual
+    falls fourfold each time t halves (twofold, were the mass or geometric stiffness wrong)."""
+    KE, KG, M = _classical_element(h)
+    residuals = {"floats": [], "arrays": []}
+    for t in (0.4, 0.2, 0.1, 0.05):
+        lam4, p = t * lam4_h4 / h**4, t * p_h2 / h**2
+        lam = lam4**0.25
+        classical = KE - p * KG - lam4 * M
+        floats = np.array(feq._element_stiffness_scalar(lam, p, h))
+        arrays = feq._element_stiffness(np.array([lam, lam]), np.array([p, p]), h)[0]
+        for path, K in (("floats", floats), ("arrays", arrays)):
+            residuals[path].append(np.max(np.abs(K - classical)) / np.max(np.abs(KE)))
+    for path, r in residuals.items():
+        rates = np.array(r[:-1]) / np.array(r[1:])
+        assert np.all((rates > 3.6) & (rates < 4.4)), (path, rates)
+        assert r[0] < 0.01 * t_first_order(lam4_h4, p_h2), (path, r)
+
+
+def t_first_order(lam4_h4, p_h2):
+    """The size of the first-order terms at t = 0.4 relative to KE (about t (lam^4 h^4/420*156/12 + p h^2/10))."""
+    return 0.4 * (lam4_h4 * 156 / 420 / 12 + abs(p_h2) * 36 / 30 / 12)
 
 
 @pytest.mark.parametrize("seed", [6, 7])

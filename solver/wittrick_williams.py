@@ -42,9 +42,10 @@ def _element_rows(b0, bh, p):
 
 
 def _element_stiffness(lam, p, h):
-    """Dynamic stiffness ``F B^-1`` of a sub-element (:func:`_element_stiffness_of`) as an array ``shape + (4, 4)``."""
-    lam, p = np.broadcast_arrays(np.asarray(lam, float), np.asarray(p, float))
-    K = _element_stiffness_of(lam.ravel(), p.ravel(), h, np)
+    """Dynamic stiffness ``F B^-1`` of sub-elements (:func:`_element_stiffness_of`; ``lam``, ``p``, ``h``
+    broadcast) as an array ``shape + (4, 4)``."""
+    lam, p, h = np.broadcast_arrays(np.asarray(lam, float), np.asarray(p, float), np.asarray(h, float))
+    K = _element_stiffness_of(lam.ravel(), p.ravel(), h.ravel(), np)
     return np.moveaxis(np.array(K), (0, 1), (-2, -1)).reshape(lam.shape + (4, 4))
 
 

@@ -26,7 +26,7 @@ from .parameters import (Rig, axial_group, hub_group, inertia_group, mass_group,
                          stiffness_group, tip_spring_and_axial_load)
 
 __all__ = ["Groups", "groups_of", "scalar_groups", "group_values", "frequency_hz", "wavenumbers", "beam_column_wavenumbers",
-           "payload_inertia", "tip_block", "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
+           "payload_inertia", "payload_mass_form", "tip_block", "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
 
 
 # --------------------------------------------------------------------------
@@ -191,6 +191,14 @@ def payload_inertia(Mp, Gamma, eps):
     mass Mp and inertia Gamma about its centre, offset eps beyond the tip along the tip tangent (Eqs. 23-24 with
     ``payload_offset``; floats or arrays)."""
     return Mp, Mp * eps, Mp * eps * eps + Gamma
+
+
+def payload_mass_form(v, r, Mp, Gamma, eps):
+    """``m11 v^2 + 2 m12 v r + m22 r^2 = Mp (v + eps r)^2 + Gamma r^2`` with :func:`payload_inertia`: the
+    payload's share of a mode's mass, over ``rho L``, at the tip deflection ``v = psi(1)`` and slope
+    ``r = psi'(1)`` (d/dxi); twice its kinetic energy over ``rho L omega^2`` (floats or arrays)."""
+    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
+    return m11 * v * v + 2.0 * m12 * v * r + m22 * r * r
 
 
 def tip_block(lam4, Kt, Mp, Gamma, eps):

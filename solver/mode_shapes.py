@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .beam_column import payload_mass_form
 from .frequency_equation import (_basis, _root_coefficients, eigenvalues_scalar, scalar_groups, tip_conditions,
                                  wavenumbers)
 from .parameters import ParameterError, Rig
@@ -110,8 +111,7 @@ def mode_shapes(rig: Rig, modes: int = 6) -> ModeShapes:
     shape = np.einsum("mf,fmn->mn", coef, _basis(xi[None, :], a[:, None], g[:, None])[0])
     tip_v = np.einsum("mf,fm->m", coef, b1[0])
     tip_r = np.einsum("mf,fm->m", coef, b1[1])                 # d psi/d xi
-    L = rig.L
-    mass = rig.rho * L * shape**2 @ wts + rig.mp * (tip_v + rig.e * tip_r / L) ** 2 + rig.Jp * (tip_r / L) ** 2
+    mass = rig.rho * rig.L * (shape**2 @ wts + payload_mass_form(tip_v, tip_r, Mp, Gam, eps))
     sign = np.where(np.abs(tip_v) > 1e-9 * np.max(np.abs(shape), axis=1), np.sign(tip_v), np.sign(tip_r))
     coef = coef * (sign / np.sqrt(mass))[:, None]
     omega = lam**2 * omega_scale

@@ -131,14 +131,30 @@ def _upper_bound(n):
 
 
 def check_stable(G: Groups) -> np.ndarray:
-    """True where the static stiffness is positive definite (below buckling)."""
-    stable = G.p < P_CLAMPED_PINNED
-    loaded = np.flatnonzero((G.p > 0) & stable)
-    if loaded.size:
-        stable[loaded] = eigen_count(np.zeros(loaded.size), G.take(loaded)) == 0
-        # exactly singular (at buckling) is unstable too
-        stable[loaded] &= determinant(np.zeros(loaded.size), G.take(loaded)) != 0
+    """True where the static stiffness is positive definite (below buckling): :func:`_stable` on arrays."""
+    return _stable(G.p, lambda loaded: (eigen_count(np.zeros(loaded.size), G.take(loaded)),
+                                        determinant(np.zeros(loaded.size), G.take(loaded))))
+
+
+def _stable(p, at_rest):
+    """The stability rule, one for the single configuration's floats (``p`` a number) and a sweep's arrays:
+    below the clamped-pinned load, and if compressed, no frequency below ``lam = 0+`` (the count) and a
+    determinant at 0 that is not exactly zero (at buckling). ``at_rest(loaded)`` gives the count and the
+    determinant at ``lam = 0`` of the compressed configurations ``loaded`` (indices; ignored for a number),
+    evaluated only for those."""
+    stable = p < P_CLAMPED_PINNED
+    loaded = (p > 0) & stable
+    if not isinstance(p, np.ndarray):
+        return bool(stable and (not loaded or _stable_at_rest(*at_rest(None))))
+    index = np.flatnonzero(loaded)
+    if index.size:
+        stable[index] = _stable_at_rest(*at_rest(index))
     return stable
+
+
+def _stable_at_rest(count, det):
+    """A compressed link is stable when nothing counts below ``lam = 0+`` and the determinant at 0 is not zero."""
+    return (count == 0) & (det != 0)
 
 
 # a step incommensurate with pi: asymptotic roots such as (n - 1/2) pi must not fall on the grid
@@ -263,7 +279,7 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
     _check_modes(modes)
     c1, c2 = _hub_weights(kh)
     det = determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, math)
-    if not _stable_scalar(p, Kt, kh, Mp, Gamma, eps, det):
+    if not _stable(p, lambda _: (_count_point(0.0, p, Kt, kh, Mp, Gamma, eps), det(0.0))):
         raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
     for refine in _GRID_REFINEMENTS:
         brackets = _sign_changes(det, _grid_list(modes, refine), modes)
@@ -288,15 +304,6 @@ def _sign_changes(det, grid: list, modes: int) -> list:
                 break
         x_prev, f_prev = x, fx
     return brackets
-
-
-def _stable_scalar(p, Kt, kh, Mp, Gamma, eps, det) -> bool:
-    """:func:`check_stable` of one configuration in plain floats (``det``: its :func:`determinant_function`)."""
-    if not p < P_CLAMPED_PINNED:
-        return False
-    if p > 0:
-        return _count_point(0.0, p, Kt, kh, Mp, Gamma, eps) == 0 and det(0.0) != 0
-    return True
 
 
 _GRID_LISTS: dict = {}

@@ -163,3 +163,27 @@ def test_a_cable_sweep_solves_the_cable_free_link_once_and_gives_each_row_as_sol
     batch = feq.eigenvalues(G, 4) ** 2 * G.omega_scale[:, None] / (2 * math.pi)
     assert np.array_equal(np.array(answer.without_cables_hz), batch)
     assert np.ptp(np.array(answer.with_cables_hz)[:, 0]) > 0          # (the cables' side does vary)
+
+
+@pytest.mark.parametrize("kh", [math.inf, 5.0, 0.8])
+def test_stability_rule_on_both_paths_against_the_classical_buckling_load(kh):
+    """The stability rule (one for floats and arrays) against the classical buckling load of a column clamped
+    in a rotational spring ``kh`` at the root and free at the tip: ``sqrt(p) tan(sqrt(p)) = kh`` (``p_cr = pi^2/4``
+    clamped), solved here by bisection. Just below it the single configuration solves and the arrays say
+    stable; just above (still far below the clamped-pinned bound that needs no count) the single configuration
+    raises BucklingError and the arrays say unstable."""
+    lo, hi = 1e-9, (math.pi / 2) ** 2 * (1 - 1e-12)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if math.sqrt(mid) * math.tan(math.sqrt(mid)) < kh else (lo, mid)
+    p_cr = 0.5 * (lo + hi)
+    assert p_cr < 0.2 * feq.P_CLAMPED_PINNED
+    for p in (p_cr * (1 - 1e-6), p_cr * (1 + 1e-6), 3.0 * p_cr):
+        below = p < p_cr
+        G = Groups(*(np.array([x]) for x in (p, 0.0, kh, 0.0, 0.0, 0.0, 1.0)))
+        assert feq.check_stable(G).tolist() == [below]
+        if below:
+            assert len(feq.eigenvalues_scalar(p, 0.0, kh, 0.0, 0.0, 0.0, 2)) == 2
+        else:
+            with pytest.raises(feq.BucklingError):
+                feq.eigenvalues_scalar(p, 0.0, kh, 0.0, 0.0, 0.0, 2)

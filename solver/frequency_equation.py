@@ -142,11 +142,10 @@ def _stable(p, at_rest):
     determinant at 0 that is not exactly zero (at buckling). ``at_rest(loaded)`` gives the count and the
     determinant at ``lam = 0`` of the compressed configurations ``loaded`` (indices; ignored for a number),
     evaluated only for those."""
+    if not isinstance(p, np.ndarray):       # (the single configuration: no array operations)
+        return p < P_CLAMPED_PINNED and (p <= 0 or bool(_stable_at_rest(*at_rest(None))))
     stable = p < P_CLAMPED_PINNED
-    loaded = (p > 0) & stable
-    if not isinstance(p, np.ndarray):
-        return bool(stable and (not loaded or _stable_at_rest(*at_rest(None))))
-    index = np.flatnonzero(loaded)
+    index = np.flatnonzero((p > 0) & stable)
     if index.size:
         stable[index] = _stable_at_rest(*at_rest(index))
     return stable

@@ -61,7 +61,8 @@ def _element_stiffness_of(lam, p, h, xp):
 
     One transcription for both: ``B^T X = F^T`` solved by Gaussian elimination with partial pivoting, written
     out (no lambdas, generators or sum(): the scalar path is call-bound); floats and arrays differ only in
-    how a row is stored (a list; one array over the points) and swapped (:func:`_swap_pivot_row`).
+    how a row is stored (a list; one array over the points) and how the pivot row is found and swapped
+    (per point for arrays, :func:`_swap_pivot_rows`).
     """
     a, g = beam_column_wavenumbers(lam * lam * lam * lam, p, xp)
     B, F = _element_rows(_basis_table(0.0, a, g, h, xp), _basis_table(h, a, g, h, xp), p)
@@ -71,8 +72,16 @@ def _element_stiffness_of(lam, p, h, xp):
     floats = xp is math
     if not floats:
         M = np.array(M)                  # (row, column, point): a row operation is one array operation
-    for col in range(4):
-        _swap_pivot_row(M, col, floats)
+    for col in range(3):                 # (the last row has nothing below it)
+        if floats:                       # partial pivoting, the first of equals (:func:`_swap_pivot_rows`)
+            piv, best = col, abs(M[col][col])
+            for r in range(col + 1, 4):
+                v = abs(M[r][col])
+                if v > best:
+                    piv, best = r, v
+            M[col], M[piv] = M[piv], M[col]
+        else:
+            _swap_pivot_rows(M, col)
         prow = M[col]
         pivot = prow[col]
         for r in range(col + 1, 4):
@@ -94,18 +103,10 @@ def _element_stiffness_of(lam, p, h, xp):
     return [[x0[0], k01, k02, k03], [k01, x1[1], k12, k13], [k02, k12, x2[2], k23], [k03, k13, k23, x3[3]]]
 
 
-def _swap_pivot_row(M, col: int, floats: bool):
-    """Partial pivoting: swap into row ``col`` the row ``>= col`` of the largest ``|M[r][col]|`` (the first of
-    equals): ``M`` nested lists of floats, or an array ``(row, column, point)`` pivoted per point."""
-    if floats:
-        piv, best = col, abs(M[col][col])
-        for r in range(col + 1, 4):
-            v = abs(M[r][col])
-            if v > best:
-                piv, best = r, v
-        M[col], M[piv] = M[piv], M[col]
-        return
-    piv = col + np.argmax(np.abs(M[col:, col]), axis=0)      # argmax: the first of equals, as above
+def _swap_pivot_rows(M, col: int):
+    """Partial pivoting of an array ``M`` (row, column, point), per point: swap into row ``col`` the row
+    ``>= col`` of the largest ``|M[r][col]|``, the first of equals (as the float path's loop beside it)."""
+    piv = col + np.argmax(np.abs(M[col:, col]), axis=0)      # argmax: the first of equals
     if np.any(piv != col):
         points = np.arange(M.shape[2])
         pivot_rows = M[piv, :, points].T

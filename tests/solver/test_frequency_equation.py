@@ -89,12 +89,13 @@ def test_the_one_determinant_vanishes_where_the_classical_boundary_matrix_is_sin
 def test_the_count_below_lam_is_the_number_of_determinant_roots_below_it(seed):
     """The Wittrick-Williams count (the sub-element stiffness and Sylvester's law, solver.wittrick_williams)
     against the zeros of the determinant (solver.beam_column, checked against the classical boundary matrix
-    above): at random points, by the one-point path (floats) and the array path alike, the count is the
-    number of roots below the point."""
+    above): at random points and 1e-4 either side of each root, by the one-point path (floats) and the array
+    path alike, the count is the number of roots below the point."""
     for (p, Kt, kh, Mp, Gamma, eps, _), G, rng in _random_configurations(seed):
         roots = feq.eigenvalues(G, 18)[0]
         lam = rng.uniform(0.0, 40.0, 30)
         lam = lam[np.min(np.abs(lam[:, None] - roots[None, :]), axis=1) > 1e-6 * lam]   # off the roots
+        lam = np.concatenate([lam, roots[:12] * (1 - 1e-4), roots[:12] * (1 + 1e-4)])   # and close either side
         assert lam.max() < roots[-1]
         expected = np.searchsorted(roots, lam)
         assert feq.eigen_count(lam, G).tolist() == expected.tolist()

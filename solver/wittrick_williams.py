@@ -45,8 +45,23 @@ def _element_stiffness(lam, p, h):
     """Dynamic stiffness ``F B^-1`` of sub-elements (:func:`_element_stiffness_of`; ``lam``, ``p``, ``h``
     broadcast) as an array ``shape + (4, 4)``."""
     lam, p, h = np.broadcast_arrays(np.asarray(lam, float), np.asarray(p, float), np.asarray(h, float))
-    K = _element_stiffness_of(lam.ravel(), p.ravel(), h.ravel(), np)
+    K = _element_stiffness_points(lam.ravel(), p.ravel(), h.ravel())
     return np.moveaxis(np.array(K), (0, 1), (-2, -1)).reshape(lam.shape + (4, 4))
+
+
+#: below this many points the array path's ~150 numpy calls cost more than the float path point by point
+#: (0.2-0.35 ms for 1-100 points against 0.02-0.03 ms per point; docs/performance.md)
+_FEW_POINTS = 10
+
+
+def _element_stiffness_points(lam, p, h):
+    """:func:`_element_stiffness_of` of 1-d arrays ``lam``, ``p`` (``h`` broadcast) as nested lists of arrays;
+    a few points go through the same function in floats, one by one."""
+    if lam.size > _FEW_POINTS:
+        return _element_stiffness_of(lam, p, h, np)
+    each = [_element_stiffness_of(x, q, y, math)
+            for x, q, y in zip(lam.tolist(), p.tolist(), np.broadcast_to(h, lam.shape).tolist())]
+    return [[np.array([K[i][j] for K in each], float) for j in range(4)] for i in range(4)]
 
 
 def _element_stiffness_scalar(lam, p, h):
@@ -146,7 +161,7 @@ def eigen_count(lam, G: Groups) -> np.ndarray:
     lam = np.broadcast_to(lam, shape).ravel()
     Gb = Groups(*(np.broadcast_to(getattr(G, f), shape).ravel() for f in G.__dataclass_fields__))
     n_sub = _sub_elements(float(np.max(lam)), float(np.max(Gb.p)))
-    Ke = _element_stiffness_of(lam, Gb.p, 1.0 / n_sub, np)
+    Ke = _element_stiffness_points(lam, Gb.p, 1.0 / n_sub)
     count = _eliminate(Ke, Gb.kh, _tip_block(lam, Gb.Kt, Gb.Mp, Gb.Gamma, Gb.eps), n_sub)
     return np.asarray(count).reshape(shape)
 

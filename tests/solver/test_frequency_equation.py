@@ -20,6 +20,7 @@ import cablelink.solver.frequency_equation as feq
 from cablelink.solver.buckling import buckling_pretension
 from cablelink.solver.frequency_equation import Groups, scalar_groups
 from cablelink.solver.parameters import PAPER_RIG
+from cablelink.solver.wittrick_williams import _FEW_POINTS
 
 
 def _random_configurations(seed, n=12):
@@ -98,7 +99,9 @@ def test_the_count_below_lam_is_the_number_of_determinant_roots_below_it(seed):
         lam = np.concatenate([lam, roots[:12] * (1 - 1e-4), roots[:12] * (1 + 1e-4)])   # and close either side
         assert lam.max() < roots[-1]
         expected = np.searchsorted(roots, lam)
+        assert lam.size > _FEW_POINTS
         assert feq.eigen_count(lam, G).tolist() == expected.tolist()
+        assert feq.eigen_count(lam[:5], G).tolist() == expected[:5].tolist()              # a few points
         assert [int(feq.eigen_count(float(x), G)[0]) for x in lam] == expected.tolist()   # the one-point path
         assert expected.max() >= 3                                                          # above several roots
 
@@ -128,7 +131,8 @@ def test_sub_element_stiffness_tends_to_the_classical_element_at_second_order(h,
         lam = lam4**0.25
         classical = KE - p * KG - lam4 * M
         floats = np.array(feq._element_stiffness_scalar(lam, p, h))
-        arrays = feq._element_stiffness(np.array([lam, lam]), np.array([p, p]), h)[0]
+        arrays = feq._element_stiffness(np.full(20, lam), np.full(20, p), h)[0]     # (more than _FEW_POINTS)
+        assert _FEW_POINTS < 20
         for path, K in (("floats", floats), ("arrays", arrays)):
             residuals[path].append(np.max(np.abs(K - classical)) / np.max(np.abs(KE)))
     for path, r in residuals.items():

@@ -179,7 +179,8 @@ def _tip_block(lam, Kt, Mp, Gamma, eps):
 
 
 def _count_point(lam: float, p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float) -> int:
-    """:func:`eigen_count` of one configuration at one point, in plain floats."""
+    """:func:`eigen_count` of one configuration at one point, in plain floats: the same sub-element stiffness
+    (:func:`_element_stiffness_of`) and elimination (:func:`_eliminate`) as the array path."""
     n_sub = _sub_elements(lam, p)
     Ke = _element_stiffness_of(lam, p, 1.0 / n_sub, math)
     return _eliminate(Ke, kh, _tip_block(lam, Kt, Mp, Gamma, eps), n_sub)

@@ -5,9 +5,9 @@ checked against the boundary conditions written again here in the classical sin/
 The Wittrick-Williams count and its sub-element stiffness are written once too (solver/wittrick_williams.py,
 one elimination for floats and arrays): the count is checked against the determinant's roots, the
 stiffness against the textbook cubic element (stiffness, geometric stiffness, consistent mass) to second
-order. The root refinement still has an array form (Chandrupatla: sweeps, batches) and a plain-float form
-(Anderson-Bjorck: one configuration); the roots of both are compared here on random rigs (with hub springs,
-pretension, payload offset).
+order. The root refinement keeps two methods (Chandrupatla on arrays: sweeps, batches; Anderson-Bjorck in floats:
+one configuration; docs/performance.md says why): each is checked against the root of the classical
+boundary matrix solved in 30 digits, not against the other.
 """
 from __future__ import annotations
 
@@ -146,12 +146,54 @@ def t_first_order(lam4_h4, p_h2):
     return 0.4 * (lam4_h4 * 156 / 420 / 12 + abs(p_h2) * 36 / 30 / 12)
 
 
+def _classical_root(lam0, p, Kt, kh, Mp, Gamma, eps, digits=30):
+    """The root near ``lam0`` of the classical boundary matrix's determinant (:func:`_boundary_matrix`'s rows,
+    sin/cos/sinh/cosh) in ``digits`` digits (mpmath), with ``a^2, g^2 = (sqrt(p^2 + 4 lam^4) +- p)/2``."""
+    import mpmath as mp
+
+    mp.mp.dps = digits
+    p, Kt, Mp, Gamma, eps = (mp.mpf(x) for x in (p, Kt, Mp, Gamma, eps))
+
+    def det(lam):
+        lam4 = lam**4
+        root = mp.sqrt(p * p + 4 * lam4)
+        a, g = mp.sqrt((root + p) / 2), mp.sqrt((root - p) / 2)
+        s, c, S, C = mp.sin(a), mp.cos(a), mp.sinh(g), mp.cosh(g)
+        d = [[s, c, S, C], [a * c, -a * s, g * C, g * S], [-a * a * s, -a * a * c, g * g * S, g * g * C],
+             [-a**3 * c, a**3 * s, g**3 * C, g**3 * S]]
+        slope, moment = [a, 0, g, 0], [0, -a * a, 0, g * g]
+        rows = [[0, 1, 0, 1], slope if math.isinf(kh) else [m - kh * r for m, r in zip(moment, slope)],
+                [d[3][j] + p * d[1][j] + lam4 * Mp * (d[0][j] + eps * d[1][j]) - Kt * d[0][j] for j in range(4)],
+                [d[2][j] - lam4 * (Mp * eps * d[0][j] + (Mp * eps * eps + Gamma) * d[1][j]) for j in range(4)]]
+        return mp.det(mp.matrix(rows))
+
+    # bisection on a bracket 1e-10 either side of the float root (which must therefore be that close)
+    lo, hi = mp.mpf(lam0) * (1 - mp.mpf("1e-10")), mp.mpf(lam0) * (1 + mp.mpf("1e-10"))
+    f_lo = det(lo)
+    assert f_lo * det(hi) < 0
+    for _ in range(64):                      # 2e-10 / 2^64 ~ 1e-29: far below an ulp
+        mid = (lo + hi) / 2
+        f_mid = det(mid)
+        lo, hi, f_lo = (mid, hi, f_mid) if f_mid * f_lo > 0 else (lo, mid, f_lo)
+    return float((lo + hi) / 2)
+
+
 @pytest.mark.parametrize("seed", [6, 7])
-def test_eigenvalues_vector_and_scalar_forms_agree(seed):
-    for (p, Kt, kh, Mp, Gamma, eps, _), G, _ in _random_configurations(seed):
-        vector = feq.eigenvalues(G, 8)[0]
-        scalar = np.array(feq.eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, 8))
-        np.testing.assert_allclose(scalar, vector, rtol=1e-13)
+def test_both_root_refinements_reach_the_30_digit_root(seed):
+    """The two root refinements (Anderson-Bjorck in floats for one configuration, Chandrupatla on arrays;
+    docs/performance.md says why both stay), each against the root of the classical boundary matrix solved in
+    30 digits: within 64 ulps (the refinement stops at a bracket 4 eps lam wide; the rest is the determinant's
+    rounding near the root), not against each other."""
+    worst = {"floats": 0.0, "arrays": 0.0}
+    for (p, Kt, kh, Mp, Gamma, eps, _), G, _ in _random_configurations(seed, n=5):
+        floats = feq.eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, 4)
+        arrays = feq.eigenvalues(G, 4)[0]
+        for k in range(4):
+            exact = _classical_root(floats[k], p, Kt, kh, Mp, Gamma, eps)
+            for path, lam in (("floats", floats[k]), ("arrays", float(arrays[k]))):
+                worst[path] = max(worst[path], abs(lam - exact) / exact)
+    assert worst["floats"] < 64 * np.finfo(float).eps, worst
+    assert worst["arrays"] < 64 * np.finfo(float).eps, worst
 
 
 @pytest.mark.parametrize("param, lo, hi", [("k", 0.0, 9e3), ("D", 0.01, 0.3), ("T0", 0.0, 0.8), ("K", 1.0, 60.0)])

@@ -57,7 +57,8 @@ from .frequency_equation import Groups, eigenvalues, groups_of
 from .parameters import ParameterError, Rig, stiffness_group
 from .simulation.cables import cable_arrays, compression, rest_length, transverse_pull
 
-__all__ = ["equivalent_cables", "amplitude_frequencies", "slack_amplitude", "PHASE_POINTS", "MAX_AVERAGED_MODES"]
+__all__ = ["equivalent_cables", "amplitude_frequencies", "mode_frequencies_at", "slack_amplitude", "PHASE_POINTS",
+           "MAX_AVERAGED_MODES"]
 
 #: phase points of the averaging grid in all (trapezoidal, uniform: this many to the power 1/modes averaged per
 #: phase, at most MAX_PHASE_POINTS)
@@ -88,11 +89,13 @@ def _phase_grid(amplitudes: np.ndarray, n_points: int):
     return active, [g.ravel() for g in grids]
 
 
-def equivalent_cables(rig: Rig, tip_amplitudes_m, *, n_points: int = PHASE_POINTS) -> tuple[np.ndarray, np.ndarray]:
+def equivalent_cables(rig: Rig, tip_amplitudes_m, *, n_points: int = PHASE_POINTS,
+                      only=None) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 1: per mode j, the equivalent tip spring ``K_j`` [N/m] and compression ``P_j`` [N].
 
     ``tip_amplitudes_m``: the modes' tip amplitudes ``A_i`` [m] (>= 0), one per mode (mode order).
-    A mode of amplitude 0 gets the incremental gain over the others' motion.
+    A mode of amplitude 0 gets the incremental gain over the others' motion. ``only``: the modes whose
+    ``K_j, P_j`` are wanted (the others are left 0; default all).
     """
     A = np.asarray(tip_amplitudes_m, float).ravel()
     if A.size == 0 or not np.all(np.isfinite(A)) or np.any(A < 0):
@@ -107,7 +110,7 @@ def equivalent_cables(rig: Rig, tip_amplitudes_m, *, n_points: int = PHASE_POINT
     for i, th in zip(active, phases):
         y_rest = y_rest + A[i] * np.cos(th)
     th_probe = 2 * math.pi * np.arange(PROBE_POINTS) / PROBE_POINTS
-    for j in range(A.size):
+    for j in (range(A.size) if only is None else only):
         if j in active:
             th_j = phases[active.index(j)]
             y, c, a_j = y_rest, np.cos(th_j), A[j]
@@ -142,3 +145,35 @@ def amplitude_frequencies(rig: Rig, tip_amplitudes_m, *, modes: int | None = Non
                **{f: np.repeat(getattr(G0, f), n) for f in ("kh", "Mp", "Gamma", "eps", "omega_scale")})
     lam = eigenvalues(G, n)
     return lam[np.arange(n), np.arange(n)] ** 2 * float(G0.omega_scale[0]) / (2 * math.pi)
+
+
+def mode_frequencies_at(rig: Rig, tip_amplitudes_m, modes) -> np.ndarray:
+    """Per row ``i`` of ``tip_amplitudes_m`` (the modes' tip amplitudes [m], one row per moment), the frequency
+    [Hz] of mode ``modes[i]`` alone: :func:`amplitude_frequencies`'s ``[modes[i]]`` entry of that row, with
+    Eq. 1 averaged for that mode only and the exact solver called once for all rows (a backbone's segments)."""
+    rows = np.atleast_2d(np.asarray(tip_amplitudes_m, float))
+    which = np.asarray(modes, int).ravel()
+    if which.size != rows.shape[0] or np.any(which < 0) or np.any(which >= rows.shape[1]):
+        raise ParameterError("modes", "one mode index per row of tip amplitudes, each within the row")
+    G0 = groups_of(rig)
+    n = int(which.max()) + 1
+    if not rig.cables:
+        lam = eigenvalues(G0, n)[0]
+        return lam[which] ** 2 * float(G0.omega_scale[0]) / (2 * math.pi)
+    K, P = np.zeros(which.size), np.zeros(which.size)
+    moving = np.array([bool(np.any(r > 0)) for r in rows])
+    lin_K, lin_P = equivalent_cables(rig, np.zeros(rows.shape[1]), only=[0])   # at rest (any mode: the same)
+    for i, (r, j) in enumerate(zip(rows, which)):
+        if moving[i]:
+            Kj, Pj = equivalent_cables(rig, r, only=[int(j)])
+            K[i], P[i] = Kj[j], Pj[j]
+        else:
+            K[i], P[i] = lin_K[0], lin_P[0]
+    G = Groups(p=P * rig.L**2 / rig.EI, Kt=stiffness_group(K, rig.L, rig.EI),
+               **{f: np.repeat(getattr(G0, f), which.size) for f in ("kh", "Mp", "Gamma", "eps", "omega_scale")})
+    lam = eigenvalues(G, n)
+    f = lam[np.arange(which.size), which] ** 2 * float(G0.omega_scale[0]) / (2 * math.pi)
+    if not np.all(moving):                 # all zero amplitudes: the rig's linear frequencies (as the solver)
+        lin = eigenvalues(G0, n)[0] ** 2 * float(G0.omega_scale[0]) / (2 * math.pi)
+        f = np.where(moving, f, lin[which])
+    return f

@@ -1,4 +1,4 @@
-"""Each mode's frequency and damping against its amplitude along a free decay: the backbone as a result (issue 21).
+r"""Each mode's frequency and damping against its amplitude along a free decay: the backbone as a result (issue 21).
 
 The identification's segments (:func:`solver.identification.identify`, ``backbone``) are long: at least
 :data:`~solver.identification.SEGMENT_CYCLES` periods of the *lowest* component, so a faster mode that

@@ -30,7 +30,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..cable_averaging import amplitude_frequencies, slack_amplitude
+from ..cable_averaging import mode_frequencies_at, slack_amplitude
 from ..identification_backbone import mode_backbones, regression_kernel
 from ..frequencies import natural_frequencies
 from ..parameters import ParameterError, Rig
@@ -78,8 +78,12 @@ def amplitude_state(rec, rig: Rig | None = None) -> dict | None:
     amps_t = np.zeros((t.size, n_model))
     for i in np.flatnonzero(ok):
         amps_t[:, nearest[i]] = np.maximum(amps_t[:, nearest[i]], A[i] * np.exp(-z[i] * 2 * math.pi * f[i] * t))
+    wanted = np.unique(nearest[ok])
+    f_t = np.full((t.size, n_model), np.nan)
     try:
-        f_t = np.array([amplitude_frequencies(rig, a, modes=n_model) for a in amps_t])
+        if wanted.size:
+            f_w = mode_frequencies_at(rig, np.tile(amps_t, (wanted.size, 1)), np.repeat(wanted, t.size))
+            f_t[:, wanted] = f_w.reshape(wanted.size, t.size).T
     except ParameterError:
         return None
     model = np.full(f.size, np.nan)
@@ -110,6 +114,22 @@ def amplitude_state(rec, rig: Rig | None = None) -> dict | None:
             "max_tip_amplitude_m": float(A[ok].sum()) if ok.any() else 0.0}
 
 
+#: the measured backbones of the last records seen (the identification object -> its backbones): they do not
+#: depend on the rig, and the calibration's passes ask for them once per pass
+_BACKBONES: list = []
+
+
+def _measured_backbones(rec) -> list[dict]:
+    """:func:`solver.identification_backbone.mode_backbones` of the record, computed once per identification."""
+    for ident, tip, bbs in _BACKBONES:
+        if ident is rec.identification and tip is rec.tip_m:
+            return bbs
+    bbs = mode_backbones(rec)
+    _BACKBONES.append((rec.identification, rec.tip_m, bbs))
+    del _BACKBONES[:-8]
+    return bbs
+
+
 def _segment_shifts(rec, rig, f, z, A, ok, nearest, n_model, lin) -> dict:
     """Per component with a measured backbone (:func:`solver.identification_backbone.mode_backbones`): the model at
     every segment.
@@ -123,23 +143,21 @@ def _segment_shifts(rec, rig, f, z, A, ok, nearest, n_model, lin) -> dict:
     along the record: two of its segments differ by more than twice their combined standard error).
     """
     out = {}
-    for bb in mode_backbones(rec):
+    for bb in _measured_backbones(rec):
         i = bb["component"]
         if not ok[i]:
             continue
         ts = np.asarray(bb["t_s"], float) - float(rec.identification.window_s[0])
-        model_seg = []
-        for tk, ak in zip(ts, bb["amplitude_m"]):
-            amps = np.zeros(n_model)
-            for m in np.flatnonzero(ok):
-                amps[nearest[m]] = max(amps[nearest[m]], A[m] * math.exp(-z[m] * 2 * math.pi * f[m] * tk))
-            amps[nearest[i]] = float(ak)
-            model_seg.append(float(amplitude_frequencies(rig, amps, modes=n_model)[nearest[i]]))
+        rows = np.zeros((ts.size, n_model))
+        for m in np.flatnonzero(ok):
+            rows[:, nearest[m]] = np.maximum(rows[:, nearest[m]], A[m] * np.exp(-z[m] * 2 * math.pi * f[m] * ts))
+        rows[:, nearest[i]] = np.asarray(bb["amplitude_m"], float)
+        model_seg = mode_frequencies_at(rig, rows, np.full(ts.size, nearest[i])).tolist()
         fk = np.asarray(bb["frequency_hz"], float)
         w = 1.0 / np.maximum(np.asarray(bb["frequency_se_hz"], float), 1e-12 * fk) ** 2
         shift_seg = np.asarray(model_seg) - lin[nearest[i]]
         se_k = np.asarray(bb["frequency_se_hz"], float)
-        out[i] = {"t_s": bb["t_s"], "amplitude_m": list(bb["amplitude_m"]), "frequency_hz": fk.tolist(),
+        out[i] = {"t_s": list(bb["t_s"]), "amplitude_m": list(bb["amplitude_m"]), "frequency_hz": fk.tolist(),
                   "frequency_se_hz": se_k.tolist(), "damping_ratio": list(bb.get("damping_ratio", [])),
                   "model_hz": model_seg,
                   # the measured frequency moves along the record beyond its errors (2 combined se)

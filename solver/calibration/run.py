@@ -18,6 +18,7 @@ from .measured import MeasuredRecord, measured_records
 from .observations import DEFAULT_MODEL_FLOOR_PCT, check_model_floor, n_components, n_model_modes, observations
 from .pairs import fit_pairs
 from .plausibility import implausible_reason
+from .transition import read_transition, transition_rig
 from .verdict import ALPHA, choose, explained
 
 __all__ = ["calibrate", "calibrate_manifest"]
@@ -39,9 +40,21 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     if not recs:
         raise ParameterError("records", "no records")
     fixed, states = corrected_records(recs)
+    floor = check_model_floor(DEFAULT_MODEL_FLOOR_PCT if model_floor_pct is None else model_floor_pct)
+    transitions = [read_transition(rec, st, floor) if st is not None and st["regime"] == "amplitude" else None
+                   for rec, st in zip(recs, states)]
+    read: list[dict | None] = [tr if tr is not None and tr["crossed"] and tr["consistent"] else None
+                               for tr in transitions]
+    from_transition = any(tr is not None for tr in read)
+    if from_transition:
+        # the slack transition read from the backbones: the first pass starts from its rig's shift, not the
+        # declared rig's (whose cables may switch otherwise); the passes below then go on from the chosen rig's
+        fixed, states = corrected_records(recs, [rec.rig if tr is None else
+                                                 transition_rig(rec.rig, tr["T0_N"], tr["k_N_per_m"])
+                                                 for rec, tr in zip(recs, read)])
     answer, chosen = _calibrate(fixed, effects, progress, pairs, model_floor_pct)
-    if chosen.name != "none" and any(st is not None and (st["regime"] == "amplitude" or st["backbone"])
-                                     for st in states):
+    if (chosen.name != "none" or from_transition) and any(
+            st is not None and (st["regime"] == "amplitude" or st["backbone"]) for st in states):
         # the shift of the chosen candidate's rig, not the declared one's: once more from it (and the measured
         # backbones are checked against the chosen rig's)
         for _ in range(MAX_AMPLITUDE_PASSES):
@@ -57,6 +70,17 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         # the states (regime, backbones) of the rig answered
         states = corrected_records(recs, [_rig_of(chosen, rec) for rec in recs])[1]
     answer = with_amplitude_states(answer, states)
+    for rj, tr in zip(answer.get("records", []), transitions):
+        if tr is not None:
+            rj["slack_transition"] = tr
+    if from_transition:
+        best = min((tr for tr in read if tr is not None), key=lambda tr: tr["T0_se_N"] or math.inf)
+        answer["slack_transition"] = best
+        if not answer["explained"]:
+            # the library's linear candidates do not explain the record, its backbone's transition does: said, with
+            # its own verdict (the backbones only), not as the explanation of the whole record
+            answer["headline"] += (f"; the slack transition read from the backbone: {best['excludes']} "
+                                   f"(chi2 = {best['chi2']:.3g} for {best['dof']} dof over the segments)")
     check = backbone_check(states, answer["model_floor_pct"], ALPHA)
     if check is None and answer.get("amplitude_regime") == "amplitude" and answer["explained"]:
         # the model says the amplitude matters, yet no component's frequency against amplitude was measured

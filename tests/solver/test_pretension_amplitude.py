@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from cablelink.solver.cable_averaging import amplitude_frequencies, equivalent_cables, slack_amplitude
+from cablelink.solver.cable_averaging import amplitude_frequencies, equivalent_cables, mode_frequencies_at, slack_amplitude
 from cablelink.solver.frequencies import natural_frequencies
 from cablelink.solver.parameters import Rig, tip_spring_and_axial_load
 
@@ -70,9 +70,12 @@ def test_averaging_against_the_simulators_backbone(T0, amplitude):
     f_sim = free_vibration_frequency(res.time_s, res.tip_m)
     A1 = _first_harmonic(res.time_s, res.tip_m, f_sim)
     f_avg = amplitude_frequencies(rig, [A1], modes=1)[0]
+    # the per-mode, batched form the calibration's segments use (one solver call for all rows)
+    f_rows = mode_frequencies_at(rig, [[A1, 0.0], [A1, 0.0]], [0, 0])
     assert abs(f_sim - f_lin) > 5e-5 * f_lin                         # the amplitude matters here
     # the simulator's side: a Hann-windowed FFT peak over 10 periods, interpolated, good to about 1e-5 f
-    assert abs(f_avg - f_sim) < max(SHIFT_MODEL_ERROR * abs(f_sim - f_lin), 1e-5 * f_sim)
+    for f in (f_avg, *f_rows):
+        assert abs(f - f_sim) < max(SHIFT_MODEL_ERROR * abs(f_sim - f_lin), 1e-5 * f_sim)
 
 
 def test_small_amplitudes_give_the_linear_frequencies():

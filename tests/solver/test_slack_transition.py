@@ -1,0 +1,81 @@
+"""Issue 21 item 3: the slack transition read directly from a measured backbone (solver/calibration/transition.py).
+
+Against what the code did not compute: free decays of the independent FE time model
+(solver/fe_transient.fe_free_decay: FE modes, the cables' switches as events, the axial pull) of the paper's steel
+rig tapped at the tip (4 mN s, the laser at the tip, 30 s at 200 Hz, 2 um noise), with the pretension and the
+cable stiffness hidden (declared: Table 1, T0 = 0). The issue's targets where the record crosses the slack
+amplitude: T0 within 15 %, k within 10 %.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cablelink.solver.cable_averaging import slack_amplitude
+from cablelink.solver.parameters import Rig
+
+NOISE_M = 2e-6
+
+
+def _transition(T0, k_factor=1.0, seed=5, **kw):
+    from cablelink.solver.calibration import measured_records
+    from cablelink.solver.calibration.amplitude import amplitude_state
+    from cablelink.solver.calibration.observations import DEFAULT_MODEL_FLOOR_PCT
+    from cablelink.solver.calibration.transition import read_transition
+    from cablelink.solver.fe_transient import fe_free_decay
+    from cablelink.solver.records import Manifest, Record
+
+    truth = Rig().replace(T0=T0, k=Rig().k * k_factor)
+    r = fe_free_decay(truth, duration=30.0, fs=200.0, zeta=0.01, **kw)
+    y = 0.05 + r.tip_m + np.random.default_rng(seed).normal(0.0, NOISE_M, r.tip_m.size)
+    rec = Record(name="tap", rig=Rig(), source="tap.csv", time_s=r.time_s, tip_m=y)
+    [measured] = measured_records(Manifest(path=None, title="tap", scenario=None, records=(rec,)))
+    state = amplitude_state(measured)
+    assert state is not None and state["regime"] == "amplitude"
+    return truth, read_transition(measured, state, DEFAULT_MODEL_FLOOR_PCT)
+
+
+def test_crossing_record_reads_T0_and_k():
+    """T0 = 0.3 N, k nominal: the cables go slack in the first 1.5 s (60 switches at 0.49 mm)."""
+    truth, tr = _transition(0.3)
+    assert tr["crossed"] and tr["side"] == "crossed" and tr["consistent"]
+    assert tr["T0_N"] == pytest.approx(truth.T0, rel=0.15)
+    assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
+    # the amplitude at which the cable went slack, y_s = T0 l0/(k D) of the hidden rig, within its 3 se
+    assert abs(tr["slack_amplitude_m"] - slack_amplitude(truth)) < max(3 * tr["slack_amplitude_se_m"],
+                                                                        0.15 * slack_amplitude(truth))
+    assert tr["slack_at_s"] is not None and 0.0 < tr["slack_at_s"] < 30.0
+    # the estimate carries its uncertainty, and the truth is within a few of them
+    assert abs(tr["T0_N"] - truth.T0) < 4 * tr["T0_se_N"] + 0.02 * truth.T0
+
+
+@pytest.mark.slow                      # an FE decay identified and read: about 8 s
+@pytest.mark.parametrize("T0, k_factor", [(0.2, 0.7), (0.6, 1.0), (0.45, 1.3)])
+def test_crossing_records_of_the_target_sweep(T0, k_factor):
+    truth, tr = _transition(T0, k_factor)
+    assert tr["crossed"] and tr["consistent"]
+    assert tr["T0_N"] == pytest.approx(truth.T0, rel=0.15)
+    assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
+
+
+@pytest.mark.slow
+def test_taut_throughout_bounds_T0_from_below():
+    """T0 = 1 N, k x 1.3: y_s = 1.27 mm above the tap's 1.2 mm, no switch: 'both cables stayed taut: T0 > x N',
+    x below the truth (it is the T0 whose slack amplitude is the record's largest)."""
+    truth, tr = _transition(1.0, 1.3)
+    assert not tr["crossed"] and tr["side"] == "taut" and tr["consistent"]
+    assert tr["T0_upper_bound_N"] is None
+    assert 0.5 * truth.T0 < tr["T0_lower_bound_N"] < truth.T0
+    assert "both cables stayed taut" in tr["excludes"] and f"T0 > {tr['T0_lower_bound_N']:.3g} N" in tr["excludes"]
+
+
+def test_slack_throughout_bounds_T0_from_above():
+    """T0 = 0: one cable slack at any motion: 'one cable slack throughout: T0 < y N', k still read."""
+    truth, tr = _transition(0.0)
+    assert not tr["crossed"] and tr["side"] == "slack" and tr["consistent"]
+    assert tr["T0_N"] == 0.0 and tr["T0_se_N"] is None and tr["T0_lower_bound_N"] is None
+    # y is the pretension whose slack amplitude is the record's smallest tip amplitude (micrometres here)
+    assert 0.0 < tr["T0_upper_bound_N"] < 0.05
+    assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
+    assert "one cable slack throughout" in tr["excludes"]
+

@@ -10,7 +10,8 @@ from .effects import EFFECTS
 from .fit import Fit
 from .located import MIRROR_NOTE
 from .measured import record_band
-from .next_measurement import measure_next, measure_next_note
+from .next_measurement import _compared, measure_next, measure_next_note, needs_separating
+from .tap_advice import tap_measurements
 from .observations import Obs
 from .plausibility import plausible_ranges
 from .verdict import ALPHA, explained, goodness_of_fit, headline, noise_ratio, significant
@@ -167,4 +168,7 @@ def calibration_answer(recs, none, chosen, ranked, failed, skipped, m, floor) ->
             out["mirror_note"] = MIRROR_NOTE
     out["measure_next"] = measure_next(recs, none, ranked, is_explained, floor)
     out["measure_next_note"] = measure_next_note(out["measure_next"], ranked, is_explained)
+    taps = tap_measurements(recs, _compared(ranked)) if needs_separating(ranked, is_explained) else []
+    if taps:
+        out["measure_next_tap"] = taps
     return out

@@ -79,3 +79,28 @@ def test_slack_throughout_bounds_T0_from_above():
     assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
     assert "one cable slack throughout" in tr["excludes"]
 
+
+def test_tap_advice_of_the_papers_experiment_against_the_fe_time_model():
+    """'What to measure next' of the paper's Sect. 6 measurements (not explained, the best candidates pretensioned):
+    a tapped record of the steel rig past the amplitude to reach. The FE time model of each candidate's rig (its own
+    cable law, switches as events) switches its cables when tapped past the candidate's slack amplitude and does not
+    below it; the frequencies after the transition are below the ones before (a cable lost)."""
+    from cablelink.solver.calibration import calibrate_manifest
+    from cablelink.solver.fe_transient import fe_free_decay
+
+    answer = calibrate_manifest("scenarios/tang2021-experiment.toml")
+    assert not answer["explained"]
+    [steel] = [t for t in answer["measure_next_tap"] if t["record"] == "steel-cable"]
+    reach = steel["amplitude_to_reach_m"]
+    assert len(steel["candidates"]) >= 2 and steel["separation_mm"] > 0
+    for cand in steel["candidates"][:2]:
+        ys = cand["slack_amplitude_m"]
+        assert 0 < ys < reach
+        assert all(a < b for a, b in zip(cand["after_hz"], cand["before_hz"]))
+        rig = Rig().replace(T0=cand["T0_N"], k=cand["k_N_per_m"])
+        probe = fe_free_decay(rig, duration=0.6, fs=400.0, tap_Ns=1e-3)
+        per_Ns = np.abs(probe.tip_m).max() / 1e-3           # the peak is linear in the tap while both are taut
+        below = fe_free_decay(rig, duration=0.6, fs=400.0, tap_Ns=0.7 * ys / per_Ns)
+        past = fe_free_decay(rig, duration=0.6, fs=400.0, tap_Ns=1.0 * reach / per_Ns)
+        assert below.switches == 0 and below.tension1_N.min() > 0
+        assert past.switches > 0 and past.tension1_N.min() == 0.0

@@ -39,7 +39,7 @@ def tap_measurements(obs, compared) -> list[dict]:
     transitions (module docstring); empty when no compared candidate has a pretension.
 
     ``compared``: ``(label, fit)`` pairs (:func:`.next_measurement._compared`). Each entry: ``record``, ``what``,
-    ``amplitude_to_reach_m``, ``separation_mm``, ``candidates`` (``candidate``, ``T0_N``, ``k_N_per_m``,
+    ``amplitude_to_reach_m``, ``separation_mm``, ``rigs`` (``candidate``, ``T0_N``, ``k_N_per_m``,
     ``slack_amplitude_m``, ``before_hz``, ``after_hz``; a candidate without pretension has ``slack_amplitude_m``
     0: one cable slack at any amplitude, no transition).
     """
@@ -82,5 +82,5 @@ def tap_measurements(obs, compared) -> list[dict]:
                              f"record long enough to follow it down to a tenth of the slack amplitudes "
                              f"({listed} mm): "
                              f"the transition reads T0 and k (the frequencies jump from after_hz to before_hz)"),
-                    "candidates": cands})
+                    "rigs": cands})
     return out

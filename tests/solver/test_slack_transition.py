@@ -92,8 +92,8 @@ def test_tap_advice_of_the_papers_experiment_against_the_fe_time_model():
     assert not answer["explained"]
     [steel] = [t for t in answer["measure_next_tap"] if t["record"] == "steel-cable"]
     reach = steel["amplitude_to_reach_m"]
-    assert len(steel["candidates"]) >= 2 and steel["separation_mm"] > 0
-    for cand in steel["candidates"][:2]:
+    assert len(steel["rigs"]) >= 2 and steel["separation_mm"] > 0
+    for cand in steel["rigs"][:2]:
         ys = cand["slack_amplitude_m"]
         assert 0 < ys < reach
         assert all(a < b for a, b in zip(cand["after_hz"], cand["before_hz"]))

@@ -310,7 +310,7 @@ def _measure_next_table(answer):
 def calibration_html(answer: dict, records=None) -> str:
     answer = _dict(answer)
     figs = [_frequency_figure(answer)] + _spectrum_figures(answer, records) + _trace_figures(answer, records) \
-        + _stabilisation_figures(answer, records) + [_candidates_figure(answer)]
+        + _time_check_figures(answer) + _stabilisation_figures(answer, records) + [_candidates_figure(answer)]
     divs = "\n".join(f.to_html(full_html=False, include_plotlyjs=False) for f in figs)
     unc = _dict(answer.get("uncertainty"))
     params = ", ".join(f"{html.escape(str(k))} = {_num(v, '{:.6g}')} &plusmn; {_num(unc.get(k), '{:.2g}')}"
@@ -547,3 +547,31 @@ def _trace_figures(answer, records):
                                 "start of the analysed decay", height=320, template="plotly_white")
         figs.append(fig)
     return figs
+
+
+def _time_check_figures(answer):
+    """Per record with a ``time_check`` (issue 21): the measured free decay and the answered rig's FE free decay
+    at the same initial amplitude laid over each other, the rms residual in the title."""
+    figs = []
+    for r in _records(answer):
+        tc = _dict(r.get("time_check"))
+        t, meas, model = _list(tc.get("time_s")), _list(tc.get("measured_m")), _list(tc.get("model_m"))
+        if not t or len(t) != len(meas) or len(t) != len(model) or not all(_is_num(v) for v in t + meas + model):
+            continue
+        fig = go.Figure()
+        fig.add_trace(go.Scatter(x=t, y=[1e3 * v for v in meas], mode="lines", name="measured"))
+        fig.add_trace(go.Scatter(x=t, y=[1e3 * v for v in model], mode="lines", name=f"model ({tc.get('rig', '?')} rig)",
+                                 line=dict(dash="dot")))
+        fig.update_xaxes(title="time [s]")
+        fig.update_yaxes(title="tip [mm]")
+        fig.update_layout(title=f"{r.get('name', '?')}: time-domain check, the {tc.get('rig', '?')} rig's FE free decay "
+                                f"(T0 = {_num(tc.get('T0_N'), '{:.4g}')} N, k = {_num(tc.get('k_N_per_m'), '{:.4g}')} "
+                                f"N/m) over the measured; rms residual {_num(_at_mm(tc.get('rms_residual_m')), '{:.3g}')} "
+                                f"mm ({_num(tc.get('rms_residual_pct'), '{:.3g}')} % of the signal)",
+                          height=360, template="plotly_white")
+        figs.append(fig)
+    return figs
+
+
+def _at_mm(x):
+    return 1e3 * x if _is_num(x) else x

@@ -18,6 +18,7 @@ from .measured import MeasuredRecord, measured_records
 from .observations import DEFAULT_MODEL_FLOOR_PCT, check_model_floor, n_components, n_model_modes, observations
 from .pairs import fit_pairs
 from .plausibility import implausible_reason
+from .time_check import time_check
 from .transition import read_transition, transition_rig
 from .verdict import ALPHA, choose, explained
 
@@ -73,14 +74,6 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
     for rj, tr in zip(answer.get("records", []), transitions):
         if tr is not None:
             rj["slack_transition"] = tr
-    if from_transition:
-        best = min((tr for tr in read if tr is not None), key=lambda tr: tr["T0_se_N"] or math.inf)
-        answer["slack_transition"] = best
-        if not answer["explained"]:
-            # the library's linear candidates do not explain the record, its backbone's transition does: said, with
-            # its own verdict (the backbones only), not as the explanation of the whole record
-            answer["headline"] += (f"; the slack transition read from the backbone: {best['excludes']} "
-                                   f"(chi2 = {best['chi2']:.3g} for {best['dof']} dof over the segments)")
     check = backbone_check(states, answer["model_floor_pct"], ALPHA)
     if check is None and answer.get("amplitude_regime") == "amplitude" and answer["explained"]:
         # the model says the amplitude matters, yet no component's frequency against amplitude was measured
@@ -96,6 +89,28 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
             answer["headline"] = (f"not explained: the frequencies against the amplitude disagree with the model's "
                                   f"(chi2 = {check['chi2']:.3g} for {check['dof']} segments, p = "
                                   f"{check['p_value']:.2g}); the frequencies alone said: {answer['headline']}")
+    for rec, rj, st, tr in zip(recs, answer.get("records", []), states, read):
+        if st is None or st["regime"] != "amplitude":
+            continue
+        # the answered rig's free decay over the measured one: the chosen effect's when explained, else the
+        # transition's when the record's was read, else the declared rig
+        if answer["explained"]:
+            check_rig, which = _rig_of(chosen, rec), "answered"
+        elif tr is not None:
+            check_rig, which = transition_rig(rec.rig, tr["T0_N"], tr["k_N_per_m"]), "slack_transition"
+        else:
+            check_rig, which = rec.rig, "declared"
+        tc = time_check(rec, check_rig, which)
+        if tc is not None:
+            rj["time_check"] = tc
+    if from_transition:
+        best = min((tr for tr in read if tr is not None), key=lambda tr: tr["T0_se_N"] or math.inf)
+        answer["slack_transition"] = best
+        if not answer["explained"]:
+            # the library's linear candidates do not explain the record, its backbone's transition does: said, with
+            # its own verdict (the backbones only), not as the explanation of the whole record
+            answer["headline"] += (f"; the slack transition read from the backbone: {best['excludes']} "
+                                   f"(chi2 = {best['chi2']:.3g} for {best['dof']} dof over the segments)")
     return answer
 
 

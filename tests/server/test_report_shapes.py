@@ -27,7 +27,7 @@ _KEYS = ["effect", "parameters", "uncertainty", "explained", "headline", "goodne
          "physics", "measure_next", "minima", "mirror_note", "manifest"]
 _RECORD_KEYS = ["name", "measured_hz", "model_hz", "calibrated_hz", "model_mode", "frequency_se_hz", "damping_ratio",
                 "best_candidate_hz", "residual_sigma", "unmatched_hz", "harmonics_hz", "identification", "reading",
-                "clipped", "taps"]
+                "clipped", "taps", "time_check"]
 _number_list = st.lists(st.one_of(st.none(), st.floats(-1e3, 1e3), st.floats(allow_nan=True)), max_size=5)
 _record = st.fixed_dictionaries({}, optional={k: st.one_of(_number_list, _value) for k in _RECORD_KEYS})
 _answer = st.fixed_dictionaries({}, optional={**{k: _value for k in _KEYS},

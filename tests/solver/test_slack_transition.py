@@ -104,3 +104,25 @@ def test_tap_advice_of_the_papers_experiment_against_the_fe_time_model():
         past = fe_free_decay(rig, duration=0.6, fs=400.0, tap_Ns=1.0 * reach / per_Ns)
         assert below.switches == 0 and below.tension1_N.min() > 0
         assert past.switches > 0 and past.tension1_N.min() == 0.0
+
+
+def test_time_check_tells_the_rig_that_made_the_decay():
+    """solver/calibration/time_check.py on the T0 = 0.3 N decay: the FE free decay of the rig that made it, tapped
+    with the impulse fitted to the record's first 0.25 s, lies on the record within a few times the laser's noise
+    (the impulse within 2 % of the 4 mN s); the declared rig's (T0 = 0) does not (its residual is the signal's size)."""
+    from cablelink.solver.calibration import measured_records
+    from cablelink.solver.calibration.time_check import time_check
+    from cablelink.solver.fe_transient import fe_free_decay
+    from cablelink.solver.records import Manifest, Record
+
+    truth = Rig().replace(T0=0.3)
+    r = fe_free_decay(truth, duration=30.0, fs=200.0, zeta=0.01)
+    y = 0.05 + r.tip_m + np.random.default_rng(5).normal(0.0, NOISE_M, r.tip_m.size)
+    rec = Record(name="tap", rig=Rig(), source="tap.csv", time_s=r.time_s, tip_m=y)
+    [measured] = measured_records(Manifest(path=None, title="tap", scenario=None, records=(rec,)))
+    right = time_check(measured, truth)
+    wrong = time_check(measured, Rig(), "declared")
+    assert right["tap_Ns"] == pytest.approx(4e-3, rel=0.02)
+    assert right["rms_residual_m"] < 5 * NOISE_M and right["rms_residual_pct"] < 10
+    assert wrong["rms_residual_pct"] > 50 and wrong["rig"] == "declared"
+    assert len(right["time_s"]) == len(right["measured_m"]) == len(right["model_m"]) <= 1500

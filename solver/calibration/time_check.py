@@ -29,6 +29,8 @@ PROBE_S = 0.25
 PROBE_ITERATIONS = 4
 #: points of each curve in the answer
 MAX_POINTS = 1500
+#: the FE decay's relative tolerance (DOP853): the check compares with the noise, a few % of the signal
+RTOL = 1e-8
 #: modes of the FE free decay (the record's structural band of a tapped steel rig: 5 modes below 100 Hz)
 FE_MODES = 6
 
@@ -68,20 +70,22 @@ def time_check(rec, rig: Rig, which: str = "answered") -> dict | None:
     fs = 1.0 / float(np.median(np.diff(t)))
     n_probe = int(min(t.size, round(PROBE_S * fs) + 1))
     try:
-        # the rig's modes (a short decay): each takes the damping of the identified component nearest it
-        lin = fe_free_decay(rig, duration=2.0 / fs, fs=fs, tap_Ns=1e-3, n_modes=FE_MODES).frequencies_hz
-        zeta = [_damping_near(ident.structural, f) for f in lin]
+        # the first probe gives the rig's modes too: each then takes the damping of the identified component nearest
+        zeta: list[float] | float = 0.01
         tap = 1e-3
-        for _ in range(PROBE_ITERATIONS):
-            run = fe_free_decay(rig, duration=float(t[n_probe - 1]), fs=fs, tap_Ns=tap, zeta=zeta, n_modes=FE_MODES)
+        for i in range(PROBE_ITERATIONS):
+            run = fe_free_decay(rig, duration=float(t[n_probe - 1]), fs=fs, tap_Ns=tap, zeta=zeta, n_modes=FE_MODES,
+                                rtol=RTOL)
+            if i == 0:
+                zeta = [_damping_near(ident.structural, f) for f in run.frequencies_hz]
             model = np.interp(t[:n_probe], run.time_s, run.tip_m - run.tip_m[0])
             gain = _scale(y[:n_probe], model)
             if not math.isfinite(gain) or gain == 0.0:
                 return None
             tap *= gain
-            if abs(abs(gain) - 1.0) < 0.01:
+            if i > 0 and abs(abs(gain) - 1.0) < 0.01:
                 break
-        run = fe_free_decay(rig, duration=float(t[-1]), fs=fs, tap_Ns=tap, zeta=zeta, n_modes=FE_MODES)
+        run = fe_free_decay(rig, duration=float(t[-1]), fs=fs, tap_Ns=tap, zeta=zeta, n_modes=FE_MODES, rtol=RTOL)
     except (ParameterError, ValueError, np.linalg.LinAlgError):
         return None
     model = np.interp(t, run.time_s, run.tip_m - run.tip_m[0])

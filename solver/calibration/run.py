@@ -109,7 +109,8 @@ def calibrate(recs: list[MeasuredRecord], effects="auto", *, progress: Callable 
         if not answer["explained"]:
             # the library's linear candidates do not explain the record, its backbone's transition does: said, with
             # its own verdict (the backbones only), not as the explanation of the whole record
-            answer["headline"] += (f"; the slack transition read from the backbone: {best['excludes']} "
+            answer["headline"] += (f"; the slack transition read from the backbone (the two cables' mean "
+                                   f"pretension: unequal ones read as their mean): {best['excludes']} "
                                    f"(chi2 = {best['chi2']:.3g} for {best['dof']} dof over the segments)")
     return answer
 

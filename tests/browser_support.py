@@ -304,7 +304,7 @@ def status_states(text: str) -> tuple[str, str]:
 def framing_state(pg: Page, e) -> dict:
     """The canvas's aspect in the page, the camera the browser reported and the explorer's last framing."""
     w, h = pg.page.evaluate("() => { const c = document.querySelector('canvas'); return [c.clientWidth, c.clientHeight]; }")
-    cam, framed = e.client.camera, e._framed
+    cam, framed = e.client.camera, e.objects.framed
     return {"canvas_aspect": w / h if h else None, "camera_aspect": float(cam.aspect),
             "camera_position": [round(float(x), 4) for x in cam.position],
             "framed_aspect": None if framed is None else framed[0],

@@ -28,13 +28,17 @@ The modules, one object each (pure geometry is :mod:`cablelink.server.scene_geom
 - :mod:`.hints`: the hover explanation of every control;
 - :mod:`.messages`: what a student reads: refusals (cause, what to do), hints, the controls' ranges;
 - :mod:`.hub`: :class:`ExplorerServer`, the viser server, its client registry, the animation thread;
-- :mod:`.teacher`: teacher mode, the server's side and one browser's (code, leading, following, badge);
-- :mod:`.explorer`: :class:`ClientExplorer`, one browser's state and its coalesced recompute;
-- :mod:`.controls`: the controls (GUI, callbacks, the rig they describe, reset all);
-- :mod:`.clock`: the animation clock and the state drawn at a time;
-- :mod:`.figures`: the live plot, the status line, the frequency table and notes;
-- :mod:`.picker`: the shaper picker (shaped and unshaped runs, residual, sensitivity curve);
-- :mod:`.objects`: the scene's objects (link strip, payload, cables, the translucent unshaped link), camera.
+- :mod:`.explorer`: :class:`ClientExplorer`, one browser's explorer composed of the parts below (each owns its
+  state and handles; the parts talk through the explorer's methods), the rig shown and its coalesced recompute;
+- :mod:`.handles`: what the parts share: the record of what was sent to each handle, the explorer's flat names;
+- :mod:`.controls`: :class:`~.controls.Controls`, the panel, the inputs and their callbacks, the rig they describe;
+- :mod:`.teacher`: teacher mode, the server's side (:class:`~.teacher.TeacherHub`) and one browser's
+  (:class:`~.teacher.TeacherRole`: leading, following, the badge, the Class tab);
+- :mod:`.clock`: :class:`~.clock.AnimationClock`, play, pause, the time, the run animated, the state drawn at a time;
+- :mod:`.figures`: :class:`~.figures.Figures`, the frequency figure, the live plot, the status line and tables;
+- :mod:`.picker`: :class:`~.picker.ShaperPicker`, the shaper picker (shaped and unshaped runs, residual, curve);
+- :mod:`.objects`: :class:`~.objects.SceneObjects`, the scene's objects (link, payload, cables, the translucent
+  ghost), the camera's framing, the drawn magnification.
 
 Every name used elsewhere is importable from ``cablelink.server.scene``.
 """

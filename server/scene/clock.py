@@ -4,6 +4,7 @@ the state drawn at a time (a simulator frame or a mode shape), the run prepared 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,9 +14,12 @@ from cablelink.solver.simulation import small_deflection_exceeded
 from .. import scene_geometry as geo
 from .. import sim_adapter
 from .config import FPS, LINK_SEGMENTS, RUN_DURATION_S, RUN_FS, SLOW_MOTION
-from .figures import shown_time
+from .figures import located_text, shown_time
 from .messages import deflection_refusal, student_refusal
 from .objects import cable_tensions, tip_reference
+
+if TYPE_CHECKING:
+    from .explorer import ClientExplorer
 
 #: a mode shape's clock runs over whole periods, about this long [s], then wraps (its time box has an end)
 MODE_SPAN_S = 10.0
@@ -124,16 +128,26 @@ def tick_order(explorers: list, teacher) -> list:
 
 
 class AnimationClock:
-    """One browser's animation clock and the state it draws."""
+    """One browser's animation clock (playing, the time t), the run it animates (or its refusal) and the state
+    drawn at a time."""
 
-    def _set_playing(self, playing: bool):
+    def __init__(self, explorer: "ClientExplorer"):
+        self.ex = explorer
+        self.playing = True
+        self.t = 0.0                    # animation clock [s of simulated time]
+        self.run = None                 # a simulator Run when the manoeuvre is shown
+        self.run_key = None
+        self.sim_refusal: str | None = None   # the simulator's message when it cannot run this rig
+        self.run_show: str | None = None      # the show of the run animated now
+
+    def set_playing(self, playing: bool):
         self.playing = bool(playing)
         label = "pause" if self.playing else "play"
-        self._send(self.w_buttons, "options", (label, "step", "reset all"))
+        self.ex.send(self.ex.controls.w_buttons, "options", (label, "step", "reset all"))
 
     def _mode_frequency(self) -> float | None:
         """The shown mode's frequency [Hz], None while a run is shown (or nothing computed yet)."""
-        return self._shown_frequency() if self.run is None and self.shapes is not None else None
+        return self.shown_frequency() if self.run is None and self.ex.shapes is not None else None
 
     def step_size(self) -> float:
         """One frame of simulated time (:func:`frame_step`)."""
@@ -141,123 +155,144 @@ class AnimationClock:
 
     def time_rate(self) -> float:
         """Simulated seconds per real second: slow motion (shown in the status; :func:`animation_rate`)."""
-        return animation_rate(float(self.w_speed.value), self._mode_frequency())
+        return animation_rate(float(self.ex.controls.w_speed.value), self._mode_frequency())
 
-    def _run_end(self) -> float | None:
+    def run_end(self) -> float | None:
         """The time box's end [s]: the run's last frame, or a shown mode's :func:`mode_span`."""
         run = self.run
         if run is not None and run.frame_t.size:
             return float(run.frame_t[-1])
-        if self.shapes is not None:
-            return mode_span(self._shown_frequency())
+        if self.ex.shapes is not None:
+            return mode_span(self.shown_frequency())
         return None
 
-    def _wrap(self, t: float) -> float:
-        return wrapped_time(t, self._run_end())
+    def wrap(self, t: float) -> float:
+        return wrapped_time(t, self.run_end())
 
     def _shown_time(self, t: float) -> float:
         """The one clock's value (:func:`~.figures.shown_time`), within the time box's range."""
-        end = self._run_end()
+        end = self.run_end()
         return shown_time(min(t, end) if end is not None else t)
 
-    def _send_scrub(self, t: float):
+    def send_scrub(self, t: float):
         """The time box at the clock's time (playing or paused: one clock)."""
+        scrub = self.ex.controls.w_scrub
         v = self._shown_time(t)
-        if abs(float(self.w_scrub.value) - v) > 1e-9:
-            self.w_scrub.value = v
+        if abs(float(scrub.value) - v) > 1e-9:
+            scrub.value = v
+
+    def set_time(self, t: float):
+        with self.ex.lock:
+            self.t = float(t)
+
+    def step(self):
+        """One frame on, paused (exact: a mode's frame is well below 0.01 s)."""
+        self.set_playing(False)
+        with self.ex.lock:
+            self.t = self.wrap(self.t + self.step_size())
 
     def tick(self, dt: float):
-        with self.lock:
-            self.t = self._wrap(self.t + dt * self.time_rate())
+        with self.ex.lock:
+            self.t = self.wrap(self.t + dt * self.time_rate())
             t = self.t
-        self.draw(t)
+        self.ex.draw(t)
 
     def follow_clock(self, playing: bool, t: float):
         """The teacher's play state and time (a follower's clock is the teacher's)."""
         if self.playing != playing:
-            self._set_playing(playing)
-        with self.lock:
-            self.t = float(t)
+            self.set_playing(playing)
+        self.set_time(t)
         if not playing:
-            self.draw(self.t, force_status=True)
-        self._send_scrub(self.t)
+            self.ex.draw(self.t, force_status=True)
+        self.send_scrub(self.t)
 
     def follow_tick(self, playing: bool, t: float):
         if self.playing != playing:
-            self._set_playing(playing)
+            self.set_playing(playing)
         if playing:
-            with self.lock:
-                self.t = float(t)
-            self.draw(self.t)
+            self.set_time(t)
+            self.ex.draw(self.t)
 
-    def _shown_mode(self) -> int:
-        return shown_mode(self.w_show.value, len(self.shapes.omega) if self.shapes is not None else None)
+    def shown_mode(self) -> int:
+        shapes = self.ex.shapes
+        return shown_mode(self.ex.controls.w_show.value, len(shapes.omega) if shapes is not None else None)
 
-    def _shown_frequency(self) -> float:
-        return float(self.shapes.frequencies_hz[self._shown_mode()])
+    def shown_frequency(self) -> float:
+        return float(self.ex.shapes.frequencies_hz[self.shown_mode()])
 
     def state_at(self, t: float):
         """(theta, s, v(s), v'(L), tip_v, T1, T2) at animation time t: simulator frames or a mode shape."""
-        rig, shapes, run = self.rig, self.shapes, self.run
+        ex = self.ex
+        rig, shapes, run = ex.rig, ex.shapes, self.run
         s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
         if run is not None and run.frame_t.size:
             return run_state(run, shapes, t, s)
-        return mode_state(rig, shapes, self._shown_mode(), 1e-3 * float(self.w_amp.value), t, s)
+        return mode_state(rig, shapes, self.shown_mode(), 1e-3 * float(ex.controls.w_amp.value), t, s)
 
-    def _prepare_animation(self):
-        zeta = float(self.w_zeta.value)
-        request = run_request(self.w_show.value, self.rig, self.scenario, zeta, 1e-3 * float(self.w_amp.value))
+    def animate(self, run):
+        """``run`` as the animated one (the shaper's shaped run), the clock kept within it (the caller shows it:
+        :meth:`~.figures.Figures.show_run`)."""
+        with self.ex.lock:
+            self.run = run
+            self.t = kept_time(self.t, float(run.frame_t[-1]) if run.frame_t.size else None)
+
+    def _refuse(self, key, refusal: str):
+        """No run for ``key``: ``refusal`` said in the status, a mode shape's clock."""
+        with self.ex.lock:
+            self.run, self.run_key, self.sim_refusal = None, key, refusal
+        self._set_mode_clock()
+
+    def prepare_animation(self):
+        ex = self.ex
+        controls = ex.controls
+        rig = ex.rig
+        zeta = float(controls.w_zeta.value)
+        show = controls.w_show.value
+        request = run_request(show, rig, ex.scenario, zeta, 1e-3 * float(controls.w_amp.value))
         if request is not None:
             key, opts = request
             if key != self.run_key:
                 try:
-                    run = sim_adapter.simulate(self.rig, scenario=self.scenario, zeta=zeta, fs=RUN_FS,
+                    run = sim_adapter.simulate(rig, scenario=ex.scenario, zeta=zeta, fs=RUN_FS,
                                                duration=RUN_DURATION_S, frame_fps=FPS, **opts)
                 except ParameterError as err:       # e.g. located effects: the simulator's own message, shown
-                    with self.lock:
-                        self.run, self.run_key = None, key
-                        self.sim_refusal = student_refusal(err.name, err.reason, self.rig).markdown(self._api_url())
-                    self._set_mode_clock()
-                    if self.rig.has_located_effects:      # the simulator's whole message beside the controls
-                        self._send(self.located_note, "content",
-                                   self._located_text(self.rig) + f"\n\n**simulator**: {err.name}: {err.reason}")
+                    self._refuse(key, student_refusal(err.name, err.reason, rig).markdown(ex.api_url()))
+                    if rig.has_located_effects:      # the simulator's whole message beside the controls
+                        ex.send(controls.located_note, "content",
+                                located_text(rig) + f"\n\n**simulator**: {err.name}: {err.reason}")
                     return
                 except Exception as err:            # shown, never a crash of the page
-                    with self.lock:
-                        self.run, self.run_key = None, key
-                        self.sim_refusal = (f"**Not shown: the {self.w_show.value}.** The simulation failed "
-                                            f"({err}). Change a parameter back, or watch a mode shape.")
-                    self._set_mode_clock()
+                    self._refuse(key, f"**Not shown: the {show}.** The simulation failed "
+                                      f"({err}). Change a parameter back, or watch a mode shape.")
                     return
                 peak = run_peak_deflection(run)
-                if small_deflection_exceeded(peak, self.rig.L):       # outside the model: said, not drawn
-                    refusal = deflection_refusal(peak, self.rig.L, self.w_show.value)
-                    with self.lock:
-                        self.run, self.run_key = None, key
-                        self.sim_refusal = refusal.markdown(self._api_url())
-                    self._set_mode_clock()
+                if small_deflection_exceeded(peak, rig.L):       # outside the model: said, not drawn
+                    self._refuse(key, deflection_refusal(peak, rig.L, show).markdown(ex.api_url()))
                     return
-                with self.lock:
+                with ex.lock:
                     previous, shown_before = self.run, self.run_show
-                    self.run, self.run_key, self.sim_refusal, self.run_show = run, key, None, key[3]
+                    self.sim_refusal, self.run_show = None, key[3]
+                    self.run, self.run_key = run, key
                     self.t = kept_time(self.t, float(run.frame_t[-1]) if run.frame_t.size else None)
-                self._keep_for_compare(previous, run, shown_before == key[3])
-                self._show_run(run)
+                ex.objects.keep_for_compare(previous, run, shown_before == key[3])
+                ex.figures.show_run(run)
         else:
-            with self.lock:
+            with ex.lock:
                 self.run, self.run_key, self.sim_refusal = None, None, None
             self._set_mode_clock()
-        self._send(self.legend, "visible", bool(self.rig.cables))
-        if self.run is None and self.shapes is not None:
-            amp = 1e-3 * float(self.w_amp.value)
-            self.T_max = max(max(cable_tensions(self.rig, amp)), max(cable_tensions(self.rig, -amp)), 1e-3)
-            self._send(self.legend, "content", geo.tension_legend_html(self.T_max))
+        figures = ex.figures
+        ex.send(figures.legend, "visible", bool(rig.cables))
+        if self.run is None and ex.shapes is not None:
+            amp = 1e-3 * float(controls.w_amp.value)
+            figures.set_tension_scale(max(max(cable_tensions(rig, amp)), max(cable_tensions(rig, -amp)), 1e-3))
 
     def _set_mode_clock(self):
         """No run shown (a mode shape, or a refused run): the time box spans whole periods of the shown mode."""
-        if self.shapes is not None:
-            end = mode_span(self._shown_frequency())
-            if abs(float(self.w_scrub.max) - end) > 1e-9:
-                self.w_scrub.max = end
-            with self.lock:
-                self.t = kept_time(self._wrap(self.t), end)
+        ex = self.ex
+        if ex.shapes is not None:
+            end = mode_span(self.shown_frequency())
+            scrub = ex.controls.w_scrub
+            if abs(float(scrub.max) - end) > 1e-9:
+                scrub.max = end
+            with ex.lock:
+                self.t = kept_time(self.wrap(self.t), end)

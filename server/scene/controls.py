@@ -5,21 +5,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from contextlib import contextmanager
+from typing import TYPE_CHECKING
 
-import numpy as np
 import viser
 
-from cablelink.solver.frequencies import analyse
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
 
 from .. import scene_geometry as geo
-from .config import DEFAULT_SCENARIO, LIVE_PLOT_ASPECT, N_MODES, PLOT_ASPECT, SHOWS, TRACE_POINTS, default_zeta
-from .figures import _serialise_plotly
+from .config import DEFAULT_SCENARIO, SHOWS, default_zeta
 from .hints import HINTS
 from .messages import ALLOWED, range_for, student_refusal
 from .picker import SHAPER_MODES_DEFAULT
+
+if TYPE_CHECKING:
+    from .explorer import ClientExplorer
 
 #: the view and animation controls' first values, which "reset all" restores too (their one owner)
 VIEW_DEFAULTS = {"w_speed": 1.0, "w_amp": 5.0, "w_auto_mag": True, "w_mag": 10.0, "w_consistent": False}
@@ -115,42 +117,49 @@ def note_for(name: str) -> str:
 
 
 class Controls:
-    """One browser's controls and what they set."""
+    """One browser's controls: the panel built (the other parts' handles at their places), the inputs' handles
+    and callbacks, the rig they describe, the settings copied to and from the teacher, reset all."""
 
-    def _build_gui(self):
-        gui, H = self.gui, HINTS
+    #: the controls a follower copies from the teacher (and that are locked while following)
+    SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
+              "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_sm", "w_hinge", "w_ks", "w_sk",
+              "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag", "w_shaper", "w_shaper_modes", "w_shaper_tol")
+
+    def __init__(self, explorer: "ClientExplorer"):
+        self.ex = explorer
+        self.applying = False           # a bulk change of the controls: their callbacks muted (:meth:`muted`)
+        self._last_good: dict = {}      # each ranged control's last value taken (a refused one is set back to it)
+        self.handles: dict = {}         # control name (w_...) -> its handle, the picker's included
+
+    @contextmanager
+    def muted(self):
+        """The controls' callbacks do nothing meanwhile (a bulk change: one recompute at its end, by the caller)."""
+        with self.ex.lock:
+            self.applying = True
+        try:
+            yield
+        finally:
+            with self.ex.lock:
+                self.applying = False
+
+    def build(self):
+        """The panel (tabs Lesson, Rig, Located, View, Class), in its order: each part builds its own handles."""
+        ex = self.ex
+        gui, H, figures, roles = ex.gui, HINTS, ex.figures, ex.roles
         gui.configure_theme(show_share_button=False, control_width="large", dark_mode=False)
         gui.add_markdown("**cablelink** · hover a control for its meaning")
-        self.badge = gui.add_html("", visible=False)
-        self.w_explore = gui.add_button("explore on my own", visible=False, color="blue",
-                                        hint="Stop following the teacher: your controls are yours again.")
-        # created with the default rig's figure: each re-render of a plotly element in viser's client
-        # can race a pending plotly redraw (a page error "_redrawFromAutoMarginCount"), so no empty first figure
-        first = geo.frequency_figure(analyse(self.rig, N_MODES).to_json(), bool(self.rig.cables))
-        _serialise_plotly(gui)
-        self.fig = gui.add_plotly(first, config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT)
-        self._sent[(id(self.fig), "json")] = first.to_json()
-        self.status = gui.add_markdown("")
+        roles.build_badge(gui)
+        figures.build_figure(gui)
         tabs = gui.add_tab_group()
         with tabs.add_tab("Lesson", viser.Icon.SCHOOL):
-            self.lesson_freq_md = gui.add_markdown("")
+            figures.build_lesson_table(gui)
             self.w_cables = gui.add_checkbox("cables", True, hint=H["cables"])
-            r = self.rig
+            r = ex.rig
             self.w_k = gui.add_slider("k [N/m]", min=0.0, max=20000.0, step=100.0, initial_value=r.k, hint=H["k"])
             self.w_T0 = gui.add_slider("T0 [N]", min=0.0, max=6.0, step=0.1, initial_value=0.0, hint=H["T0"])
             self.t0_note = gui.add_markdown("")
             self.w_mp = gui.add_slider("mp [kg]", min=0.0, max=0.2, step=0.005, initial_value=r.mp, hint=H["mp"])
-            self.live = gui.add_uplot(
-                data=(self.trace_t, self.trace[0], self.trace[1], self.trace[2], np.zeros(TRACE_POINTS)),
-                series=({"label": "t [s]"}, {"label": "tip [mm]", "stroke": "#285aaa", "scale": "mm"},
-                        {"label": "T1 [N]", "stroke": "#dc3c14", "scale": "N"},
-                        {"label": "T2 [N]", "stroke": "#e0a000", "scale": "N"},
-                        {"label": "now", "stroke": "#000000", "width": 1.5, "scale": "now", "points": {"show": False}}),
-                scales={"x": {"time": False}, "now": {"auto": False, "range": (0.0, 1.0)}},
-                axes=({"label": "t [s]"}, {"scale": "mm", "label": "tip [mm]"},
-                      {"scale": "N", "side": 1, "label": "tension [N]", "grid": {"show": False}}),
-                title="tip and cable tensions (line: now)", aspect=LIVE_PLOT_ASPECT)
-            self.legend = gui.add_html(geo.tension_legend_html(1.0))
+            figures.build_live_plot(gui)
             self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
             buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
                                            hint=f"{H['play']} Step: {H['step']} Reset all: {H['reset']}")
@@ -162,8 +171,8 @@ class Controls:
             self.w_scrub = gui.add_slider("time [s]", min=0.0, max=10.0, step=0.01, initial_value=0.0, hint=H["time"])
             self.w_compare = gui.add_checkbox("compare with the previous rig", False, hint=H["compare"])
             self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=VIEW_DEFAULTS["w_speed"],
-                                        hint=H["speed"])
-            self._build_shaping_gui()
+                                          hint=H["speed"])
+            ex.picker.build_gui(gui)
         with tabs.add_tab("Rig", viser.Icon.SETTINGS):
             names = scenario_names() or [DEFAULT_SCENARIO]
             self.w_scenario = gui.add_dropdown("scenario", names, hint=H["scenario"],
@@ -203,122 +212,114 @@ class Controls:
                                         hint=H["mag"])
             self.w_amp = gui.add_slider("tip amplitude [mm]", min=0.5, max=30.0, step=0.5, initial_value=VIEW_DEFAULTS["w_amp"],
                                         hint=H["amp"])
-            self.freq_md = gui.add_markdown("")
+            figures.build_view_table(gui)
         with tabs.add_tab("Class", viser.Icon.USERS):
-            self.w_code = gui.add_text("teacher code", "", hint=H["code"])
-            self.w_lead = gui.add_button("lead the class", icon=viser.Icon.SCHOOL, hint=H["lead"])
-            self.w_unlead = gui.add_button("stop leading", visible=False, hint=H["unlead"])
-            self.w_follow = gui.add_checkbox("follow the teacher", False, hint=H["follow"])
-            self.w_follow_camera = gui.add_checkbox("follow the teacher's camera too", False, hint=H["follow_camera"])
-            self.class_md = gui.add_markdown("")
-            self.attempts_md = gui.add_markdown("")
-        # the page script types this browser's key (its localStorage) here, and hides the box
-        self.w_key = gui.add_text("browser key", "", hint="this browser's key (kept across a reload)")
-        for w in self._ranged():
+            roles.build_class_tab(gui)
+        roles.build_key_box(gui)
+        self.handles = {name: handle for name, handle in vars(self).items() if name.startswith("w_")}
+        self.handles.update((name, getattr(ex.picker, name)) for name in ("w_shaper", "w_shaper_modes", "w_shaper_tol"))
+        for w in self.ranged():
             w.precision = NUMBER_BOX_DIGITS
+        self._connect()
 
-        guard = self._guarded
+    def _connect(self):
+        """The inputs' callbacks (a follower's own change undone: :meth:`guarded`)."""
+        ex = self.ex
+        guard = self.guarded
         for w in (self.w_k, self.w_D, self.w_mp, self.w_Jp, self.w_T0, self.w_khub, self.w_e, self.w_zeta,
                   self.w_ms, self.w_ks):
             w.on_update(guard(lambda e: self._ranged_changed(e)))
         for w in (self.w_cables, self.w_clamped, self.w_E, self.w_density, self.w_consistent,
                   self.w_point, self.w_sm, self.w_hinge, self.w_sk):
-            w.on_update(guard(lambda _e: self.recompute()))
+            w.on_update(guard(lambda _e: ex.recompute()))
         self.w_material.on_update(guard(lambda _e: self._material_changed()))
-        self.w_lead.on_click(lambda _e: self._lead())
-        self.w_unlead.on_click(lambda _e: self._unlead())
-        self.w_follow.on_update(lambda _e: self._follow_changed())
-        self.w_follow_camera.on_update(lambda _e: self._follow_changed())
-        self.w_explore.on_click(lambda _e: self._explore_alone())
-        self.w_key.on_update(lambda _e: self._key_given())
         self.w_scenario.on_update(guard(lambda _e: self._scenario_changed()))
         self.w_show.on_update(guard(lambda _e: self._show_changed()))
-        self.w_buttons.on_click(guard(lambda e: self._button(e.target.value)))
-        self.w_views.on_click(lambda e: self.frame_view({"top view": "top", "oblique view": "oblique"}
-                                                        .get(e.target.value, self.view)))
+        self.w_buttons.on_click(guard(lambda e: self.press(e.target.value)))
+        self.w_views.on_click(lambda e: ex.objects.frame_view({"top view": "top", "oblique view": "oblique"}
+                                                              .get(e.target.value, ex.objects.view)))
         self.w_scrub.on_update(guard(lambda e: self._scrubbed(e)))
         self.w_compare.on_update(guard(lambda _e: self._compare_changed()))
         self.w_mag.on_update(guard(lambda e: self._ranged_changed(e, then=self._view_changed)))
         self.w_auto_mag.on_update(guard(lambda _e: self._view_changed()))
-        self.w_speed.on_update(guard(lambda e: self._ranged_changed(e, then=self._share_if_teacher)))
+        self.w_speed.on_update(guard(lambda e: self._ranged_changed(e, then=ex.share_if_teacher)))
         self.w_amp.on_update(guard(lambda e: self._ranged_changed(e, then=self._amp_changed)))
-        self._last_good = {name: self._handle(name).value for name in ALLOWED}
+        self._last_good = {name: self.handle(name).value for name in ALLOWED}
 
-    def _handle(self, name: str):
-        return getattr(self, name)
+    def handle(self, name: str):
+        """The handle of the control ``name`` (``w_k``, ``w_shaper``, ...)."""
+        return self.handles[name]
 
-    def _ranged(self) -> list:
+    def ranged(self) -> list:
         """The sliders whose number box takes a typed value (:data:`~.messages.ALLOWED`)."""
-        return [self._handle(name) for name in ALLOWED]
+        return [self.handle(name) for name in ALLOWED]
 
-    def _guarded(self, callback):
+    def guarded(self, callback):
         """``callback`` for a control event, unless it is a following browser's own change: that is undone (the
         teacher's value back) and said; the server's own updates (``event.client`` None) pass."""
         def run(event):
-            if self.following and event.client is not None and not self._applying:
+            if self.ex.roles.following and event.client is not None and not self.applying:
                 self._undo_follower_change()
                 return
             callback(event)
         return run
 
+    def lock_for_follower(self, following: bool):
+        """The shared controls, the time and compare locked (or unlocked) while this browser follows."""
+        for name in self.SHARED + FOLLOWER_LOCKED:
+            self.handle(name).disabled = following
+        self.w_buttons.visible, self.w_buttons_locked.visible = not following, following
+        self.w_khub.disabled = following or bool(self.w_clamped.value)
+
     def _undo_follower_change(self):
-        hub = self.hub
+        ex = self.ex
+        hub = ex.hub
         teacher = hub.teacher if hub is not None else None
-        values = teacher.control_values() if teacher is not None and teacher is not self else self._followed_values
+        values = teacher.control_values() if teacher is not None and teacher is not ex else ex.roles.followed_values
         if values:
-            self._set_controls(dict(values))
-        self._send_scrub(self.t)
-        self.notify("You follow the teacher", "Your controls are locked while you follow: press "
-                    "\"explore on my own\" to change them.", color="yellow")
+            self.set_controls(dict(values))
+        ex.clock.send_scrub(ex.clock.t)
+        ex.notify("You follow the teacher", "Your controls are locked while you follow: press "
+                  "\"explore on my own\" to change them.", color="yellow")
 
     def _ranged_changed(self, event, then=None):
         """A slider of :data:`~.messages.ALLOWED` changed: a typed value beyond its range grows the range (to a
         round number) or, beyond what the explorer takes, is refused with that range (the last value back);
         never clamped silently."""
-        name = next((n for n in ALLOWED if self._handle(n) is event.target), None)
-        if name is not None and not self._applying:
-            w = self._handle(name)
+        ex = self.ex
+        name = next((n for n in ALLOWED if self.handle(n) is event.target), None)
+        if name is not None and not self.applying:
+            w = self.handle(name)
             decision = range_for(w.label, float(w.value), float(w.min), float(w.max), ALLOWED[name])
             if not decision.take:
-                with self.lock:
-                    self._applying = True
-                try:
+                with self.muted():
                     w.value = self._last_good[name]
-                finally:
-                    with self.lock:
-                        self._applying = False
-                self._send(self._note_for(_PARAMETER_OF.get(name, name)), "content", decision.message)
-                self.notify("Value refused", decision.message.replace("**", ""), color="red")
+                ex.send(self.note_for(_PARAMETER_OF.get(name, name)), "content", decision.message)
+                ex.notify("Value refused", decision.message.replace("**", ""), color="red")
                 return
             if (decision.lo, decision.hi) != (w.min, w.max):
                 w.min, w.max = decision.lo, decision.hi
             self._last_good[name] = float(w.value)
-        (then or self.recompute)()
-
-    #: the controls a follower copies from the teacher (and that are locked while following)
-    SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
-              "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_sm", "w_hinge", "w_ks", "w_sk",
-              "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag", "w_shaper", "w_shaper_modes", "w_shaper_tol")
+        (then or ex.recompute)()
 
     def _compare_changed(self):
-        self._update_compare_ghost()
-        self._redraw_still()
+        self.ex.objects.update_compare_ghost()
+        self.ex.redraw_still()
 
-    def control_values(self) -> dict:
-        return {name: getattr(self, name).value for name in self.SHARED}
+    def values(self) -> dict:
+        """The shared controls' values (what a follower copies)."""
+        return {name: self.handle(name).value for name in self.SHARED}
 
-    def _set_controls(self, values: dict):
+    def set_controls(self, values: dict):
         """Set many controls with their callbacks muted, then recompute once."""
-        with self.lock:
-            self._applying = True
-        try:
+        with self.muted():
             if "w_scenario" in values and values["w_scenario"] != self.w_scenario.value:
                 self.w_scenario.value = values["w_scenario"]
                 self._load_scenario_base()
             for name, value in values.items():
                 if name == "w_scenario":
                     continue
-                w = getattr(self, name)
+                w = self.handle(name)
                 if name in ALLOWED:             # a teacher's grown range: the follower's grows too
                     v = float(value)
                     if v > w.max or v < w.min:
@@ -327,35 +328,22 @@ class Controls:
                     self._last_good[name] = v
                 w.value = value
             self.w_E.visible = self.w_density.visible = self.w_material.value == "custom"
-        finally:
-            with self.lock:
-                self._applying = False
-        self.recompute()
-
-    def apply_controls(self, values: dict):
-        """Take the teacher's settings: set every control, then recompute once."""
-        if not self.following or self.closed:
-            return
-        self._followed_values = dict(values)
-        self._set_controls(values)
+        self.ex.recompute()
 
     def _load_scenario_base(self):
         sc = load_scenario(self.w_scenario.value, allow_path=False)
-        with self.lock:
-            self.base, self.scenario = sc.rig, sc.name
+        self.ex.set_base(sc.rig, sc.name)
         return sc
 
-    def _set_scenario_controls(self, r: Rig):
+    def show_scenario(self, r: Rig):
         """Every rig control to the scenario's values; the material box shows the scenario's material."""
         # a scenario's value beyond a slider's range grows the range (never clamped silently); beyond what the
         # explorer takes at all it is clamped to that (a scenario file is the author's, not a student's typing)
         values = scenario_settings(r, {name: ALLOWED[name] for name in CLAMPED})
-        with self.lock:
-            self._applying = True
-        try:
+        with self.muted():
             self.w_sm.max = self.w_sk.max = float(r.L)      # before s_m and s_k: a longer link's stations fit
             for name, value in values.items():
-                w = getattr(self, name)
+                w = self.handle(name)
                 if name in ALLOWED:
                     decision = range_for(w.label, float(value), float(w.min), float(w.max), ALLOWED[name])
                     if (decision.lo, decision.hi) != (w.min, w.max):
@@ -363,123 +351,106 @@ class Controls:
                     self._last_good[name] = float(value)
                 w.value = value
             self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
-        finally:
-            with self.lock:
-                self._applying = False
 
     def _material_changed(self):
         custom = self.w_material.value == "custom"
         self.w_E.visible = self.w_density.visible = custom
-        if not custom and not self._applying:
+        if not custom and not self.applying:
             m = MATERIALS[self.w_material.value]
-            with self.lock:
-                self._applying = True
-            try:
+            with self.muted():
                 self.w_E.value, self.w_density.value = m.E / 1e9, m.density
-            finally:
-                with self.lock:
-                    self._applying = False
-        self.recompute()
+        self.ex.recompute()
 
     def _scenario_changed(self):
-        if self._applying:
+        if self.applying:
             return
         try:
             sc = self._load_scenario_base()
         except ParameterError as err:
-            self.status.content = f"**scenario**: {err.reason}"
+            self.ex.figures.status.content = f"**scenario**: {err.reason}"
             return
-        self._set_scenario_controls(sc.rig)
+        self.show_scenario(sc.rig)
         self.w_zeta.value = default_zeta(sc.name)
-        self.recompute()
+        self.ex.recompute()
 
     def _amp_changed(self):
         if self.w_show.value != "manoeuvre":
-            self.recompute()
+            self.ex.recompute()
 
     def _show_changed(self):
-        with self.lock:
-            self.t = 0.0
-        self.recompute()
-        with self.lock:
-            self._reset_trace(0.0)
+        ex = self.ex
+        ex.clock.set_time(0.0)
+        ex.recompute()
+        with ex.lock:
+            ex.figures.reset_trace(0.0)
 
     def _view_changed(self):
-        self._update_magnification()
-        self._share_if_teacher()
-        self._redraw_still()
+        self.ex.objects.update_magnification()
+        self.ex.share_if_teacher()
+        self.ex.redraw_still()
 
-    def _button(self, which: str):
+    def press(self, which: str):
+        """The animation's buttons: play or pause, step (one frame on, paused), reset all."""
+        ex = self.ex
+        clock = ex.clock
         if which in ("pause", "play"):
-            self._set_playing(which == "play")
-            if not self.playing:
-                self.draw(self.t, force_status=True)
+            clock.set_playing(which == "play")
+            if not clock.playing:
+                ex.draw(clock.t, force_status=True)
         elif which == "step":
-            self._set_playing(False)
-            with self.lock:
-                self.t = self._wrap(self.t + self.step_size())   # exact: a mode's frame is well below 0.01 s
-            self.draw(self.t, force_status=True)
+            clock.step()
+            ex.draw(clock.t, force_status=True)
         elif which == "reset all":
             self.reset_all()
             return
-        if self.hub is not None and self.hub.teacher is self:
-            self.hub.share_clock(self)
+        if ex.is_teacher():
+            ex.hub.share_clock(ex)
 
     def reset_all(self):
         """Every control to the default scenario and view, the animation playing from 0, the camera framed."""
-        if self.following:
+        ex = self.ex
+        if ex.roles.following:
             return
         sc = load_scenario(DEFAULT_SCENARIO, allow_path=False)
-        with self.lock:
-            self._applying = True
-        try:
+        with self.muted():
             for name, value in reset_values().items():
-                getattr(self, name).value = value
-        finally:
-            with self.lock:
-                self._applying = False
-                self.base, self.scenario, self.t = sc.rig, sc.name, 0.0
-        self._set_scenario_controls(sc.rig)
-        self._set_playing(True)
-        self.recompute()
-        self.frame_view("top")
-        if self.hub is not None and self.hub.teacher is self:
-            self.hub.share_clock(self)
+                self.handle(name).value = value
+            ex.set_base(sc.rig, sc.name)
+            ex.clock.set_time(0.0)
+        self.show_scenario(sc.rig)
+        ex.clock.set_playing(True)
+        ex.recompute()
+        ex.objects.frame_view("top")
+        if ex.is_teacher():
+            ex.hub.share_clock(ex)
 
     def _scrubbed(self, event):
         if event.client is None:        # our own updates of the slider while playing
             return
-        with self.lock:
-            self.t = float(self.w_scrub.value)
-        if not self.playing:
-            self.draw(self.t, force_status=True)
-        if self.hub is not None and self.hub.teacher is self:
-            self.hub.share_clock(self)
+        ex = self.ex
+        ex.clock.set_time(float(self.w_scrub.value))
+        ex.redraw_still()
+        if ex.is_teacher():
+            ex.hub.share_clock(ex)
 
-    def _redraw_still(self):
-        if not self.playing:
-            self.draw(self.t, force_status=True)
-
-    def rig_from_controls(self) -> Rig:
+    def rig(self) -> Rig:
         """The rig of this browser's controls over the chosen scenario (:func:`rig_from_values`)."""
-        return rig_from_values(self.base, self.control_values())
+        return rig_from_values(self.ex.base, self.values())
 
-    def _note_for(self, name: str):
+    def note_for(self, name: str):
         """The note beside the controls of the parameter ``name`` (:func:`note_for`)."""
         return getattr(self, note_for(name))
 
-    def _show_error(self, name: str, text: str):
+    def show_error(self, name: str, text: str):
         """A refused rig: the student's two sentences (:func:`~.messages.student_refusal`) beside the control."""
-        note = self._note_for(name)
-        message = student_refusal(name, text).markdown(self._api_url())
-        with self.client.atomic():
+        ex = self.ex
+        note = self.note_for(name)
+        message = student_refusal(name, text).markdown(ex.api_url())
+        with ex.client.atomic():
             # by identity: viser 1.1's handles are unhashable (a set of them raised TypeError in the slider's
             # callback, so a refused rig, T0 past buckling, showed no message at all)
             for other in (self.t0_note, self.located_note, self.rig_note):
                 if other is not note:
-                    self._send(other, "content", "")
-            self._send(note, "content", message)
-            self._send(self.status, "content", f"{message} (see the control)")
-
-    def _api_url(self) -> str | None:
-        return getattr(self.hub, "api_url", None)
+                    ex.send(other, "content", "")
+            ex.send(note, "content", message)
+            ex.send(ex.figures.status, "content", f"{message} (see the control)")

@@ -12,11 +12,18 @@ from pathlib import Path
 
 import numpy as np
 
+from typing import TYPE_CHECKING
+
+from cablelink.solver.frequencies import analyse
 from cablelink.solver.parameters import Rig
 
 from .. import scene_geometry as geo
-from .config import FE_DRAW_ELEMENTS, RUN_PLOT_POINTS, TRACE_HZ, TRACE_POINTS
+from .config import FE_DRAW_ELEMENTS, LIVE_PLOT_ASPECT, N_MODES, PLOT_ASPECT, RUN_PLOT_POINTS, TRACE_HZ, TRACE_POINTS
+from .messages import lesson_frequencies_markdown
 from .objects import newtons
+
+if TYPE_CHECKING:
+    from .explorer import ClientExplorer
 
 #: the page script that draws each plotly figure one call at a time (viser's plot component does not wait for a
 #: draw before the next one or a purge: plotly.js's "_redrawFromAutoMarginCount" page error); shipped with the pages
@@ -125,33 +132,108 @@ def shown_time(t: float) -> float:
 
 
 class Figures:
-    """The live plot, the run shown in it, the status line and the located-effects note of one browser."""
+    """One browser's plots and text: the frequency figure, the status line, the live tip/tension plot (the rolling
+    trace or the run shown), the tension legend and the frequency tables. Built into the panel by
+    :class:`~.controls.Controls` at their places (``build_*``)."""
 
-    def _reset_trace(self, t: float):
+    def __init__(self, explorer: "ClientExplorer"):
+        self.ex = explorer
+        self.trace = np.zeros((3, TRACE_POINTS))
+        self.trace_t = np.linspace(-TRACE_POINTS / TRACE_HZ, 0, TRACE_POINTS)
+        self._next_trace = 0.0
+        self._run_plot: tuple | None = None
+        self.T_max = 1.0                # top of the tension colour scale [N]
+
+    # ------------------------------------------------------------------ the panel's handles, built in its order
+    def build_figure(self, gui):
+        """The frequency/chi figure and the status line under it (the panel's top)."""
+        ex = self.ex
+        # created with the default rig's figure: each re-render of a plotly element in viser's client
+        # can race a pending plotly redraw (a page error "_redrawFromAutoMarginCount"), so no empty first figure
+        first = geo.frequency_figure(analyse(ex.rig, N_MODES).to_json(), bool(ex.rig.cables))
+        _serialise_plotly(gui)
+        self.fig = gui.add_plotly(first, config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT)
+        ex.send.remember(self.fig, "json", first.to_json())
+        self.status = gui.add_markdown("")
+
+    def build_lesson_table(self, gui):
+        self.lesson_freq_md = gui.add_markdown("")
+
+    def build_live_plot(self, gui):
+        """The live tip/tension plot and the tension legend (the Lesson tab)."""
+        self.live = gui.add_uplot(
+            data=(self.trace_t, self.trace[0], self.trace[1], self.trace[2], np.zeros(TRACE_POINTS)),
+            series=({"label": "t [s]"}, {"label": "tip [mm]", "stroke": "#285aaa", "scale": "mm"},
+                    {"label": "T1 [N]", "stroke": "#dc3c14", "scale": "N"},
+                    {"label": "T2 [N]", "stroke": "#e0a000", "scale": "N"},
+                    {"label": "now", "stroke": "#000000", "width": 1.5, "scale": "now", "points": {"show": False}}),
+            scales={"x": {"time": False}, "now": {"auto": False, "range": (0.0, 1.0)}},
+            axes=({"label": "t [s]"}, {"scale": "mm", "label": "tip [mm]"},
+                  {"scale": "N", "side": 1, "label": "tension [N]", "grid": {"show": False}}),
+            title="tip and cable tensions (line: now)", aspect=LIVE_PLOT_ASPECT)
+        self.legend = gui.add_html(geo.tension_legend_html(1.0))
+
+    def build_view_table(self, gui):
+        self.freq_md = gui.add_markdown("")
+
+    # ------------------------------------------------------------------ what they show
+    def show_rig(self, rig: Rig, answer: dict, figure):
+        """A new rig's figure (the whole figure only when it changed) and tables (inside the caller's atomic block)."""
+        send = self.ex.send
+        if send.changed(self.fig, "json", figure.to_json()):
+            self.fig.figure = figure
+        send(self.freq_md, "content", frequency_markdown(rig, answer))
+        send(self.lesson_freq_md, "content", lesson_frequencies_markdown(answer))
+
+    def set_tension_scale(self, T_max: float):
+        """The top of the cables' colour scale [N], and its legend."""
+        self.T_max = T_max
+        self.ex.send(self.legend, "content", geo.tension_legend_html(T_max))
+
+    def reset_trace(self, t: float):
         """An empty rolling window ending at simulated time t (its samples TRACE_HZ apart in real time)."""
-        self.trace_t = rolling_times(t, self.time_rate())
+        self.trace_t = rolling_times(t, self.ex.clock.time_rate())
         self.trace[:] = 0.0
 
-    def _send_live(self, t: float):
+    def update_trace(self, t: float, tip: float, T1: float, T2: float, force: bool, now: float):
+        """The rolling trace gains the state drawn at t (at most TRACE_HZ), and the live plot is sent
+        (inside draw()'s atomic block)."""
+        if not (force or now >= self._next_trace):
+            return
+        self._next_trace = now + 1.0 / TRACE_HZ
+        running = self.ex.clock.run is not None
+        last = float(self.trace_t[-1])
+        if not running and (t < last - 1e-9 or t > last + 2.0):   # a new show, a scrub back, a jump
+            self.reset_trace(t)
+            last = float(self.trace_t[-1])
+        if not running and t > last + 1e-9:
+            self.trace = np.roll(self.trace, -1, axis=1)
+            self.trace[:, -1] = (1e3 * tip, T1, T2)
+            self.trace_t = np.roll(self.trace_t, -1)
+            self.trace_t[-1] = t
+        self.send_live(t)
+
+    def send_live(self, t: float):
         """The live plot: the run's series (or the rolling trace) and the 'now' line at t (a step of its scale)."""
-        if self.run is not None:
+        if self.ex.clock.run is not None and self._run_plot is not None:
             x, tip, T1, T2 = self._run_plot
         else:
             x, tip, T1, T2 = self.trace_t, self.trace[0], self.trace[1], self.trace[2]
         self.live.data = (x, tip, T1, T2, now_line(x, t))
 
-    def _show_run(self, run):
+    def show_run(self, run):
         """A new run as the animated one: the time slider's range, the live plot's series, the tension scale."""
-        self.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
+        self.ex.controls.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
         self._run_plot = run_plot_series(run.result)
-        self.T_max = max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)), 1e-3)
-        self._send(self.legend, "content", geo.tension_legend_html(self.T_max))
-        self._send_live(0.0)
+        self.set_tension_scale(max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)),
+                                   1e-3))
+        self.send_live(0.0)
 
-    def _status_text(self, t, tip, T1, T2, states) -> str:
-        return status_text(t, tip, (T1, T2), states, rate=self.time_rate(), playing=self.playing,
-                           magnification=self.magnification, refusal=self.sim_refusal, show=self.w_show.value,
-                           warning=geo.deflection_warning(self.max_deflection, self.rig.L))
-
-    def _located_text(self, rig: Rig) -> str:
-        return located_text(rig)
+    def send_status(self, t: float, tip: float, T1: float, T2: float, states):
+        ex = self.ex
+        clock, objects = ex.clock, ex.objects
+        text = status_text(t, tip, (T1, T2), states, rate=clock.time_rate(), playing=clock.playing,
+                           magnification=objects.magnification, refusal=clock.sim_refusal,
+                           show=ex.controls.w_show.value,
+                           warning=geo.deflection_warning(objects.max_deflection, ex.rig.L))
+        ex.send(self.status, "content", text)

@@ -10,6 +10,8 @@ import math
 import threading
 import time
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from cablelink.solver.parameters import Rig
@@ -17,7 +19,10 @@ from cablelink.solver.simulation.cables import cables_at, rest_length
 
 from .. import scene_geometry as geo
 from .config import (CABLE_POINTS, HINGE_COLOR, LINK_COLOR, LINK_SEGMENTS, MASS_COLOR, PAYLOAD_COLOR, SLACK_COLOR,
-                     STATUS_HZ, TRACE_HZ)
+                     STATUS_HZ)
+
+if TYPE_CHECKING:
+    from .explorer import ClientExplorer
 
 log = logging.getLogger("cablelink.scene")
 
@@ -110,10 +115,30 @@ def cable_label_position(anchor: np.ndarray, tip: np.ndarray) -> tuple:
 
 
 class SceneObjects:
-    """One browser's scene: its objects built, drawn at a time, framed by the camera."""
+    """One browser's scene: its objects built, drawn at a time, framed by the camera; the translucent ghost (the
+    shaper's unshaped run or the previous rig's), the drawn magnification, the cables' states as last drawn."""
+
+    def __init__(self, explorer: "ClientExplorer"):
+        self.ex = explorer
+        self.magnification = 1.0
+        self.max_deflection = 0.0       # largest real |v| of what is shown [m]
+        self.view = "top"
+        self.framed = None              # (aspect, camera position) of the last framing
+        self._framing_lock = threading.Lock()   # one framing at a time (frame_view)
+        self.compare_run = None         # the previous rig's run, drawn translucent while "compare" is ticked
+        self.compare_text = ""
+        self.last_tensions = (0.0, 0.0)
+        self.cable_states = ("slack", "slack")
+        self.shown_labels = ("", "")    # the cables' 3D labels as last sent
+        self._next_status = 0.0
+
+    def build(self):
+        """The scene's objects and the ghost."""
+        self._build_scene()
+        self._build_ghost()
 
     def _build_scene(self):
-        sc, rig = self.scene, self.rig
+        sc, rig = self.ex.scene, self.ex.rig
         sc.add_grid("/ground", width=1.6, height=1.6, plane="xy", cell_size=0.1, section_size=0.5,
                     position=(0.3, 0.3, -0.06), cell_color=(235, 235, 235), section_color=(215, 215, 215))
         # a 0.5 m scale bar with 0.1 m ticks, beside the link
@@ -148,22 +173,23 @@ class SceneObjects:
         self.mag_label = sc.add_label("/mag", "", position=(-0.1, -0.12, 0.0), anchor="top-left")
         self.warn_label = sc.add_label("/warning", "", position=(-0.1, 0.55, 0.0), anchor="bottom-left", visible=False)
 
-    def _update_static_scene(self, rig: Rig):
+    def update_static(self, rig: Rig):
         """Payload, bar and located-effect markers of a new rig (inside the caller's atomic block)."""
+        send = self.ex.send
         drawn, _ = geo.payload_sizes(rig)
-        self._send(self.payload, "dimensions", drawn)
-        self._send(self.payload_label, "text", geo.payload_label(rig))
-        self._send(self.payload_label, "position", (0.0, -0.5 * drawn[1] - 0.01, 0.0))
-        self._send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
-        self._send(self.mass, "visible", rig.m_s > 0)
-        self._send(self.hinge, "visible", not math.isinf(rig.k_s))
+        send(self.payload, "dimensions", drawn)
+        send(self.payload_label, "text", geo.payload_label(rig))
+        send(self.payload_label, "position", (0.0, -0.5 * drawn[1] - 0.01, 0.0))
+        send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
+        send(self.mass, "visible", rig.m_s > 0)
+        send(self.hinge, "visible", not math.isinf(rig.k_s))
 
     def _build_ghost(self):
         """The unshaped run's link and payload: translucent, in their own frame (their own hub angle)."""
-        sc, rig = self.scene, self.rig
+        sc, rig = self.ex.scene, self.ex.rig
         s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
         self.ghost_frame = sc.add_frame("/ghost", show_axes=False, visible=False)
-        self._sent[(id(self.ghost_frame), "visible")] = False
+        self.ex.send.remember(self.ghost_frame, "visible", False)
         self.ghost_link = sc.add_mesh_simple(
             "/ghost/link", geo.link_prism(s, np.zeros_like(s), geo.LINK_DRAWN_THICKNESS * rig.L,
                                           geo.LINK_DRAWN_HEIGHT * rig.L),
@@ -174,16 +200,29 @@ class SceneObjects:
         self.ghost_label = sc.add_label("/ghost/payload/label", "unshaped", position=(0.0, 0.0, -0.03),
                                         anchor="top-center", font_screen_scale=0.8)
 
-    def _ghost(self):
+    def ghost(self):
         """The translucent run drawn beside the main one: the shaper's unshaped run, else (compare ticked) the
         previous rig's run of the same show, else None."""
-        if self.ghost_run is not None:
-            return self.ghost_run
-        if self.w_compare.value and self.compare_run is not None and self.run is not None:
+        ex = self.ex
+        if ex.picker.ghost_run is not None:
+            return ex.picker.ghost_run
+        if ex.controls.w_compare.value and self.compare_run is not None and ex.clock.run is not None:
             return self.compare_run
         return None
 
-    def _keep_for_compare(self, previous, new, same_show: bool):
+    def show_ghost(self, run, label: str):
+        """``run`` drawn translucent, labelled ``label`` (the shaper's unshaped run)."""
+        send = self.ex.send
+        drawn, _ = geo.payload_sizes(run.result.rig)
+        with self.ex.client.atomic():
+            send(self.ghost_payload, "dimensions", drawn)
+            send(self.ghost_label, "text", label)
+            send(self.ghost_frame, "visible", True)
+
+    def hide_ghost(self):
+        self.ex.send(self.ghost_frame, "visible", False)
+
+    def keep_for_compare(self, previous, new, same_show: bool):
         """A new run replaced ``previous``: the previous one (of the same show, ``same_show``) is kept, drawn
         translucent beside the new one while "compare" is ticked (the rig before the change, at the same instant)."""
         if previous is not None and previous is not new and same_show:
@@ -191,100 +230,100 @@ class SceneObjects:
             self.compare_text = "previous: " + rig_difference(previous.result.rig, new.result.rig)
         elif not same_show:
             self.compare_run, self.compare_text = None, ""
-        self._update_compare_ghost()
+        self.update_compare_ghost()
 
-    def _update_compare_ghost(self):
+    def update_compare_ghost(self):
         """The ghost's visibility and label for the compare toggle (the shaper's ghost has precedence)."""
-        if self.ghost_run is not None:
+        ex = self.ex
+        if ex.picker.ghost_run is not None:
             return
-        ghost = self._ghost()
-        with self.client.atomic():
-            self._send(self.ghost_frame, "visible", ghost is not None)
+        ghost = self.ghost()
+        with ex.client.atomic():
+            ex.send(self.ghost_frame, "visible", ghost is not None)
             if ghost is not None:
                 drawn, _ = geo.payload_sizes(ghost.result.rig)
-                self._send(self.ghost_payload, "dimensions", drawn)
-                self._send(self.ghost_label, "text", self.compare_text)
-        self._update_magnification()
+                ex.send(self.ghost_payload, "dimensions", drawn)
+                ex.send(self.ghost_label, "text", self.compare_text)
+        self.update_magnification()
 
     def _ghost_max_deflection(self) -> float:
-        ghost = self._ghost()
+        ghost = self.ghost()
         return float(np.max(np.abs(ghost.frame_v))) if ghost is not None and ghost.frame_v.size else 0.0
 
-    def _update_magnification(self):
+    def update_magnification(self):
         """The drawn factor (automatic: the largest drawn deflection 15 % of L) and the real deflection."""
-        rig, run, shapes = self.rig, self.run, self.shapes
+        ex = self.ex
+        controls = ex.controls
+        rig, run, shapes = ex.rig, ex.clock.run, ex.shapes
         if run is not None and run.frame_v.size:
             vmax = max(float(np.max(np.abs(run.frame_v))), self._ghost_max_deflection())
         elif shapes is not None:
             s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
-            psi = shapes(s)[self._shown_mode()]
-            vmax = shape_peak_deflection(psi, 1e-3 * float(self.w_amp.value))
+            psi = shapes(s)[ex.clock.shown_mode()]
+            vmax = shape_peak_deflection(psi, 1e-3 * float(controls.w_amp.value))
         else:
             vmax = 0.0
         self.max_deflection = vmax
-        self.magnification = (geo.auto_magnification(vmax, rig.L) if self.w_auto_mag.value
-                              else float(self.w_mag.value))
-        self.w_mag.disabled = bool(self.w_auto_mag.value) or self.following
-        self._send(self.mag_label, "text", magnification_text(self.magnification, bool(self.w_auto_mag.value)))
+        self.magnification = (geo.auto_magnification(vmax, rig.L) if controls.w_auto_mag.value
+                              else float(controls.w_mag.value))
+        controls.w_mag.disabled = bool(controls.w_auto_mag.value) or ex.roles.following
+        ex.send(self.mag_label, "text", magnification_text(self.magnification, bool(controls.w_auto_mag.value)))
 
     def _theta_max(self) -> float:
-        run = self.run
+        run = self.ex.clock.run
         if run is not None and run.frame_theta.size:
             return float(np.max(np.abs(run.frame_theta)))
-        return math.pi / 2 if self.w_show.value == "manoeuvre" else 0.0
+        return math.pi / 2 if self.ex.controls.w_show.value == "manoeuvre" else 0.0
 
     def frame_view(self, view: str | None = None):
         """Frame the camera on the rig's swept area, from above ("top") or obliquely.
 
         One framing at a time (each camera message with a new aspect starts one, in its own thread): the
-        framing remembered in ``_framed`` must be the one sent last, or the browser's camera, at the framing
+        framing remembered in ``framed`` must be the one sent last, or the browser's camera, at the framing
         sent before, looks moved by the user and is never framed for its aspect again."""
+        ex = self.ex
         with self._framing_lock:
             self.view = view or self.view
-            cam = self.client.camera
+            cam = ex.client.camera
             try:
                 aspect, fov = float(cam.aspect), float(cam.fov)
             except AssertionError:          # no camera message yet
                 aspect, fov = 1.3, math.radians(60)
             if not (aspect > 0 and fov > 0):
                 aspect, fov = 1.3, math.radians(60)
-            pose = geo.frame_camera(self.rig, self.view, aspect, fov, self._theta_max())
-            self._framed = (aspect, np.asarray(pose.position, float))
+            pose = geo.frame_camera(ex.rig, self.view, aspect, fov, self._theta_max())
+            self.framed = (aspect, np.asarray(pose.position, float))
             try:
-                self.set_camera(pose.position, pose.look_at, pose.up)
+                ex.set_camera(pose.position, pose.look_at, pose.up)
             except Exception:
                 log.debug("camera not set", exc_info=True)
 
     def _share_pool_frame(self):
         threading.Thread(target=self.frame_view, name="cablelink-frame", daemon=True).start()
 
-    def set_camera(self, position, look_at, up):
-        with self.client.atomic():
-            self.client.camera.up_direction = up
-            self.client.camera.position = position
-            self.client.camera.look_at = look_at
-
-    def _camera_moved(self):
+    def camera_moved(self):
         # the first camera messages come before the page has laid out its panel: frame again once the
         # canvas has its real aspect, unless the user has moved the camera since we framed it
-        cam = self.client.camera
+        ex = self.ex
+        cam = ex.client.camera
         try:
             aspect, position = float(cam.aspect), np.asarray(cam.position, float)
         except AssertionError:
             aspect, position = 0.0, None
-        framed = self._framed
+        framed = self.framed
         if framed is not None and position is not None and aspect > 0 and abs(aspect / framed[0] - 1) > 0.03 \
                 and np.allclose(position, framed[1], atol=1e-3):
             self._share_pool_frame()
-        if self.hub is not None and self.hub.teacher is self:
-            self.hub.share_camera(self)
+        if ex.is_teacher():
+            ex.hub.share_camera(ex)
 
     def draw(self, t: float, force_status: bool = False):
         """One frame at time t: link, payload, cables, their labels and colours from one state."""
-        if self.shapes is None:
+        ex = self.ex
+        if ex.shapes is None:
             return
-        theta, s, v, slope, tip, T1, T2 = self.state_at(t)
-        rig = self.rig
+        theta, s, v, slope, tip, T1, T2 = ex.clock.state_at(t)
+        rig, send, figures = ex.rig, ex.send, ex.figures
         M = self.magnification
         vd = M * v
         pose = geo.link_pose(rig, s, v, slope, M)
@@ -292,7 +331,7 @@ class SceneObjects:
         a1, a2 = np.array([0.0, rig.D, 0.0], np.float32), np.array([0.0, -rig.D, 0.0], np.float32)
         states, texts = [], []
         now = time.perf_counter()
-        with self.client.atomic():
+        with ex.client.atomic():
             self.frame.wxyz = _rot_z(theta)
             self.link.vertices = verts
             self.payload.position = tuple(box_pos)
@@ -303,48 +342,36 @@ class SceneObjects:
             if not math.isinf(rig.k_s):
                 self.hinge.position = (rig.s_k, float(np.interp(rig.s_k, s, vd)), 0.0)
             for i, (cable, anchor, T) in enumerate(((self.cable1, a1, T1), (self.cable2, a2, T2))):
-                state, text, color, thickness = cable_look(rig, T, self.T_max, i + 1)
+                state, text, color, thickness = cable_look(rig, T, figures.T_max, i + 1)
                 states.append(state)
                 texts.append(text)
-                self._send(cable, "visible", bool(rig.cables))
+                send(cable, "visible", bool(rig.cables))
                 cable.points = geo.cable_polyline(anchor, tip_pt, state == "taut", CABLE_POINTS)
-                if self._sent.get((id(cable), "rgb")) != color:
-                    self._sent[(id(cable), "rgb")] = color
+                if send.changed(cable, "rgb", color):
                     cable.colors = _cable_colors(color)
-                self._send(cable, "thickness", thickness)
+                send(cable, "thickness", thickness)
             for label, anchor, text in ((self.t1_label, a1, texts[0]), (self.t2_label, a2, texts[1])):
-                self._send(label, "visible", bool(rig.cables))
+                send(label, "visible", bool(rig.cables))
                 label.position = cable_label_position(anchor, tip_pt)
-                self._send(label, "text", text)
+                send(label, "text", text)
             # the status line is throttled, but never lags a swap: it says what the cables show
             if force_status or now >= self._next_status or tuple(states) != self.cable_states:
                 self._next_status = now + 1.0 / STATUS_HZ
-                self._send(self.status, "content", self._status_text(t, tip, T1, T2, states))
+                figures.send_status(t, tip, T1, T2, states)
                 warning = geo.deflection_warning(self.max_deflection, rig.L)
-                self._send(self.warn_label, "visible", warning is not None)
+                send(self.warn_label, "visible", warning is not None)
                 if warning:
-                    self._send(self.warn_label, "text", f"! real deflection {1e3 * self.max_deflection:.0f} mm = "
-                               f"{100 * self.max_deflection / rig.L:.0f} % of L: beyond the small-deflection model")
-                self._send_scrub(t)             # playing or paused: the time box is the clock
-            if force_status or now >= self._next_trace:
-                self._next_trace = now + 1.0 / TRACE_HZ
-                last = float(self.trace_t[-1])
-                if self.run is None and (t < last - 1e-9 or t > last + 2.0):   # a new show, a scrub back, a jump
-                    self._reset_trace(t)
-                    last = float(self.trace_t[-1])
-                if self.run is None and t > last + 1e-9:
-                    self.trace = np.roll(self.trace, -1, axis=1)
-                    self.trace[:, -1] = (1e3 * tip, T1, T2)
-                    self.trace_t = np.roll(self.trace_t, -1)
-                    self.trace_t[-1] = t
-                self._send_live(t)
+                    send(self.warn_label, "text", f"! real deflection {1e3 * self.max_deflection:.0f} mm = "
+                         f"{100 * self.max_deflection / rig.L:.0f} % of L: beyond the small-deflection model")
+                ex.clock.send_scrub(t)             # playing or paused: the time box is the clock
+            figures.update_trace(t, tip, T1, T2, force_status, now)
         self.cable_states = tuple(states)
         self.last_tensions = (T1, T2)
         self.shown_labels = tuple(texts)
 
     def _draw_ghost(self, t: float, magnification: float):
         """The unshaped (or the previous rig's) run at time t, drawn like the main link (inside draw()'s atomic block)."""
-        ghost = self._ghost()
+        ghost = self.ghost()
         if ghost is None or not ghost.frame_t.size:
             return
         rig = ghost.result.rig

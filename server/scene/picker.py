@@ -12,16 +12,19 @@ import threading
 from collections import OrderedDict
 from concurrent.futures import Future
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from cablelink.solver.parameters import ParameterError, Rig
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE, MAX_SHAPER_MODES
 
 from .. import scene_geometry as geo
 from .. import sim_adapter
-from .clock import kept_time
 from .config import FPS, PLOT_ASPECT, RUN_DURATION_S, RUN_FS
 from .hints import HINTS
 from .messages import shaper_modes_refusal, student_refusal
+
+if TYPE_CHECKING:
+    from .explorer import ClientExplorer
 
 log = logging.getLogger("cablelink.scene")
 
@@ -160,102 +163,107 @@ def shaper_modes_of(value) -> int:
 
 
 class ShaperPicker:
-    """One browser's shaper picker: its controls, worker, ghost and curve."""
+    """One browser's shaper picker: its controls, its worker (coalesced), the shaped pair animated, its curve."""
 
-    def _init_shaping_state(self):
+    def __init__(self, explorer: "ClientExplorer"):
+        self.ex = explorer
         self.shaped = None              # the ShapedRuns animated now (main link shaped, ghost unshaped), or None
         self.shaped_key = None          # (run_key, kind, modes, tolerance %) of it
         self.ghost_run = None           # the unshaped Run drawn translucent, or None
         self.sensitivity_key = None     # the curve in the panel: (rig, scenario, zeta, kind, modes, tolerance %)
         self.shaping_error: str | None = None   # the message beside the picker, when the pair cannot be run
-        self._shaping_busy = False
-        self._shaping_pending = False
+        self.busy = False               # the worker runs ...
+        self._pending = False           # ... and once more with the latest controls
         self.shapings = 0               # shaping computations actually run (a flood of events coalesced)
 
-    def _build_shaping_gui(self):
+    def build_gui(self, gui):
         """A folder under "show" (closed, one line; a sixth tab would wrap the tab bar onto two lines)."""
-        gui, H = self.gui, HINTS
+        H = HINTS
         self.shaping_folder = gui.add_folder("input shaping", expand_by_default=False)
         with self.shaping_folder:
-            self._build_shaping_controls(gui, H)
-
-    def _build_shaping_controls(self, gui, H):
-        self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none", hint=H["shaper"])
-        self.w_shaper_modes = gui.add_number("modes shaped", SHAPER_MODES_DEFAULT, min=1, max=SHAPER_MODES_MAX, step=1,
-                                             hint=H["shaper_modes"])
-        self.w_shaper_tol = gui.add_slider("EI tolerance [%]", min=0.5, max=20.0, step=0.5,
-                                           initial_value=100 * DEFAULT_EI_TOLERANCE, visible=False,
-                                           hint=H["shaper_tol"])
-        self.shaper_note = gui.add_markdown(SHAPER_INTRO)
-        self.residual_md = gui.add_markdown("", visible=False)
-        # hidden until its first curve: the client mounts it then, drawn once with the real figure
-        self.sens_fig = gui.add_plotly(geo.FigureJSON(dict(data=[], layout=dict(template="none"))),
-                                       config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT, visible=False)
+            self.w_shaper = gui.add_dropdown("shaper", tuple(geo.SHAPER_CHOICES), initial_value="none",
+                                             hint=H["shaper"])
+            self.w_shaper_modes = gui.add_number("modes shaped", SHAPER_MODES_DEFAULT, min=1, max=SHAPER_MODES_MAX,
+                                                 step=1, hint=H["shaper_modes"])
+            self.w_shaper_tol = gui.add_slider("EI tolerance [%]", min=0.5, max=20.0, step=0.5,
+                                               initial_value=100 * DEFAULT_EI_TOLERANCE, visible=False,
+                                               hint=H["shaper_tol"])
+            self.shaper_note = gui.add_markdown(SHAPER_INTRO)
+            self.residual_md = gui.add_markdown("", visible=False)
+            # hidden until its first curve: the client mounts it then, drawn once with the real figure
+            self.sens_fig = gui.add_plotly(geo.FigureJSON(dict(data=[], layout=dict(template="none"))),
+                                           config=geo.PLOTLY_CONFIG, aspect=PLOT_ASPECT, visible=False)
         for w in (self.w_shaper, self.w_shaper_modes, self.w_shaper_tol):
             w.on_update(lambda _e: self._shaper_changed())
 
     def _shaper_changed(self):
-        self._send(self.w_shaper_tol, "visible", self.w_shaper.value == "EI")
-        if self._applying:              # a bulk copy of the teacher's settings: its recompute asks for shaping
+        ex = self.ex
+        ex.send(self.w_shaper_tol, "visible", self.w_shaper.value == "EI")
+        if ex.controls.applying:        # a bulk copy of the teacher's settings: its recompute asks for shaping
             return
-        self._share_if_teacher()
-        self._request_shaping()
+        ex.share_if_teacher()
+        self.request()
 
-    def _request_shaping(self):
+    def request(self):
         """Shape (or unshape) in this browser's worker; coalesced. Nothing at all while no shaper is picked."""
-        with self.lock:
+        with self.ex.lock:
             if self.w_shaper.value == "none" and self.shaped is None and self.shaping_error is None \
                     and self.sensitivity_key is None:
                 return
-            if self._shaping_busy:
-                self._shaping_pending = True
+            if self.busy:
+                self._pending = True
                 return
-            self._shaping_busy = True
-        threading.Thread(target=self._shaping_worker, name="cablelink-shaping", daemon=True).start()
+            self.busy = True
+        threading.Thread(target=self._worker, name="cablelink-shaping", daemon=True).start()
 
-    def _shaping_worker(self):
+    def _worker(self):
+        ex = self.ex
         try:
-            while not self.closed:
+            while not ex.closed:
                 try:
                     self._shape_once()
                 except Exception as err:            # shown beside the picker, never a dead page
                     log.warning("shaping failed", exc_info=True)
-                    self._shaping_message(f"**Not shown: the shaped move.** The shaping failed ({err}). Change a parameter back, or pick no shaper.")
-                with self.lock:
-                    if not self._shaping_pending:
+                    self._message(f"**Not shown: the shaped move.** The shaping failed ({err}). Change a parameter back, or pick no shaper.")
+                with ex.lock:
+                    if not self._pending:
                         return
-                    self._shaping_pending = False
+                    self._pending = False
         finally:
-            with self.lock:
-                self._shaping_busy = self._shaping_pending = False
+            with ex.lock:
+                self.busy = self._pending = False
 
-    def _shaping_message(self, text: str, error: bool = True):
-        with self.lock:
+    def _message(self, text: str, error: bool = True):
+        with self.ex.lock:
             self.shaping_error = text if error else None
-        self._send(self.shaper_note, "content", text)
+        self.ex.send(self.shaper_note, "content", text)
 
     def _unshape(self, note: str, error: bool = True):
         """No shaped pair shown: the ghost and the residual hidden, the main link back to the unshaped run;
         ``note`` beside the picker (``error``: why the pair cannot be run)."""
-        with self.lock:
+        ex = self.ex
+        clock = ex.clock
+        with ex.lock:
             pair, self.shaped, self.shaped_key, self.ghost_run = self.shaped, None, None, None
-            was_shown = pair is not None and self.run is pair.shaped
+            was_shown = pair is not None and clock.run is pair.shaped
             if was_shown:
-                self.run_key = None         # the explorer's own unshaped run is simulated again
-        with self.client.atomic():
-            self._send(self.ghost_frame, "visible", False)
-            self._send(self.residual_md, "visible", False)
-            self._send(self.sens_fig, "visible", False)
+                clock.run_key = None        # the explorer's own unshaped run is simulated again
+        with ex.client.atomic():
+            ex.objects.hide_ghost()
+            ex.send(self.residual_md, "visible", False)
+            ex.send(self.sens_fig, "visible", False)
         self.sensitivity_key = None
-        self._update_compare_ghost()
-        self._shaping_message(note, error=error)
+        ex.objects.update_compare_ghost()
+        self._message(note, error=error)
         if was_shown:
-            self.recompute()
+            ex.recompute()
 
     def _shape_once(self):
-        with self.lock:
+        ex = self.ex
+        clock = ex.clock
+        with ex.lock:
             self.shapings += 1
-            run_key = self.run_key
+            run_key = clock.run_key
         label = self.w_shaper.value
         plan = shaping_plan(label, run_key, self.w_shaper_modes.value, self.w_shaper_tol.value)
         if plan.kind is None:
@@ -266,48 +274,44 @@ class ShaperPicker:
         key = (run_key, kind, modes, tol)
         pair = self.shaped if self.shaped_key == key else None
         if pair is None:
-            self._shaping_message(shaping_note(label, modes, "computing"), error=False)
+            self._message(shaping_note(label, modes, "computing"), error=False)
             try:
                 pair = _shaped_pair(rig, scenario, kind, modes, tol, zeta)
             except ParameterError as err:
                 self._unshape(shaping_refusal(err))
                 return
-        with self.lock:
-            if self.closed or self.run_key != run_key:      # a newer rig: its recompute asks again
+        with ex.lock:
+            if ex.closed or clock.run_key != run_key:      # a newer rig: its recompute asks again
                 return
-            installed = self.run is pair.shaped
+            installed = clock.run is pair.shaped
             self.shaped, self.shaped_key, self.ghost_run = pair, key, pair.unshaped
             if not installed:
-                self.run = pair.shaped
-                self.t = kept_time(self.t, float(pair.shaped.frame_t[-1]) if pair.shaped.frame_t.size else None)
+                clock.animate(pair.shaped)
         if not installed:
-            self._show_run(pair.shaped)
-        self._update_magnification()
-        drawn, _ = geo.payload_sizes(pair.unshaped.result.rig)
-        with self.client.atomic():
-            self._send(self.ghost_payload, "dimensions", drawn)
-            self._send(self.ghost_label, "text", "unshaped")
-            self._send(self.ghost_frame, "visible", True)
-            self._send(self.residual_md, "content",
-                       geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))
-            self._send(self.residual_md, "visible", True)
-        self._shaping_message(shaping_note(label, modes, "shown"), error=False)
-        if not self.playing:
-            self.draw(self.t, force_status=True)
-        with self.lock:
-            if self._shaping_pending:       # newer controls wait: the curve is for them
+            ex.figures.show_run(pair.shaped)
+        ex.objects.update_magnification()
+        ex.objects.show_ghost(pair.unshaped, "unshaped")
+        with ex.client.atomic():
+            ex.send(self.residual_md, "content",
+                    geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))
+            ex.send(self.residual_md, "visible", True)
+        self._message(shaping_note(label, modes, "shown"), error=False)
+        if not clock.playing:
+            ex.draw(clock.t, force_status=True)
+        with ex.lock:
+            if self._pending:               # newer controls wait: the curve is for them
                 return
         skey = (rig, scenario, zeta, kind, modes, tol)
         if skey == self.sensitivity_key:
             return
-        self._shaping_message(shaping_note(label, modes, "curve"), error=False)
+        self._message(shaping_note(label, modes, "curve"), error=False)
         curve = _sensitivity_curve(rig, scenario, kind, modes, tol, zeta)
-        with self.lock:
-            if self.closed or self.shaped_key != key or self._shaping_pending:
+        with ex.lock:
+            if ex.closed or self.shaped_key != key or self._pending:
                 return
         fig = geo.sensitivity_figure(curve)
-        with self.client.atomic():
+        with ex.client.atomic():
             self.sens_fig.figure = fig
-            self._send(self.sens_fig, "visible", True)
+            ex.send(self.sens_fig, "visible", True)
         self.sensitivity_key = skey
-        self._shaping_message(shaping_note(label, modes, "done"), error=False)
+        self._message(shaping_note(label, modes, "done"), error=False)

@@ -14,8 +14,10 @@ from collections import OrderedDict, deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import viser
+
 from .config import CAMERA_SHARE_HZ
-from .controls import FOLLOWER_LOCKED
+from .hints import HINTS
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -305,34 +307,65 @@ class TeacherHub:
                 self._share_pool.submit(f.set_camera, *pose)
 
 
-class TeacherControls:
-    """One browser's side of teacher mode (mixed into :class:`~cablelink.server.scene.explorer.ClientExplorer`)."""
+class TeacherRole:
+    """One browser's side of teacher mode: its role (leading, following), the teacher's settings it copied, its
+    key (the role kept across a reload), and the badge and Class tab that show them."""
 
-    def notify(self, title: str, body: str, color: str = "blue"):
-        try:
-            self.client.add_notification(title, body, auto_close_seconds=8.0, color=color)
-        except Exception:
-            log.debug("notification not sent", exc_info=True)
+    def __init__(self, explorer: "ClientExplorer"):
+        self.ex = explorer
+        self.following = False
+        self.leading = False
+        self.browser_key: str | None = None   # this browser's key (its localStorage), given by the page script
+        self.followed_values: dict = {}       # the teacher's settings last copied (a follower's change undone to them)
 
+    # ------------------------------------------------------------------ the panel's handles, built in its order
+    def build_badge(self, gui):
+        """The badge of a following browser and its "explore on my own" switch (the panel's top)."""
+        self.badge = gui.add_html("", visible=False)
+        self.w_explore = gui.add_button("explore on my own", visible=False, color="blue",
+                                        hint="Stop following the teacher: your controls are yours again.")
+        self.w_explore.on_click(lambda _e: self._explore_alone())
+
+    def build_class_tab(self, gui):
+        H = HINTS
+        self.w_code = gui.add_text("teacher code", "", hint=H["code"])
+        self.w_lead = gui.add_button("lead the class", icon=viser.Icon.SCHOOL, hint=H["lead"])
+        self.w_unlead = gui.add_button("stop leading", visible=False, hint=H["unlead"])
+        self.w_follow = gui.add_checkbox("follow the teacher", False, hint=H["follow"])
+        self.w_follow_camera = gui.add_checkbox("follow the teacher's camera too", False, hint=H["follow_camera"])
+        self.class_md = gui.add_markdown("")
+        self.attempts_md = gui.add_markdown("")
+        self.w_lead.on_click(lambda _e: self._lead())
+        self.w_unlead.on_click(lambda _e: self._unlead())
+        self.w_follow.on_update(lambda _e: self._follow_changed())
+        self.w_follow_camera.on_update(lambda _e: self._follow_changed())
+
+    def build_key_box(self, gui):
+        # the page script types this browser's key (its localStorage) here, and hides the box
+        self.w_key = gui.add_text("browser key", "", hint="this browser's key (kept across a reload)")
+        self.w_key.on_update(lambda _e: self._key_given())
+
+    # ------------------------------------------------------------------ leading
     def _lead(self):
-        hub = self.hub
+        ex = self.ex
+        hub = ex.hub
         if hub is None:
             return
-        if hub.claim_teacher(self, self.w_code.value):
+        if hub.claim_teacher(ex, self.w_code.value):
             return
         self.w_code.value = ""
-        browser = explorer_key(self)
+        browser = explorer_key(ex)
         locked = hub.code_guard.locked_for(browser)
         if locked > 0:
             text = (f"**Locked out for {math.ceil(locked)} s**: five wrong teacher codes from this browser. "
                     "Wait a minute, then type the code `cablelink serve` printed.")
             self.class_md.content = text
-            self.notify("Locked out", f"Five wrong codes: try again in {math.ceil(locked)} s.", color="red")
+            ex.notify("Locked out", f"Five wrong codes: try again in {math.ceil(locked)} s.", color="red")
             return
         left = hub.code_guard.tries_left(browser)
         self.class_md.content = (f"**Wrong teacher code: refused.** Leading the class needs the code `cablelink serve` "
                                  f"printed ({left} tr{'ies' if left != 1 else 'y'} left before a minute's lockout).")
-        self.notify("Wrong teacher code", "Refused: ask for the code printed by `cablelink serve`.", color="red")
+        ex.notify("Wrong teacher code", "Refused: ask for the code printed by `cablelink serve`.", color="red")
 
     def _explore_alone(self):
         """The "explore on my own" switch: stop following (the controls are this browser's again)."""
@@ -342,29 +375,29 @@ class TeacherControls:
     def _key_given(self):
         """The page script gave this browser's key: its role before a reload comes back (the teacher's lead and
         settings, a follower's following)."""
+        ex = self.ex
         key = str(self.w_key.value).strip()
         if not key or key == self.browser_key or len(key) > 64:
             return
         self.browser_key = key
-        hub = self.hub
+        hub = ex.hub
         if hub is None:
             return
         role = hub.roles.get(key)
         if role.role == "teacher" and restore_lead(role, hub.teacher is not None and not hub.teacher.closed):
             if role.controls:
-                self._set_controls(dict(role.controls))
-                with self.lock:
-                    self.t = float(role.t)
-                self._set_playing(role.playing)
-            hub.resume_teacher(self)
-            self.notify("You lead the class again", "Restored after the reload: your rig, time and followers.",
-                        color="green")
+                ex.controls.set_controls(dict(role.controls))
+                ex.clock.set_time(role.t)
+                ex.clock.set_playing(role.playing)
+            hub.resume_teacher(ex)
+            ex.notify("You lead the class again", "Restored after the reload: your rig, time and followers.",
+                      color="green")
         elif role.role == "follower" and not self.following:
             self.w_follow_camera.value = role.follow_camera
             self.w_follow.value = True
 
     def _remember_role(self):
-        hub = self.hub
+        hub = self.ex.hub
         if hub is None or self.browser_key is None:
             return
         role = hub.roles.get(self.browser_key)
@@ -376,8 +409,8 @@ class TeacherControls:
         self.w_unlead.visible = False
         self.w_lead.visible = True
         self._remember_role()
-        if self.hub is not None:
-            self.hub.release_teacher(self)
+        if self.ex.hub is not None:
+            self.ex.hub.release_teacher(self.ex)
 
     def got_lead(self, took_over: bool):
         self.leading = True
@@ -386,51 +419,54 @@ class TeacherControls:
         if self.following:
             self.w_follow.value = False
         self._remember_role()
-        self.notify("You lead the class", "You took over from the previous teacher." if took_over
-                    else "Followers now get your rig, play, pause and time.", color="green")
+        self.ex.notify("You lead the class", "You took over from the previous teacher." if took_over
+                       else "Followers now get your rig, play, pause and time.", color="green")
 
     def lost_lead(self):
         self.leading = False
         self.w_lead.visible, self.w_unlead.visible = True, False
         self._remember_role()
-        self.notify("Another browser took over", "Someone gave the teacher code and now leads the class.", color="red")
+        self.ex.notify("Another browser took over", "Someone gave the teacher code and now leads the class.",
+                       color="red")
 
     def refresh_class_status(self):
-        hub = self.hub
+        ex = self.ex
+        hub = ex.hub
         if hub is None:
             return
         teacher = hub.teacher
         followers = sum(1 for e in list(hub.clients.values()) if getattr(e, "following", False))
-        text = class_status_text(teacher is self, teacher is not None, followers)
-        self._send(self.class_md, "content", text)
-        self._send(self.attempts_md, "content", attempts_text(hub.code_guard.attempts) if teacher is self else "")
+        text = class_status_text(teacher is ex, teacher is not None, followers)
+        ex.send(self.class_md, "content", text)
+        ex.send(self.attempts_md, "content", attempts_text(hub.code_guard.attempts) if teacher is ex else "")
         self._update_badge()
 
     def _update_badge(self):
-        hub = self.hub
+        ex = self.ex
+        hub = ex.hub
         teacher = hub.teacher if hub is not None else None
-        text = badge_text(self.following, teacher is not None and teacher is not self)
+        text = badge_text(self.following, teacher is not None and teacher is not ex)
         if text is not None:
-            self._send(self.badge, "content", text)
-        self._send(self.badge, "visible", text is not None)
-        self._send(self.w_explore, "visible", text is not None)
+            ex.send(self.badge, "content", text)
+        ex.send(self.badge, "visible", text is not None)
+        ex.send(self.w_explore, "visible", text is not None)
 
+    # ------------------------------------------------------------------ following
     def _follow_changed(self):
+        ex = self.ex
+        controls = ex.controls
         self.following = bool(self.w_follow.value)
         if self.following:
-            self._followed_values = self.control_values()
-        for name in self.SHARED + FOLLOWER_LOCKED:
-            getattr(self, name).disabled = self.following
-        self.w_buttons.visible, self.w_buttons_locked.visible = not self.following, self.following
-        self.w_khub.disabled = self.following or bool(self.w_clamped.value)
+            self.followed_values = controls.values()
+        controls.lock_for_follower(self.following)
         self._remember_role()
-        hub = self.hub
+        hub = ex.hub
         if self.following and self.leading:
             self._unlead()
-        if self.following and hub is not None and hub.teacher is not None and hub.teacher is not self:
+        if self.following and hub is not None and hub.teacher is not None and hub.teacher is not ex:
             teacher = hub.teacher
             self.apply_controls(teacher.control_values())
-            self.follow_clock(teacher.playing, teacher.t)
+            ex.clock.follow_clock(teacher.playing, teacher.t)
             if self.w_follow_camera.value:
                 hub._last_camera_share = 0.0
                 hub.share_camera(teacher)
@@ -438,6 +474,9 @@ class TeacherControls:
         if hub is not None:
             hub._refresh_class_status()
 
-    def _share_if_teacher(self):
-        if self.hub is not None and self.hub.teacher is self:
-            self.hub.share(self)
+    def apply_controls(self, values: dict):
+        """Take the teacher's settings: set every control, then recompute once."""
+        if not self.following or self.ex.closed:
+            return
+        self.followed_values = dict(values)
+        self.ex.controls.set_controls(values)

@@ -50,7 +50,7 @@ def settle(e, timeout=BUDGET_S):
 
     def busy():
         with e.lock:
-            return {"recomputing": e._recomputing, "shaping": e._shaping_busy}
+            return {"recomputing": e._recomputing, "shaping": e.picker.busy}
     wait_until("the explorer's recompute and shaping worker idle", busy, lambda b: not any(b.values()), timeout,
                every=0.02)
 
@@ -182,7 +182,7 @@ def test_picker_is_cheap_coalesced_and_off_the_callback(explorer):
     settle(e)
     assert e.shapings == 0 and e.ghost_run is None
     e.w_shaper.value = "ZV"
-    assert e._shaping_busy and e.shaped is None             # the callback returned before the runs were made
+    assert e.picker.busy and e.shaped is None             # the callback returned before the runs were made
     for modes in (1, 2, 3, 4, 1, 2, 3, 4, 1, 2, 3, 4, 3):    # a flood of changes
         e.w_shaper_modes.value = modes
     settle(e)

@@ -203,12 +203,12 @@ def test_a_followers_own_change_is_undone_to_the_teachers_value(explorer):
     assert not e.w_buttons.visible and e.w_buttons_locked.visible and e.w_buttons_locked.disabled
     kept = e.control_values()
     e.w_k.value = 500.0                              # the page's number box (viser sets the value, then calls back)
-    e._guarded(lambda _e: pytest.fail("a follower's change went through"))(_event(e, e.w_k))
+    e.controls.guarded(lambda _e: pytest.fail("a follower's change went through"))(_event(e, e.w_k))
     assert e.control_values() == kept and e.rig.k == kept["w_k"]
     e.w_follow.value = False                         # "explore on my own"
     assert not e.w_k.disabled and not e.w_scrub.disabled and e.w_buttons.visible and not e.w_buttons_locked.visible
     seen = []
-    e._guarded(seen.append)(_event(e, e.w_k))
+    e.controls.guarded(seen.append)(_event(e, e.w_k))
     assert seen                                      # its own change is its own again
 
 
@@ -233,7 +233,7 @@ def test_a_change_while_paused_keeps_the_time_and_the_time_box_is_the_status(exp
     e = explorer
     with e.lock:
         e.t = 2.0
-    e._button("step")                                 # paused, one frame on
+    e.controls.press("step")                                 # paused, one frame on
     from cablelink.server.scene.figures import shown_time
     t = e.t
     assert t == pytest.approx(2.0 + 1 / 30, abs=1e-9) and e.w_scrub.value == shown_time(t) == 2.03

@@ -48,7 +48,7 @@ def test_overlapping_framings_remember_the_one_sent_last():
         first.join(10)
         second.join(10)
         assert len(sent) == 2
-        aspect, position = e._framed
+        aspect, position = e.objects.framed
         assert aspect == 2.0 and np.allclose(position, sent[-1]), (
             f"remembered the framing for aspect {aspect} at {position}, sent last {sent[-1]}")
     finally:

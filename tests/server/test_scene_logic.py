@@ -101,7 +101,7 @@ def test_reset_all_gives_the_controls_a_new_browser_gets():
         changes = dict(w_show="mode 2", w_speed=0.5, w_amp=12.0, w_auto_mag=False, w_mag=40.0, w_consistent=True,
                        w_zeta=0.1, w_point=True, w_hinge=True, w_shaper="ZV", w_shaper_modes=1, w_k=1000.0,
                        w_T0=1.0, w_material="copper", w_scenario="tang2021-aluminium")
-        e._set_controls(changes)
+        e.controls.set_controls(changes)
         assert all(e.control_values()[k] != first[k] for k in changes)
         e.reset_all()
         assert e.control_values() == first

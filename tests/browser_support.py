@@ -338,6 +338,43 @@ def rendered_cables(pg: Page, e):
     return before, (cable_look(img, e, 0), cable_look(img, e, 1)), img
 
 
+def rendered_cables_held(pg: Page, e, timeout: float = BUDGET_S):
+    """(states, looks, image) of a moment within one state of the cables while playing, or None when the
+    explorer drew a swap meanwhile.
+
+    Waits on the explorer's own state, not on a clock: its swap count (:attr:`SceneObjects.swaps`) and the
+    states it drew are read, the page's status line is waited for until it shows those states, the canvas
+    painted and taken, and the swap count read again. Unchanged, every frame the page got from before its
+    status showed the states until after the screenshot is of that one state, however long a software
+    rendering takes under load (a status read before and after could not tell a swap and a swap back).
+    """
+    pg.close_notifications(wait=0)   # a notice shown since (viser's, on a GPU-less Chromium) covers the cables
+    swaps, states = e.objects.swaps, tuple(e.cable_states)
+    try:
+        wait_until(f"the page's status showing the cables {states} the explorer drew",
+                   lambda: (status_states(pg.text()), e.objects.swaps),
+                   lambda seen: seen[0] == states or seen[1] != swaps, timeout, every=0.05)
+    except AssertionError:
+        return None
+    pg.painted()
+    img = pg.canvas_image()
+    after = status_states(pg.text())
+    if e.objects.swaps != swaps or after != states:
+        return None
+    return states, (cable_look(img, e, 0), cable_look(img, e, 1)), img
+
+
+def one_cable_stretch(run, taut: int) -> int:
+    """The frame in the middle of the run's longest stretch of frames with cable ``taut`` (1 or 2) taut and the
+    other slack: where a slowly playing clock stays longest in one state with the cables apart."""
+    T_taut, T_slack = (run.frame_T1, run.frame_T2) if taut == 1 else (run.frame_T2, run.frame_T1)
+    apart = np.concatenate([[0], ((T_taut > 0.3) & (T_slack == 0)).astype(int), [0]])
+    starts, ends = np.flatnonzero(np.diff(apart) == 1), np.flatnonzero(np.diff(apart) == -1)
+    assert starts.size, f"no frame of the run with cable {taut} taut and the other slack"
+    longest = int(np.argmax(ends - starts))
+    return int((starts[longest] + ends[longest]) // 2)
+
+
 def paused_cables_match_their_labels(pg: Page, e) -> None:
     """Paused at a frame of the run with cable 1 taut and cable 2 slack, then at one the other way round
     (reached by the page's step button): each time the rendered looks are the page's status."""

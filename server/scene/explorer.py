@@ -243,7 +243,7 @@ _VIEWS = {
     "objects": ("frame", "bar", "link", "payload", "payload_label", "mass", "hinge", "cable1", "cable2", "t1_label",
                 "t2_label", "mag_label", "warn_label", "ghost_frame", "ghost_link", "ghost_payload", "ghost_label",
                 "magnification", "max_deflection", "view", "compare_run", "compare_text", "last_tensions",
-                "cable_states", "shown_labels"),
+                "cable_states", "shown_labels", "swaps"),
 }
 for _part, _names in _VIEWS.items():
     for _name in _names:

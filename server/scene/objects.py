@@ -130,6 +130,9 @@ class SceneObjects:
         self.last_tensions = (0.0, 0.0)
         self.cable_states = ("slack", "slack")
         self.shown_labels = ("", "")    # the cables' 3D labels as last sent
+        #: frames drawn with the cables' states changed from the frame before (a swap): a moment between two
+        #: readings of it that did not change is one cable state throughout (the browser tests' screenshots)
+        self.swaps = 0
         self._next_status = 0.0
 
     def build(self):
@@ -365,6 +368,8 @@ class SceneObjects:
                          f"{100 * self.max_deflection / rig.L:.0f} % of L: beyond the small-deflection model")
                 ex.clock.send_scrub(t)             # playing or paused: the time box is the clock
             figures.update_trace(t, tip, T1, T2, force_status, now)
+        if tuple(states) != self.cable_states:
+            self.swaps += 1
         self.cable_states = tuple(states)
         self.last_tensions = (T1, T2)
         self.shown_labels = tuple(texts)

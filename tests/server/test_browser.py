@@ -27,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser_support import (BUDGET_S, ROOT, SIZES, TEACHER_CODE, Page, _thumb, in_view, modebar_titles, open_explorer,
-                             paused_cables_match_their_labels, project, rendered_cables, saturated, shot,
+from browser_support import (BUDGET_S, ROOT, SIZES, TEACHER_CODE, Page, _thumb, in_view, modebar_titles, one_cable_stretch,
+                             open_explorer, rendered_cables_held,
+                             paused_cables_match_their_labels, project, saturated, shot,
                              solver_freqs, wait_framed, wait_until)
 
 pytestmark = pytest.mark.browser
@@ -98,34 +99,29 @@ def test_cables_rendered_colours_match_their_labels_playing_and_paused(servers, 
         pg.close_notifications()
         wait_framed(pg, e)
         assert e.w_show.value == "manoeuvre" and e.run is not None
-        # playing, slowed (speed 1 -> 0.2: x20 slow motion) so that a swap of the cables (5 a second in real
-        # time) does not fall within a software-rendered screenshot (~0.7 s). Set on the explorer's own
-        # control: finding the page's box by its value "1" typed 0.2 into another box whenever a previous
-        # test had left the layout otherwise (the colours then never matched the projection)
-        e.w_speed.value = 0.2
-        assert abs(float(e.w_speed.value) - 0.2) < 1e-9
-        # playing: the page's status and the rendered cables at the same moment. A pass with no moment that
-        # agrees is sampled again, once, the camera settled first; the agreement asked of the pass that counts
-        # is unchanged. A pass samples until it has 8 moments and 2 with the cables apart, within the wait
-        # budget (at load 24 on the 2 cores a screenshot took 6 s: 12 s gave one moment). (The full runs' 0 of
-        # ~60 was the cables drawn white-grey: see test_cable_colours_show_when_the_scene_was_drawn_before...)
-        for attempt in range(2):
-            differ = agree = samples = 0
-            end = time.monotonic() + BUDGET_S
-            while time.monotonic() < end and (differ < 2 or samples < 8):
-                seen = rendered_cables(pg, e)
-                if seen is None:                      # a swap during the screenshot: no single moment
-                    continue
-                states, looks, _ = seen
-                samples += 1
-                agree += states == looks
-                differ += states == looks and looks[0] != looks[1]
-            print(f"{size} playing: {agree}/{samples} moments agree, {differ} with one cable taut and one slack")
-            if agree or attempt:
-                break
-            pg.close_notifications()
-            wait_framed(pg, e)
-        assert differ >= 1 and agree >= 0.7 * samples
+        # playing, at the slowest speed (0.01: a simulated second in 400 real ones), from the middle of the run's
+        # longest stretch with cable 1 taut and cable 2 slack, then the other way round: a stretch lasts seconds
+        # of real time, longer than a software-rendered screenshot at a load of several times the cores. Each
+        # moment counted is one state of the cables throughout (rendered_cables_held: the explorer's swap count
+        # unchanged from before the page showed the state to after the screenshot); every one must agree.
+        # Set on the explorer's own control (the page's box found by its value typed into another box).
+        run = e.run
+        e.w_speed.value = 0.01
+        assert abs(float(e.w_speed.value) - 0.01) < 1e-9 and e.playing
+        for taut in (1, 2):
+            i = one_cable_stretch(run, taut)
+            with e.lock:
+                e.t = float(run.frame_t[i])
+            held, end = [], time.monotonic() + BUDGET_S
+            while time.monotonic() < end and len(held) < 2:
+                seen = rendered_cables_held(pg, e)
+                if seen is not None:
+                    held.append(seen[:2])
+            print(f"{size} playing from frame {i} (cable {taut} taut): {held}")
+            assert held, f"no moment within one state of the cables in {BUDGET_S} s (swaps: {e.objects.swaps})"
+            for states, looks in held:
+                assert states == looks and looks[0] != looks[1], (states, looks, e.t)
+        assert "paused" not in pg.text()
         # paused (the page's button), at moments of the run where one cable is taut and the other slack
         pg.button("pause")
         paused_cables_match_their_labels(pg, e)

@@ -68,7 +68,7 @@ bench: $(STAMP)
 # The README's screenshots (docs/screenshots/), taken by the browser tests in Debian's Chromium.
 # Only this target writes them: a test run never rewrites tracked files.
 screenshots: $(STAMP)
-	CABLELINK_SCREENSHOTS=1 $(BIN)/python -m pytest -q -m browser tests/server/test_browser.py
+	CABLELINK_SCREENSHOTS=1 $(BIN)/python -m pytest -q -m browser tests/server/test_browser.py tests/server/test_browser_tap.py
 
 # Both locks from pyproject.toml by uv (a pinned release, installed beside the venv), for CPython 3.11 on Linux
 # x86-64, with every file's hash. The pins already in the locks are kept; a dependency added to pyproject.toml

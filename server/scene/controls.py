@@ -173,6 +173,7 @@ class Controls:
             self.w_speed = gui.add_slider("speed", min=0.1, max=2.0, step=0.1, initial_value=VIEW_DEFAULTS["w_speed"],
                                           hint=H["speed"])
             ex.picker.build_gui(gui)
+            ex.tap.build_gui(gui)
         with tabs.add_tab("Rig", viser.Icon.SETTINGS):
             names = scenario_names() or [DEFAULT_SCENARIO]
             self.w_scenario = gui.add_dropdown("scenario", names, hint=H["scenario"],

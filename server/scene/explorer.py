@@ -6,7 +6,8 @@ parts (each in the module beside this one, each owning its state and its viser h
 - ``clock`` (:class:`~.clock.AnimationClock`): play, pause, the time, the run animated;
 - ``figures`` (:class:`~.figures.Figures`): the frequency figure, the status line, the live plot;
 - ``picker`` (:class:`~.picker.ShaperPicker`): the shaped pair, its worker and curve;
-- ``objects`` (:class:`~.objects.SceneObjects`): the 3D scene, its ghost, the camera's framing.
+- ``objects`` (:class:`~.objects.SceneObjects`): the 3D scene, its ghost, the camera's framing;
+- ``tap`` (:class:`~.tap.TapView`): the tap the rig button and the backbone drawn as the link decays.
 
 The parts talk through the explorer (``self.ex.clock.t``) and their methods, never through shared attributes;
 the explorer's flat names (``explorer.t``, ``explorer.w_k``) are views of its parts' state (:class:`~.handles.PartView`),
@@ -35,6 +36,7 @@ from .handles import PartView, Sender
 from .messages import inert_cables_hint
 from .objects import SceneObjects
 from .picker import ShaperPicker
+from .tap import TapView
 from .teacher import TeacherRole
 
 if TYPE_CHECKING:
@@ -72,6 +74,7 @@ class ClientExplorer:
         self.clock = AnimationClock(self)
         self.picker = ShaperPicker(self)
         self.objects = SceneObjects(self)
+        self.tap = TapView(self)
         self.controls = Controls(self)
         self.controls.build()           # the panel, each part's handles at their places
         self.objects.build()
@@ -111,6 +114,7 @@ class ClientExplorer:
     # ------------------------------------------------------------------ the hub's interface
     def draw(self, t: float, force_status: bool = False):
         self.objects.draw(t, force_status)
+        self.tap.follow(t)
 
     def tick(self, dt: float):
         self.clock.tick(dt)
@@ -217,6 +221,7 @@ class ClientExplorer:
         self.last_plot_ms = 1e3 * (time.perf_counter() - t_start)     # control change -> plots sent
         self.share_if_teacher()
         self.clock.prepare_animation()
+        self.tap.run_changed()
         self.picker.request()
         objects.update_magnification()
         outline = geo.framing_key(rig)
@@ -240,6 +245,7 @@ _VIEWS = {
     "clock": ("playing", "t", "run", "run_key", "sim_refusal", "run_show"),
     "picker": ("shaped", "shaped_key", "ghost_run", "sensitivity_key", "shaping_error", "shapings", "w_shaper",
                "w_shaper_modes", "w_shaper_tol", "shaper_note", "residual_md", "sens_fig", "shaping_folder"),
+    "tap": ("w_tap",),
     "objects": ("frame", "bar", "link", "payload", "payload_label", "mass", "hinge", "cable1", "cable2", "t1_label",
                 "t2_label", "mag_label", "warn_label", "ghost_frame", "ghost_link", "ghost_payload", "ghost_label",
                 "magnification", "max_deflection", "view", "compare_run", "compare_text", "last_tensions",

@@ -58,3 +58,11 @@ HINTS.update({
                      "adds its damped period or half of it to the move."),
     "shaper_tol": "EI only: the residual vibration allowed at the design frequency [%] (the robustness bought with it).",
 })
+
+# ----------------------------------------------------------------------------- the tap view (issue 21)
+
+HINTS.update({
+    "tap": ("Tap the rig: the link is released ringing in its first mode from the tip amplitude (View tab), the "
+            "hub held, with this T0, k and damping; its frequency against its amplitude is drawn a cycle at a "
+            "time as it decays. With T0 > 0 watch it change where the ringing passes the slack amplitude."),
+})

@@ -29,8 +29,12 @@ r"""Modal identification of a free-decay record: poles, then a least-squares fit
    above :data:`MAX_ZETA` or outside the band is dropped and the fit redone
    (at most once per component; never empty when the first fit had good
    components); then components within :data:`EDGE_FRACTION` of the band's
-   edge with a damping ratio above :data:`EDGE_MAX_ZETA` are rejected. Every
-   drop is listed in ``rejected``.
+   edge with a damping ratio above :data:`EDGE_MAX_ZETA` are rejected. A
+   *short-lived* component (decay time below :data:`SHORT_LIVED_FRACTION` of
+   the window: a hit's transient fitted as a broad damped sinusoid looks like
+   one) is refitted one decay time later, the others held; it is rejected
+   unless it is found again there with its frequency, damping and ``1/e`` of
+   its amplitude (:mod:`.transients`). Every drop is listed in ``rejected``.
 4. **Quantity**: a velocity or acceleration record has the same poles; its
    amplitudes are divided by ``omega_n`` or ``omega_n^2`` (displacement [m]).
 5. **Segments** (records of at least 3 x :data:`SEGMENT_CYCLES` periods of the
@@ -57,7 +61,7 @@ Where each part lives: :mod:`.pipeline` (:func:`identify` and its steps, in
 the order above), :mod:`.artefacts` (0: the tap, clipping, repeated taps),
 :mod:`.spectrum` (0: the band, decimation; spectral and residual peaks),
 :mod:`.pencil` (1), :mod:`.varpro` (2), :mod:`.model` (the model, 4),
-:mod:`.significance` (3), :mod:`.segments` (5), :mod:`.flags` (6, 7 and close
+:mod:`.significance` and :mod:`.transients` (3), :mod:`.segments` (5), :mod:`.flags` (6, 7 and close
 pairs), :mod:`.results` (what is returned), :mod:`.references` (the FFT peak
 and the Cramer-Rao bound), :mod:`.constants` (every threshold, once).
 """
@@ -68,8 +72,9 @@ from .constants import (  # noqa: F401
     BACKBONE_T, BAND_PEAK_FACTOR, CLIP_PEAKS, CLIP_RUN, CLOSE_BANDWIDTHS, DECIMATE_FS_OVER_FMAX,
     EDGE_FRACTION, EDGE_MAX_ZETA, HANKEL_COLUMNS, LOW_ORDER, MAINS_TOL_HZ, MAINS_ZETA, MAX_FIT_SAMPLES,
     MAX_IDENT_SAMPLES, MAX_NFEV, MAX_SEGMENTS, MAX_ZETA, MIN_AMPLITUDE_SNR, ORDER_FACTOR, PEAK_FALSE_ALARM,
-    QUANTITIES, SEGMENT_CYCLES, SEGMENT_SAMPLES, STABLE_RUN, STEP_SE_FRACTION, TAP_BLOCK_PERIODS, TAP_MIN_LEVEL,
-    TAP_QUIET, TAP_QUIET_BLOCKS, TAP_RISE, UNDAMPED_ZETA,
+    QUANTITIES, SEGMENT_CYCLES, SEGMENT_SAMPLES, SHORT_LIVED_FRACTION, STABLE_RUN, STEP_SE_FRACTION,
+    TAP_BLOCK_PERIODS, TAP_MIN_LEVEL,
+    TAP_QUIET, TAP_QUIET_BLOCKS, TAP_RISE, TRANSIENT_T, UNDAMPED_ZETA,
 )
 from .results import (  # noqa: F401
     Identification, Mode,
@@ -93,6 +98,9 @@ from .significance import (  # noqa: F401
 from .segments import (  # noqa: F401
     _backbone, _damping_moves_with_amplitude, _fit_segment, _groups, _kept_modes, _merged_mode,
     _modes_from_segments, _record_segment, _segment_analysis,
+)
+from .transients import (  # noqa: F401
+    _disagreement, _later_fit, _reject_transients,
 )
 from .flags import (  # noqa: F401
     _flag_close_pairs, _flag_harmonics, _flag_interference, _mains,

@@ -55,3 +55,10 @@ STABLE_RUN = 4
 LOW_ORDER = 8
 #: a spectral peak is one noise makes with this probability over the band (spectral_peaks)
 PEAK_FALSE_ALARM = 0.01
+#: a component whose decay time 1/sigma is below this fraction of the fitted window is short-lived: gone (below
+#: 1e-4 of its start, 9 decay times) within the window's first tenth, where a hit's contact and the sensor's
+#: transient are; the segments cannot test it (it is gone before the second): it is refitted one decay time
+#: later (:mod:`.transients`). Longer-lived components are tested by the segments and the stabilisation.
+SHORT_LIVED_FRACTION = 0.011
+#: ... and kept as a mode when the later fit agrees with its decay within this many combined standard errors
+TRANSIENT_T = 3.0

@@ -17,6 +17,7 @@ from .results import Identification, Mode
 from .segments import _modes_from_segments
 from .significance import _fit_with_drops, _reject_band_edge
 from .spectrum import _decimate, _missed_peaks, _spectrum, band_of_interest
+from .transients import _reject_transients
 
 
 def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float | None = None,
@@ -98,6 +99,7 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
     tell("least-squares fit", 0.3)
     ms, p, cov, rss, rejected = _whole_record_fit(tf, yf, fs, fmin, fmax, poles)
     offset, offset_se = _offset(p, cov, yf)
+    ms = _reject_transients(tf, yf, p, ms, rejected)
     ms = _reject_band_edge(ms, fmin, fmax, rejected)
     ms = [Mode(**{**m.__dict__, "frequency_se_fit_hz": m.frequency_se_hz}) for m in _to_displacement(ms, quantity)]
     backbone, seg_info = [], None

@@ -276,7 +276,8 @@ def peer(repeats: int = 3):
     except ImportError:
         have_peer = False
     runs = {("ours", "fmax = 250 Hz"): lambda: identify(t, y, quantity="acceleration", fmax=250.0),
-            ("ours", "band found"): lambda: identify(t, y, quantity="acceleration")}
+            ("ours", "band found"): lambda: identify(t, y, quantity="acceleration"),
+            ("ours", "band found, bands apart"): lambda: identify(t, y, quantity="acceleration", bands_apart=True)}
     if have_peer:
         for order in (30, 100):
             runs[("peer", f"orders to {order}")] = lambda order=order: _peer_on_segment(t, y, 250.0, order)

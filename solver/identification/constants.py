@@ -62,3 +62,7 @@ PEAK_FALSE_ALARM = 0.01
 SHORT_LIVED_FRACTION = 0.011
 #: ... and kept as a mode when the later fit agrees with its decay within this many combined standard errors
 TRANSIENT_T = 3.0
+#: bands fitted apart: the low band's components keep at least this gain through its decimation filter, the
+#: high band's at most BAND_STOP_GAIN (so they leave the low band's record below 1e-3 of their amplitude)
+BAND_PASS_GAIN = 0.5
+BAND_STOP_GAIN = 1e-3

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..parameters import ParameterError
 from ..timebase import check_time_base, uniform_samples
+from .bands import _band_split, _fit_bands
 from .artefacts import _combine_taps, _leave_out_clipped, find_tap, find_taps
 from .constants import MAX_FIT_SAMPLES, MAX_IDENT_SAMPLES, MAX_NFEV, QUANTITIES
 from .flags import _flag_close_pairs, _flag_harmonics, _flag_interference
@@ -24,7 +25,7 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
              order: int | None = None, label: str = "record", quantity: str = "displacement",
              t_start: float | None = None, t_end: float | None = None, find_start: bool = True,
              segments: bool = True, progress: Callable | None = None, clip_range=None,
-             taps: bool = True) -> Identification:
+             taps: bool = True, bands_apart: bool = False) -> Identification:
     """Modes of a free-decay record ``y(t)``: frequency, damping, standard errors, and what is not a mode.
 
     Parameters
@@ -60,6 +61,10 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
         Look for repeated taps (:func:`find_taps`, when no window is given):
         each decay is identified apart and the modes combined
         (:func:`_combine_taps`; ``taps`` and each mode's ``n_taps``).
+    bands_apart : bool
+        Fit two disjoint frequency bands apart when the poles allow it (:mod:`.bands`: the low band on its own
+        decimated record, the high band with the low band's components held): faster, the same modes within
+        their standard errors (``docs/validation.md``).
 
     Returns
     -------
@@ -82,7 +87,7 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
         if len(windows) >= 2:
             return _identify_taps(t[lo:hi], y[lo:hi], windows, tb, label=label, max_modes=max_modes, fmin=fmin,
                                   fmax=fmax, order=order, quantity=quantity, segments=segments,
-                                  clip_range=clip_range)
+                                  clip_range=clip_range, bands_apart=bands_apart)
     lo, tap, clipped = _start_of_decay(t, y, lo, hi, fs, find_start=t_start is None and find_start,
                                        clip_range=clip_range, label=label)
     t, y = t[lo:hi], y[lo:hi]
@@ -97,7 +102,7 @@ def identify(t, y, *, max_modes: int = 12, fmin: float | None = 0.0, fmax: float
     tell("poles (matrix pencil)", 0.1)
     poles, used, stab = _initial_poles(yf, fs, order, fmin, fmax)
     tell("least-squares fit", 0.3)
-    ms, p, cov, rss, rejected = _whole_record_fit(tf, yf, fs, fmin, fmax, poles)
+    ms, p, cov, rss, rejected = _whole_record_fit(tf, yf, fs, fmin, fmax, poles, bands_apart)
     offset, offset_se = _offset(p, cov, yf)
     ms = _reject_transients(tf, yf, p, ms, rejected)
     ms = _reject_band_edge(ms, fmin, fmax, rejected)
@@ -235,14 +240,19 @@ def _initial_poles(yf, fs, order, fmin, fmax):
     return poles, used, stab
 
 
-def _whole_record_fit(tf, yf, fs, fmin, fmax, poles):
+def _whole_record_fit(tf, yf, fs, fmin, fmax, poles, bands_apart=False):
     """``(modes, params, cov, rss, rejected)``: the drop-and-refit (:func:`_fit_with_drops`) from ``poles``.
+
+    With ``bands_apart``, two disjoint bands fitted apart (:func:`_fit_bands`) when :func:`_band_split` finds
+    a split that pays.
 
     A peak of the residual above the noise that no component is near (:func:`_missed_peaks`) is listed among
     the rejected, not lost (a refit with its pole added made the real record's fit wander off its strongest
     mode).
     """
-    ms, p, cov, rss, rejected = _fit_with_drops(tf, yf, poles, fmin, fmax, max_nfev=MAX_NFEV)
+    split = _band_split(poles, fs) if bands_apart else None
+    fit = _fit_bands(tf, yf, fs, fmin, fmax, poles, split) if split else None
+    ms, p, cov, rss, rejected = fit or _fit_with_drops(tf, yf, poles, fmin, fmax, max_nfev=MAX_NFEV)
     for fp, ratio in _missed_peaks(tf, yf, fs, fmin, fmax, p, len(ms), rejected):
         rejected.append({"frequency_hz": fp, "damping_ratio": None, "snr": None, "peak_to_floor": ratio,
                          "reason": f"spectral peak {ratio:.0f} x the noise floor of the residual that no "

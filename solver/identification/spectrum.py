@@ -37,23 +37,44 @@ def band_of_interest(y, fs) -> float:
     return float(min(0.45 * fs, 1.3 * f[over[-1]] + 3 * fs / nper))
 
 
-def _decimate(y, fs, fmax):
+def _decimate(y, fs, fmax, q=None):
     """``(y, q)``: ``y`` low-passed and down-sampled by ``q`` so that the new rate is about 4 fmax.
 
-    A zero-phase FIR (:func:`scipy.signal.resample_poly`, Kaiser window)
-    multiplies each damped exponential ``e^{s t}`` by the constant ``H(s)``: the
+    A zero-phase FIR (:func:`_decimation_filter`, applied by
+    :func:`scipy.signal.resample_poly`) multiplies each damped exponential
+    ``e^{s t}`` by the constant ``H(s)`` (:func:`_decimation_gain`): the
     poles are kept; the filter's start and end transients (10 output samples
-    each) are cut off.
+    each) are cut off. ``q`` given: that factor (``fmax`` unused).
     """
     from scipy.signal import resample_poly
 
-    q = int(fs // (DECIMATE_FS_OVER_FMAX * fmax))
+    if q is None:
+        q = int(fs // (DECIMATE_FS_OVER_FMAX * fmax))
     if q < 2:
         return y, 1
     mean = float(np.mean(y))
-    out = resample_poly(y - mean, 1, q, window=("kaiser", 8.0)) + mean
+    out = resample_poly(y - mean, 1, q, window=_decimation_filter(q)) + mean
     edge = 12
     return out[edge:out.size - edge], q
+
+
+def _decimation_filter(q):
+    """The decimation's low-pass FIR: ``20 q + 1`` taps, cut-off at the new Nyquist frequency, Kaiser window
+    (beta 8): the filter :func:`scipy.signal.resample_poly` designs for ``down = q``, made here once."""
+    from scipy.signal import firwin
+
+    return firwin(20 * q + 1, 1.0 / q, window=("kaiser", 8.0))
+
+
+def _decimation_gain(s, fs, q):
+    """``H(s)``: what the decimation filter multiplies ``e^{s t}`` by (``s`` complex [1/s], array).
+
+    The filter is zero-phase, ``y_out(t) = sum_m h_m x(t - m / fs)`` over ``m = -10 q ... 10 q``, so
+    ``H(s) = sum_m h_m e^{-s m / fs}``.
+    """
+    h = _decimation_filter(q)
+    m = np.arange(h.size) - (h.size - 1) // 2
+    return np.exp(-np.outer(np.atleast_1d(s), m) / fs) @ h
 
 
 def spectral_peaks(y, fs, fmin, fmax, false_alarm: float = None):

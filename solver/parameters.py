@@ -208,9 +208,21 @@ class Rig:
     stations: tuple = ()
 
     def __post_init__(self):
-        for f in fields(self):
-            if f.name != "stations":        # checked last, by its kinds (below)
-                object.__setattr__(self, f.name, check_rule(RULES[f.name], getattr(self, f.name)))
+        self._check(PARAMETER_NAMES, stations=True)
+
+    def _check(self, names, *, stations: bool):
+        """Check the scalar fields ``names`` (each by its rule, in field order), then every relation between
+        fields (the scaled groups, the stations within L, the hinge and hub floors), then, if ``stations``, the
+        list of stations (which depends on L and EI only). A fresh rig checks every field; :meth:`replace`
+        only the changed ones, the others having passed when the rig they come from was made."""
+        for name in names:
+            object.__setattr__(self, name, check_rule(RULES[name], getattr(self, name)))
+        self._check_relations()
+        if stations:                        # checked last, by its kinds
+            object.__setattr__(self, "stations", self._checked_stations())
+
+    def _check_relations(self):
+        """The checks that involve more than one field, or a ParameterError naming the field."""
         scaled = {
             "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: mass_group(self.mp, self.rho, self.L),
             "Jp": lambda: inertia_group(self.Jp, self.rho, self.L), "k": lambda: stiffness_group(self.k, self.L, self.EI),
@@ -246,7 +258,6 @@ class Rig:
             raise ParameterError("k_hub", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
                                           f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hub is free "
                                           f"(its rigid-body frequency is below what the solver resolves)")
-        object.__setattr__(self, "stations", self._checked_stations())
 
     def _checked_stations(self) -> tuple:
         """``stations`` as a tuple of :class:`solver.stations.StationKind`, every field checked by its kind's
@@ -277,9 +288,20 @@ class Rig:
         return tuple(out)
 
     def replace(self, **changes) -> "Rig":
-        """A copy with ``changes`` applied; unknown names raise ParameterError."""
+        """A copy with ``changes`` applied; unknown names raise ParameterError.
+
+        The copy refuses exactly what a fresh ``Rig(**fields, **changes)`` refuses, with the same error, but
+        checks only the changed fields by their rules (in field order, as a fresh rig meets them), every
+        relation between fields, and the stations only when they, ``L`` or ``EI`` change: the calibration's
+        inner loops replace one field tens of thousands of times (docs/performance.md, issue 24).
+        """
         check_known((name for name in changes if name != "stations"), PARAMETER_NAMES)
-        return dataclasses.replace(self, **changes)
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(changes)
+        new._check([name for name in PARAMETER_NAMES if name in changes],
+                   stations=not STATIONS_DEPEND_ON.isdisjoint(changes))
+        return new
 
     @property
     def has_located_effects(self) -> bool:
@@ -318,6 +340,10 @@ HUB_STIFFNESS_MIN = 1e-15
 
 #: the scalar parameters (every field but the list of ``stations``)
 PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig) if f.name != "stations")
+
+#: the fields that the check of the stations reads (:meth:`Rig._checked_stations`): a replaced rig re-checks its
+#: stations only when one of these changes
+STATIONS_DEPEND_ON = frozenset({"stations", "L", "EI"})
 
 #: Table 1, steel link, cables on.
 PAPER_RIG = Rig()

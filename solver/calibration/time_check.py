@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 
-from ..fe_transient import fe_free_decay
 from ..parameters import ParameterError, Rig
 
 __all__ = ["time_check", "PROBE_S", "MAX_POINTS"]
@@ -67,6 +66,10 @@ def time_check(rec, rig: Rig, which: str = "answered") -> dict | None:
     if t.size < 16:
         return None
     y = y - float(np.mean(y))
+    # the FE time model (scipy.integrate, and through it scipy.optimize) loaded when a check runs: the command
+    # line's parser imports the calibration package and must stay light (tests/package/test_layering.py)
+    from ..fe_transient import fe_free_decay
+
     fs = 1.0 / float(np.median(np.diff(t)))
     n_probe = int(min(t.size, round(PROBE_S * fs) + 1))
     try:

@@ -6,7 +6,6 @@ same mass (:func:`solver.fe_transient.fe_simulate`, what the simulator does not 
 """
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -40,17 +39,21 @@ def test_manoeuvre_with_a_10_g_point_mass_at_half_the_link_is_animated(servers, 
         fe_tip = np.interp(run.result.time_s, fe.time_s, fe.tip_m)
         peak = np.max(np.abs(fe.tip_m))
         assert peak > 1e-3 and np.max(np.abs(tip - fe_tip)) < 0.01 * peak
-        # animated: the drawn link moves, and the green ball sits on it wherever it is
+        # animated: the drawn link moves (waited for while the clock plays and wraps: the free vibration's tail
+        # barely moves it, the manoeuvre by more than its 1 mm), and the green ball sits on it wherever it is
         seen = []
-        for _ in range(20):
+
+        def drawn_tip_spread():
             vertices = np.asarray(e.link.vertices).reshape(-1, 4, 3)
             centre = vertices.mean(axis=1)
             ball = np.asarray(e.mass.position, float)
             assert float(ball[1]) == pytest.approx(np.interp(ball[0], centre[:, 0], centre[:, 1]), abs=5e-3)
             seen.append(centre[-1].copy())
-            time.sleep(0.1)
+            return float(np.ptp(np.array(seen), axis=0).max())
+
+        wait_until("the drawn tip to move by more than 1 mm while playing", drawn_tip_spread, lambda d: d > 1e-3,
+                   every=0.1)
         assert e.mass.visible
-        assert np.ptp(np.array(seen), axis=0).max() > 1e-3       # the tip's drawn place changes: playing
         assert pg.errors == [], pg.errors
     finally:
         pg.page.close()

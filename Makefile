@@ -32,8 +32,9 @@ test: lint
 # core (tests/solver but the verdict's file, with CHECK_MOVED; the rest, every test that opens a port in
 # the second), their outputs one after the other; its time, whole, at the end.
 .PHONY: check
-# server tests that open no port, run with the solver's half to even the two halves out (about 90 s each, 2026-12-24)
-CHECK_MOVED := tests/server/test_report_shapes.py tests/server/test_api_calibrate_record.py
+# server tests that open no port, run with the solver's half when that evens the two halves out; none since the
+# slow marks of 2026-12-24 16:35 UTC (the solver's half 92 s without them, the rest 64 s: both files in the rest)
+CHECK_MOVED :=
 check: $(STAMP)
 	@start=$$(date +%s); $(MAKE) --no-print-directory lint || exit 1; \
 	  out=$$(mktemp -d) && trap 'rm -rf "$$out"' EXIT; \

@@ -159,6 +159,7 @@ def test_job_worker_killed_answers_503_then_serves_again(tmp_path):
 # --------------------------------------------------------------------------- SIGTERM
 
 
+@pytest.mark.slow          # 6.0 s (5.9 s of CPU) on 2 quiet cores, 2026-12-24
 def test_sigterm_during_a_simulation_csv_write_leaves_the_whole_file_or_none(tmp_path):
     out = tmp_path / "run.csv"
     rows = 60 * 5000 + 1

@@ -31,7 +31,9 @@ EXPERIMENT = ROOT / "scenarios" / "tang2021-experiment.toml"
 # effects outside the library: never an explanation
 
 
-@pytest.mark.parametrize("effect, seed", [("tapered_link", 7), ("weak_band", 7), ("hub_compliance+tapered_link", 8)])
+@pytest.mark.parametrize("effect, seed", [("tapered_link", 7), ("weak_band", 7),
+                                          # 5.3 s of CPU on 2 quiet cores, 2026-12-24
+                                          pytest.param("hub_compliance+tapered_link", 8, marks=pytest.mark.slow)])
 def test_outside_library_is_not_explained(tmp_path, effect, seed):
     s = generate_set(tmp_path, effect, seed=seed)
     text = s.manifest.read_text()

@@ -111,6 +111,7 @@ def _tapped_answer(T0, seed=1, **kw):
     return calibrate(measured_records(Manifest(path=None, title="tap", scenario=None, records=(rec,))))
 
 
+@pytest.mark.slow          # 6.3 s (6.2 s of CPU) on 2 quiet cores, 2026-12-24
 def test_declared_rig_ringing_at_its_amplitude_is_the_declared_rig():
     """The bug: T0 = 0 at ~1.6 mm was answered 'hinge', explained (the pull's shift taken for an effect)."""
     a = _tapped_answer(0.0)

@@ -106,6 +106,7 @@ def test_tap_advice_of_the_papers_experiment_against_the_fe_time_model():
         assert past.switches > 0 and past.tension1_N.min() == 0.0
 
 
+@pytest.mark.slow          # 5.8 s of CPU on 2 quiet cores, 2026-12-24 (three FE free decays)
 def test_time_check_tells_the_rig_that_made_the_decay():
     """solver/calibration/time_check.py on the T0 = 0.3 N decay: the FE free decay of the rig that made it, tapped
     with the impulse fitted to the record's first 0.25 s, lies on the record within a few times the laser's noise

@@ -60,6 +60,11 @@ PEAK_FALSE_ALARM = 0.01
 #: transient are; the segments cannot test it (it is gone before the second): it is refitted one decay time
 #: later (:mod:`.transients`). Longer-lived components are tested by the segments and the stabilisation.
 SHORT_LIVED_FRACTION = 0.011
+#: ... and ringing fewer than this many periods in one decay time (zeta above 1/(2 pi x 5) = 3.2 %): a hit's
+#: transient fitted as a damped sinusoid is broad (the shared real record's: 1.4-2.7 periods, zeta 6-12 %); a
+#: lightly damped mode rings many periods whatever the record's length (a 60 Hz mode with zeta 1.5 % in a 30 s
+#: record: 10.6 periods, 177 ms, below the fraction above) and is left to the segments and the stabilisation
+SHORT_LIVED_PERIODS = 5.0
 #: ... and kept as a mode when the later fit agrees with its decay within this many combined standard errors
 TRANSIENT_T = 3.0
 #: bands fitted apart: the low band's components keep at least this gain through its decimation filter, the

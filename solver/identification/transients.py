@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .constants import MIN_AMPLITUDE_SNR, SHORT_LIVED_FRACTION, TRANSIENT_T
+from .constants import MIN_AMPLITUDE_SNR, SHORT_LIVED_FRACTION, SHORT_LIVED_PERIODS, TRANSIENT_T
 from .model import _modes_from, _unpack, damped_sinusoids
 from .varpro import fit_damped_sinusoids
 
@@ -42,8 +42,8 @@ def _later_fit(tf, yf, p, n, k):
 def _reject_transients(tf, yf, p, modes, rejected):
     """The components of the whole-record fit (``modes``, parameters ``p``) that behave as modes.
 
-    A component whose decay time is below :data:`SHORT_LIVED_FRACTION` of the window is refitted one decay
-    time later (:func:`_later_fit`); it is a mode when it is found again there (amplitude at least
+    A component whose decay time is below :data:`SHORT_LIVED_FRACTION` of the window and that rings fewer than
+    :data:`SHORT_LIVED_PERIODS` periods in it (a broad one) is refitted one decay time later (:func:`_later_fit`); it is a mode when it is found again there (amplitude at least
     :data:`MIN_AMPLITUDE_SNR` standard errors) with its frequency, damping ratio and amplitude ``A e^{-sigma
     shift}`` within :data:`TRANSIENT_T` combined standard errors. Otherwise it is appended to ``rejected``
     with what moved (the fit is not redone: the transient is part of the record, and the other components
@@ -56,7 +56,8 @@ def _reject_transients(tf, yf, p, modes, rejected):
     keep = []
     for k, m in enumerate(modes):
         sigma = m.damping_ratio * 2 * math.pi * m.frequency_hz
-        if not sigma > 0 or 1.0 / sigma >= SHORT_LIVED_FRACTION * window:
+        if not sigma > 0 or 1.0 / sigma >= SHORT_LIVED_FRACTION * window \
+                or m.frequency_hz / sigma >= SHORT_LIVED_PERIODS:
             keep.append(m)
             continue
         later, shift = _later_fit(tf, yf, p, n, k)

@@ -104,3 +104,29 @@ def test_the_real_records_broad_components_are_not_structural_modes():
     assert any(120 < r["frequency_hz"] < 140 for r in short) and any(400 < r["frequency_hz"] < 450 for r in short)
     for peer in (6.6188, 41.3777, 116.889):     # the peer's LSCF (README.md); 0.1 %: the two published disagree so
         assert min(abs(m.frequency_hz / peer - 1) for m in ident.structural) < 1e-3
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_lightly_damped_weak_mode_of_a_long_record_is_a_mode_not_a_transient(seed):
+    """A 30 s record at 200 Hz (a tapped rig's laser): a 60 Hz mode with zeta 1.5 % decays in 177 ms, under the
+    short-lived fraction of the window, but rings 10.6 periods in it: a mode, kept, whatever its refit one decay
+    time later shows at its weak amplitude (the unequal-pretension decay of tests/solver/test_pretension_amplitude.py
+    lost its fifth mode so, and its calibration was then "explained" on four)."""
+    fs, t = 200.0, np.arange(int(30.0 * 200.0)) / 200.0
+    modes = ((2.6, 0.01, 1.0), (15.8, 0.01, 0.8), (59.8, 0.015, 0.1))
+    rng = np.random.default_rng(seed)
+
+    def ring(f, z, a):
+        wn = 2 * math.pi * f
+        return a * np.exp(-z * wn * t) * np.cos(wn * math.sqrt(1 - z * z) * t + 0.3)
+
+    y = sum(ring(*m) for m in modes) + 0.02 * rng.standard_normal(t.size)
+    sig, om = pole_arrays([(f, z) for f, z, _ in modes])
+    p, cov, _ = fit_damped_sinusoids(t, y, sig, om)
+    ms = _modes_from(p, cov, len(modes))
+    weak = ms[-1]
+    assert 1.0 / (weak.damping_ratio * 2 * math.pi * weak.frequency_hz) < 0.011 * t[-1]    # short by the fraction
+    rejected: list = []
+    kept = _reject_transients(t, y, p, ms, rejected)
+    assert rejected == [] and len(kept) == 3
+    assert abs(kept[-1].frequency_hz - 59.8 * math.sqrt(1 - 0.015**2)) < 3 * kept[-1].frequency_se_hz

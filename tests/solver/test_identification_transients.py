@@ -112,7 +112,7 @@ def test_a_lightly_damped_weak_mode_of_a_long_record_is_a_mode_not_a_transient(s
     short-lived fraction of the window, but rings 10.6 periods in it: a mode, kept, whatever its refit one decay
     time later shows at its weak amplitude (the unequal-pretension decay of tests/solver/test_pretension_amplitude.py
     lost its fifth mode so, and its calibration was then "explained" on four)."""
-    fs, t = 200.0, np.arange(int(30.0 * 200.0)) / 200.0
+    t = np.arange(int(30.0 * 200.0)) / 200.0           # 30 s at 200 Hz
     modes = ((2.6, 0.01, 1.0), (15.8, 0.01, 0.8), (59.8, 0.015, 0.1))
     rng = np.random.default_rng(seed)
 

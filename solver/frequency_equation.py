@@ -134,19 +134,37 @@ def _upper_bound(n):
 def check_stable(G: Groups) -> np.ndarray:
     """True where the static stiffness is positive definite (below buckling): :func:`_stable` on arrays."""
     return _stable(G.p, lambda loaded: (eigen_count(np.zeros(loaded.size), G.take(loaded)),
-                                        determinant(np.zeros(loaded.size), G.take(loaded))))
+                                        determinant(np.zeros(loaded.size), G.take(loaded))), G.kh)
 
 
-def _stable(p, at_rest):
+#: a compression P L^2/EI below which the count at lam = 0 loses every digit (its sub-element's elimination meets
+#: a pivot of exactly 0 from about p = 1e-15 down: T0 = 1e-20 N on Table 1's rig was a ZeroDivisionError, found by
+#: the API's fuzzing once only ParameterError was a 422). Below it the link is stable without a count when its
+#: hub group kh is above P_NEGLIGIBLE_HUB: the buckling load of a free-topped column on a root spring is about kh
+#: for a small kh (sqrt(p) tan sqrt(p) = kh), and the cables' tip spring only raises it
+P_NEGLIGIBLE = 1e-12
+P_NEGLIGIBLE_HUB = 1e3 * P_NEGLIGIBLE
+
+
+def _stable(p, at_rest, kh):
     """The stability rule, one for the single configuration's floats (``p`` a number) and a sweep's arrays:
     below the clamped-pinned load, and if compressed, no frequency below ``lam = 0+`` (the count) and a
     determinant at 0 that is not exactly zero (at buckling). ``at_rest(loaded)`` gives the count and the
     determinant at ``lam = 0`` of the compressed configurations ``loaded`` (indices; ignored for a number),
     evaluated only for those."""
     if not isinstance(p, np.ndarray):       # (the single configuration: no array operations)
-        return p < P_CLAMPED_PINNED and (p <= 0 or bool(_stable_at_rest(*at_rest(None))))
+        if p >= P_CLAMPED_PINNED:
+            return False
+        if p <= 0 or (p <= P_NEGLIGIBLE and kh > P_NEGLIGIBLE_HUB):
+            return True
+        try:
+            return bool(_stable_at_rest(*at_rest(None)))
+        except ZeroDivisionError:           # the count at rest lost every digit (a tiny p on a free-like hub)
+            raise SolverError("T0", f"the cables' compression P L^2/EI = {p:.3g} on a hub group kh = {kh:.3g} is "
+                                    "too small for the buckling check to resolve; give T0 = 0 or a stiffer hub "
+                                    "(k_hub)") from None
     stable = p < P_CLAMPED_PINNED
-    index = np.flatnonzero((p > 0) & stable)
+    index = np.flatnonzero((p > 0) & ~((p <= P_NEGLIGIBLE) & (kh > P_NEGLIGIBLE_HUB)) & stable)
     if index.size:
         stable[index] = _stable_at_rest(*at_rest(index))
     return stable
@@ -279,7 +297,7 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
     _check_modes(modes)
     c1, c2 = _hub_weights(kh)
     det = determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, math)
-    if not _stable(p, lambda _: (_count_point(0.0, p, Kt, kh, Mp, Gamma, eps), det(0.0))):
+    if not _stable(p, lambda _: (_count_point(0.0, p, Kt, kh, Mp, Gamma, eps), det(0.0)), kh):
         raise BucklingError("T0", f"the cables' compression P L^2/EI = {p:.6g} buckles the link")
     for refine in _GRID_REFINEMENTS:
         brackets = _sign_changes(det, _grid_list(modes, refine), modes)

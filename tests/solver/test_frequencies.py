@@ -439,3 +439,23 @@ def test_bisection_on_the_count_alone_finds_the_same_roots(monkeypatch):
         lam = feq.eigenvalues(G, 6)[0]
         hz = lam**2 * G.omega_scale[0] / (2 * np.pi)
         np.testing.assert_allclose(hz, fe_frequencies(rig, 6, n_elements=240), rtol=1e-7)
+
+
+@pytest.mark.parametrize("T0", [1e-15, 1e-20, 1e-100, 5e-324])
+def test_a_vanishing_pretension_is_the_limit_of_small_ones_not_a_crash(T0):
+    """Both cables taut at a pretension too small for the count at rest to resolve (its elimination met a
+    pivot of exactly 0 from P L^2/EI ~ 1e-15 down; the API's fuzzing found T0 = 5e-324 a 500): the frequencies are
+    the limit of T0 -> 0+ (T0 = 1e-9 N, resolved by the count: continuous within 1e-8), on a soft hub too; on a hub
+    too free for the check to resolve, a refusal naming T0, never a ZeroDivisionError."""
+    from cablelink.solver.frequency_equation import SolverError
+
+    for extra in ({}, {"D": 0.0}, {"k_hub": 40.0}):
+        tiny = natural_frequencies(Rig(T0=T0, **extra), 4)
+        small = natural_frequencies(Rig(T0=1e-9, **extra), 4)
+        assert np.all(np.abs(tiny / small - 1) < 1e-8), (extra, tiny, small)
+    if T0 >= 1e-15:                             # resolved by the count, even on a free-like hub
+        assert np.all(np.isfinite(natural_frequencies(Rig(T0=T0, k_hub=1e-12), 3)))
+        return
+    with pytest.raises(SolverError) as err:
+        natural_frequencies(Rig(T0=T0, k_hub=1e-12), 3)
+    assert err.value.name == "T0"

@@ -23,7 +23,8 @@ import numpy as np
 from .buckling import buckling_pretension, buckling_pretension_layout
 from .beam_column import frequency_hz
 from .errors import unknown_name
-from .frequency_equation import (BucklingError, Groups, _check_modes, check_stable, eigenvalues, eigenvalues_scalar,
+from .frequency_equation import (_NO_DIGITS, BucklingError, Groups, SolverError, _check_modes, check_stable, eigenvalues,
+                                 eigenvalues_scalar,
                                  scalar_groups)
 from .parameters import (GROUP_PARAMETER, PARAMETER_NAMES, ParameterError, Rig, inert_cables_hint, nondimensional,
                          physical_of_group)
@@ -68,12 +69,17 @@ def natural_frequencies(rig: Rig, modes: int = 5, *, cables: bool | None = None,
     if layout is None:                 # (an explicit layout is checked against its own buckling load)
         _check_pretension(rig)
     p, Kt, kh, Mp, Gamma, eps, omega_scale = scalar_groups(rig)   # plain floats: no numpy wrappers for one configuration
-    if layout is not None:
-        lams = layout_eigenvalues_scalar(rig, modes, layout)
-    elif rig.has_located_effects:
-        lams = layout_eigenvalues_scalar(rig, modes)
-    else:
-        lams = eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, modes)
+    try:
+        if layout is not None:
+            lams = layout_eigenvalues_scalar(rig, modes, layout)
+        elif rig.has_located_effects:
+            lams = layout_eigenvalues_scalar(rig, modes)
+        else:
+            lams = eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, modes)
+    except ZeroDivisionError:
+        # the count's sub-element elimination met a pivot of exactly 0 (every digit lost: an extreme ratio of
+        # parameters, as the API's fuzzing finds): valid parameters the solver cannot resolve, said so
+        raise SolverError("params", _NO_DIGITS) from None
     return np.array([frequency_hz(lam, omega_scale) for lam in lams])
 
 

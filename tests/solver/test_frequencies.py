@@ -459,3 +459,20 @@ def test_a_vanishing_pretension_is_the_limit_of_small_ones_not_a_crash(T0):
     with pytest.raises(SolverError) as err:
         natural_frequencies(Rig(T0=T0, k_hub=1e-12), 3)
     assert err.value.name == "T0"
+
+
+def test_a_lost_pivot_in_the_count_is_a_refusal_not_a_crash(monkeypatch):
+    """The count's elimination meeting a pivot of exactly 0 (the API's fuzzing found segmented rigs with extreme
+    ratios where it does) is a SolverError, the API's 422 ``solver_range``, not a ZeroDivisionError (a 500)."""
+    import cablelink.solver.frequencies as freq
+    from cablelink.solver.frequency_equation import SolverError
+
+    def lost(*args, **kw):
+        raise ZeroDivisionError("float division by zero")
+
+    for name in ("eigenvalues_scalar", "layout_eigenvalues_scalar"):
+        with monkeypatch.context() as m:
+            m.setattr(freq, name, lost)
+            with pytest.raises(SolverError) as err:
+                natural_frequencies(Rig(m_s=0.01, s_m=0.3) if name.startswith("layout") else Rig(), 3)
+            assert err.value.name == "params" and "full precision" in err.value.reason

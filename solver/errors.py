@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable, Iterable
 
-__all__ = ["ParameterError", "refusal", "unknown_name", "check_known"]
+__all__ = ["ParameterError", "SolverError", "refusal", "unknown_name", "check_known"]
 
 
 class ParameterError(ValueError):
@@ -23,6 +23,10 @@ class ParameterError(ValueError):
     def __reduce__(self):   # keep name and reason across processes (the API's worker pool)
         return (self.__class__, (self.name, self.reason))
 
+
+
+class SolverError(ParameterError):
+    """Valid parameters whose frequencies cannot be computed to full precision (never a wrong number)."""
 
 def refusal(err: ParameterError) -> str:
     """The one sentence of a refusal, ``<name>: <reason>``: the CLI's line after ``cablelink: error:`` and the

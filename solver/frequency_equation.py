@@ -55,6 +55,7 @@ from .beam_column import (Groups, _basis, _basis_table, _hub_weights, _root_coef
                           beam_column_wavenumbers, determinant, determinant_function, determinant_scalar, groups_of,
                           scalar_groups, tip_conditions, wavenumbers)
 from .limits import LIMITS
+from .errors import SolverError
 from .parameters import ParameterError
 from .wittrick_williams import (_EPS, _LAM_H_MAX, _P_H2_MAX, P_CLAMPED_PINNED, _count_point,  # noqa: F401
                                 _element_rows, _element_stiffness, _element_stiffness_scalar, _eliminate,
@@ -72,10 +73,6 @@ EIGEN_MODES_MAX = LIMITS.frequency_modes     # (solver.limits: also `cablelink f
 
 class BucklingError(ParameterError):
     """The cables' compression is at or past the link's buckling load."""
-
-
-class SolverError(ParameterError):
-    """Valid parameters whose frequencies cannot be computed to full precision (never a wrong number)."""
 
 
 # --------------------------------------------------------------------------
@@ -159,7 +156,7 @@ def _stable(p, at_rest, kh):
             return True
         try:
             return bool(_stable_at_rest(*at_rest(None)))
-        except ZeroDivisionError:           # the count at rest lost every digit (a tiny p on a free-like hub)
+        except (ZeroDivisionError, SolverError):    # the count at rest lost every digit (a tiny p, a free-like hub)
             raise SolverError("T0", f"the cables' compression P L^2/EI = {p:.3g} on a hub group kh = {kh:.3g} is "
                                     "too small for the buckling check to resolve; give T0 = 0 or a stiffer hub "
                                     "(k_hub)") from None

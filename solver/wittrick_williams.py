@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from .errors import SolverError
 from .beam_column import Groups, _basis_table, beam_column_wavenumbers, tip_block
 
 __all__ = ["eigen_count", "P_CLAMPED_PINNED"]
@@ -70,6 +71,16 @@ def _element_stiffness_scalar(lam, p, h):
 
 
 def _element_stiffness_of(lam, p, h, xp):
+    """:func:`_element_stiffness_eliminated`, with a pivot of exactly 0 on the float path (every digit lost: an
+    extreme ratio of parameters, as the API's fuzzing finds) said as a SolverError, not a ZeroDivisionError."""
+    try:
+        return _element_stiffness_eliminated(lam, p, h, xp)
+    except ZeroDivisionError:
+        raise SolverError("params", "the frequency equation cannot be solved to full precision for these values "
+                                    "(the count's sub-element lost every digit: an extreme ratio of parameters)") from None
+
+
+def _element_stiffness_eliminated(lam, p, h, xp):
     """Dynamic stiffness (4x4, DOFs psi(0), psi'(0), psi(h), psi'(h)) of a sub-element of length ``h``: ``F B^-1``
     of the basis' displacement rows ``B`` and end-force rows ``F`` (:func:`_element_rows`), as nested lists of
     floats (``xp = math``, one point) or of arrays (``xp = numpy``, 1-d ``lam``, ``p`` of one shape).

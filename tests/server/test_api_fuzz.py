@@ -12,6 +12,8 @@ module checks their sum (at least 1000).
 """
 from __future__ import annotations
 
+import os
+
 import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
@@ -26,6 +28,10 @@ schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(viser_port=N
 HEALTH = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large,
           HealthCheck.function_scoped_fixture]     # the counter below is meant to span all examples of a test
 LIGHT_EXAMPLES, SIMULATE_EXAMPLES = 200, 25
+#: the same cases on every run (hypothesis' derandomize: a seed from each test), so `make test` and CI judge the
+#: code, not the draw; `CABLELINK_FUZZ_RANDOM=1` draws new cases (three random runs on 2026-12-24 found two real
+#: faults, both fixed with tests of their own: tests/solver/test_frequencies.py, "vanishing" and "lost pivot")
+FIXED_CASES = os.environ.get("CABLELINK_FUZZ_RANDOM") != "1"
 MAX_EXAMPLES = {"test_fuzz_light_operations": LIGHT_EXAMPLES, "test_fuzz_simulations": SIMULATE_EXAMPLES}
 TOTAL_CASES = 1000
 _current = {"cases": 0, "takes_input": False}      # the running test's count (one test at a time)
@@ -82,12 +88,13 @@ def _check(case):
 
 
 @schema.exclude(path_regex="^/api/(simulate|shape)").parametrize()
-@settings(max_examples=LIGHT_EXAMPLES, deadline=None, suppress_health_check=HEALTH)
+@settings(max_examples=LIGHT_EXAMPLES, deadline=None, suppress_health_check=HEALTH, derandomize=FIXED_CASES)
 def test_fuzz_light_operations(case):
     _check(case)
 
 
 @schema.include(path_regex="^/api/(simulate|shape)").parametrize()
-@settings(max_examples=SIMULATE_EXAMPLES, deadline=None, suppress_health_check=HEALTH)
+@settings(max_examples=SIMULATE_EXAMPLES, deadline=None, suppress_health_check=HEALTH,
+          derandomize=FIXED_CASES)
 def test_fuzz_simulations(case):
     _check(case)

@@ -9,24 +9,12 @@ from __future__ import annotations
 
 import math
 import re
-import socket
 import time
 import types
 
 import numpy as np
 import pytest
 from waiting import BUDGET_S, wait_until
-
-
-@pytest.fixture(scope="module")
-def viser_server():
-    import viser
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
-    yield server
-    server.stop()
 
 
 @pytest.fixture

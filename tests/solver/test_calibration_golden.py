@@ -55,7 +55,9 @@ One candidate is a roundoff branch and not compared beyond its name and paramete
 (:data:`ROUNDOFF_BRANCHES`): in the paper's experiment the pair ``point_mass+link_density`` refines, from its
 two best starts, to the bound s = 0 (m = 9.8e-6 kg, score 4280.7, the golden) with numpy's AVX2 kernels and to
 m = 2.49 g at s = 0.279 m (score 4151.9) with AVX-512 or OpenBLAS's SkylakeX and Sandybridge kernels: two basins
-of a three-parameter fit, not a tolerance. The verdict and the best candidate do not depend on it.
+of a three-parameter fit, not a tolerance. The verdict and the best candidate do not depend on it. The branch is
+set aside wherever the answer lists it by name: among the ``candidates`` and in ``implausible`` (its rho_factor,
+0.7727 in one basin, moves its place in that list too).
 
 The guard is skipped only where numpy's or scipy's MAJOR version differs from the one the file records, and the
 skip is listed in pytest's summary (tests/conftest.py): a skip is not a pass. Regenerate (one command) only for an
@@ -181,8 +183,11 @@ RTOL = 1e-5
 RTOL_LOOSE = 1e-3
 #: a fitted parameter may also move by this fraction of its own standard error
 SE_FRACTION = 1e-3
-#: ranked lists: list key -> (the name an item is matched by, the value it is ranked by)
-RANKED = {"candidates": ("effect", "score"), "measure_next": ("what", "separation_sigma")}
+#: ranked lists: list key -> (the name an item is matched by, the value it is ranked by; None: the list follows
+#: another list's ranking and has no value of its own, so its order must be the golden one, the roundoff branch's
+#: place aside: ``implausible`` lists the candidates outside the plausible ranges in the candidates' order)
+RANKED = {"candidates": ("effect", "score"), "measure_next": ("what", "separation_sigma"),
+          "implausible": ("effect", None)}
 #: (set, candidate) pairs whose fit lands in one of two basins by roundoff (see the docstring)
 ROUNDOFF_BRANCHES = {("tang2021_experiment", "point_mass+link_density")}
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
@@ -226,9 +231,11 @@ def text_differs(now: str, ref: str) -> bool:
     return False
 
 
-def _ranked_differences(now: list, ref: list, path: str, name_key: str, rank_key: str, out: list,
+def _ranked_differences(now: list, ref: list, path: str, name_key: str, rank_key: str | None, out: list,
                         drift=None) -> None:
-    """Items matched by ``name_key``; the order may differ only between items ranked alike (within tolerance)."""
+    """Items matched by ``name_key``; the order may differ only between items ranked alike by ``rank_key``
+    (within tolerance; with ``rank_key`` None not at all). A roundoff branch's item may stand anywhere and is
+    compared by its keys only."""
     names_now, names_ref = [c.get(name_key) for c in now], [c.get(name_key) for c in ref]
     if sorted(map(str, names_now)) != sorted(map(str, names_ref)) or len(set(map(str, names_ref))) != len(ref):
         out.append(f"{path}: items {sorted(set(map(str, names_now)) ^ set(map(str, names_ref)))} differ")
@@ -241,7 +248,8 @@ def _ranked_differences(now: list, ref: list, path: str, name_key: str, rank_key
     # the golden order cut into runs of neighbours ranked alike; each run must hold the same names in both
     start = 0
     for i in range(1, len(order_ref) + 1):
-        if i == len(order_ref) or abs(by_name[order_ref[i]][rank_key] - by_name[order_ref[i - 1]][rank_key]) > \
+        if i == len(order_ref) or rank_key is None or \
+                abs(by_name[order_ref[i]][rank_key] - by_name[order_ref[i - 1]][rank_key]) > \
                 _tolerance(rank_key, path, by_name[order_ref[i]][rank_key]):
             if set(order_now[start:i]) != set(order_ref[start:i]):
                 out.append(f"{path}: order differs beyond ties (at {start}: {order_now[start]!r}, "
@@ -378,6 +386,27 @@ def test_the_guard_fails_on_every_non_float_change(golden):
     assert differences(_moved(ref, ["headline"], lambda v: v.replace("8.02 %", "8.03 %")), ref) == []
     assert differences(_moved(ref, ["headline"], lambda v: v.replace("8.02 %", "8.04 %")), ref)
     assert ref["headline"].count("8.02 %") == 1
+
+
+def test_the_roundoff_branch_is_set_aside_in_the_implausible_list(golden):
+    """The branch's entry in ``implausible`` may move and change its reason (its other basin: rho_factor 0.7727
+    -> another value, a place further up, as under AVX-512 with OpenBLAS's Sandybridge kernels); any other entry
+    moved, reworded or dropped fails."""
+    case = "tang2021_experiment"
+    ref = golden[case]
+    names = [c["effect"] for c in ref["implausible"]]
+    branch = names.index("point_mass+link_density")
+
+    def branch_moved(items):
+        items = list(items)
+        entry = dict(items.pop(branch), reason="rho_factor = 0.8112 outside 0.9031-1.103 (another basin)")
+        return [entry, *items]
+    assert differences(_moved(ref, ["implausible"], branch_moved), ref, case) == []
+    others = [i for i in range(len(names)) if i != branch]
+    a, b = others[0], others[1]
+    assert differences(_moved(ref, ["implausible"], lambda v: [*v[:a], v[b], v[a], *v[b + 1:]]), ref, case)
+    assert differences(_moved(ref, ["implausible", a, "reason"], lambda v: v.replace("outside", "inside")), ref, case)
+    assert differences(_moved(ref, ["implausible"], lambda v: [c for c in v if c is not v[a]]), ref, case)
 
 
 def test_printed_numbers_compared_by_their_last_digit():

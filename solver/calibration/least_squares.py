@@ -20,6 +20,43 @@ __all__ = ["fit_least_squares"]
 
 #: the residual of a point the solver refuses (outside the solver's domain inside the box): large, finite
 _PENALTY = 1e6
+#: the forward-difference step of the Jacobian, relative to ``max(1, |x|)`` of the internal coordinate
+DIFF_STEP = 1e-7
+
+
+def forward_difference_jacobian(fun, lo, hi, step: float = DIFF_STEP):
+    """``jac(x)`` for scipy's ``least_squares``: forward differences of ``fun`` with the step
+    ``h = step max(1, |x_j|)``, taken inward at an upper bound, and ``fun(x)`` reused from the solver's last call
+    at ``x``.
+
+    Why not scipy's own ``diff_step``: its step is ``diff_step |x_j|``, relative to the coordinate. The positive
+    parameters are fitted in log space, where a factor of 1 (``EI_factor = 1``: the declared value) is ``x = 0``;
+    a fit passing within 1e-17 of it took a step of 1e-25, below the residuals' roundoff, found a Jacobian of
+    zeros and stopped there with an infinite standard error (``link_stiffness+material_density`` on the paper's
+    experiment, with OpenBLAS's SkylakeX kernels; issue 24). ``max(1, |x|)`` keeps the step at the model's
+    scale (a log factor's 1e-7 changes a frequency by 5e-8 of itself, far above the solver's 1e-12).
+    """
+    last: dict = {}
+
+    def remembered(x):
+        r = fun(x)
+        last["x"], last["r"] = np.array(x, dtype=float), r
+        return r
+
+    def jac(x):
+        x = np.asarray(x, dtype=float)
+        f0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
+        J = np.empty((f0.size, x.size))
+        for j in range(x.size):
+            h = step * max(1.0, abs(x[j]))
+            if x[j] + h > hi[j]:
+                h = -h
+            xh = x.copy()
+            xh[j] += h
+            J[:, j] = (fun(xh) - f0) / (xh[j] - x[j])
+        return J
+
+    return remembered, jac
 
 
 def _evaluator(recs, effect, n_modes):
@@ -54,8 +91,10 @@ def _refine(recs, effect, n_modes, x, lo, hi) -> Fit:
             return r if r is not None else np.full(n, _PENALTY)
 
         span = hi - lo
-        res = least_squares(fun, x, bounds=(lo, hi), method="trf", x_scale=np.where(np.isfinite(span), span, 1.0),
-                            xtol=1e-12, ftol=1e-12, gtol=1e-12, diff_step=1e-7, max_nfev=200)
+        remembered, jac = forward_difference_jacobian(fun, lo, hi)
+        res = least_squares(remembered, x, jac=jac, bounds=(lo, hi), method="trf",
+                            x_scale=np.where(np.isfinite(span), span, 1.0),
+                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
         x = res.x
         r, mm, phys = evaluate(x)
         if r is None:

@@ -204,11 +204,18 @@ def payload_mass_form(v, r, Mp, Gamma, eps):
 def tip_block(lam4, Kt, Mp, Gamma, eps):
     """The payload's and the cables' terms at the tip: the symmetric 2x2 ``(b11, b12, b22)`` acting on
     ``(psi(1), psi'(1))``, ``b11 = Kt - lam^4 Mp``, ``b12 = -lam^4 Mp eps``, ``b22 = -lam^4 (Mp eps^2 + Gamma)``:
-    the cables' tip spring Kt less ``lam^4`` times :func:`payload_inertia` (floats or arrays). The tip
-    conditions (:func:`tip_conditions`) are ``T1 = d3 + p d1 - (b11 d0 + b12 d1)`` and
-    ``T2 = d2 + b12 d0 + b22 d1`` (derivatives ``d_k`` at the tip); the Wittrick-Williams count adds the block to its tip node."""
-    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
-    return Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
+    the cables' tip spring Kt less ``lam^4`` times :func:`payload_inertia` (floats or arrays). The Wittrick-Williams
+    count adds the block to its tip node.
+
+    Read off :func:`tip_conditions`, the one transcription of the tip's terms (``T1 = d3 + p d1 - (b11 d0 + b12 d1)``,
+    ``T2 = d2 + b12 d0 + b22 d1``): ``b11 = -T1``, ``b12 = T2`` at ``(d0, d1) = (1, 0)`` and ``b22 = T2`` at
+    ``(0, 1)``, the other derivatives 0. Each entry is the same rounding of the same products as the tip conditions'
+    own (the products with the zeros vanish exactly), so the count and the segmented link's determinant see one
+    block."""
+    zero = 0.0 * lam4                                   # (zeros of lam4's shape: floats or arrays)
+    T1, b12 = tip_conditions(zero + 1.0, zero, zero, zero, lam4, 0.0, Kt, Mp, Gamma, eps)
+    b22 = tip_conditions(zero, zero + 1.0, zero, zero, lam4, 0.0, Kt, Mp, Gamma, eps)[1]
+    return -T1, b12, b22
 
 
 def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
@@ -218,8 +225,10 @@ def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
         T1 = d3 + p d1 + lam^4 Mp (d0 + eps d1) - Kt d0 = d3 + p d1 - (b11 d0 + b12 d1),
         T2 = d2 - lam^4 (Mp eps d0 + (Mp eps^2 + Gamma) d1) = d2 + b12 d0 + b22 d1,
 
-    with the block ``b`` of :func:`tip_block`."""
-    # tip_block written out (segmented's inner loop calls this once per evaluation: no nested call)
+    the payload's and the cables' terms at the tip written once (floats or arrays): :func:`tip_block` reads its
+    block off them. (The uniform link's determinant, :func:`determinant_function`, keeps its rows in the block's
+    form written out: it is the single configuration's inner loop, where two calls of this function cost 15-25 %
+    of an evaluation; docs/performance.md.)"""
     T1 = d3 + p * d1 + lam4 * Mp * (d0 + eps * d1) - Kt * d0
     T2 = d2 - lam4 * (Mp * eps * d0 + (Mp * eps * eps + Gamma) * d1)
     return T1, T2

@@ -148,12 +148,16 @@ class LinkLayout:
         return self.segments[-1]
 
 
+#: the names a flat view's station is refused by (:class:`Station`'s ``names``), by kind
+_FLAT_NAMES = {"hinge": ("s_k", "m_s", "J_s", "k_s"), "point_mass": ("s_m", "m_s", "J_s", "k_s")}
+
+
 def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> LinkLayout:
     """The layout of ``rig``: its uniform link (or ``segments``, which must span ``rig.L``)
-    and its located effects as stations (the hinge ``k_s`` at ``s_k``, then the point mass
-    ``m_s, J_s`` at ``s_m``, then ``rig.stations`` in their order, each kind's
-    :meth:`solver.stations.StationKind.junction`; a station without an effect is left out).
-    The one bridge from a rig to its stations.
+    and its located effects as stations: the rig's one store of them, :attr:`solver.parameters.Rig.located` (the
+    flat view's hinge ``k_s`` at ``s_k``, then its point mass ``m_s, J_s`` at ``s_m``, then ``rig.stations`` in
+    their order), each kind's :meth:`solver.stations.StationKind.junction`; a station without an effect is left
+    out. The one bridge from a rig to its stations.
 
     ``segments`` (a sequence of :class:`Segment`) and the profiles let a caller add a band of
     changed EI or rho, or a taper, to the rig's own effects (the FE model's synthetic data). The rig's
@@ -171,14 +175,12 @@ def layout_of(rig: Rig, *, segments=None, EI_profile=None, rho_profile=None) -> 
         if band is not None and st.acts:
             segments = _with_band(segments, *band)
     stations = []
-    if not math.isinf(rig.k_s):
-        stations.append(Station(rig.s_k, hinge=rig.k_s, names=("s_k", "m_s", "J_s", "k_s")))
-    if rig.m_s > 0 or rig.J_s > 0:
-        stations.append(Station(rig.s_m, mass=rig.m_s, inertia=rig.J_s, names=("s_m", "m_s", "J_s", "k_s")))
-    for i, st in enumerate(rig.stations, start=1):
-        if st.acts:
-            where = f"stations[{i}]"
-            stations.append(Station(st.s, **st.junction(), names=(f"{where}.s",) + (where,) * 4))
+    flat = len(rig.flat_stations)
+    for i, st in enumerate(rig.located):
+        if st.acts:                 # the flat view's stations are named by their flat names, the others stations[i]
+            where = f"stations[{i - flat + 1}]"
+            names = _FLAT_NAMES[st.kind] if i < flat else (f"{where}.s",) + (where,) * 4
+            stations.append(Station(st.s, **st.junction(), names=names))
     return LinkLayout(segments=segments, stations=tuple(stations), EI_profile=EI_profile, rho_profile=rho_profile)
 
 

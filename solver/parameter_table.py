@@ -90,11 +90,11 @@ def _p(name, unit, meaning, default, **rule) -> ParameterRule:
     return ParameterRule(name, unit, meaning, default, **rule)
 
 
-def _flat(name, meaning, infinite: str | None = None, **request) -> ParameterRule:
+def _flat(name, meaning, infinite: str | None = None, **shown) -> ParameterRule:
     """A field of the flat view (the rig's first point mass and first hinge, :data:`solver.stations.FLAT_VIEW`):
-    its unit, default and domain are its station kind's field's (:class:`solver.stations.FieldRule`), written
-    there once; only the meaning as a rig parameter, what ``inf`` means and the API's request range are said
-    here."""
+    its unit, default, domain and the API's request range are its station kind's field's
+    (:class:`solver.stations.FieldRule`), written there once; only the meaning as a rig parameter, what ``inf``
+    means and how it is shown (``example``, ``note``) are said here."""
     kind, field = FLAT_VIEW[name]
     rule = kind.rule(field)
     number = rule.number
@@ -103,7 +103,7 @@ def _flat(name, meaning, infinite: str | None = None, **request) -> ParameterRul
     bounded = number.get("positive") or number.get("nonnegative")
     return ParameterRule(name, rule.unit, meaning, rule.default if rule.default is not None else 0.0,
                          lower=0.0 if bounded else None, lower_open=bool(number.get("positive")),
-                         within_link=rule.within_link, infinite=infinite, **request)
+                         within_link=rule.within_link, infinite=infinite, request_range=rule.request_range, **shown)
 
 
 #: the rig's parameters in :class:`solver.parameters.Rig`'s field order
@@ -131,13 +131,11 @@ PARAMETERS: tuple[ParameterRule, ...] = (
     _p("e", "m", "payload centre offset beyond the tip along the tip tangent (effect payload_offset)", 0.0,
        request_range=(-100.0, 100.0), example=0.0, slider=Slider(-0.05, 0.1, 0.005)),
     # the flat view of the first point mass and hinge: their domains are the station kinds' (solver.stations)
-    _flat("m_s", "a point mass on the link (effect point_mass)", request_range=(0.0, 1e4), example=0.0),
-    _flat("J_s", "the point mass's rotary inertia about its own centre", request_range=(0.0, 1e4), example=0.0),
-    _flat("s_m", "the point mass's station from the hub", request_range=(0.0, 100.0), example=0.0),
-    _flat("k_s", "a rotational hinge in the link (effect hinge: a crack, a loose joint)", infinite="intact",
-          request_range=(1e-6, 1e12)),
-    _flat("s_k", "the hinge's station from the hub", request_range=(0.0, 100.0), example=0.0,
-          note="on the hub side of the point mass when s_k = s_m"),
+    _flat("m_s", "a point mass on the link (effect point_mass)", example=0.0),
+    _flat("J_s", "the point mass's rotary inertia about its own centre", example=0.0),
+    _flat("s_m", "the point mass's station from the hub", example=0.0),
+    _flat("k_s", "a rotational hinge in the link (effect hinge: a crack, a loose joint)", infinite="intact"),
+    _flat("s_k", "the hinge's station from the hub", example=0.0, note="on the hub side of the point mass when s_k = s_m"),
 )
 
 #: the rules by name

@@ -11,11 +11,11 @@ import dataclasses
 import math
 
 import numpy as np
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from .errors import ParameterError, check_known
 from .parameter_table import PARAMETERS, RULES, ParameterRule
-from .stations import StationKind, station_from_dict
+from .stations import FLAT_VIEW, Hinge, PointMass, StationKind, station_from_dict
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
@@ -78,7 +78,10 @@ def check_number(name, value, *, positive=False, nonnegative=False, allow_inf=Fa
     """``value`` as a float, or a ParameterError naming ``name`` (not a number, NaN, infinite, sign)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParameterError(name, f"must be a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:                   # an int beyond every float (a JSON 1e400 written as digits)
+        raise ParameterError(name, "must be finite, got an integer beyond every float") from None
     if math.isnan(value):
         raise ParameterError(name, "is NaN")
     if math.isinf(value) and not (allow_inf and value > 0):
@@ -133,7 +136,60 @@ def axial_group(P, L, EI):
     return P * L**2 / EI
 
 
-@dataclass(frozen=True)
+#: the scalar parameters (every parameter but the list of ``stations``), in the table's order
+PARAMETER_NAMES: tuple[str, ...] = tuple(r.name for r in PARAMETERS)
+
+#: the flat view's stations by kind, in the order the rig holds them (the hinge on the hub side of the point mass
+#: when both are at one s, docs/conventions.md), each with its flat names (:data:`solver.stations.FLAT_VIEW`)
+FLAT_GROUPS: tuple[tuple[type[StationKind], tuple[str, ...]], ...] = tuple(
+    (kind, tuple(name for name, (k, _) in FLAT_VIEW.items() if k is kind)) for kind in (Hinge, PointMass))
+#: the value a flat name reads when the rig holds no station of its kind in the view (the table's default)
+FLAT_DEFAULTS: dict[str, float] = {name: RULES[name].default for name in FLAT_VIEW}
+#: the stations among the parameters (``0 <= s <= L``): all of the flat view
+_WITHIN_LINK = tuple(r.name for r in PARAMETERS if r.within_link)
+
+
+def _station(kind: type[StationKind], values: dict) -> StationKind:
+    """A station of ``kind`` from checked floats, without re-running its dataclass ``__init__`` (the flat view is
+    written ~26 000 times in a calibration; the values were checked by their rules)."""
+    st: StationKind = object.__new__(kind)
+    st.__dict__.update(values)
+    return st
+
+
+def _flat_part(values: dict) -> tuple[tuple, tuple]:
+    """The stations the flat names ``values`` (every name of :data:`FLAT_VIEW`, checked) describe, in
+    :data:`FLAT_GROUPS`' order, and their kinds' names. A kind whose flat values are all their defaults has no
+    station (it would read the same and change nothing), so ``Rig(m_s=0)`` is ``Rig()``."""
+    part, kinds = [], []
+    for kind, names in FLAT_GROUPS:
+        if any(values[n] != FLAT_DEFAULTS[n] for n in names):
+            part.append(_station(kind, {FLAT_VIEW[n][1]: values[n] for n in names}))
+            kinds.append(kind.kind)
+    return tuple(part), tuple(kinds)
+
+
+#: per kinds of the flat view held (``Rig._flat``): flat name -> (index in ``Rig.located``, the station's field)
+_VIEW_INDEX: dict[tuple, dict[str, tuple[int, str]]] = {}
+for _kinds in ((), ("hinge",), ("point_mass",), ("hinge", "point_mass")):
+    _VIEW_INDEX[_kinds] = {name: (_kinds.index(kind.kind), field) for name, (kind, field) in FLAT_VIEW.items()
+                           if kind.kind in _kinds}
+
+
+def _flat_view(name: str) -> property:
+    """The flat name ``name`` as a view: the field of the rig's flat station of its kind, or the default."""
+    kind, field = FLAT_VIEW[name]
+    default = FLAT_DEFAULTS[name]
+
+    def read(self) -> float:
+        at = _VIEW_INDEX[self._flat].get(name)
+        return default if at is None else self.located[at[0]].__dict__[field]
+
+    return property(read, doc=f"{RULES[name].meaning} [{RULES[name].unit}]: a view of the rig's first {kind.kind} "
+                              f"(its ``{field}``), {default:g} without one")
+
+
+@dataclass(frozen=True, init=False)
 class Rig:
     """A single-link flexible manipulator with two cables (Fig. 3).
 
@@ -176,9 +232,17 @@ class Rig:
         Station of the hinge from the hub [m], 0 <= s_k <= L. When
         ``s_k == s_m`` the hinge is on the hub side of the point mass.
     stations : tuple
-        Further located effects of any kind (:mod:`solver.stations`: point masses, hinges, ...), beyond the
-        first point mass and the first hinge that the flat fields above describe (a view kept for the REST
-        and TOML forms that exist); a list of tables ``{kind = ..., s = ...}`` is read too.
+        Further located effects of any kind (:mod:`solver.stations`: point masses, hinges, ...), after the
+        point mass and the hinge that the flat names above describe; a list of tables ``{kind = ..., s = ...}``
+        is read too.
+
+    **One store of the located effects** (issue 22, docs/conventions.md "Stations"): the rig holds them once,
+    in :attr:`located`, a tuple of :class:`solver.stations.StationKind`: the flat view's hinge and point mass
+    first (those that ``m_s, J_s, s_m`` and ``k_s, s_k`` describe; absent while their values are the
+    defaults), then the further ``stations``. ``m_s ... s_k`` and ``stations`` are views of it: reading
+    ``rig.m_s`` reads the flat point mass, giving ``m_s`` (here, in :meth:`replace`, :meth:`from_dict`) writes
+    it, ``rig.stations`` is the rest. Given both, the flat names are the *first* point mass (and hinge) and
+    the listed ones come after it, as every form before the store did.
 
     The physics of a station and the solver of a link with located effects
     are in :mod:`solver.link_layout` and :mod:`solver.segmented`. Each field's unit, domain and default are
@@ -199,30 +263,65 @@ class Rig:
     k_hub: float = RULES["k_hub"].default
     T0: float = RULES["T0"].default
     e: float = RULES["e"].default
-    m_s: float = RULES["m_s"].default
-    J_s: float = RULES["J_s"].default
-    s_m: float = RULES["s_m"].default
-    k_s: float = RULES["k_s"].default
-    s_k: float = RULES["s_k"].default
-    #: any further located effects (solver.stations), each checked by its kind's rules
-    stations: tuple = ()
+    #: every located effect, once: the flat view's stations (of the kinds ``_flat`` names), then the further ones
+    located: tuple = ()
+    #: the kinds of the flat view's stations at the head of ``located`` ("hinge", "point_mass"), in that order
+    _flat: tuple = dataclasses.field(default=(), repr=False)
 
-    def __post_init__(self):
-        self._check(PARAMETER_NAMES, stations=True)
+    m_s = _flat_view("m_s")
+    J_s = _flat_view("J_s")
+    s_m = _flat_view("s_m")
+    k_s = _flat_view("k_s")
+    s_k = _flat_view("s_k")
 
-    def _check(self, names, *, stations: bool):
-        """Check the scalar fields ``names`` (each by its rule, in field order), then every relation between
-        fields (the scaled groups, the stations within L, the hinge and hub floors), then, if ``stations``, the
-        list of stations (which depends on L and EI only). A fresh rig checks every field; :meth:`replace`
-        only the changed ones, the others having passed when the rig they come from was made."""
+    def __init__(self, EI=RULES["EI"].default, rho=RULES["rho"].default, L=RULES["L"].default,
+                 mp=RULES["mp"].default, Jp=RULES["Jp"].default, D=RULES["D"].default, k=RULES["k"].default,
+                 Jm=RULES["Jm"].default, cables=RULES["cables"].default, k_hub=RULES["k_hub"].default,
+                 T0=RULES["T0"].default, e=RULES["e"].default, m_s=FLAT_DEFAULTS["m_s"], J_s=FLAT_DEFAULTS["J_s"],
+                 s_m=FLAT_DEFAULTS["s_m"], k_s=FLAT_DEFAULTS["k_s"], s_k=FLAT_DEFAULTS["s_k"], stations=()):
+        self.__dict__.update(EI=EI, rho=rho, L=L, mp=mp, Jp=Jp, D=D, k=k, Jm=Jm, cables=cables, k_hub=k_hub, T0=T0,
+                             e=e, located=(), _flat=())
+        self._check(PARAMETER_NAMES, dict(m_s=m_s, J_s=J_s, s_m=s_m, k_s=k_s, s_k=s_k), stations)
+
+    def _flat_values(self) -> dict:
+        """Every flat name's value (the view, read at once)."""
+        out = dict(FLAT_DEFAULTS)
+        for name, (i, field) in _VIEW_INDEX[self._flat].items():
+            out[name] = self.located[i].__dict__[field]
+        return out
+
+    @property
+    def flat_stations(self) -> tuple:
+        """The flat view's stations: :attr:`located`'s head that ``k_s, s_k`` and ``m_s, J_s, s_m`` describe."""
+        return self.located[:len(self._flat)]
+
+    @property
+    def stations(self) -> tuple:
+        """The further located effects: :attr:`located` after the flat view's stations."""
+        return self.located[len(self._flat):]
+
+    def _check(self, names, flat: dict | None, stations):
+        """Check the parameters ``names`` (each by its rule, in the table's order; the flat names' values are
+        in ``flat``, every flat name, or None when none changed), write the flat view's stations, check every
+        relation between fields (the scaled groups, the stations within L, the hinge and hub floors), then, unless
+        ``stations`` is None, the further stations (which depend on L and EI only). A fresh rig checks
+        everything; :meth:`replace` only what changed, the rest having passed when the rig it comes from was made."""
+        d = self.__dict__
         for name in names:
-            object.__setattr__(self, name, check_rule(RULES[name], getattr(self, name)))
-        self._check_relations()
-        if stations:                        # checked last, by its kinds
-            object.__setattr__(self, "stations", self._checked_stations())
+            if name in FLAT_VIEW:
+                flat[name] = check_rule(RULES[name], flat[name])      # type: ignore[index]
+            else:
+                d[name] = check_rule(RULES[name], d[name])
+        if flat is not None:
+            part, kinds = _flat_part(flat)
+            d["located"], d["_flat"] = part + self.located[len(self._flat):], kinds
+        self._check_relations(flat if flat is not None else self._flat_values())
+        if stations is not None:             # checked last, by its kinds
+            d["located"] = self.located[:len(self._flat)] + self._checked_stations(stations)
 
-    def _check_relations(self):
-        """The checks that involve more than one field, or a ParameterError naming the field."""
+    def _check_relations(self, flat: dict):
+        """The checks that involve more than one field (``flat``: the flat names' values), or a ParameterError
+        naming the field."""
         scaled = {
             "L": lambda: self.EI / (self.rho * self.L**4), "mp": lambda: mass_group(self.mp, self.rho, self.L),
             "Jp": lambda: inertia_group(self.Jp, self.rho, self.L), "k": lambda: stiffness_group(self.k, self.L, self.EI),
@@ -236,21 +335,21 @@ class Rig:
             if not (math.isfinite(value) and (value > 0 or name != "L")):
                 raise ParameterError(name, f"{getattr(self, name):g} is out of range with EI = {self.EI:g}, "
                                            f"rho = {self.rho:g}, L = {self.L:g} (the scaled problem overflows)")
-        for station in (r.name for r in PARAMETERS if r.within_link):
-            s = getattr(self, station)
+        for station in _WITHIN_LINK:
+            s = flat[station]
             if not 0.0 <= s <= self.L:
                 raise ParameterError(station, f"must be within the link, 0 <= {station} <= L = {self.L:g} m, got {s:g}")
-        scaled_located = {"m_s": lambda: mass_group(self.m_s, self.rho, self.L),
-                          "J_s": lambda: inertia_group(self.J_s, self.rho, self.L)}
+        scaled_located = {"m_s": lambda: mass_group(flat["m_s"], self.rho, self.L),
+                          "J_s": lambda: inertia_group(flat["J_s"], self.rho, self.L)}
         for name, group in scaled_located.items():
             try:
                 value = group()
             except (ZeroDivisionError, OverflowError):
                 value = math.inf
             if not math.isfinite(value):
-                raise ParameterError(name, f"{getattr(self, name):g} is out of range with rho = {self.rho:g}, "
+                raise ParameterError(name, f"{flat[name]:g} is out of range with rho = {self.rho:g}, "
                                            f"L = {self.L:g} (the scaled problem overflows)")
-        if hub_group(self.k_s, self.L, self.EI) < HUB_STIFFNESS_MIN:
+        if hub_group(flat["k_s"], self.L, self.EI) < HUB_STIFFNESS_MIN:
             raise ParameterError("k_s", f"must be at least {HUB_STIFFNESS_MIN:g} EI/L = "
                                         f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hinge is free "
                                         f"(its rigid-body frequency is below what the solver resolves)")
@@ -259,10 +358,9 @@ class Rig:
                                           f"{HUB_STIFFNESS_MIN * self.EI / self.L:.3g} N m/rad: a softer hub is free "
                                           f"(its rigid-body frequency is below what the solver resolves)")
 
-    def _checked_stations(self) -> tuple:
-        """``stations`` as a tuple of :class:`solver.stations.StationKind`, every field checked by its kind's
-        rule (:class:`solver.stations.FieldRule`), named ``stations[i].field`` (i from 1)."""
-        items = self.stations
+    def _checked_stations(self, items) -> tuple:
+        """The further ``items`` as a tuple of :class:`solver.stations.StationKind`, every field checked by its
+        kind's rule (:class:`solver.stations.FieldRule`), named ``stations[i].field`` (i from 1)."""
         if isinstance(items, StationKind) or not isinstance(items, (list, tuple)):
             raise ParameterError("stations", f"must be a list of stations, got {items!r}")
         out = []
@@ -293,24 +391,36 @@ class Rig:
         The copy refuses exactly what a fresh ``Rig(**fields, **changes)`` refuses, with the same error, but
         checks only the changed fields by their rules (in field order, as a fresh rig meets them), every
         relation between fields, and the stations only when they, ``L`` or ``EI`` change: the calibration's
-        inner loops replace one field tens of thousands of times (docs/performance.md, issue 24).
+        inner loops replace one field tens of thousands of times (docs/performance.md, issue 24). A flat name
+        writes the flat view's station of its kind (made when the rig has none, gone when all its values are
+        the defaults); ``stations`` replaces the further stations, the flat view's kept.
         """
         check_known((name for name in changes if name != "stations"), PARAMETER_NAMES)
         new = object.__new__(type(self))
-        new.__dict__.update(self.__dict__)
-        new.__dict__.update(changes)
-        new._check([name for name in PARAMETER_NAMES if name in changes],
-                   stations=not STATIONS_DEPEND_ON.isdisjoint(changes))
+        d = new.__dict__
+        d.update(self.__dict__)
+        flat = None
+        for name, value in changes.items():
+            if name in FLAT_VIEW:
+                if flat is None:
+                    flat = self._flat_values()
+                flat[name] = value
+            elif name != "stations":
+                d[name] = value
+        stations = None
+        if not STATIONS_DEPEND_ON.isdisjoint(changes):
+            stations = changes["stations"] if "stations" in changes else self.stations
+        new._check([name for name in PARAMETER_NAMES if name in changes], flat, stations)
         return new
 
     @property
     def has_located_effects(self) -> bool:
-        """A point mass (``m_s`` or ``J_s`` > 0), a hinge (finite ``k_s``) or a station that acts on the link."""
-        return self.m_s > 0 or self.J_s > 0 or not math.isinf(self.k_s) or any(st.acts for st in self.stations)
+        """A station that acts on the link: a point mass (``m_s`` or ``J_s`` > 0), a hinge (finite ``k_s``), ..."""
+        return any(st.acts for st in self.located)
 
     def to_dict(self) -> dict:
         """JSON-ready parameters (``k_hub = inf`` and ``k_s = inf`` become ``None``); ``stations`` (a list of
-        :meth:`solver.stations.StationKind.to_dict`) only when the rig has any."""
+        :meth:`solver.stations.StationKind.to_dict`, the further stations) only when the rig has any."""
         out = {name: getattr(self, name) for name in PARAMETER_NAMES}
         for name in INF_IS_NONE:
             if math.isinf(out[name]):
@@ -338,8 +448,6 @@ INF_IS_NONE: tuple[str, ...] = tuple(r.name for r in PARAMETERS if r.infinite)
 #: where the frequency determinant loses its digits
 HUB_STIFFNESS_MIN = 1e-15
 
-#: the scalar parameters (every field but the list of ``stations``)
-PARAMETER_NAMES: tuple[str, ...] = tuple(f.name for f in fields(Rig) if f.name != "stations")
 
 #: the fields that the check of the stations reads (:meth:`Rig._checked_stations`): a replaced rig re-checks its
 #: stations only when one of these changes

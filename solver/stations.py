@@ -18,9 +18,10 @@ Kinds register themselves in :data:`STATION_KINDS` by their ``kind`` name (the T
 ``{kind = "point_mass", s = 0.15, m = 0.008}``, docs/conventions.md "Stations"). A new kind is one class here
 (plus its test and its documentation); nothing else changes.
 
-The rig's flat fields ``m_s, J_s, s_m`` and ``k_s, s_k`` (the REST and TOML forms that exist) are a view of its
-*first* point mass and *first* hinge (:data:`FLAT_VIEW`); ``Rig.stations`` holds any further stations of any
-kind, and :func:`solver.link_layout.layout_of` is the one bridge from a rig to all of them.
+A rig holds its stations once, in ``Rig.located``: the rig's flat fields ``m_s, J_s, s_m`` and ``k_s, s_k`` (the
+REST and TOML forms that exist) are a view of its *first* point mass and *first* hinge there (:data:`FLAT_VIEW`),
+``Rig.stations`` a view of the further stations of any kind, and :func:`solver.link_layout.layout_of` is the one
+bridge from a rig to all of them.
 
 This module needs nothing of the rig (only the error type), so the rig can import it.
 """
@@ -45,7 +46,9 @@ class FieldRule:
     ``allow_inf``); ``within_link``: 0 <= value <= L; ``rigid_body_floor``: the value must be at least
     :data:`solver.parameters.HUB_STIFFNESS_MIN` EI/L (a hinge softer than that is free). ``slider`` is ``(lo, hi)`` in units of the field's scale
     ``slider_scale`` (``"L"`` [m], ``"rho L"`` [kg], ``"EI/L"`` [N m/rad], ``"EI/L^3"`` [N/m], ``"rho L^3"``
-    [kg m^2]) for the explorer, ``log`` when the slider is logarithmic."""
+    [kg m^2]) for the explorer, ``log`` when the slider is logarithmic. ``request_range`` ``(lo, hi)`` is the closed
+    range one API request may give (as :class:`solver.parameter_table.ParameterRule`'s: wider than any rig, it keeps
+    absurd magnitudes out of the solver); the flat view's parameters take theirs from here."""
 
     name: str
     unit: str
@@ -57,6 +60,7 @@ class FieldRule:
     slider: tuple | None = None
     slider_scale: str = ""
     log: bool = False
+    request_range: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -141,7 +145,8 @@ class StationKind:
         raise KeyError(name)
 
 
-_S_RULE = FieldRule("s", "m", "station from the hub", {}, within_link=True, slider=(0.0, 1.0), slider_scale="L")
+_S_RULE = FieldRule("s", "m", "station from the hub", {}, within_link=True, slider=(0.0, 1.0), slider_scale="L",
+                    request_range=(0.0, 100.0))
 
 
 @register
@@ -155,9 +160,9 @@ class PointMass(StationKind):
     FIELDS: ClassVar[tuple] = (
         _S_RULE,
         FieldRule("m", "kg", "point mass", {"nonnegative": True}, default=0.0, slider=(0.0, 0.5),
-                  slider_scale="rho L"),
+                  slider_scale="rho L", request_range=(0.0, 1e4)),
         FieldRule("J", "kg m^2", "its rotary inertia about its own centre", {"nonnegative": True}, default=0.0,
-                  slider=(0.0, 0.01), slider_scale="rho L^3"),
+                  slider=(0.0, 0.01), slider_scale="rho L^3", request_range=(0.0, 1e4)),
     )
     LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
         "point_mass", "m", "m_s", "s_m",
@@ -183,7 +188,8 @@ class Hinge(StationKind):
     FIELDS: ClassVar[tuple] = (
         _S_RULE,
         FieldRule("k", "N m/rad", "rotational hinge stiffness (inf: intact)", {"positive": True, "allow_inf": True},
-                  default=math.inf, rigid_body_floor=True, slider=(0.1, 1e4), slider_scale="EI/L", log=True),
+                  default=math.inf, rigid_body_floor=True, slider=(0.1, 1e4), slider_scale="EI/L", log=True,
+                  request_range=(1e-6, 1e12)),
     )
     LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
         "hinge", "k", "k_s", "s_k",
@@ -210,7 +216,7 @@ class GroundSpring(StationKind):
     FIELDS: ClassVar[tuple] = (
         _S_RULE,
         FieldRule("k_g", "N/m", "transverse spring to ground", {"nonnegative": True}, default=0.0,
-                  slider=(0.0, 200.0), slider_scale="EI/L^3"),
+                  slider=(0.0, 200.0), slider_scale="EI/L^3", request_range=(0.0, 1e10)),
     )
     LIBRARY: ClassVar[LibraryEntry | None] = LibraryEntry(
         "ground_spring", "k_g", "k_g", "s_g",
@@ -239,11 +245,11 @@ class Band(StationKind):
     FIELDS: ClassVar[tuple] = (
         _S_RULE,
         FieldRule("length", "m", "length of the band (s + length <= L)", {"nonnegative": True}, default=0.0,
-                  slider=(0.0, 1.0), slider_scale="L"),
+                  slider=(0.0, 1.0), slider_scale="L", request_range=(0.0, 100.0)),
         FieldRule("EI_factor", "1", "its bending stiffness over the link's", {"positive": True}, default=1.0,
-                  slider=(0.2, 5.0), log=True),
+                  slider=(0.2, 5.0), log=True, request_range=(1e-6, 1e6)),
         FieldRule("rho_factor", "1", "its mass per length over the link's", {"positive": True}, default=1.0,
-                  slider=(0.2, 5.0), log=True),
+                  slider=(0.2, 5.0), log=True, request_range=(1e-6, 1e6)),
     )
 
     length: float = 0.0
@@ -271,7 +277,7 @@ def station_from_dict(values, where: str = "stations") -> StationKind:
     if not isinstance(values, dict):
         raise ParameterError(where, f"must be a table {{kind = ..., s = ...}}, got {values!r}")
     kind = values.get("kind")
-    if kind not in STATION_KINDS:
+    if not isinstance(kind, str) or kind not in STATION_KINDS:
         raise ParameterError(f"{where}.kind", f"unknown station kind {kind!r} (known: {', '.join(STATION_KINDS)})")
     cls = STATION_KINDS[kind]
     known = [r.name for r in cls.FIELDS]
@@ -279,7 +285,7 @@ def station_from_dict(values, where: str = "stations") -> StationKind:
     for key, v in values.items():
         if key == "kind":
             continue
-        if key not in known:
+        if not isinstance(key, str) or key not in known:
             raise ParameterError(f"{where}.{key}", f"unknown field of a {kind} (known: {', '.join(known)})")
         if v is None or (isinstance(v, str) and v.lower() == "inf"):
             v = math.inf

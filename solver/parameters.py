@@ -18,7 +18,7 @@ from .parameter_table import PARAMETERS, RULES, ParameterRule
 from .stations import FLAT_VIEW, Hinge, PointMass, StationKind, station_from_dict
 
 __all__ = [
-    "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES",
+    "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES", "OVERRIDE_NAMES",
     "PAPER_RIG", "with_material", "material_scaled", "rectangular_section", "circular_section",
     "nondimensional", "paper_cable_spring", "tip_spring_and_axial_load",
     "rig_tip_spring_and_axial_load", "check_number", "check_rule", "PARAMETERS", "RULES", "paper_EI", "paper_modulus",
@@ -138,6 +138,10 @@ def axial_group(P, L, EI):
 
 #: the scalar parameters (every parameter but the list of ``stations``), in the table's order
 PARAMETER_NAMES: tuple[str, ...] = tuple(r.name for r in PARAMETERS)
+
+#: the names a front end's overrides take (``--set``, the API's ``params``): the parameters, ``material`` (EI scaled
+#: first, :func:`with_material`) and ``stations`` (the further located effects, a list of tables)
+OVERRIDE_NAMES: tuple[str, ...] = PARAMETER_NAMES + ("material", "stations")
 
 #: the flat view's stations by kind, in the order the rig holds them (the hinge on the hub side of the point mass
 #: when both are at one s, docs/conventions.md), each with its flat names (:data:`solver.stations.FLAT_VIEW`)

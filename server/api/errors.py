@@ -17,14 +17,20 @@ from starlette.types import ASGIApp, Receive, Scope, Send
 
 from cablelink.solver.errors import refusal, unknown_name
 from cablelink.solver.parameter_table import RULES
-from cablelink.solver.parameters import PARAMETER_NAMES, ParameterError, check_rule
+from cablelink.solver.parameters import OVERRIDE_NAMES, ParameterError, check_rule
 
 from .limits import MAX_BODY_BYTES, MAX_UPLOAD_BYTES
 
 log = logging.getLogger("cablelink.api")
 
 #: names that live in the request's ``params`` object rather than at its top level
-_PARAM_FIELDS = set(PARAMETER_NAMES) | {"material"}
+_PARAM_FIELDS = set(OVERRIDE_NAMES)
+
+
+def _in_params(name: str) -> bool:
+    """A name of the request's ``params``: a parameter, ``material``, ``stations`` or a station's field
+    (``stations[1].m``, as the rig names it)."""
+    return name in _PARAM_FIELDS or name.startswith("stations[")
 
 
 def _item(loc, msg, type_, field=None, reason=None):
@@ -61,10 +67,10 @@ def _kind(err: ParameterError) -> str:
 def parameter_error_answer(err: ParameterError, where: str = "body") -> JSONResponse:
     name = err.name
     if isinstance(err, RigError):
-        loc = [where, "rigs", err.index] + ([name] if name in _PARAM_FIELDS else [])
+        loc = [where, "rigs", err.index] + ([name] if _in_params(name) else [])
         kind = err.kind
     else:   # a query string (GET /api/frequencies) has its parameters flat: ["query", "k"]
-        loc = [where, "params", name] if name in _PARAM_FIELDS and where != "query" else [where, name]
+        loc = [where, "params", name] if _in_params(name) and where != "query" else [where, name]
         kind = _kind(err)
     return JSONResponse(status_code=422, content={"detail": [_item(loc, refusal(err), kind, name, err.reason)]})
 
@@ -76,7 +82,7 @@ def schema_error_words(loc: list, field, error: dict) -> tuple[str, str]:
     msg = error.get("msg", "invalid")
     in_params = "params" in loc or "rigs" in loc
     if error.get("type") == "extra_forbidden" and in_params and isinstance(field, str):
-        unknown = unknown_name(field, field, PARAMETER_NAMES + ("material",))       # as `--set`'s
+        unknown = unknown_name(field, field, OVERRIDE_NAMES)       # as `--set`'s
         return refusal(unknown), unknown.reason
     if field in RULES and (in_params or loc[:1] == ["query"]):
         return _rule_words(field, error, msg, msg)
@@ -127,7 +133,12 @@ def install(app: FastAPI) -> None:
             loc = [p for p in e.get("loc", ())]
             names = [p for p in loc if isinstance(p, str) and p not in ("body", "query", "path")]
             field = names[-1] if names else None
-            msg, reason = schema_error_words(loc, field, e)
+            error = (e.get("ctx") or {}).get("error")
+            if isinstance(error, ParameterError):    # a check of ours the schema ran (a station's request range)
+                loc, field = loc[:-1] + [error.name], error.name
+                msg, reason = refusal(error), error.reason
+            else:
+                msg, reason = schema_error_words(loc, field, e)
             items.append(_item(loc, msg, e.get("type", "value_error"), field, reason))
         return JSONResponse(status_code=422, content={"detail": items})
 

@@ -18,6 +18,7 @@ from cablelink.solver.limits import LIMITS
 #: the environment once); these names keep the API's own words for them
 MAX_MODES = LIMITS.request_modes                 #: modes of /api/frequencies, /api/sweep, a simulation's options
 MAX_SWEEP_POINTS = 2000          #: values of one sweep
+MAX_STATIONS = 20                #: further stations of one rig in a request (``params.stations``)
 MAX_SWEEP_CELLS = 20000          #: values x modes of one sweep
 MAX_SIM_DURATION_S = 60.0        #: simulated time of /api/simulate
 MAX_SIM_FS_HZ = 5000.0           #: output sample rate of /api/simulate

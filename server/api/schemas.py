@@ -8,18 +8,19 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from typing import Any, Literal, Optional, get_type_hints
+from typing import Annotated, Any, Literal, Optional, get_type_hints
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, create_model
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, WithJsonSchema, create_model
 from pydantic.fields import FieldInfo
 
 from cablelink.solver.frequencies import NONDIMENSIONAL_PARAMETERS, SWEEP_PARAMETERS
 from cablelink.solver.parameter_table import PARAMETERS, ParameterRule, rule_text
-from cablelink.solver.parameters import INF_IS_NONE, MATERIALS
+from cablelink.solver.parameters import INF_IS_NONE, MATERIALS, ParameterError, check_number
+from cablelink.solver.stations import STATION_KINDS
 from cablelink.solver.simulation.options import DRIVES, SimulationOptions
 
-from .limits import (MAX_FRAME_FPS, MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ, MAX_SWEEP_CELLS, MAX_SWEEP_POINTS,
-                     MIN_SIM_STEP_S)
+from .limits import (MAX_FRAME_FPS, MAX_MODES, MAX_SIM_DURATION_S, MAX_SIM_FS_HZ, MAX_STATIONS, MAX_SWEEP_CELLS,
+                     MAX_SWEEP_POINTS, MIN_SIM_STEP_S)
 
 SCENARIO_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_-]{0,63}$"
 ScenarioName = Field(None, pattern=SCENARIO_PATTERN, description="a shipped scenario name (see GET /api/scenarios); never a path",
@@ -55,11 +56,64 @@ def _rig_field(rule: ParameterRule) -> tuple[Any, Any]:
                                   description=f"{rule.meaning} [{rule.unit}], {rule_text(rule)}", **extra)
 
 
+def check_station_ranges(stations: list) -> list:
+    """Every number of ``stations`` (a request's list of station tables) within its field's API
+    ``request_range`` (:class:`solver.stations.FieldRule`), or a ParameterError naming ``stations[i].field``
+    (i from 1, as the rig names them): the rig's own refusal when the value is outside the field's domain (the
+    CLI's words), else the request range, as :func:`server.api.errors.schema_error_words` says it for a flat
+    parameter. Everything else about a station (its kind, its keys, ``s`` within the link) the rig checks."""
+    for i, station in enumerate(stations, start=1):
+        kind = station.get("kind") if isinstance(station, dict) else None
+        if not isinstance(kind, str) or kind not in STATION_KINDS:
+            continue
+        for rule in STATION_KINDS[kind].FIELDS:
+            value = station.get(rule.name)
+            if rule.request_range is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+                continue
+            name = f"stations[{i}].{rule.name}"
+            value = check_number(name, value, **rule.number)
+            low, high = rule.request_range
+            if not low <= value <= high:
+                raise ParameterError(name, f"must be from {low:g} to {high:g} in an API request, got {value:g}")
+    return stations
+
+
+def _station_schema(kind) -> dict:
+    """The documented JSON schema of one station of ``kind`` (:data:`solver.stations.STATION_KINDS`): its
+    ``kind``, its fields with their units, meanings and request ranges, ``null`` where inf is allowed."""
+    properties: dict[str, Any] = {"kind": {"type": "string", "enum": [kind.kind]}}
+    for rule in kind.FIELDS:
+        number: dict[str, Any] = {"type": "number", "description": f"{rule.meaning} [{rule.unit}]"}
+        if rule.request_range is not None:
+            number["minimum"], number["maximum"] = rule.request_range
+        properties[rule.name] = ({"anyOf": [number, {"type": "null"}], "description": f"{rule.meaning} [{rule.unit}]; "
+                                  "null = inf"} if rule.number.get("allow_inf") else number)
+    return {"type": "object", "title": f"station {kind.kind}", "properties": properties, "required": ["kind", "s"],
+            "additionalProperties": False}
+
+
+def _stations_field() -> tuple[Any, Any]:
+    """The request field ``stations``: the rig's further located effects, each a table of its kind's fields.
+    The documented schema is generated from :data:`solver.stations.STATION_KINDS`; the values are checked by
+    the rig (its words, ``stations[i].field``) and the request ranges by :func:`check_station_ranges`."""
+    kinds = "; ".join(f"{cls.kind}: " + ", ".join(f"{r.name} [{r.unit}]" for r in cls.FIELDS)
+                      for cls in STATION_KINDS.values())
+    documented = {"type": "array", "maxItems": MAX_STATIONS,
+                  "items": {"oneOf": [_station_schema(cls) for cls in STATION_KINDS.values()]}}
+    return (Optional[Annotated[list[dict[str, Any]], AfterValidator(check_station_ranges), WithJsonSchema(documented)]],
+            Field(None, max_length=MAX_STATIONS,
+                  description=f"further located effects, up to {MAX_STATIONS}, after the point mass and the hinge of "
+                              "m_s, J_s, s_m, k_s, s_k (docs/conventions.md, \"Stations\"), each an object of a "
+                              f"kind and its fields ({kinds})",
+                  examples=[[{"kind": "point_mass", "s": 0.15, "m": 0.008}]]))
+
+
 RigParams = create_model(
     "RigParams", __base__=_RigParamsBase, __doc__=_RigParamsBase.__doc__,
     material=(Optional[Literal[tuple(MATERIALS)]],  # type: ignore[valid-type]
               Field(None, description="scales EI by E/E_steel as the paper's Tables 2 and 4 do (rho kept); applied first")),
-    **{rule.name: _rig_field(rule) for rule in PARAMETERS})
+    **{rule.name: _rig_field(rule) for rule in PARAMETERS},
+    stations=_stations_field())
 
 
 class Nondimensional(BaseModel):
@@ -141,6 +195,8 @@ def _query_fields() -> dict:
     text (``k=3700``, ``cables=true``), since a query has no JSON types."""
     out: dict = {}
     for name, info in RigParams.model_fields.items():
+        if name == "stations":          # a list of objects: JSON bodies only
+            continue
         annotation = Optional[bool] if name == "cables" else info.annotation
         out[name] = (annotation, FieldInfo.merge_field_infos(info, description=info.description))
     return out

@@ -4,17 +4,20 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+import tomllib
 from pathlib import Path
 
 from cablelink.solver.parameter_table import PARAMETERS, RULES, rule_text
 from cablelink.solver.errors import check_known
-from cablelink.solver.parameters import MATERIALS, PARAMETER_NAMES, ParameterError, Rig
+from cablelink.solver.parameters import MATERIALS, OVERRIDE_NAMES, ParameterError, Rig
 from cablelink.solver.scenario import rig_from
 
 from ..json_safe import json_text
 
-#: the names ``--set`` takes: the rig's parameters and ``material`` (as the API's ``params``)
-SETTABLE = PARAMETER_NAMES + ("material",)
+#: the names ``--set`` takes: the rig's parameters, ``material`` and ``stations`` (as the API's ``params``)
+SETTABLE = OVERRIDE_NAMES
+#: how ``--set stations=...`` is written (docs/conventions.md, "Stations")
+STATIONS_EXAMPLE = '[{kind = "point_mass", s = 0.15, m = 0.008}, {kind = "hinge", s = 0.3, k = 5.0}]'
 
 
 def add_rig_options(parser):
@@ -22,7 +25,8 @@ def add_rig_options(parser):
     parser.add_argument("--set", dest="sets", action="append", default=[], metavar="NAME=VALUE",
                         help="override a parameter (docs/conventions.md): "
                              + "; ".join(f"{r.label} {rule_text(r, brief=True)}" for r in PARAMETERS)
-                             + f"; material ({', '.join(MATERIALS)})")
+                             + f"; material ({', '.join(MATERIALS)})"
+                             + f"; stations, further located effects as a TOML list of tables: stations='{STATIONS_EXAMPLE}'")
 
 
 def add_json_option(parser):
@@ -39,10 +43,26 @@ def parse_value(name: str, text: str):
         raise ParameterError(name, f"must be true or false, got {text!r}")
     if name == "material":
         return text.strip()
+    if name == "stations":
+        return parse_stations(text)
     try:
         value = float(text)
     except ValueError:
         raise ParameterError(name, f"must be a number, got {text!r}") from None
+    return value
+
+
+def parse_stations(text: str) -> list:
+    """``--set stations=TEXT``: a TOML inline list of tables, as a scenario's ``stations = [...]`` is written
+    (``[]`` none), read by :mod:`tomllib`; a ParameterError naming ``--set stations`` when it is not one. Each
+    station's kind and fields are the rig's to check (``stations[i].field``)."""
+    try:
+        value = tomllib.loads(f"stations = {text}")["stations"]
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError("--set stations", f"must be a TOML list of tables, e.g. {STATIONS_EXAMPLE}; "
+                                               f"got {text!r} ({err})") from None
+    if not isinstance(value, list):
+        raise ParameterError("--set stations", f"must be a TOML list of tables, e.g. {STATIONS_EXAMPLE}; got {text!r}")
     return value
 
 

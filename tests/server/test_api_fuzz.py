@@ -13,13 +13,16 @@ module checks their sum (at least 1000).
 from __future__ import annotations
 
 import os
+import re
 
+import numpy as np
 import pytest
 import schemathesis
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, given, settings, strategies as st
 from schemathesis.specs.openapi.checks import positive_data_acceptance
 
 from cablelink.server.app import create_app
+from cablelink.solver.stations import STATION_KINDS
 
 # 200 generated cases an operation: 3-12 s of CPU each (the two operations without input, health and
 # scenarios, one case each, ride along: schemathesis makes one test function of all operations)
@@ -98,3 +101,35 @@ def test_fuzz_light_operations(case):
           derandomize=FIXED_CASES)
 def test_fuzz_simulations(case):
     _check(case)
+
+
+# --------------------------------------------------------------------------- stations (issue 22, item 3)
+#: hypothesis cases of the stations strategy below (each one POST /api/frequencies: ~20 ms)
+STATIONS_EXAMPLES = 300
+#: any JSON value a client might send as a station's field: plausible numbers (some rigs answer), numbers of
+#: any size (an integer beyond every float included), and values of the wrong type
+_field_values = st.one_of(st.floats(0.0, 1.0), st.floats(allow_nan=False, allow_infinity=False),
+                          st.integers(-10, 10), st.just(10**400), st.none(), st.booleans(), st.text(max_size=3),
+                          st.lists(st.integers(), max_size=2))
+_field_names = sorted({r.name for kind in STATION_KINDS.values() for r in kind.FIELDS} | {"mass", "kind2"})
+_stations = st.builds(lambda kind, fields: {**fields, **({} if kind is None else {"kind": kind})},
+                      st.one_of(st.sampled_from([*STATION_KINDS, "blob"]), st.none(), st.integers(), st.lists(st.text())),
+                      st.dictionaries(st.sampled_from(_field_names), _field_values, max_size=4))
+#: the names a refusal of these requests may give: the stations list, a station's field, or the flat view's
+_STATION_ERROR_FIELDS = re.compile(r"^(stations(\[\d+\]\.\w+|\[\d+\])?|m_s|s_m)$")
+
+
+@settings(max_examples=STATIONS_EXAMPLES, deadline=None, suppress_health_check=HEALTH, derandomize=FIXED_CASES)
+@given(stations=st.one_of(st.lists(_stations, max_size=4), _field_values),
+       flat=st.fixed_dictionaries({}, optional={"m_s": st.floats(0.0, 0.05), "s_m": st.floats(0.0, 0.6)}))
+def test_fuzz_stations_are_answered_or_refused_naming_the_field(client, stations, flat):
+    """``params.stations`` of any shape: a 200 echoing every station, or a 422 naming ``stations`` or
+    ``stations[i].field`` (the flat view's names, when a station makes them conflict), never a 500."""
+    r = client.post("/api/frequencies", json={"params": {**flat, "stations": stations}, "modes": 3})
+    assert r.status_code in (200, 422), (stations, r.status_code, r.text[:300])
+    if r.status_code == 200:
+        assert len(r.json()["params"].get("stations", [])) == len(stations or [])      # None: not given
+        assert all(np.isfinite(r.json()["with_cables_hz"]))
+    else:
+        fields = [d["field"] for d in r.json()["detail"]]
+        assert fields and all(_STATION_ERROR_FIELDS.match(str(f)) for f in fields), (stations, r.json())

@@ -6,6 +6,7 @@ import pytest
 
 from cablelink.server.cli import main
 from cablelink.solver.parameter_table import PARAMETERS, RULES, rule_text
+from cablelink.solver.stations import STATION_KINDS
 
 NUMBERS = [r for r in PARAMETERS if r.is_number]
 
@@ -21,9 +22,17 @@ def _bounds(prop: dict) -> tuple[float, float]:
 
 def test_openapi_rig_params_are_the_tables(client):
     """Every rule is a field of RigParams in the OpenAPI schema, its bounds the table's request range, its
-    description its unit and rule; nothing else but ``material``."""
+    description its unit and rule; nothing else but ``material`` and ``stations``, whose items are the station
+    kinds of solver/stations.py with their fields' request ranges."""
     props = _rig_properties(client.get("/openapi.json").json(), "RigParams")
-    assert set(props) == {r.name for r in PARAMETERS} | {"material"}
+    assert set(props) == {r.name for r in PARAMETERS} | {"material", "stations"}
+    items = next(p for p in props["stations"]["anyOf"] if p.get("type") == "array")["items"]["oneOf"]
+    assert [item["properties"]["kind"]["enum"] for item in items] == [[kind] for kind in STATION_KINDS]
+    for item, kind in zip(items, STATION_KINDS.values()):
+        for field in kind.FIELDS:
+            prop = item["properties"][field.name]
+            number = next(p for p in prop["anyOf"] if p.get("type") == "number") if "anyOf" in prop else prop
+            assert (number["minimum"], number["maximum"]) == field.request_range, (kind.kind, field.name)
     for rule in NUMBERS:
         assert _bounds(props[rule.name]) == rule.request_range, rule.name
         assert f"[{rule.unit}]" in props[rule.name]["description"], rule.name

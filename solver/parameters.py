@@ -153,31 +153,33 @@ FLAT_DEFAULTS: dict[str, float] = {name: RULES[name].default for name in FLAT_VI
 _WITHIN_LINK = tuple(r.name for r in PARAMETERS if r.within_link)
 
 
-def _station(kind: type[StationKind], values: dict) -> StationKind:
-    """A station of ``kind`` from checked floats, without re-running its dataclass ``__init__`` (the flat view is
-    written ~26 000 times in a calibration; the values were checked by their rules)."""
-    st: StationKind = object.__new__(kind)
-    st.__dict__.update(values)
-    return st
+#: :data:`FLAT_GROUPS` as the store writes them: the kind, its name, and per flat name its field and default
+_FLAT_SPECS = tuple((kind, kind.kind, tuple((name, FLAT_VIEW[name][1], FLAT_DEFAULTS[name]) for name in names))
+                    for kind, names in FLAT_GROUPS)
 
 
 def _flat_part(values: dict) -> tuple[tuple, tuple]:
     """The stations the flat names ``values`` (every name of :data:`FLAT_VIEW`, checked) describe, in
     :data:`FLAT_GROUPS`' order, and their kinds' names. A kind whose flat values are all their defaults has no
-    station (it would read the same and change nothing), so ``Rig(m_s=0)`` is ``Rig()``."""
+    station (it would read the same and change nothing), so ``Rig(m_s=0)`` is ``Rig()``. The stations are made
+    from the checked floats without their dataclass ``__init__`` (the flat view is written ~26 000 times in a
+    calibration, docs/performance.md)."""
     part, kinds = [], []
-    for kind, names in FLAT_GROUPS:
-        if any(values[n] != FLAT_DEFAULTS[n] for n in names):
-            part.append(_station(kind, {FLAT_VIEW[n][1]: values[n] for n in names}))
-            kinds.append(kind.kind)
+    for kind, kind_name, spec in _FLAT_SPECS:
+        for name, _, default in spec:
+            if values[name] != default:
+                station: StationKind = object.__new__(kind)
+                station.__dict__.update({field: values[n] for n, field, _ in spec})
+                part.append(station)
+                kinds.append(kind_name)
+                break
     return tuple(part), tuple(kinds)
 
 
 #: per kinds of the flat view held (``Rig._flat``): flat name -> (index in ``Rig.located``, the station's field)
-_VIEW_INDEX: dict[tuple, dict[str, tuple[int, str]]] = {}
-for _kinds in ((), ("hinge",), ("point_mass",), ("hinge", "point_mass")):
-    _VIEW_INDEX[_kinds] = {name: (_kinds.index(kind.kind), field) for name, (kind, field) in FLAT_VIEW.items()
-                           if kind.kind in _kinds}
+_VIEW_INDEX: dict[tuple, dict[str, tuple[int, str]]] = {
+    kinds: {name: (kinds.index(kind.kind), field) for name, (kind, field) in FLAT_VIEW.items() if kind.kind in kinds}
+    for kinds in ((), ("hinge",), ("point_mass",), ("hinge", "point_mass"))}
 
 
 def _flat_view(name: str) -> property:

@@ -77,6 +77,12 @@ def _toml_value(value) -> str:
     return json.dumps(str(value))          # a TOML basic string: JSON's escapes are TOML's
 
 
+def _toml_stations(stations) -> str:
+    """Stations as a manifest's inline TOML list of tables (``inf`` for an infinite field, as ``--set`` takes it)."""
+    return "[" + ", ".join("{" + ", ".join(f"{k} = {'inf' if v is None else _toml_value(v)}"
+                                           for k, v in st.to_dict().items()) + "}" for st in stations) + "]"
+
+
 def _column(text: str, field: str) -> int | str | None:
     text = text.strip()
     if not text:
@@ -127,12 +133,16 @@ def form_rig(scenario: str, params: str) -> tuple[str | None, Rig, dict]:
         overrides = RigParams.model_validate_json(params.strip() or "{}").overrides()
     except ValidationError as err:
         e = err.errors()[0]
+        if isinstance((e.get("ctx") or {}).get("error"), ParameterError):     # a station's request range
+            raise e["ctx"]["error"] from None
         field = next((p for p in reversed(e.get("loc", ())) if isinstance(p, str)), "params")
         raise ParameterError(field, schema_error_words(["params", *e.get("loc", ())], field, e)[1]) from None
     base = rig_of(name, {})
     rig = rig_of(name, overrides)
     changed = {n: getattr(rig, n) for n in PARAMETER_NAMES
                if n != "cables" and getattr(rig, n) != getattr(base, n)}
+    if rig.stations != base.stations:       # the further stations (docs/conventions.md, "Stations")
+        changed["stations"] = rig.stations
     return name, rig, changed
 
 
@@ -147,6 +157,9 @@ def record_manifest(scenario: str | None, rig: Rig, changed: dict, file_name: st
         lines.append("")
         lines.append("[params]")
         for n, v in changed.items():
+            if n == "stations":
+                lines.append(f"stations = {_toml_stations(v)}")
+                continue
             lines.append(f"{n} = {'inf' if n in INF_IS_NONE and math.isinf(v) else _toml_value(float(v))}")
     lines += ["", "[[record]]", f"name = {_toml_value(Path(file_name).stem or 'record')}",
               f"file = {_toml_value(file_name)}", f"cables = {_toml_value(bool(rig.cables))}"]

@@ -11,6 +11,7 @@ rig's words, never a 500.
 from __future__ import annotations
 
 import json
+import tomllib
 
 import numpy as np
 import pytest
@@ -150,3 +151,24 @@ def test_cli_and_api_refuse_a_station_in_the_same_words(client, capsys, stations
     line = _cli_refusal(["freq", "--set", f"stations={toml}"], capsys)
     api = client.post("/api/frequencies", json={"params": {"stations": stations}, "modes": 1}).json()["detail"]
     assert [d["msg"] for d in api] == [line] and line.startswith(f"{field}: ") and words in line, (line, api)
+
+
+def test_calibrate_record_form_writes_its_stations_into_the_manifest():
+    """POST /api/calibrate/record's ``params`` take stations as every ``params`` does, and the manifest it writes
+    (and calibrates) holds them: read back, the manifest's rig is the form's (none is dropped on the way)."""
+    from cablelink.server.api.calibrate_record import form_rig, record_manifest
+    from cablelink.solver.scenario import rig_from
+
+    params = {"m_s": 0.004, "s_m": 0.1, "stations": TWO_MASSES + [{"kind": "hinge", "s": 0.3, "k": None},
+                                                                  {"kind": "hinge", "s": 0.5, "k": 40.0}]}
+    name, rig, changed = form_rig("tang2021-steel", json.dumps(params))
+    assert len(rig.stations) == 4 and rig.m_s == 0.004
+    manifest = tomllib.loads(record_manifest(name, rig, changed, "a.csv", {}))
+    assert rig_from(manifest["scenario"], manifest["params"]) == rig
+
+
+def test_calibrate_record_form_refuses_a_bad_station_naming_it(client):
+    bad = {"stations": [{"kind": "point_mass", "s": 0.1, "m": 1e5}]}
+    r = client.post("/api/calibrate/record", files={"record": ("a.csv", b"time_s,tip_m\n0,0\n")},
+                    data={"params": json.dumps(bad)})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "stations[1].m", r.text

@@ -55,7 +55,7 @@ def outcome(make):
     except (TypeError, ValueError) as exc:   # anything else refused must be refused alike
         return ("refused", type(exc).__name__, str(exc))
     return ("made", {name: (type(getattr(rig, name)), getattr(rig, name)) for name in PARAMETER_NAMES},
-            rig.stations)
+            rig.stations, rig.located)      # the views and the one store they read (issue 22 item 3)
 
 
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])

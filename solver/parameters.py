@@ -191,8 +191,9 @@ def _flat_view(name: str) -> property:
         at = _VIEW_INDEX[self._flat].get(name)
         return default if at is None else self.located[at[0]].__dict__[field]
 
-    return property(read, doc=f"{RULES[name].meaning} [{RULES[name].unit}]: a view of the rig's first {kind.kind} "
-                              f"(its ``{field}``), {default:g} without one")
+    return property(read, doc=f"{RULES[name].meaning} [{RULES[name].unit}]: read from the rig's flat {kind.kind} station "
+                              f"(its ``{field}``; the rig's first, before the listed ``stations``), {default:g} "
+                              f"without one")
 
 
 @dataclass(frozen=True, init=False)

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 from .errors import ParameterError, check_known
 from .parameter_table import PARAMETERS, RULES, ParameterRule
-from .stations import FLAT_VIEW, Hinge, PointMass, StationKind, station_from_dict
+from .flat_view import FLAT_DEFAULTS, VIEW_INDEX, flat_part, flat_view
+from .stations import FLAT_VIEW, StationKind, station_from_dict
 
 __all__ = [
     "Rig", "ParameterError", "MATERIALS", "Material", "PARAMETER_NAMES", "OVERRIDE_NAMES",
@@ -143,57 +144,8 @@ PARAMETER_NAMES: tuple[str, ...] = tuple(r.name for r in PARAMETERS)
 #: first, :func:`with_material`) and ``stations`` (the further located effects, a list of tables)
 OVERRIDE_NAMES: tuple[str, ...] = PARAMETER_NAMES + ("material", "stations")
 
-#: the flat view's stations by kind, in the order the rig holds them (the hinge on the hub side of the point mass
-#: when both are at one s, docs/conventions.md), each with its flat names (:data:`solver.stations.FLAT_VIEW`)
-FLAT_GROUPS: tuple[tuple[type[StationKind], tuple[str, ...]], ...] = tuple(
-    (kind, tuple(name for name, (k, _) in FLAT_VIEW.items() if k is kind)) for kind in (Hinge, PointMass))
-#: the value a flat name reads when the rig holds no station of its kind in the view (the table's default)
-FLAT_DEFAULTS: dict[str, float] = {name: RULES[name].default for name in FLAT_VIEW}
 #: the stations among the parameters (``0 <= s <= L``): all of the flat view
 _WITHIN_LINK = tuple(r.name for r in PARAMETERS if r.within_link)
-
-
-#: :data:`FLAT_GROUPS` as the store writes them: the kind, its name, and per flat name its field and default
-_FLAT_SPECS = tuple((kind, kind.kind, tuple((name, FLAT_VIEW[name][1], FLAT_DEFAULTS[name]) for name in names))
-                    for kind, names in FLAT_GROUPS)
-
-
-def _flat_part(values: dict) -> tuple[tuple, tuple]:
-    """The stations the flat names ``values`` (every name of :data:`FLAT_VIEW`, checked) describe, in
-    :data:`FLAT_GROUPS`' order, and their kinds' names. A kind whose flat values are all their defaults has no
-    station (it would read the same and change nothing), so ``Rig(m_s=0)`` is ``Rig()``. The stations are made
-    from the checked floats without their dataclass ``__init__`` (the flat view is written ~26 000 times in a
-    calibration, docs/performance.md)."""
-    part, kinds = [], []
-    for kind, kind_name, spec in _FLAT_SPECS:
-        for name, _, default in spec:
-            if values[name] != default:
-                station: StationKind = object.__new__(kind)
-                station.__dict__.update({field: values[n] for n, field, _ in spec})
-                part.append(station)
-                kinds.append(kind_name)
-                break
-    return tuple(part), tuple(kinds)
-
-
-#: per kinds of the flat view held (``Rig._flat``): flat name -> (index in ``Rig.located``, the station's field)
-_VIEW_INDEX: dict[tuple, dict[str, tuple[int, str]]] = {
-    kinds: {name: (kinds.index(kind.kind), field) for name, (kind, field) in FLAT_VIEW.items() if kind.kind in kinds}
-    for kinds in ((), ("hinge",), ("point_mass",), ("hinge", "point_mass"))}
-
-
-def _flat_view(name: str) -> property:
-    """The flat name ``name`` as a view: the field of the rig's flat station of its kind, or the default."""
-    kind, field = FLAT_VIEW[name]
-    default = FLAT_DEFAULTS[name]
-
-    def read(self) -> float:
-        at = _VIEW_INDEX[self._flat].get(name)
-        return default if at is None else self.located[at[0]].__dict__[field]
-
-    return property(read, doc=f"{RULES[name].meaning} [{RULES[name].unit}]: read from the rig's flat {kind.kind} station "
-                              f"(its ``{field}``; the rig's first, before the listed ``stations``), {default:g} "
-                              f"without one")
 
 
 @dataclass(frozen=True, init=False)
@@ -275,11 +227,11 @@ class Rig:
     #: the kinds of the flat view's stations at the head of ``located`` ("hinge", "point_mass"), in that order
     _flat: tuple = dataclasses.field(default=(), repr=False)
 
-    m_s = _flat_view("m_s")
-    J_s = _flat_view("J_s")
-    s_m = _flat_view("s_m")
-    k_s = _flat_view("k_s")
-    s_k = _flat_view("s_k")
+    m_s = flat_view("m_s")
+    J_s = flat_view("J_s")
+    s_m = flat_view("s_m")
+    k_s = flat_view("k_s")
+    s_k = flat_view("s_k")
 
     def __init__(self, EI=RULES["EI"].default, rho=RULES["rho"].default, L=RULES["L"].default,
                  mp=RULES["mp"].default, Jp=RULES["Jp"].default, D=RULES["D"].default, k=RULES["k"].default,
@@ -293,7 +245,7 @@ class Rig:
     def _flat_values(self) -> dict:
         """Every flat name's value (the view, read at once)."""
         out = dict(FLAT_DEFAULTS)
-        for name, (i, field) in _VIEW_INDEX[self._flat].items():
+        for name, (i, field) in VIEW_INDEX[self._flat].items():
             out[name] = self.located[i].__dict__[field]
         return out
 
@@ -320,7 +272,7 @@ class Rig:
             else:
                 d[name] = check_rule(RULES[name], d[name])
         if flat is not None:
-            part, kinds = _flat_part(flat)
+            part, kinds = flat_part(flat)
             d["located"], d["_flat"] = part + self.located[len(self._flat):], kinds
         self._check_relations(flat if flat is not None else self._flat_values())
         if stations is not None:             # checked last, by its kinds

@@ -16,6 +16,7 @@ segmented link of :mod:`solver.segmented` (point masses do not enter).
 """
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -183,3 +184,12 @@ def buckling_pretension_layout(rig: Rig, layout=None) -> tuple[float, float]:
     and rho do not enter; cached on the stiffness data and the layout."""
     stiff = rig.replace(mp=0.0, Jp=0.0, m_s=0.0, J_s=0.0, Jm=0.0, e=0.0, T0=0.0, cables=True)
     return _critical_pretension_layout(stiff, layout)
+
+
+def rig_buckling_pretension(rig: Rig) -> tuple[float, float]:
+    """``(T0_cr, P_cr)`` [N] of ``rig`` by the search its link needs: :func:`buckling_pretension` for a uniform
+    link whose only located effect is the flat point mass (masses do not move the static load), else
+    :func:`buckling_pretension_layout` (a hinge, a band, a spring to ground change the static stiffness). The one
+    place this choice is made: the frequency answer and the API's batch take it from here."""
+    plain = math.isinf(rig.k_s) and not rig.stations
+    return buckling_pretension(rig) if plain else buckling_pretension_layout(rig)

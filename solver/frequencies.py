@@ -20,7 +20,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .buckling import buckling_pretension, buckling_pretension_layout
+from .buckling import rig_buckling_pretension
 from .beam_column import frequency_hz
 from .errors import unknown_name
 from .frequency_equation import (_NO_DIGITS, BucklingError, Groups, SolverError, _check_modes, check_stable, eigenvalues,
@@ -42,8 +42,7 @@ SWEEP_PARAMETERS = tuple(n for n in PARAMETER_NAMES if n != "cables") + NONDIMEN
 
 def _buckling(rig: Rig) -> tuple[float, float]:
     """``(T0_cr, P_cr)``: a hinge changes the static stiffness (point masses do not)."""
-    plain = math.isinf(rig.k_s) and not rig.stations      # masses alone do not move the buckling load
-    return buckling_pretension(rig) if plain else buckling_pretension_layout(rig)
+    return rig_buckling_pretension(rig)
 
 
 def _check_pretension(rig: Rig):

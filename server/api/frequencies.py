@@ -11,7 +11,7 @@ import numpy as np
 from fastapi import APIRouter, Header, Query
 from fastapi.responses import Response
 
-from cablelink.solver.buckling import buckling_pretension
+from cablelink.solver.buckling import rig_buckling_pretension
 from cablelink.solver.frequencies import analyse, chi, empirical_fundamental, natural_frequencies_many
 from cablelink.solver.beam_column import frequency_hz
 from cablelink.solver.frequency_equation import BucklingError, Groups, check_stable, eigenvalues
@@ -170,7 +170,7 @@ def _buckling(rigs: list[Rig]) -> list[tuple[float, float]]:
     out = []
     for i, rig in enumerate(rigs):
         try:
-            out.append(buckling_pretension(rig))
+            out.append(rig_buckling_pretension(rig))        # a hinge's or a band's too, as a single answer
         except ParameterError as err:
             raise RigError.of(i, err) from None
     return out

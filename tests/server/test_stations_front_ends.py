@@ -172,3 +172,14 @@ def test_calibrate_record_form_refuses_a_bad_station_naming_it(client):
     r = client.post("/api/calibrate/record", files={"record": ("a.csv", b"time_s,tip_m\n0,0\n")},
                     data={"params": json.dumps(bad)})
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "stations[1].m", r.text
+
+
+def test_a_batch_rigs_buckling_is_its_single_answers_with_a_hinge_or_a_listed_one(client):
+    """``POST /api/frequencies/batch`` with ``buckling``: each rig's row is what ``POST /api/frequencies`` answers
+    for it; a hinge changes the static stiffness, so its buckling is the segmented link's (it was the uniform
+    link's, 5.0051 N, for every rig of a batch)."""
+    rigs = [{"k_s": 2.0, "s_k": 0.15}, {"stations": [{"kind": "hinge", "s": 0.15, "k": 2.0}]}, {}]
+    batch = client.post("/api/frequencies/batch", json={"rigs": rigs, "modes": 2, "buckling": True}).json()
+    single = [client.post("/api/frequencies", json={"params": p, "modes": 2}).json()["buckling_T0_N"] for p in rigs]
+    np.testing.assert_allclose(batch["buckling_T0_N"], single, rtol=1e-9)
+    assert single[0] < 0.99 * single[2], "the hinge must lower the buckling pretension"

@@ -119,6 +119,187 @@ class _SeparableModel:
         return np.concatenate([[coef[0]], theta[:n], theta[n:], coef[1:1 + n], coef[1 + n:]])
 
 
+def _uniform_step(t):
+    """The grid's step ``h`` [s] when ``t`` is uniform (``t_k = t_0 + k h`` within 1e-9 h) and long, else None."""
+    N = t.size
+    if N <= 256:
+        return None
+    h = (t[-1] - t[0]) / (N - 1)
+    if h > 0 and np.max(np.abs(np.diff(t) - h)) < 1e-9 * h:
+        return float(h)
+    return None
+
+
+class _GramModel:
+    """The separable model of :class:`_SeparableModel` on a uniform grid, its Levenberg-Marquardt problem compressed.
+
+    Every column of ``[A, D]`` (``A = [1, Re u, Im u]`` with ``u_i = e^{p_i t}``, ``p_i = -sigma_i + i
+    omega_i``; ``D`` Kaufman's ``dA/dtheta A^+ y``) is ``Re(kappa t^m e^{p t})`` with ``m`` 0 or 1, so each
+    entry of their Gram matrix is ``Re(kappa_a kappa_b F_m(p_a + p_b) + kappa_a conj(kappa_b) F_m(p_a +
+    conj(p_b))) / 2`` with the sums ``F_m(q) = sum_k t_k^m e^{q t_k}`` (``m`` 0 to 2), taken over the grid
+    as ``sqrt(N) x sqrt(N)`` products of the pole tables of :func:`_pole_powers` (the same terms as the
+    columns' own products, summed in blocks). Only the products with the record (``A^T y``, the residual
+    ``r = A c - y`` and ``D^T r``) touch the ``N`` samples: ``O(N n)`` per evaluation instead of the
+    ``O(N n^2)`` of an orthonormal basis and ``P_perp D``.
+
+    Levenberg-Marquardt (MINPACK) is given the problem in its ``2n + 1`` rows ``f' = [c', s]``, ``J' = [T;
+    0]``: ``T`` the Cholesky factor of ``J^T J = D^T D - D^T A (A^T A)^-1 A^T D``, ``c' = T^-T J^T r`` and
+    ``s^2 = |r|^2 - |c'|^2``. ``|f' + J' p| = |r + J p|`` for every step ``p`` and ``|f'| = |r|``: MINPACK's
+    steps, step control and stopping tests are those of the full ``N``-row problem (Golub and Pereyra 1973,
+    section 6), whose QR of an ``N x 2n`` matrix per step it no longer does. The amplitudes are ``(A^T
+    A)^-1 A^T y`` refined once with the residual computed on the samples (the Gram matrix squares the
+    condition number; the refinement takes it back), and the gradient ``J^T r`` is computed from that
+    residual: the minimum is the full problem's. Where a Cholesky factor does not exist (columns dependent
+    to rounding) the evaluation falls back to :class:`_SeparableModel`'s basis and a QR of its Jacobian.
+    """
+
+    def __init__(self, t, y, h):
+        self.t, self.y, self.h = t, y, h
+        N = t.size
+        self.B = B = int(math.isqrt(N)) + 1
+        self.M = M = -(-N // B)
+        self.L = N - B * (M - 1)                        # samples in the last block
+        self.tau = h * np.arange(B)
+        self.T_big = t[0] + h * B * np.arange(M)
+        self._key = None
+        self._full = _SeparableModel(t, y)
+
+    # the sums F_m(q) for every pair of the poles P (with 0 first: the constant column)
+    def _pair_sums(self, small, big):
+        tau, Tb, L = self.tau, self.T_big, self.L
+        powers = np.stack([np.ones_like(tau), tau, tau * tau])            # 3 x B
+
+        def sums(ps, pb):
+            # ps: B x Q, pb: M x Q terms e^{q tau_j}, e^{q T_m}
+            s_full = powers @ ps                                          # 3 x Q
+            s_last = powers[:, :L] @ ps[:L]
+            bm = pb[:-1]
+            Tm = Tb[:-1, None]
+            big0, big1, big2 = bm.sum(0), (Tm * bm).sum(0), (Tm * Tm * bm).sum(0)
+            bl, Tl = pb[-1], Tb[-1]
+            F0 = big0 * s_full[0] + bl * s_last[0]
+            F1 = big1 * s_full[0] + big0 * s_full[1] + bl * (Tl * s_last[0] + s_last[1])
+            F2 = (big2 * s_full[0] + 2 * big1 * s_full[1] + big0 * s_full[2]
+                  + bl * (Tl * Tl * s_last[0] + 2 * Tl * s_last[1] + s_last[2]))
+            return np.stack([F0, F1, F2])
+
+        k = small.shape[1]
+        plain = sums((small[:, :, None] * small[:, None, :]).reshape(self.B, k * k),
+                     (big[:, :, None] * big[:, None, :]).reshape(self.M, k * k)).reshape(3, k, k)
+        conj = sums((small[:, :, None] * small[:, None, :].conj()).reshape(self.B, k * k),
+                    (big[:, :, None] * big[:, None, :].conj()).reshape(self.M, k * k)).reshape(3, k, k)
+        return plain, conj
+
+    @staticmethod
+    def _gram(Fp, Fc, ka, ma, ia, kb, mb, ib):
+        """Gram matrix of the columns ``Re(ka t^ma e^{P[ia] t})`` against ``Re(kb t^mb e^{P[ib] t})``."""
+        msum = ma[:, None] + mb[None, :]
+        I, J = ia[:, None], ib[None, :]
+        return 0.5 * (ka[:, None] * kb[None, :] * Fp[msum, I, J]
+                      + ka[:, None] * kb.conj()[None, :] * Fc[msum, I, J]).real
+
+    def _at(self, theta):
+        key = theta.tobytes()
+        if key == self._key:
+            return self._val
+        n = theta.size // 2
+        s = np.concatenate([[0.0], -theta[:n] + 1j * theta[n:]])
+        with np.errstate(over="ignore", invalid="ignore"):
+            small = np.exp(np.outer(self.tau, s))
+            big = np.exp(np.outer(self.T_big, s))
+            val = self._compressed(theta, n, small, big)
+        self._key, self._val = key, val
+        return val
+
+    def _compressed(self, theta, n, small, big):
+        t, y, N = self.t, self.y, self.t.size
+        nan = (np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), np.full(1 + 2 * n, np.nan), None)
+        if not (np.isfinite(small).all() and np.isfinite(big).all()):
+            return nan                                # a trial step that overflowed: rejected by the step control
+        W = (big[:, None, 1:] * small[None, :, 1:]).reshape(self.M * self.B, n)[:N]
+        if not np.isfinite(W).all():
+            return nan
+        Fp, Fc = self._pair_sums(small, big)
+        if not (np.isfinite(Fp).all() and np.isfinite(Fc).all()):
+            return nan
+        from scipy.linalg import cho_factor, cho_solve, solve_triangular
+
+        idx = np.arange(1, n + 1)
+        kA = np.concatenate([[1.0 + 0j], np.ones(n, complex), np.full(n, -1j)])
+        mA = np.zeros(1 + 2 * n, int)
+        iA = np.concatenate([[0], idx, idx])
+        G_AA = self._gram(Fp, Fc, kA, mA, iA, kA, mA, iA)
+
+        Wr = W.view(float)                            # N x 2n: Re u_1, Im u_1, Re u_2, ... (real products only)
+
+        def project(v):                               # A^T v
+            w = np.einsum("ij,i->j", Wr, v)
+            return np.concatenate([[v.sum()], w[0::2], w[1::2]])
+
+        def model(coef):                              # A coef
+            ab = np.empty(2 * n)
+            ab[0::2], ab[1::2] = coef[1:1 + n], coef[1 + n:]
+            return coef[0] + np.einsum("ij,j->i", Wr, ab)
+
+        try:
+            chol = cho_factor(G_AA, lower=False, check_finite=False)
+            coef = cho_solve(chol, project(y), check_finite=False)
+            r = model(coef) - y
+            coef = coef - cho_solve(chol, project(r), check_finite=False)   # one refinement on the samples
+            r = model(coef) - y
+            g = coef[1:1 + n] - 1j * coef[1 + n:]
+            kD = np.concatenate([-g, 1j * g])
+            mD = np.ones(2 * n, int)
+            iD = np.concatenate([idx, idx])
+            G_AD = self._gram(Fp, Fc, kA, mA, iA, kD, mD, iD)
+            G_DD = self._gram(Fp, Fc, kD, mD, iD, kD, mD, iD)
+            v = np.einsum("ij,i->j", Wr, t * r).view(complex)      # sum_k t_k r_k u_i(t_k)
+            Dr = np.concatenate([-(g * v).real, (1j * g * v).real])
+            X = cho_solve(chol, G_AD, check_finite=False)
+            JTJ = G_DD - G_AD.T @ X
+            grad = Dr - X.T @ project(r)
+            T = np.linalg.cholesky(0.5 * (JTJ + JTJ.T)).T
+            if not np.isfinite(T).all() or np.min(np.abs(np.diag(T))) <= 1e-10 * np.max(np.abs(np.diag(T))):
+                raise np.linalg.LinAlgError("ill-conditioned")
+            c_ = solve_triangular(T, grad, trans="T", lower=False, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return self._from_full(theta, n)
+        rss = float(r @ r)
+        f = np.concatenate([c_, [math.sqrt(max(rss - float(c_ @ c_), 0.0))]])
+        Jc = np.vstack([T, np.zeros((1, 2 * n))])
+        return f, Jc, coef, r
+
+    def _from_full(self, theta, n):
+        """The compressed problem from :class:`_SeparableModel`'s residual and Jacobian (a QR of ``N x 2n``)."""
+        r = self._full.residual(theta)
+        coef = self._full._at(theta)[2]
+        if not np.isfinite(r).all():
+            return np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), coef, r
+        Qj, Rj = _orthonormal_columns(self._full.jacobian(theta))
+        c_ = np.einsum("ij,i->j", Qj, r)
+        rss = float(r @ r)
+        f = np.concatenate([c_, [math.sqrt(max(rss - float(c_ @ c_), 0.0))]])
+        return f, np.vstack([Rj, np.zeros((1, 2 * n))]), coef, r
+
+    def residual(self, theta):
+        """The compressed residual ``f'`` (``2n + 1`` rows, ``|f'| = |r|``)."""
+        return self._at(theta)[0]
+
+    def jacobian(self, theta):
+        """The compressed Jacobian ``J' = [T; 0]``."""
+        return self._at(theta)[1]
+
+    def samples_residual(self, theta):
+        """The residual on the samples, ``A c - y``."""
+        return self._at(theta)[3]
+
+    def parameters(self, theta):
+        """The full parameter vector ``(c, sigma, omega, a, b)`` at ``theta``."""
+        coef = self._at(theta)[2]
+        n = theta.size // 2
+        return np.concatenate([[coef[0]], theta[:n], theta[n:], coef[1:1 + n], coef[1 + n:]])
+
+
 def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
     """Least-squares refinement from initial poles; ``(params, cov, rss)``.
 
@@ -147,12 +328,13 @@ def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
     n = sig0.size
     from scipy.optimize import least_squares
 
-    model = _SeparableModel(t, y)
+    h = _uniform_step(t)
+    model = _GramModel(t, y, h) if h is not None else _SeparableModel(t, y)
     res = least_squares(model.residual, np.concatenate([sig0, om0]), jac=model.jacobian, method="lm",
                         x_scale="jac", xtol=1e-10,
                         ftol=STEP_SE_FRACTION**2 / max(t.size, 1), max_nfev=max_nfev or 100 * (1 + 2 * n))
     p = model.parameters(res.x)
-    r = model.residual(res.x)
+    r = model.samples_residual(res.x) if h is not None else model.residual(res.x)
     dof = max(t.size - p.size, 1)
     s2 = float(r @ r) / dof
     J = _jacobian(t, p, n)

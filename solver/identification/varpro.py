@@ -213,7 +213,7 @@ class _GramModel:
 
     def _compressed(self, theta, n, small, big):
         t, y, N = self.t, self.y, self.t.size
-        nan = (np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), np.full(1 + 2 * n, np.nan), None)
+        nan = (np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), np.full(1 + 2 * n, np.nan), None, None)
         if not (np.isfinite(small).all() and np.isfinite(big).all()):
             return nan                                # a trial step that overflowed: rejected by the step control
         W = (big[:, None, 1:] * small[None, :, 1:]).reshape(self.M * self.B, n)[:N]
@@ -267,19 +267,22 @@ class _GramModel:
         rss = float(r @ r)
         f = np.concatenate([c_, [math.sqrt(max(rss - float(c_ @ c_), 0.0))]])
         Jc = np.vstack([T, np.zeros((1, 2 * n))])
-        return f, Jc, coef, r
+        # the full model's J^T J in (c, sigma, omega, a, b): its columns are those of [A, D]
+        order = np.concatenate([[0], 1 + 2 * n + np.arange(2 * n), 1 + np.arange(2 * n)])
+        G = np.block([[G_AA, G_AD], [G_AD.T, G_DD]])[np.ix_(order, order)]
+        return f, Jc, coef, r, G
 
     def _from_full(self, theta, n):
         """The compressed problem from :class:`_SeparableModel`'s residual and Jacobian (a QR of ``N x 2n``)."""
         r = self._full.residual(theta)
         coef = self._full._at(theta)[2]
         if not np.isfinite(r).all():
-            return np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), coef, r
+            return np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), coef, r, None
         Qj, Rj = _orthonormal_columns(self._full.jacobian(theta))
         c_ = np.einsum("ij,i->j", Qj, r)
         rss = float(r @ r)
         f = np.concatenate([c_, [math.sqrt(max(rss - float(c_ @ c_), 0.0))]])
-        return f, np.vstack([Rj, np.zeros((1, 2 * n))]), coef, r
+        return f, np.vstack([Rj, np.zeros((1, 2 * n))]), coef, r, None
 
     def residual(self, theta):
         """The compressed residual ``f'`` (``2n + 1`` rows, ``|f'| = |r|``)."""
@@ -299,6 +302,11 @@ class _GramModel:
         n = theta.size // 2
         return np.concatenate([[coef[0]], theta[:n], theta[n:], coef[1:1 + n], coef[1 + n:]])
 
+    def full_gram(self, theta):
+        """``J^T J`` of the full model (:func:`_jacobian`, parameters ``(c, sigma, omega, a, b)``) at ``theta``
+        from the pair sums, or None where the evaluation fell back to the basis."""
+        return self._at(theta)[4]
+
 
 def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
     """Least-squares refinement from initial poles; ``(params, cov, rss)``.
@@ -306,7 +314,8 @@ def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
     The amplitudes are eliminated (:class:`_SeparableModel`): Levenberg-Marquardt
     runs on the ``2 n`` decay rates and frequencies only. ``params`` are
     ``(c, sigma, omega, a, b)`` and ``cov = sigma^2 (J^T J)^-1`` with ``J`` the
-    full model's Jacobian (:func:`_jacobian`) at the minimum, ``sigma^2 =
+    full model's Jacobian (:func:`_jacobian`; on a uniform grid its ``J^T J`` from
+    :class:`_GramModel`'s pair sums) at the minimum, ``sigma^2 =
     RSS/(N - P)``. ``max_nfev`` bounds the evaluations (default ``100 (1 + 2 n)``):
     a badly conditioned fit (components split by a drifting frequency) otherwise
     iterates for minutes.
@@ -337,9 +346,12 @@ def fit_damped_sinusoids(t, y, sig0, om0, max_nfev: int | None = None):
     r = model.samples_residual(res.x) if h is not None else model.residual(res.x)
     dof = max(t.size - p.size, 1)
     s2 = float(r @ r) / dof
-    J = _jacobian(t, p, n)
+    JTJ = model.full_gram(res.x) if h is not None else None
+    if JTJ is None:
+        J = _jacobian(t, p, n)
+        JTJ = J.T @ J
     try:
-        cov = s2 * np.linalg.inv(J.T @ J)
+        cov = s2 * np.linalg.inv(JTJ)
     except np.linalg.LinAlgError:
-        cov = s2 * np.linalg.pinv(J.T @ J)
+        cov = s2 * np.linalg.pinv(JTJ)
     return p, cov, float(r @ r)

@@ -155,3 +155,33 @@ def test_amplitudes_refined_beyond_the_normal_equations():
     p = _GramModel(t, y, _uniform_step(t)).parameters(theta)
     err = np.max(np.abs(p[5:] - coef[1:])) / np.abs(coef).max()
     assert err < 0.25 * cond**2 * np.finfo(float).eps, (err, cond**2 * np.finfo(float).eps)
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_full_models_gram_is_its_jacobians(case):
+    """The covariance's ``J^T J`` (parameters ``(c, sigma, omega, a, b)``) from the pair sums equals the one
+    of the model's Jacobian taken by central differences of its values, sample by sample (steps 1e-6
+    relative: truncation and rounding below 1e-6 of the largest entry)."""
+    N, t0, comps, at = CASES[case]
+    t = t0 + np.arange(N) / FS
+    y = record(t, comps, 0.01, seed=len(case))
+    wn = np.array([2 * math.pi * f for f, _ in at])
+    z = np.array([z for _, z in at])
+    theta = np.concatenate([z * wn, wn * np.sqrt(1 - z * z)])
+    model = _GramModel(t, y, _uniform_step(t))
+    p = model.parameters(theta)
+    n = theta.size // 2
+
+    def values(q):
+        A = columns(t, q[1:1 + n], q[1 + n:1 + 2 * n])
+        return q[0] + A[:, 1:] @ q[1 + 2 * n:]
+
+    J = np.empty((t.size, p.size))
+    for k in range(p.size):
+        hk = 1e-6 * max(abs(p[k]), 1e-3)
+        up, dn = p.copy(), p.copy()
+        up[k] += hk
+        dn[k] -= hk
+        J[:, k] = (values(up) - values(dn)) / (2 * hk)
+    G = J.T @ J
+    assert np.allclose(model.full_gram(theta), G, rtol=1e-6, atol=1e-6 * np.abs(G).max())

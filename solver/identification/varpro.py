@@ -119,6 +119,11 @@ class _SeparableModel:
         return np.concatenate([[coef[0]], theta[:n], theta[n:], coef[1:1 + n], coef[1 + n:]])
 
 
+#: the Gram path's limit on cond(A^T A) = cond(A)^2: one refinement recovers the amplitudes while cond(A)^2 eps
+#: is well below 1 (1e12 eps = 2e-4); beyond, the evaluation is the orthonormal basis's
+MAX_GRAM_CONDITION = 1e12
+
+
 def _uniform_step(t):
     """The grid's step ``h`` [s] when ``t`` is uniform (``t_k = t_0 + k h`` within 1e-9 h) and long, else None."""
     N = t.size
@@ -149,8 +154,9 @@ class _GramModel:
     section 6), whose QR of an ``N x 2n`` matrix per step it no longer does. The amplitudes are ``(A^T
     A)^-1 A^T y`` refined once with the residual computed on the samples (the Gram matrix squares the
     condition number; the refinement takes it back), and the gradient ``J^T r`` is computed from that
-    residual: the minimum is the full problem's. Where a Cholesky factor does not exist (columns dependent
-    to rounding) the evaluation falls back to :class:`_SeparableModel`'s basis and a QR of its Jacobian.
+    residual: the minimum is the full problem's. Where a sum overflows, ``cond(A^T A)`` is above
+    :data:`MAX_GRAM_CONDITION` or a Cholesky factor does not exist (columns dependent to rounding), the
+    evaluation is :class:`_SeparableModel`'s (its orthonormal basis, a QR of its Jacobian), as before.
     """
 
     def __init__(self, t, y, h):
@@ -213,15 +219,12 @@ class _GramModel:
 
     def _compressed(self, theta, n, small, big):
         t, y, N = self.t, self.y, self.t.size
-        nan = (np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), np.full(1 + 2 * n, np.nan), None, None)
         if not (np.isfinite(small).all() and np.isfinite(big).all()):
-            return nan                                # a trial step that overflowed: rejected by the step control
+            return self._from_full(theta, n)          # a trial step that overflowed: the basis's verdict
         W = (big[:, None, 1:] * small[None, :, 1:]).reshape(self.M * self.B, n)[:N]
-        if not np.isfinite(W).all():
-            return nan
         Fp, Fc = self._pair_sums(small, big)
-        if not (np.isfinite(Fp).all() and np.isfinite(Fc).all()):
-            return nan
+        if not (np.isfinite(W).all() and np.isfinite(Fp).all() and np.isfinite(Fc).all()):
+            return self._from_full(theta, n)
         from scipy.linalg import cho_factor, cho_solve, solve_triangular
 
         idx = np.arange(1, n + 1)
@@ -242,6 +245,10 @@ class _GramModel:
             return coef[0] + np.einsum("ij,j->i", Wr, ab)
 
         try:
+            # beyond cond(A) = 1e6 (a component grown or decayed by many orders over the record) the normal
+            # equations, even refined, are not the basis's least squares: that case is the basis's (below)
+            if not np.linalg.cond(G_AA) < MAX_GRAM_CONDITION:
+                raise np.linalg.LinAlgError("ill-conditioned")
             chol = cho_factor(G_AA, lower=False, check_finite=False)
             coef = cho_solve(chol, project(y), check_finite=False)
             r = model(coef) - y
@@ -278,8 +285,12 @@ class _GramModel:
         coef = self._full._at(theta)[2]
         if not np.isfinite(r).all():
             return np.full(2 * n + 1, np.nan), np.zeros((2 * n + 1, 2 * n)), coef, r, None
-        Qj, Rj = _orthonormal_columns(self._full.jacobian(theta))
-        c_ = np.einsum("ij,i->j", Qj, r)
+        with np.errstate(over="ignore", invalid="ignore"):
+            Qj, Rj = _orthonormal_columns(self._full.jacobian(theta))
+            c_ = np.einsum("ij,i->j", Qj, r)
+        if not (np.isfinite(c_).all() and np.isfinite(Rj).all()):
+            # no usable Jacobian (columns overflowed): the residual's norm is kept, a trial judged by it alone
+            c_, Rj = np.zeros(2 * n), np.zeros((2 * n, 2 * n))
         rss = float(r @ r)
         f = np.concatenate([c_, [math.sqrt(max(rss - float(c_ @ c_), 0.0))]])
         return f, np.vstack([Rj, np.zeros((1, 2 * n))]), coef, r, None

@@ -185,3 +185,22 @@ def test_full_models_gram_is_its_jacobians(case):
         J[:, k] = (values(up) - values(dn)) / (2 * hk)
     G = J.T @ J
     assert np.allclose(model.full_gram(theta), G, rtol=1e-6, atol=1e-6 * np.abs(G).max())
+
+
+def test_a_component_grown_by_orders_of_magnitude_is_evaluated_on_the_basis():
+    """A Levenberg-Marquardt trial with growing components (sigma = -30 and -15 1/s over 10 s: columns 1e130
+    apart in scale, cond(A) far beyond 1e6), the real record's low band's (``bands_apart``) trial: the Gram
+    matrix's normal equations are finite but are not the least squares the full problem solved before (numpy's
+    lstsq on the columns, as the orthonormal basis, fits the growing column alone), and a fit that followed
+    them stalled and lost the 116.8/116.9 Hz pair. The evaluation there is the basis's: ``|f'|^2`` is lstsq's."""
+    fs = 825.8
+    t = 0.0145 + np.arange(8234) / fs
+    y = record(t - t[0], [(6.62, 0.003, 3.0, 0.3), (41.38, 0.0015, 1.0, 1.1), (116.86, 0.0025, 0.5, 0.2),
+                          (192.2, 0.002, 0.2, 0.5)], 0.05, seed=11)
+    sig = np.array([0.13075593, 0.38703799, 1.88344917, -30.0, 2.64963311, 1.32063252, -15.31466742, 0.92611463,
+                    2.82883166])
+    f = np.array([6.62121446, 41.3846703, 116.85479431, 112.68181891, 192.17997265, 229.74606366, 370.76074125,
+                  380.50900921, 387.34495752])
+    theta = np.concatenate([sig, 2 * math.pi * f])
+    fp = _GramModel(t, y, _uniform_step(t)).residual(theta)
+    assert fp @ fp == pytest.approx(rss(t, y, theta)[0], rel=1e-8)

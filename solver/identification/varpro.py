@@ -226,6 +226,7 @@ class _GramModel:
         if not (np.isfinite(W).all() and np.isfinite(Fp).all() and np.isfinite(Fc).all()):
             return self._from_full(theta, n)
         from scipy.linalg import cho_factor, cho_solve, solve_triangular
+        from scipy.linalg.lapack import dtrcon
 
         idx = np.arange(1, n + 1)
         kA = np.concatenate([[1.0 + 0j], np.ones(n, complex), np.full(n, -1j)])
@@ -247,9 +248,10 @@ class _GramModel:
         try:
             # beyond cond(A) = 1e6 (a component grown or decayed by many orders over the record) the normal
             # equations, even refined, are not the basis's least squares: that case is the basis's (below)
-            if not np.linalg.cond(G_AA) < MAX_GRAM_CONDITION:
-                raise np.linalg.LinAlgError("ill-conditioned")
             chol = cho_factor(G_AA, lower=False, check_finite=False)
+            rcond, info = dtrcon(chol[0], norm="1", uplo="U")        # cond(A^T A) = cond(R)^2, estimated
+            if info != 0 or not rcond * rcond * MAX_GRAM_CONDITION > 1.0:
+                raise np.linalg.LinAlgError("ill-conditioned")
             coef = cho_solve(chol, project(y), check_finite=False)
             r = model(coef) - y
             coef = coef - cho_solve(chol, project(r), check_finite=False)   # one refinement on the samples

@@ -150,8 +150,8 @@ class _GramModel:
     Levenberg-Marquardt (MINPACK) is given the problem in its ``2n + 1`` rows ``f' = [c', s]``, ``J' = [T;
     0]``: ``T`` the Cholesky factor of ``J^T J = D^T D - D^T A (A^T A)^-1 A^T D``, ``c' = T^-T J^T r`` and
     ``s^2 = |r|^2 - |c'|^2``. ``|f' + J' p| = |r + J p|`` for every step ``p`` and ``|f'| = |r|``: MINPACK's
-    steps, step control and stopping tests are those of the full ``N``-row problem (Golub and Pereyra 1973,
-    section 6), whose QR of an ``N x 2n`` matrix per step it no longer does. The amplitudes are ``(A^T
+    steps, step control and stopping tests are those of the full ``N``-row problem (they depend on ``J^T J``,
+    ``J^T r`` and ``|r|`` only), whose QR of an ``N x 2n`` matrix per step it no longer does. The amplitudes are ``(A^T
     A)^-1 A^T y`` refined once with the residual computed on the samples (the Gram matrix squares the
     condition number; the refinement takes it back), and the gradient ``J^T r`` is computed from that
     residual: the minimum is the full problem's. Where a sum overflows, ``cond(A^T A)`` is above

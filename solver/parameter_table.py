@@ -23,11 +23,13 @@ __all__ = ["ParameterRule", "Slider", "PARAMETERS", "RULES", "rule_text", "markd
 @dataclass(frozen=True)
 class Slider:
     """A classroom control's range for a parameter (the 3D explorer's slider): ``low`` to ``high`` in
-    steps of ``step``, in the parameter's own unit."""
+    steps of ``step``, in the parameter's own unit; ``log``: a logarithmic slider from ``low`` to ``high``
+    (both > 0) in steps of ``step`` decades (the explorer shows log10 of the value)."""
 
     low: float
     high: float
     step: float
+    log: bool = False
 
 
 @dataclass(frozen=True)
@@ -125,7 +127,8 @@ PARAMETERS: tuple[ParameterRule, ...] = (
        request_range=(0.0, 1e4), example=1e-4),
     _p("cables", "bool", "cables attached or not", True, kind=bool),
     _p("k_hub", "N m/rad", "hub torsional stiffness (effect hub_compliance)", math.inf, lower=0.0, lower_open=True,
-       infinite="clamped", request_range=(1e-6, 1e12)),
+       infinite="clamped", request_range=(1e-6, 1e12),
+       slider=Slider(0.1, 1e4, 0.1, log=True)),
     _p("T0", "N", "cable pretension (effect cable_pretension); 0 is the paper's model", 0.0, lower=0.0,
        request_range=(0.0, 1e6), example=0.0, slider=Slider(0.0, 6.0, 0.1), note="below buckling"),
     _p("e", "m", "payload centre offset beyond the tip along the tip tangent (effect payload_offset)", 0.0,

@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from cablelink.solver.parameter_table import RULES
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
@@ -18,8 +17,9 @@ from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
 from .. import scene_geometry as geo
 from .config import DEFAULT_SCENARIO, SHOWS, default_zeta
 from .hints import HINTS
-from .messages import ALLOWED, range_for, student_refusal
+from .messages import range_for, student_refusal
 from .picker import SHAPER_MODES_DEFAULT
+from .sliders import STATION_PARAMETERS, allowed_ranges, parameter_slider, shown_value, si_value
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -44,7 +44,8 @@ def rig_from_values(base: Rig, values: Mapping) -> Rig:
         The chosen scenario's rig (its L, EI, rho and the rest the controls do not show).
     values : mapping
         Control name (``w_k``, ``w_material``, ...: :attr:`Controls.SHARED`) to its value, in the
-        controls' units: E [GPa], density [kg/m^3], m_s [g], k_hub and k_s as log10 [N m/rad].
+        controls' units: E [GPa], density [kg/m^3], the rig parameters' as their sliders show them
+        (:func:`~.sliders.si_value`: m_s [g], k_hub and k_s as log10 [N m/rad]).
 
     The material's scaling is applied once (:func:`~cablelink.server.scene_geometry.material_rig`:
     EI with E, rho with the density only when ``w_consistent``); an unticked point mass is
@@ -52,13 +53,14 @@ def rig_from_values(base: Rig, values: Mapping) -> Rig:
     """
     v = values
     rig = geo.material_rig(base, v["w_material"], 1e9 * float(v["w_E"]), float(v["w_density"]), bool(v["w_consistent"]))
-    located = dict(m_s=1e-3 * float(v["w_ms"]), s_m=float(v["w_sm"])) if v["w_point"] else dict(m_s=0.0, s_m=0.0)
-    located.update(dict(k_s=10.0 ** float(v["w_ks"]), s_k=float(v["w_sk"])) if v["w_hinge"]
+    located = dict(m_s=si_value("m_s", float(v["w_ms"])), s_m=float(v["w_sm"])) if v["w_point"] \
+        else dict(m_s=0.0, s_m=0.0)
+    located.update(dict(k_s=si_value("k_s", float(v["w_ks"])), s_k=float(v["w_sk"])) if v["w_hinge"]
                    else dict(k_s=math.inf, s_k=0.0))
     return rig.replace(
         k=float(v["w_k"]), D=float(v["w_D"]), mp=float(v["w_mp"]), Jp=float(v["w_Jp"]), cables=bool(v["w_cables"]),
         T0=float(v["w_T0"]), e=float(v["w_e"]),
-        k_hub=math.inf if v["w_clamped"] else 10.0 ** float(v["w_khub"]), J_s=0.0, **located)
+        k_hub=math.inf if v["w_clamped"] else si_value("k_hub", float(v["w_khub"])), J_s=0.0, **located)
 
 
 def scenario_settings(r: Rig, limits: Mapping) -> dict:
@@ -79,16 +81,16 @@ def scenario_settings(r: Rig, limits: Mapping) -> dict:
     out["w_cables"] = bool(r.cables)
     out["w_clamped"] = math.isinf(r.k_hub)
     if not math.isinf(r.k_hub):
-        out["w_khub"] = clamp("w_khub", math.log10(r.k_hub))
+        out["w_khub"] = clamp("w_khub", shown_value("k_hub", r.k_hub))
     out["w_material"] = material
     out["w_E"], out["w_density"] = E / 1e9, density
     out["w_point"] = r.m_s > 0
     if r.m_s > 0:
-        out["w_ms"] = clamp("w_ms", 1e3 * r.m_s)
+        out["w_ms"] = clamp("w_ms", shown_value("m_s", r.m_s))
         out["w_sm"] = float(r.s_m)
     out["w_hinge"] = not math.isinf(r.k_s)
     if not math.isinf(r.k_s):
-        out["w_ks"] = clamp("w_ks", math.log10(r.k_s))
+        out["w_ks"] = clamp("w_ks", shown_value("k_s", r.k_s))
         out["w_sk"] = float(r.s_k)
     return out
 
@@ -117,14 +119,13 @@ def note_for(name: str) -> str:
     return "rig_note"
 
 
-def _rule_slider(gui, name: str, initial_value: float, hint: str):
-    """The slider of the rig parameter ``name``: its label, range and step from the one table of rules
-    (solver/parameter_table.py)."""
-    rule = RULES[name]
-    if rule.slider is None:
-        raise LookupError(f"{name} has no slider in the table of rules")
-    return gui.add_slider(rule.label, min=rule.slider.low, max=rule.slider.high, step=rule.slider.step,
-                          initial_value=initial_value, hint=hint)
+def _rule_slider(gui, name: str, rig: Rig, initial_value: float, hint: str, **kwargs):
+    """The slider of the rig parameter ``name``: its label, range, step and scale from the one table of rules
+    (solver/parameter_table.py, a station field's from solver/stations.py; :func:`~.sliders.parameter_slider`),
+    scaled by ``rig``; ``initial_value`` as the slider shows it."""
+    spec = parameter_slider(name, rig)
+    return gui.add_slider(spec.label, min=spec.low, max=spec.high, step=spec.step,
+                          initial_value=min(max(initial_value, spec.low), spec.high), hint=hint, **kwargs)
 
 
 class Controls:
@@ -141,6 +142,8 @@ class Controls:
         self.applying = False           # a bulk change of the controls: their callbacks muted (:meth:`muted`)
         self._last_good: dict = {}      # each ranged control's last value taken (a refused one is set back to it)
         self.handles: dict = {}         # control name (w_...) -> its handle, the picker's included
+        #: what a typed value of each ranged control may be, read from the table of rules when the explorer opens
+        self.allowed = allowed_ranges()
 
     @contextmanager
     def muted(self):
@@ -166,10 +169,10 @@ class Controls:
             figures.build_lesson_table(gui)
             self.w_cables = gui.add_checkbox("cables", True, hint=H["cables"])
             r = ex.rig
-            self.w_k = _rule_slider(gui, "k", r.k, H["k"])
-            self.w_T0 = _rule_slider(gui, "T0", 0.0, H["T0"])
+            self.w_k = _rule_slider(gui, "k", r, r.k, H["k"])
+            self.w_T0 = _rule_slider(gui, "T0", r, 0.0, H["T0"])
             self.t0_note = gui.add_markdown("")
-            self.w_mp = _rule_slider(gui, "mp", r.mp, H["mp"])
+            self.w_mp = _rule_slider(gui, "mp", r, r.mp, H["mp"])
             figures.build_live_plot(gui)
             self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
             buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
@@ -196,23 +199,21 @@ class Controls:
                                             visible=False, hint=H["density"])
             self.w_consistent = gui.add_checkbox("scale rho with density", VIEW_DEFAULTS["w_consistent"],
                                                  hint=H["scale_rho"])
-            self.w_D = _rule_slider(gui, "D", r.D, H["D"])
-            self.w_Jp = _rule_slider(gui, "Jp", r.Jp, H["Jp"])
-            self.w_e = _rule_slider(gui, "e", 0.0, H["e"])
+            self.w_D = _rule_slider(gui, "D", r, r.D, H["D"])
+            self.w_Jp = _rule_slider(gui, "Jp", r, r.Jp, H["Jp"])
+            self.w_e = _rule_slider(gui, "e", r, 0.0, H["e"])
             self.w_clamped = gui.add_checkbox("clamped hub (k_hub = inf)", True, hint=H["clamped"])
-            self.w_khub = gui.add_slider("log10 k_hub [N m/rad]", min=-1.0, max=4.0, step=0.1, initial_value=2.0,
-                                         disabled=True, hint=H["khub"])
+            self.w_khub = _rule_slider(gui, "k_hub", r, 2.0, H["khub"], disabled=True)
             self.w_zeta = gui.add_slider("damping zeta", min=0.0, max=0.2, step=0.001, initial_value=default_zeta(),
                                          hint=H["zeta"])
             self.rig_note = gui.add_markdown("")
         with tabs.add_tab("Located", viser.Icon.MAP_PIN):
             self.w_point = gui.add_checkbox("point mass on the link", False, hint=H["point_mass"])
-            self.w_ms = gui.add_slider("m_s [g]", min=0.5, max=50.0, step=0.5, initial_value=7.0, hint=H["m_s"])
-            self.w_sm = gui.add_slider("s_m [m]", min=0.0, max=r.L, step=0.01, initial_value=0.5 * r.L, hint=H["s_m"])
+            self.w_ms = _rule_slider(gui, "m_s", r, 7.0, H["m_s"])
+            self.w_sm = _rule_slider(gui, "s_m", r, 0.5 * r.L, H["s_m"])
             self.w_hinge = gui.add_checkbox("hinge in the link", False, hint=H["hinge"])
-            self.w_ks = gui.add_slider("log10 k_s [N m/rad]", min=-0.5, max=3.0, step=0.1, initial_value=1.0,
-                                       hint=H["k_s"])
-            self.w_sk = gui.add_slider("s_k [m]", min=0.0, max=r.L, step=0.01, initial_value=0.3 * r.L, hint=H["s_k"])
+            self.w_ks = _rule_slider(gui, "k_s", r, 1.0, H["k_s"])
+            self.w_sk = _rule_slider(gui, "s_k", r, 0.3 * r.L, H["s_k"])
             self.located_note = gui.add_markdown(
                 "Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the free vibration "
                 "are simulated on the same modes.")
@@ -256,15 +257,15 @@ class Controls:
         self.w_auto_mag.on_update(guard(lambda _e: self._view_changed()))
         self.w_speed.on_update(guard(lambda e: self._ranged_changed(e, then=ex.share_if_teacher)))
         self.w_amp.on_update(guard(lambda e: self._ranged_changed(e, then=self._amp_changed)))
-        self._last_good = {name: self.handle(name).value for name in ALLOWED}
+        self._last_good = {name: self.handle(name).value for name in self.allowed}
 
     def handle(self, name: str):
         """The handle of the control ``name`` (``w_k``, ``w_shaper``, ...)."""
         return self.handles[name]
 
     def ranged(self) -> list:
-        """The sliders whose number box takes a typed value (:data:`~.messages.ALLOWED`)."""
-        return [self.handle(name) for name in ALLOWED]
+        """The sliders whose number box takes a typed value (:attr:`allowed`)."""
+        return [self.handle(name) for name in self.allowed]
 
     def guarded(self, callback):
         """``callback`` for a control event, unless it is a following browser's own change: that is undone (the
@@ -295,14 +296,14 @@ class Controls:
                   "\"explore on my own\" to change them.", color="yellow")
 
     def _ranged_changed(self, event, then=None):
-        """A slider of :data:`~.messages.ALLOWED` changed: a typed value beyond its range grows the range (to a
+        """A slider of :attr:`allowed` changed: a typed value beyond its range grows the range (to a
         round number) or, beyond what the explorer takes, is refused with that range (the last value back);
         never clamped silently."""
         ex = self.ex
-        name = next((n for n in ALLOWED if self.handle(n) is event.target), None)
+        name = next((n for n in self.allowed if self.handle(n) is event.target), None)
         if name is not None and not self.applying:
             w = self.handle(name)
-            decision = range_for(w.label, float(w.value), float(w.min), float(w.max), ALLOWED[name])
+            decision = range_for(w.label, float(w.value), float(w.min), float(w.max), self.allowed[name])
             if not decision.take:
                 with self.muted():
                     w.value = self._last_good[name]
@@ -332,10 +333,10 @@ class Controls:
                 if name == "w_scenario":
                     continue
                 w = self.handle(name)
-                if name in ALLOWED:             # a teacher's grown range: the follower's grows too
+                if name in self.allowed:        # a teacher's grown range: the follower's grows too
                     v = float(value)
                     if v > w.max or v < w.min:
-                        decision = range_for(w.label, v, float(w.min), float(w.max), ALLOWED[name])
+                        decision = range_for(w.label, v, float(w.min), float(w.max), self.allowed[name])
                         w.min, w.max = decision.lo, decision.hi
                     self._last_good[name] = v
                 w.value = value
@@ -351,18 +352,26 @@ class Controls:
         """Every rig control to the scenario's values; the material box shows the scenario's material."""
         # a scenario's value beyond a slider's range grows the range (never clamped silently); beyond what the
         # explorer takes at all it is clamped to that (a scenario file is the author's, not a student's typing)
-        values = scenario_settings(r, {name: ALLOWED[name] for name in CLAMPED})
+        values = scenario_settings(r, {name: self.allowed[name] for name in CLAMPED})
         with self.muted():
-            self.w_sm.max = self.w_sk.max = float(r.L)      # before s_m and s_k: a longer link's stations fit
+            self.scale_sliders(r)       # before s_m and s_k: a longer link's stations fit
             for name, value in values.items():
                 w = self.handle(name)
-                if name in ALLOWED:
-                    decision = range_for(w.label, float(value), float(w.min), float(w.max), ALLOWED[name])
+                if name in self.allowed:
+                    decision = range_for(w.label, float(value), float(w.min), float(w.max), self.allowed[name])
                     if (decision.lo, decision.hi) != (w.min, w.max):
                         w.min, w.max = decision.lo, decision.hi
                     self._last_good[name] = float(value)
                 w.value = value
             self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
+
+    def scale_sliders(self, r: Rig):
+        """The station fields' sliders (their ranges in units of L, rho L, EI/L: solver/stations.py) scaled to
+        the scenario's rig ``r``, widened to hold the value they show (never a value beyond its slider)."""
+        for name, parameter in (("w_ms", "m_s"), ("w_ks", "k_s"), *STATION_PARAMETERS.items()):
+            w, spec = self.handle(name), parameter_slider(parameter, r)
+            value = float(w.value)
+            w.min, w.max, w.step = min(spec.low, value), max(spec.high, value), spec.step
 
     def _material_changed(self):
         custom = self.w_material.value == "custom"

@@ -12,6 +12,8 @@ from cablelink.solver import parameters
 from cablelink.solver.parameters import Rig
 from cablelink.solver.simulation import SMALL_DEFLECTION_LIMIT
 
+from .sliders import allowed_ranges
+
 #: where the model's equations are, named in every refusal (a link when the explorer knows the API's address)
 EQUATIONS = "Tang et al. 2021, Eqs. 3-11 and 35"
 EQUATIONS_DOC = "/doc/conventions.md"
@@ -92,13 +94,10 @@ def lesson_frequencies_markdown(answer: dict, modes: int = 3) -> str:
 
 # ----------------------------------------------------------------------------- the ranges of the controls
 
-#: what the explorer takes for each ranged control (the model's or the page's sense): a typed value beyond the
-#: slider's range but within these grows the range; beyond these it is refused with the range
-ALLOWED = {
-    "w_k": (0.0, 1e8), "w_D": (0.0, 2.0), "w_mp": (0.0, 10.0), "w_Jp": (0.0, 1.0), "w_T0": (0.0, 1e4),
-    "w_e": (-1.0, 1.0), "w_khub": (-3.0, 8.0), "w_zeta": (0.0, 0.9), "w_ms": (0.0, 5000.0), "w_ks": (-3.0, 8.0),
-    "w_speed": (0.01, 10.0), "w_amp": (0.01, 1000.0), "w_mag": (1.0, 1e5),
-}
+#: what the explorer takes for each ranged control, read from the table of rules at import (a rig parameter's
+#: ``request_range``, the API's; :func:`~.sliders.allowed_ranges`): a typed value beyond the slider's range but
+#: within these grows the range; beyond these it is refused with the range
+ALLOWED = allowed_ranges()
 
 
 def nice_ceiling(x: float) -> float:

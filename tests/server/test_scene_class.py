@@ -97,8 +97,9 @@ def test_a_typed_value_beyond_a_slider_grows_its_range_or_is_refused_with_the_ra
     assert inside.take and (inside.lo, inside.hi) == (0.0, 20000.0)
     lower = messages.range_for("e [m]", -0.08, -0.05, 0.1, messages.ALLOWED["w_e"])
     assert lower.take and lower.lo == -0.1
-    refused = messages.range_for("mp [kg]", 50.0, 0.0, 0.2, messages.ALLOWED["w_mp"])
-    assert not refused.take and "0 to 10" in refused.message and "50" in refused.message
+    # what the explorer takes is the table's request range (the API's): mp 0 to 10000 kg
+    refused = messages.range_for("mp [kg]", 5e4, 0.0, 0.2, messages.ALLOWED["w_mp"])
+    assert not refused.take and "0 to 10000." in refused.message and "50000" in refused.message
     assert not messages.range_for("k [N/m]", math.nan, 0.0, 2e4, messages.ALLOWED["w_k"]).take
     assert [messages.nice_ceiling(x) for x in (1.0, 1.5, 3.0, 7.0, 1e6, 0.03)] == [1.0, 2.0, 5.0, 10.0, 1e6, 0.05]
 
@@ -269,7 +270,7 @@ def test_a_typed_value_beyond_the_slider_grows_it_and_the_number_box_keeps_its_d
     assert e.w_k.max == 1e6 and e.rig.k == 1e6
     e.w_mp.value = 5.0
     assert e.w_mp.max == 5.0 and e.rig.mp == 5.0
-    e.w_mp.value = 50.0                               # beyond what the explorer takes: refused with the range
-    assert e.rig.mp == 5.0 and e.w_mp.value == 5.0 and "0 to 10" in e.t0_note.content
+    e.w_mp.value = 5e4           # beyond what the explorer takes (the table's request range): refused with it
+    assert e.rig.mp == 5.0 and e.w_mp.value == 5.0 and "0 to 10000." in e.t0_note.content
     e.w_D.value = 0.001
     assert e.rig.D == 0.001 and e.w_D.precision >= 3

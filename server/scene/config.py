@@ -51,6 +51,9 @@ LINK_COLOR = (40, 90, 200)
 PAYLOAD_COLOR = (235, 150, 20)
 MASS_COLOR = (20, 150, 60)
 HINGE_COLOR = (200, 30, 170)
+#: the markers of the further stations (Rig.stations) by kind: the first point mass's and hinge's colours again
+STATION_COLORS = {"point_mass": MASS_COLOR, "hinge": HINGE_COLOR, "ground_spring": (90, 90, 90),
+                  "band": (240, 190, 30)}
 SLACK_COLOR = np.array(geo.SLACK_COLOR, np.uint8)
 
 #: what the scene animates (the "show" control)

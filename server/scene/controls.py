@@ -13,6 +13,7 @@ import viser
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
+from cablelink.solver.stations import stations_from_list
 
 from .. import scene_geometry as geo
 from .config import DEFAULT_SCENARIO, SHOWS, default_zeta
@@ -20,6 +21,7 @@ from .hints import HINTS
 from .messages import range_for, student_refusal
 from .picker import SHAPER_MODES_DEFAULT
 from .sliders import STATION_PARAMETERS, allowed_ranges, parameter_slider, shown_value, si_value
+from .station_controls import StationControls
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -49,7 +51,8 @@ def rig_from_values(base: Rig, values: Mapping) -> Rig:
 
     The material's scaling is applied once (:func:`~cablelink.server.scene_geometry.material_rig`:
     EI with E, rho with the density only when ``w_consistent``); an unticked point mass is
-    m_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf.
+    m_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf. ``stations`` (the further stations'
+    JSON forms, :meth:`~.station_controls.StationControls.values`), when given, replace the scenario's.
     """
     v = values
     rig = geo.material_rig(base, v["w_material"], 1e9 * float(v["w_E"]), float(v["w_density"]), bool(v["w_consistent"]))
@@ -60,7 +63,8 @@ def rig_from_values(base: Rig, values: Mapping) -> Rig:
     return rig.replace(
         k=float(v["w_k"]), D=float(v["w_D"]), mp=float(v["w_mp"]), Jp=float(v["w_Jp"]), cables=bool(v["w_cables"]),
         T0=float(v["w_T0"]), e=float(v["w_e"]),
-        k_hub=math.inf if v["w_clamped"] else si_value("k_hub", float(v["w_khub"])), J_s=0.0, **located)
+        k_hub=math.inf if v["w_clamped"] else si_value("k_hub", float(v["w_khub"])), J_s=0.0, **located,
+        **({"stations": stations_from_list(v["stations"])} if "stations" in v else {}))
 
 
 def scenario_settings(r: Rig, limits: Mapping) -> dict:
@@ -217,6 +221,9 @@ class Controls:
             self.located_note = gui.add_markdown(
                 "Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the free vibration "
                 "are simulated on the same modes.")
+            self.stations = StationControls(gui, changed=ex.recompute, guarded=self.guarded,
+                                            scale_rig=lambda: ex.base)
+            self.stations.build()
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
                                                 hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")
@@ -283,6 +290,7 @@ class Controls:
             self.handle(name).disabled = following
         self.w_buttons.visible, self.w_buttons_locked.visible = not following, following
         self.w_khub.disabled = following or bool(self.w_clamped.value)
+        self.stations.lock(following)
 
     def _undo_follower_change(self):
         ex = self.ex
@@ -320,8 +328,10 @@ class Controls:
         self.ex.redraw_still()
 
     def values(self) -> dict:
-        """The shared controls' values (what a follower copies)."""
-        return {name: self.handle(name).value for name in self.SHARED}
+        """The shared controls' values (what a follower copies), the further stations' under ``stations``."""
+        out = {name: self.handle(name).value for name in self.SHARED}
+        out["stations"] = self.stations.values()
+        return out
 
     def set_controls(self, values: dict):
         """Set many controls with their callbacks muted, then recompute once."""
@@ -329,8 +339,10 @@ class Controls:
             if "w_scenario" in values and values["w_scenario"] != self.w_scenario.value:
                 self.w_scenario.value = values["w_scenario"]
                 self._load_scenario_base()
+            if "stations" in values:
+                self.stations.set(values["stations"])
             for name, value in values.items():
-                if name == "w_scenario":
+                if name in ("w_scenario", "stations"):
                     continue
                 w = self.handle(name)
                 if name in self.allowed:        # a teacher's grown range: the follower's grows too
@@ -364,6 +376,7 @@ class Controls:
                     self._last_good[name] = float(value)
                 w.value = value
             self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
+            self.stations.set([st.to_dict() for st in r.stations])     # the scenario's further stations
 
     def scale_sliders(self, r: Rig):
         """The station fields' sliders (their ranges in units of L, rho L, EI/L: solver/stations.py) scaled to

@@ -20,6 +20,7 @@ from cablelink.solver.parameters import Rig
 from .. import scene_geometry as geo
 from .config import LIVE_PLOT_ASPECT, N_MODES, PLOT_ASPECT, RUN_PLOT_POINTS, TRACE_HZ, TRACE_POINTS
 from .messages import lesson_frequencies_markdown
+from .sliders import DISPLAY_UNITS
 from .objects import newtons
 
 if TYPE_CHECKING:
@@ -76,6 +77,18 @@ def buckling_note(rig: Rig, answer: dict) -> str:
     return text
 
 
+def station_text(st) -> str:
+    """One further station in words: its kind and its fields in the units its sliders show (a point mass in grams:
+    :data:`~.sliders.DISPLAY_UNITS`)."""
+    parts = []
+    for name, v in st.to_dict().items():
+        if name in ("kind", "s"):
+            continue
+        unit, factor = DISPLAY_UNITS.get((st.kind, name), (st.rule(name).unit, 1.0))
+        parts.append(f"{name} = {'inf' if v is None else format(factor * v, '.3g')}" + (f" {unit}" if unit != "1" else ""))
+    return f"{st.kind.replace('_', ' ')} at s = {st.s:.2f} m ({', '.join(parts)})"
+
+
 def located_text(rig: Rig) -> str:
     """The Located tab's note: the located effects of ``rig`` and where their frequencies and shapes come from."""
     if not rig.has_located_effects:
@@ -85,6 +98,8 @@ def located_text(rig: Rig) -> str:
         parts.append(f"point mass {1e3 * rig.m_s:.1f} g at s = {rig.s_m:.2f} m (green ball)")
     if not math.isinf(rig.k_s):
         parts.append(f"hinge k_s = {rig.k_s:.3g} N m/rad at s = {rig.s_k:.2f} m (magenta joint)")
+    for i, st in enumerate(rig.stations, start=1):
+        parts.append(f"stations[{i}]: {station_text(st)}")
     return ("; ".join(parts) + ". Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the "
             "free vibration are simulated on the same modes.")
 

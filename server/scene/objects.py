@@ -19,7 +19,7 @@ from cablelink.solver.simulation.cables import cables_at, rest_length
 
 from .. import scene_geometry as geo
 from .config import (CABLE_POINTS, HINGE_COLOR, LINK_COLOR, LINK_SEGMENTS, MASS_COLOR, PAYLOAD_COLOR, SLACK_COLOR,
-                     STATUS_HZ)
+                     STATION_COLORS, STATUS_HZ)
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -134,6 +134,9 @@ class SceneObjects:
         #: readings of it that did not change is one cable state throughout (the browser tests' screenshots)
         self.swaps = 0
         self._next_status = 0.0
+        #: one marker per further station of the rig drawn (Rig.stations): (station, handle), replaced whole
+        self.station_markers: list = []
+        self._marked_stations: tuple = ()
 
     def build(self):
         """The scene's objects and the ghost."""
@@ -186,6 +189,30 @@ class SceneObjects:
         send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
         send(self.mass, "visible", rig.m_s > 0)
         send(self.hinge, "visible", not math.isinf(rig.k_s))
+        self._mark_stations(rig)
+
+    def _mark_stations(self, rig: Rig):
+        """A marker per further station (``rig.stations``), made again when they change: a point mass a green
+        ball, a hinge a magenta joint, a spring to ground a grey post, a band a yellow sleeve along its length."""
+        if rig.stations == self._marked_stations:
+            return
+        sc = self.ex.scene
+        for _, handle in self.station_markers:
+            handle.remove()
+        markers = []
+        for i, st in enumerate(rig.stations):
+            path, color = f"/rig/stations/{i}", STATION_COLORS.get(st.kind, (120, 120, 120))
+            if st.kind == "point_mass":
+                handle = sc.add_icosphere(path, radius=0.018, color=color)
+            elif st.kind == "hinge":
+                handle = sc.add_cylinder(path, radius=0.016, height=0.07, color=color)
+            elif st.kind == "band":
+                handle = sc.add_box(path, color=color, dimensions=(max(st.extent - st.s, 0.005), 0.02, 0.02),
+                                    opacity=0.6)
+            else:
+                handle = sc.add_box(path, color=color, dimensions=(0.012, 0.012, 0.06))
+            markers.append((st, handle))
+        self.station_markers, self._marked_stations = markers, rig.stations
 
     def _build_ghost(self):
         """The unshaped run's link and payload: translucent, in their own frame (their own hub angle)."""
@@ -344,6 +371,9 @@ class SceneObjects:
                 self.mass.position = (rig.s_m, float(np.interp(rig.s_m, s, vd)), 0.0)
             if not math.isinf(rig.k_s):
                 self.hinge.position = (rig.s_k, float(np.interp(rig.s_k, s, vd)), 0.0)
+            for st, handle in self.station_markers:      # at its station (a band at its middle) on the link
+                x = 0.5 * (st.s + st.extent)
+                handle.position = (x, float(np.interp(x, s, vd)), 0.0)
             for i, (cable, anchor, T) in enumerate(((self.cable1, a1, T1), (self.cable2, a2, T2))):
                 state, text, color, thickness = cable_look(rig, T, figures.T_max, i + 1)
                 states.append(state)

@@ -342,7 +342,7 @@ class Controls:
             if "stations" in values:
                 self.stations.set(values["stations"])
             for name, value in values.items():
-                if name in ("w_scenario", "stations"):
+                if name in ("w_scenario", "stations", "tap"):     # not a handle's value
                     continue
                 w = self.handle(name)
                 if name in self.allowed:        # a teacher's grown range: the follower's grows too

@@ -126,7 +126,8 @@ class ClientExplorer:
         self.clock.follow_clock(playing, t)
 
     def control_values(self) -> dict:
-        return self.controls.values()
+        """What a follower copies: the shared controls' values and the tap's state (:meth:`~.tap.TapView.shared`)."""
+        return {**self.controls.values(), "tap": self.tap.shared()}
 
     def apply_controls(self, values: dict):
         self.roles.apply_controls(values)

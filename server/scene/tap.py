@@ -33,6 +33,9 @@ TAP_INTRO = ("Tap: the link rings in its first mode from the tip amplitude (View
              "damping set here; each cycle adds a point of its frequency against its amplitude. With T0 > 0 "
              "both cables are taut below the slack amplitude (dotted line) and one goes slack each half cycle "
              "above it: watch the frequency change as the ringing decays through it.")
+#: a follower's note while no tap is shown: the button is the teacher's, the teacher's taps are shown here
+FOLLOWER_NOTE = ("You follow the teacher: the tap is the teacher's. When the teacher taps, the ringing and its "
+                 "backbone appear here too (this browser computes the same rig's run).")
 #: amplitudes [m] at which the averaged cables' curve is drawn (from this fraction of the largest cycle's)
 MODEL_POINTS = 24
 MODEL_FROM = 0.05
@@ -107,6 +110,8 @@ class TapView:
         self.model: tuple = ((), ())    # the averaged cables' (amplitudes [m], frequencies [Hz])
         self.slack_m: float | None = None
         self.shown = -1                 # cycles drawn (-1: none yet)
+        self.following = False          # a follower's button is the teacher's (:meth:`lock`)
+        self._teachers_taps = None      # a follower: the teacher's tap count last taken (a new tap starts again)
 
     def build_gui(self, gui):
         """A folder under "show" (closed, one line, like the shaper picker)."""
@@ -122,7 +127,7 @@ class TapView:
     def tap(self):
         """The button: the free vibration from t = 0, playing, its backbone drawn from its first cycle."""
         ex = self.ex
-        if ex.roles.following:          # a follower's show and clock are the teacher's
+        if self.following:              # a follower's show and clock are the teacher's (its taps: take_teachers)
             return
         with ex.lock:
             self.active, self.run, self.shown = True, None, -1
@@ -135,6 +140,41 @@ class TapView:
         else:
             ex.recompute()
         ex.share_if_teacher()
+        if ex.is_teacher():             # the followers' clocks from 0 too
+            ex.hub.share_clock(ex)
+
+    # ------------------------------------------------------------------ a follower's tap: the teacher's
+    def shared(self) -> dict:
+        """What a follower takes of this browser's tap (:meth:`take_teachers`): a tap animated, taps given."""
+        return {"active": self.active, "taps": self.taps}
+
+    def lock(self, following: bool):
+        """A follower's button locked (the tap is the teacher's), the page saying so; unlocked when exploring."""
+        self.following = following
+        self.w_tap.disabled = following
+        if not self.active:
+            self.ex.send(self.note, "content", self._idle_note())
+
+    def take_teachers(self, state: dict | None):
+        """A follower: the teacher's tap shown (its backbone from this browser's own run of the same rig, the
+        clock the teacher's), before the teacher's controls are applied; the teacher's tap ended, this one too."""
+        if not state:
+            return
+        ex = self.ex
+        with ex.lock:
+            new_tap = state["active"] and (not self.active or state["taps"] != self._teachers_taps)
+            if new_tap:
+                self.active, self.run, self.shown = True, None, -1
+            ended = not state["active"] and self.active
+            if ended:
+                self.active, self.run, self.points = False, None, None
+            self._teachers_taps = state["taps"]
+        if ended:
+            ex.send(self.fig, "visible", False)
+            ex.send(self.note, "content", self._idle_note())
+
+    def _idle_note(self) -> str:
+        return FOLLOWER_NOTE if self.following else TAP_INTRO
 
     def run_changed(self):
         """After a recompute: the backbone of the run now animated (a new rig tapped again), or none."""
@@ -146,7 +186,7 @@ class TapView:
             with ex.lock:
                 self.active, self.run, self.points = False, None, None
             ex.send(self.fig, "visible", False)
-            ex.send(self.note, "content", TAP_INTRO if run is not None or ex.clock.sim_refusal is None
+            ex.send(self.note, "content", self._idle_note() if run is not None or ex.clock.sim_refusal is None
                     else f"**Not tapped**: {ex.clock.sim_refusal}")
             return
         if run is self.run:

@@ -459,6 +459,7 @@ class TeacherRole:
         if self.following:
             self.followed_values = controls.values()
         controls.lock_for_follower(self.following)
+        ex.tap.lock(self.following)
         self._remember_role()
         hub = ex.hub
         if self.following and self.leading:
@@ -479,4 +480,5 @@ class TeacherRole:
         if not self.following or self.ex.closed:
             return
         self.followed_values = dict(values)
+        self.ex.tap.take_teachers(values.get("tap"))      # before the recompute that computes its run
         self.ex.controls.set_controls(values)

@@ -13,6 +13,8 @@ import types
 import pytest
 from waiting import wait_until
 
+from cablelink.server.scene.tap import TAP_INTRO
+
 
 @pytest.fixture
 def explorer(viser_server):
@@ -70,6 +72,37 @@ def test_another_show_ends_the_tap_and_a_follower_cannot_tap(explorer):
     wait_until("the mode shown, the tap ended", lambda: (e.tap.active, e._recomputing), lambda s: s == (False, False))
     assert not e.tap.fig.visible and e.tap.points is None
     taps = e.tap.taps
-    e.roles.following = True
+    e.w_follow.value = True                  # following (no teacher yet): the button is the teacher's, said so
+    assert e.tap.w_tap.disabled and "the tap is the teacher's" in e.tap.note.content
     e.tap.tap()
     assert e.tap.taps == taps and e.w_show.value == "mode 1"
+    e.w_follow.value = False
+    assert not e.tap.w_tap.disabled and e.tap.note.content == TAP_INTRO
+
+
+def test_a_follower_sees_the_teachers_tap_and_its_backbone(explorer, viser_server):
+    from test_scene_logic import _explorer
+    teacher = explorer
+    server, follower = _explorer()
+    try:
+        follower.w_follow.value = True
+        points = tapped(teacher)
+        follower.roles.apply_controls(teacher.control_values())      # what the hub sends a follower
+        wait_until("the follower's backbone", lambda: (follower.run_show, follower.tap.points is not None,
+                                                        follower._recomputing), lambda s: s == ("free vibration", True, False))
+        assert follower.tap.active and follower.tap.run is not teacher.tap.run        # its own run of the same rig
+        got = follower.tap.points
+        assert len(got["t_s"]) == len(points["t_s"])
+        assert got["frequency_hz"] == pytest.approx(points["frequency_hz"], rel=1e-9)
+        follower.draw(points["t_s"][2] + 1e-6, force_status=True)          # the teacher's clock, three cycles on
+        assert follower.tap.shown == 3 and follower.tap.fig.visible
+        teacher.w_show.value = "mode 1"                                    # the teacher's tap ended: the follower's
+        wait_until("the teacher's tap ended", lambda: (teacher.tap.active, teacher._recomputing),
+                   lambda s: s == (False, False))
+        follower.roles.apply_controls(teacher.control_values())
+        wait_until("the follower's tap ended", lambda: (follower.tap.active, follower._recomputing),
+                   lambda s: s == (False, False))
+        assert not follower.tap.fig.visible and "the tap is the teacher's" in follower.tap.note.content
+    finally:
+        follower.closed = True
+        server.stop()

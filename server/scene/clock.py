@@ -140,10 +140,34 @@ class AnimationClock:
         self.sim_refusal: str | None = None   # the simulator's message when it cannot run this rig
         self.run_show: str | None = None      # the show of the run animated now
 
+    # ------------------------------------------------------------------ what the other parts read
+    def time(self) -> float:
+        """The clock's time [s]."""
+        return self.t
+
+    def is_playing(self) -> bool:
+        return self.playing
+
+    def current_run(self):
+        """The run animated now (None: a mode shape, or a refused run)."""
+        return self.run
+
+    def current_key(self):
+        """The key of the run animated now (what it was simulated for)."""
+        return self.run_key
+
+    def refusal(self) -> str | None:
+        """The simulator's message when it cannot run this rig, else None."""
+        return self.sim_refusal
+
+    def forget_run(self):
+        """The next :meth:`prepare_animation` simulates its run again."""
+        with self.ex.lock:
+            self.run_key = None
+
     def set_playing(self, playing: bool):
         self.playing = bool(playing)
-        label = "pause" if self.playing else "play"
-        self.ex.send(self.ex.controls.w_buttons, "options", (label, "step", "reset all"))
+        self.ex.controls.show_playing(self.playing)
 
     def _mode_frequency(self) -> float | None:
         """The shown mode's frequency [Hz], None while a run is shown (or nothing computed yet)."""
@@ -155,7 +179,7 @@ class AnimationClock:
 
     def time_rate(self) -> float:
         """Simulated seconds per real second: slow motion (shown in the status; :func:`animation_rate`)."""
-        return animation_rate(float(self.ex.controls.w_speed.value), self._mode_frequency())
+        return animation_rate(self.ex.controls.speed(), self._mode_frequency())
 
     def run_end(self) -> float | None:
         """The time box's end [s]: the run's last frame, or a shown mode's :func:`mode_span`."""
@@ -176,10 +200,7 @@ class AnimationClock:
 
     def send_scrub(self, t: float):
         """The time box at the clock's time (playing or paused: one clock)."""
-        scrub = self.ex.controls.w_scrub
-        v = self._shown_time(t)
-        if abs(float(scrub.value) - v) > 1e-9:
-            scrub.value = v
+        self.ex.controls.show_time(self._shown_time(t))
 
     def set_time(self, t: float):
         with self.ex.lock:
@@ -215,7 +236,7 @@ class AnimationClock:
 
     def shown_mode(self) -> int:
         shapes = self.ex.shapes
-        return shown_mode(self.ex.controls.w_show.value, len(shapes.omega) if shapes is not None else None)
+        return shown_mode(self.ex.controls.show(), len(shapes.omega) if shapes is not None else None)
 
     def shown_frequency(self) -> float:
         return float(self.ex.shapes.frequencies_hz[self.shown_mode()])
@@ -227,7 +248,7 @@ class AnimationClock:
         s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
         if run is not None and run.frame_t.size:
             return run_state(run, shapes, t, s)
-        return mode_state(rig, shapes, self.shown_mode(), 1e-3 * float(ex.controls.w_amp.value), t, s)
+        return mode_state(rig, shapes, self.shown_mode(), ex.controls.amplitude_m(), t, s)
 
     def animate(self, run):
         """``run`` as the animated one (the shaper's shaped run), the clock kept within it (the caller shows it:
@@ -246,9 +267,9 @@ class AnimationClock:
         ex = self.ex
         controls = ex.controls
         rig = ex.rig
-        zeta = float(controls.w_zeta.value)
-        show = controls.w_show.value
-        request = run_request(show, rig, ex.scenario, zeta, 1e-3 * float(controls.w_amp.value))
+        zeta = controls.zeta()
+        show = controls.show()
+        request = run_request(show, rig, ex.scenario, zeta, controls.amplitude_m())
         if request is not None:
             key, opts = request
             if key != self.run_key:
@@ -258,8 +279,7 @@ class AnimationClock:
                 except ParameterError as err:       # the simulator's own message, shown
                     self._refuse(key, student_refusal(err.name, err.reason, rig).markdown(ex.api_url()))
                     if rig.has_located_effects:      # the simulator's whole message beside the controls
-                        ex.send(controls.located_note, "content",
-                                located_text(rig) + f"\n\n**simulator**: {err.name}: {err.reason}")
+                        controls.say("m_s", located_text(rig) + f"\n\n**simulator**: {err.name}: {err.reason}")
                     return
                 except Exception as err:            # shown, never a crash of the page
                     self._refuse(key, f"**Not shown: the {show}.** The simulation failed "
@@ -281,9 +301,9 @@ class AnimationClock:
                 self.run, self.run_key, self.sim_refusal = None, None, None
             self._set_mode_clock()
         figures = ex.figures
-        ex.send(figures.legend, "visible", bool(rig.cables))
+        figures.show_legend(bool(rig.cables))
         if self.run is None and ex.shapes is not None:
-            amp = 1e-3 * float(controls.w_amp.value)
+            amp = controls.amplitude_m()
             figures.set_tension_scale(max(max(cable_tensions(rig, amp)), max(cable_tensions(rig, -amp)), 1e-3))
 
     def _set_mode_clock(self):
@@ -291,8 +311,6 @@ class AnimationClock:
         ex = self.ex
         if ex.shapes is not None:
             end = mode_span(self.shown_frequency())
-            scrub = ex.controls.w_scrub
-            if abs(float(scrub.max) - end) > 1e-9:
-                scrub.max = end
+            ex.controls.show_time(end=end)
             with ex.lock:
                 self.t = kept_time(self.wrap(self.t), end)

@@ -149,6 +149,10 @@ class Controls:
         #: what a typed value of each ranged control may be, read from the table of rules when the explorer opens
         self.allowed = allowed_ranges()
 
+    def is_applying(self) -> bool:
+        """A bulk change of the controls is under way (their callbacks muted: one recompute at its end)."""
+        return self.applying
+
     @contextmanager
     def muted(self):
         """The controls' callbacks do nothing meanwhile (a bulk change: one recompute at its end, by the caller)."""
@@ -257,7 +261,7 @@ class Controls:
         self.w_show.on_update(guard(lambda _e: self._show_changed()))
         self.w_buttons.on_click(guard(lambda e: self.press(e.target.value)))
         self.w_views.on_click(lambda e: ex.objects.frame_view({"top view": "top", "oblique view": "oblique"}
-                                                              .get(e.target.value, ex.objects.view)))
+                                                              .get(e.target.value, ex.objects.current_view())))
         self.w_scrub.on_update(guard(lambda e: self._scrubbed(e)))
         self.w_compare.on_update(guard(lambda _e: self._compare_changed()))
         self.w_mag.on_update(guard(lambda e: self._ranged_changed(e, then=self._view_changed)))
@@ -265,6 +269,65 @@ class Controls:
         self.w_speed.on_update(guard(lambda e: self._ranged_changed(e, then=ex.share_if_teacher)))
         self.w_amp.on_update(guard(lambda e: self._ranged_changed(e, then=self._amp_changed)))
         self._last_good = {name: self.handle(name).value for name in self.allowed}
+
+    # ------------------------------------------------------------------ what the other parts read and set
+    # (the parts never touch these handles themselves: each asks here)
+    def show(self) -> str:
+        """What the scene animates (the "show" control)."""
+        return str(self.w_show.value)
+
+    def choose_show(self, show: str):
+        """The "show" control set to ``show`` (its callback recomputes, as a student's choice does)."""
+        self.w_show.value = show
+
+    def speed(self) -> float:
+        """The animation's speed control."""
+        return float(self.w_speed.value)
+
+    def zeta(self) -> float:
+        """The damping ratio of the simulated runs."""
+        return float(self.w_zeta.value)
+
+    def amplitude_m(self) -> float:
+        """The free vibration's and the mode shapes' tip amplitude [m] (the control shows mm)."""
+        return 1e-3 * float(self.w_amp.value)
+
+    def comparing(self) -> bool:
+        """"compare with the previous rig" ticked."""
+        return bool(self.w_compare.value)
+
+    def magnification_choice(self) -> float | None:
+        """The manual magnification, or None when the automatic one is ticked; the manual box locked meanwhile
+        (and while following)."""
+        automatic = bool(self.w_auto_mag.value)
+        self.w_mag.disabled = automatic or self.ex.is_following()
+        return None if automatic else float(self.w_mag.value)
+
+    def show_playing(self, playing: bool):
+        """The animation buttons' first label: "pause" while playing, "play" while paused."""
+        self.ex.send(self.w_buttons, "options", ("pause" if playing else "play", "step", "reset all"))
+
+    def show_time(self, t: float | None = None, end: float | None = None):
+        """The time box at ``t`` and (or) its range's end ``end`` [s] (each sent only when it changed)."""
+        scrub = self.w_scrub
+        if end is not None and abs(float(scrub.max) - end) > 1e-9:
+            scrub.max = end
+        if t is not None and abs(float(scrub.value) - t) > 1e-9:
+            scrub.value = t
+
+    def say(self, name: str, text: str):
+        """``text`` in the note beside the controls of the parameter ``name`` (:func:`note_for`)."""
+        self.ex.send(self.note_for(name), "content", text)
+
+    def lock_hub_spring(self):
+        """The hub spring's slider locked when the hub is clamped or this browser follows."""
+        self.w_khub.disabled = bool(self.w_clamped.value) or self.ex.is_following()
+
+    def show_rig_notes(self, t0_text: str, located: str):
+        """A computed rig's notes: under T0, the Located tab's, the Rig tab's cleared."""
+        self.ex.send(self.t0_note, "content", t0_text)
+        self.ex.send(self.rig_note, "content", "")
+        self.ex.send(self.located_note, "content", located)
 
     def handle(self, name: str):
         """The handle of the control ``name`` (``w_k``, ``w_shaper``, ...)."""
@@ -278,7 +341,7 @@ class Controls:
         """``callback`` for a control event, unless it is a following browser's own change: that is undone (the
         teacher's value back) and said; the server's own updates (``event.client`` None) pass."""
         def run(event):
-            if self.ex.roles.following and event.client is not None and not self.applying:
+            if self.ex.is_following() and event.client is not None and not self.applying:
                 self._undo_follower_change()
                 return
             callback(event)
@@ -289,17 +352,17 @@ class Controls:
         for name in self.SHARED + FOLLOWER_LOCKED:
             self.handle(name).disabled = following
         self.w_buttons.visible, self.w_buttons_locked.visible = not following, following
-        self.w_khub.disabled = following or bool(self.w_clamped.value)
+        self.lock_hub_spring()
         self.stations.lock(following)
 
     def _undo_follower_change(self):
         ex = self.ex
         hub = ex.hub
         teacher = hub.teacher if hub is not None else None
-        values = teacher.control_values() if teacher is not None and teacher is not ex else ex.roles.followed_values
+        values = teacher.control_values() if teacher is not None and teacher is not ex else ex.roles.followed()
         if values:
             self.set_controls(dict(values))
-        ex.clock.send_scrub(ex.clock.t)
+        ex.clock.send_scrub(ex.clock.time())
         ex.notify("You follow the teacher", "Your controls are locked while you follow: press "
                   "\"explore on my own\" to change them.", color="yellow")
 
@@ -401,7 +464,7 @@ class Controls:
         try:
             sc = self._load_scenario_base()
         except ParameterError as err:
-            self.ex.figures.status.content = f"**scenario**: {err.reason}"
+            self.ex.figures.say_status(f"**scenario**: {err.reason}")
             return
         self.show_scenario(sc.rig)
         self.w_zeta.value = default_zeta(sc.name)
@@ -429,11 +492,11 @@ class Controls:
         clock = ex.clock
         if which in ("pause", "play"):
             clock.set_playing(which == "play")
-            if not clock.playing:
-                ex.draw(clock.t, force_status=True)
+            if not clock.is_playing():
+                ex.draw(clock.time(), force_status=True)
         elif which == "step":
             clock.step()
-            ex.draw(clock.t, force_status=True)
+            ex.draw(clock.time(), force_status=True)
         elif which == "reset all":
             self.reset_all()
             return
@@ -443,7 +506,7 @@ class Controls:
     def reset_all(self):
         """Every control to the default scenario and view, the animation playing from 0, the camera framed."""
         ex = self.ex
-        if ex.roles.following:
+        if ex.is_following():
             return
         sc = load_scenario(DEFAULT_SCENARIO, allow_path=False)
         with self.muted():
@@ -487,4 +550,4 @@ class Controls:
                 if other is not note:
                     ex.send(other, "content", "")
             ex.send(note, "content", message)
-            ex.send(ex.figures.status, "content", f"{message} (see the control)")
+            ex.figures.say_status(f"{message} (see the control)")

@@ -9,7 +9,8 @@ parts (each in the module beside this one, each owning its state and its viser h
 - ``objects`` (:class:`~.objects.SceneObjects`): the 3D scene, its ghost, the camera's framing;
 - ``tap`` (:class:`~.tap.TapView`): the tap the rig button and the backbone drawn as the link decays.
 
-The parts talk through the explorer (``self.ex.clock.t``) and their methods, never through shared attributes;
+The parts talk through the explorer (``self.ex.is_following()``) and their methods (``self.ex.clock.time()``,
+``self.ex.controls.show()``), never through a sibling's attributes or handles;
 the explorer's flat names (``explorer.t``, ``explorer.w_k``) are views of its parts' state (:class:`~.handles.PartView`),
 the interface the hub, the tests and the other modules read.
 """
@@ -88,6 +89,10 @@ class ClientExplorer:
         """This browser leads the class."""
         return self.hub is not None and self.hub.teacher is self
 
+    def is_following(self) -> bool:
+        """This browser follows the teacher (its shared controls and clock are the teacher's)."""
+        return self.roles.following
+
     def share_if_teacher(self):
         if self.is_teacher():
             self.hub.share(self)
@@ -102,8 +107,8 @@ class ClientExplorer:
 
     def redraw_still(self):
         """A paused scene drawn again (a playing one is drawn by the next tick)."""
-        if not self.clock.playing:
-            self.draw(self.clock.t, force_status=True)
+        if not self.clock.is_playing():
+            self.draw(self.clock.time(), force_status=True)
 
     def notify(self, title: str, body: str, color: str = "blue"):
         try:
@@ -182,14 +187,14 @@ class ClientExplorer:
 
     def _recompute_once(self):
         controls, figures, objects = self.controls, self.figures, self.objects
-        if controls.applying:       # a bulk copy of the teacher's settings: one recompute at its end
+        if controls.is_applying():  # a bulk copy of the teacher's settings: one recompute at its end
             return
         t_start = time.perf_counter()
         with self.lock:
             self.generation += 1
             self.recomputes += 1
             gen = self.generation
-        controls.w_khub.disabled = bool(controls.w_clamped.value) or self.roles.following
+        controls.lock_hub_spring()
         try:
             chosen = controls.rig()
             rig = without_inert_cables(chosen)      # k = 0 or D = 0: the rig without cables, and a hint
@@ -213,9 +218,7 @@ class ClientExplorer:
             self.rig, self.shapes, self.shapes_from_fe = rig, shapes, from_fe
         with self.client.atomic():
             figures.show_rig(rig, answer, fig)
-            self.send(controls.t0_note, "content", t0_text)
-            self.send(controls.rig_note, "content", "")
-            self.send(controls.located_note, "content", located_text(rig))
+            controls.show_rig_notes(t0_text, located_text(rig))
             objects.update_static(rig)
         self.last_plot_ms = 1e3 * (time.perf_counter() - t_start)     # control change -> plots sent
         self.share_if_teacher()

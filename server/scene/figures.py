@@ -216,7 +216,7 @@ class Figures:
         if not (force or now >= self._next_trace):
             return
         self._next_trace = now + 1.0 / TRACE_HZ
-        running = self.ex.clock.run is not None
+        running = self.ex.clock.current_run() is not None
         last = float(self.trace_t[-1])
         if not running and (t < last - 1e-9 or t > last + 2.0):   # a new show, a scrub back, a jump
             self.reset_trace(t)
@@ -230,7 +230,7 @@ class Figures:
 
     def send_live(self, t: float):
         """The live plot: the run's series (or the rolling trace) and the 'now' line at t (a step of its scale)."""
-        if self.ex.clock.run is not None and self._run_plot is not None:
+        if self.ex.clock.current_run() is not None and self._run_plot is not None:
             x, tip, T1, T2 = self._run_plot
         else:
             x, tip, T1, T2 = self.trace_t, self.trace[0], self.trace[1], self.trace[2]
@@ -238,17 +238,30 @@ class Figures:
 
     def show_run(self, run):
         """A new run as the animated one: the time slider's range, the live plot's series, the tension scale."""
-        self.ex.controls.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
+        self.ex.controls.show_time(end=float(run.frame_t[-1]) if run.frame_t.size else 1.0)
         self._run_plot = run_plot_series(run.result)
         self.set_tension_scale(max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)),
                                    1e-3))
         self.send_live(0.0)
 
+    def tension_scale(self) -> float:
+        """The top of the cables' colour scale [N]."""
+        return self.T_max
+
+    def say_status(self, text: str):
+        """``text`` as the status line (a refusal, a scenario that cannot be read)."""
+        self.ex.send(self.status, "content", text)
+
+    def show_legend(self, cables: bool):
+        """The tension legend shown with the cables."""
+        self.ex.send(self.legend, "visible", bool(cables))
+
     def send_status(self, t: float, tip: float, T1: float, T2: float, states):
         ex = self.ex
         clock, objects = ex.clock, ex.objects
-        text = status_text(t, tip, (T1, T2), states, rate=clock.time_rate(), playing=clock.playing,
-                           magnification=objects.magnification, refusal=clock.sim_refusal,
-                           show=ex.controls.w_show.value,
-                           warning=geo.deflection_warning(objects.max_deflection, ex.rig.L))
+        magnification, max_deflection = objects.drawn_scale()
+        text = status_text(t, tip, (T1, T2), states, rate=clock.time_rate(), playing=clock.is_playing(),
+                           magnification=magnification, refusal=clock.refusal(),
+                           show=ex.controls.show(),
+                           warning=geo.deflection_warning(max_deflection, ex.rig.L))
         ex.send(self.status, "content", text)

@@ -234,9 +234,10 @@ class SceneObjects:
         """The translucent run drawn beside the main one: the shaper's unshaped run, else (compare ticked) the
         previous rig's run of the same show, else None."""
         ex = self.ex
-        if ex.picker.ghost_run is not None:
-            return ex.picker.ghost_run
-        if ex.controls.w_compare.value and self.compare_run is not None and ex.clock.run is not None:
+        shaper_ghost = ex.picker.ghost()
+        if shaper_ghost is not None:
+            return shaper_ghost
+        if ex.controls.comparing() and self.compare_run is not None and ex.clock.current_run() is not None:
             return self.compare_run
         return None
 
@@ -265,7 +266,7 @@ class SceneObjects:
     def update_compare_ghost(self):
         """The ghost's visibility and label for the compare toggle (the shaper's ghost has precedence)."""
         ex = self.ex
-        if ex.picker.ghost_run is not None:
+        if ex.picker.ghost() is not None:
             return
         ghost = self.ghost()
         with ex.client.atomic():
@@ -284,26 +285,33 @@ class SceneObjects:
         """The drawn factor (automatic: the largest drawn deflection 15 % of L) and the real deflection."""
         ex = self.ex
         controls = ex.controls
-        rig, run, shapes = ex.rig, ex.clock.run, ex.shapes
+        rig, run, shapes = ex.rig, ex.clock.current_run(), ex.shapes
         if run is not None and run.frame_v.size:
             vmax = max(float(np.max(np.abs(run.frame_v))), self._ghost_max_deflection())
         elif shapes is not None:
             s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
             psi = shapes(s)[ex.clock.shown_mode()]
-            vmax = shape_peak_deflection(psi, 1e-3 * float(controls.w_amp.value))
+            vmax = shape_peak_deflection(psi, controls.amplitude_m())
         else:
             vmax = 0.0
         self.max_deflection = vmax
-        self.magnification = (geo.auto_magnification(vmax, rig.L) if controls.w_auto_mag.value
-                              else float(controls.w_mag.value))
-        controls.w_mag.disabled = bool(controls.w_auto_mag.value) or ex.roles.following
-        ex.send(self.mag_label, "text", magnification_text(self.magnification, bool(controls.w_auto_mag.value)))
+        manual = controls.magnification_choice()
+        self.magnification = geo.auto_magnification(vmax, rig.L) if manual is None else manual
+        ex.send(self.mag_label, "text", magnification_text(self.magnification, manual is None))
+
+    def drawn_scale(self) -> tuple[float, float]:
+        """(the drawn magnification, the largest real deflection shown [m])."""
+        return self.magnification, self.max_deflection
+
+    def current_view(self) -> str:
+        """The camera's view: "top" or "oblique"."""
+        return self.view
 
     def _theta_max(self) -> float:
-        run = self.ex.clock.run
+        run = self.ex.clock.current_run()
         if run is not None and run.frame_theta.size:
             return float(np.max(np.abs(run.frame_theta)))
-        return math.pi / 2 if self.ex.controls.w_show.value == "manoeuvre" else 0.0
+        return math.pi / 2 if self.ex.controls.show() == "manoeuvre" else 0.0
 
     def frame_view(self, view: str | None = None):
         """Frame the camera on the rig's swept area, from above ("top") or obliquely.
@@ -375,7 +383,7 @@ class SceneObjects:
                 x = 0.5 * (st.s + st.extent)
                 handle.position = (x, float(np.interp(x, s, vd)), 0.0)
             for i, (cable, anchor, T) in enumerate(((self.cable1, a1, T1), (self.cable2, a2, T2))):
-                state, text, color, thickness = cable_look(rig, T, figures.T_max, i + 1)
+                state, text, color, thickness = cable_look(rig, T, figures.tension_scale(), i + 1)
                 states.append(state)
                 texts.append(text)
                 send(cable, "visible", bool(rig.cables))

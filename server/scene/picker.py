@@ -176,6 +176,10 @@ class ShaperPicker:
         self._pending = False           # ... and once more with the latest controls
         self.shapings = 0               # shaping computations actually run (a flood of events coalesced)
 
+    def ghost(self):
+        """The unshaped run drawn translucent beside the shaped one, or None."""
+        return self.ghost_run
+
     def build_gui(self, gui):
         """A folder under "show" (closed, one line; a sixth tab would wrap the tab bar onto two lines)."""
         H = HINTS
@@ -199,7 +203,7 @@ class ShaperPicker:
     def _shaper_changed(self):
         ex = self.ex
         ex.send(self.w_shaper_tol, "visible", self.w_shaper.value == "EI")
-        if ex.controls.applying:        # a bulk copy of the teacher's settings: its recompute asks for shaping
+        if ex.controls.is_applying():        # a bulk copy of the teacher's settings: its recompute asks for shaping
             return
         ex.share_if_teacher()
         self.request()
@@ -245,9 +249,9 @@ class ShaperPicker:
         clock = ex.clock
         with ex.lock:
             pair, self.shaped, self.shaped_key, self.ghost_run = self.shaped, None, None, None
-            was_shown = pair is not None and clock.run is pair.shaped
+            was_shown = pair is not None and clock.current_run() is pair.shaped
             if was_shown:
-                clock.run_key = None        # the explorer's own unshaped run is simulated again
+                clock.forget_run()          # the explorer's own unshaped run is simulated again
         with ex.client.atomic():
             ex.objects.hide_ghost()
             ex.send(self.residual_md, "visible", False)
@@ -263,7 +267,7 @@ class ShaperPicker:
         clock = ex.clock
         with ex.lock:
             self.shapings += 1
-            run_key = clock.run_key
+            run_key = clock.current_key()
         label = self.w_shaper.value
         plan = shaping_plan(label, run_key, self.w_shaper_modes.value, self.w_shaper_tol.value)
         if plan.kind is None:
@@ -281,9 +285,9 @@ class ShaperPicker:
                 self._unshape(shaping_refusal(err))
                 return
         with ex.lock:
-            if ex.closed or clock.run_key != run_key:      # a newer rig: its recompute asks again
+            if ex.closed or clock.current_key() != run_key:      # a newer rig: its recompute asks again
                 return
-            installed = clock.run is pair.shaped
+            installed = clock.current_run() is pair.shaped
             self.shaped, self.shaped_key, self.ghost_run = pair, key, pair.unshaped
             if not installed:
                 clock.animate(pair.shaped)
@@ -296,8 +300,8 @@ class ShaperPicker:
                     geo.shaping_residual_markdown(pair.shaper, pair.residual, pair.time_penalty_s))
             ex.send(self.residual_md, "visible", True)
         self._message(shaping_note(label, modes, "shown"), error=False)
-        if not clock.playing:
-            ex.draw(clock.t, force_status=True)
+        if not clock.is_playing():
+            ex.draw(clock.time(), force_status=True)
         with ex.lock:
             if self._pending:               # newer controls wait: the curve is for them
                 return

@@ -135,8 +135,8 @@ class TapView:
         ex.clock.set_time(0.0)
         ex.clock.set_playing(True)
         controls = ex.controls
-        if controls.w_show.value != TAP_SHOW:
-            controls.w_show.value = TAP_SHOW        # its callback recomputes: the run simulated, then run_changed
+        if controls.show() != TAP_SHOW:
+            controls.choose_show(TAP_SHOW)          # its callback recomputes: the run simulated, then run_changed
         else:
             ex.recompute()
         ex.share_if_teacher()
@@ -179,15 +179,15 @@ class TapView:
     def run_changed(self):
         """After a recompute: the backbone of the run now animated (a new rig tapped again), or none."""
         ex = self.ex
-        run = ex.clock.run
+        run = ex.clock.current_run()
         if not self.active:
             return
-        if ex.controls.w_show.value != TAP_SHOW or run is None:
+        if ex.controls.show() != TAP_SHOW or run is None:
             with ex.lock:
                 self.active, self.run, self.points = False, None, None
             ex.send(self.fig, "visible", False)
-            ex.send(self.note, "content", self._idle_note() if run is not None or ex.clock.sim_refusal is None
-                    else f"**Not tapped**: {ex.clock.sim_refusal}")
+            ex.send(self.note, "content", self._idle_note() if run is not None or ex.clock.refusal() is None
+                    else f"**Not tapped**: {ex.clock.refusal()}")
             return
         if run is self.run:
             return
@@ -206,7 +206,7 @@ class TapView:
             return
         with ex.lock:
             self.run, self.points, self.model, self.slack_m, self.shown = run, points, model, slack, -1
-        self.follow(ex.clock.t)
+        self.follow(ex.clock.time())
 
     def follow(self, t: float):
         """At clock time t: the cycles that have ended by then drawn (a new one: the figure and note sent)."""
@@ -218,7 +218,8 @@ class TapView:
             return
         self.shown = n
         ex = self.ex
-        cables = bool(ex.clock.run.result.rig.cables) if ex.clock.run is not None else True
+        run = ex.clock.current_run()
+        cables = bool(run.result.rig.cables) if run is not None else True
         with ex.client.atomic():
             self.fig.figure = backbone_figure(points, n, self.model, self.slack_m)
             ex.send(self.fig, "visible", True)

@@ -319,6 +319,10 @@ class TeacherRole:
         self.followed_values: dict = {}       # the teacher's settings last copied (a follower's change undone to them)
 
     # ------------------------------------------------------------------ the panel's handles, built in its order
+    def followed(self) -> dict:
+        """The teacher's settings last copied (a follower's own change is undone to them)."""
+        return self.followed_values
+
     def build_badge(self, gui):
         """The badge of a following browser and its "explore on my own" switch (the panel's top)."""
         self.badge = gui.add_html("", visible=False)

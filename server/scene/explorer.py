@@ -91,7 +91,7 @@ class ClientExplorer:
 
     def is_following(self) -> bool:
         """This browser follows the teacher (its shared controls and clock are the teacher's)."""
-        return self.roles.following
+        return self.roles.is_following()
 
     def share_if_teacher(self):
         if self.is_teacher():

@@ -319,6 +319,9 @@ class TeacherRole:
         self.followed_values: dict = {}       # the teacher's settings last copied (a follower's change undone to them)
 
     # ------------------------------------------------------------------ the panel's handles, built in its order
+    def is_following(self) -> bool:
+        return self.following
+
     def followed(self) -> dict:
         """The teacher's settings last copied (a follower's own change is undone to them)."""
         return self.followed_values

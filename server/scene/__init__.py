@@ -32,6 +32,8 @@ The modules, one object each (pure geometry is :mod:`cablelink.server.scene_geom
   state and handles; the parts talk through the explorer's methods), the rig shown and its coalesced recompute;
 - :mod:`.handles`: what the parts share: the record of what was sent to each handle, the explorer's flat names;
 - :mod:`.controls`: :class:`~.controls.Controls`, the panel, the inputs and their callbacks, the rig they describe;
+- :mod:`.sliders`: the sliders' ranges, steps, scales and the typed-value limits, read from the table of rules;
+- :mod:`.station_controls`: :class:`~.station_controls.StationControls`, the Located tab's further stations;
 - :mod:`.teacher`: teacher mode, the server's side (:class:`~.teacher.TeacherHub`) and one browser's
   (:class:`~.teacher.TeacherRole`: leading, following, the badge, the Class tab);
 - :mod:`.clock`: :class:`~.clock.AnimationClock`, play, pause, the time, the run animated, the state drawn at a time;

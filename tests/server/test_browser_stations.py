@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from browser_support import open_explorer
+from browser_support import open_explorer, solver_freqs
 from waiting import wait_until
 
 from cablelink.server.scene.config import RUN_DURATION_S
 from cablelink.solver.fe_transient import fe_simulate
 from cablelink.solver.simulation import scenario_settings
 from cablelink.solver.scenario import load_scenario
+from cablelink.solver.stations import PointMass
 
 pytestmark = pytest.mark.browser
 
@@ -54,6 +55,34 @@ def test_manoeuvre_with_a_10_g_point_mass_at_half_the_link_is_animated(servers, 
         wait_until("the drawn tip to move by more than 1 mm while playing", drawn_tip_spread, lambda d: d > 1e-3,
                    every=0.1)
         assert e.mass.visible
+        assert pg.errors == [], pg.errors
+    finally:
+        pg.page.close()
+
+
+def test_a_station_added_from_the_page_changes_the_frequencies_and_is_removed(servers, browser):
+    """The Located tab's "add a station": a folder of the kind's sliders in the page, the plot the solver's for
+    the rig with the station (the FE check of the same is tests/server/test_scene_stations.py), removed again."""
+    pg, e = open_explorer(servers, browser, (1280, 720))
+    try:
+        pg.close_notifications()
+        pg.tab("Located")
+        assert e.controls.stations.w_station_kind.value == "point_mass"
+        pg.button("add the station")
+        wait_until("the station's folder", lambda: len(e.controls.stations.entries), lambda n: n == 1)
+        pg.wait_text(r"stations\[1\]: point mass")
+        entry = e.controls.stations.entries[0]
+        sliders = {name: handle for name, (handle, _) in entry.sliders.items()}
+        sliders["J"].value, sliders["s"].value, sliders["m"].value = 0.0, 0.42, 5.0        # 5 g at 0.42 m
+        wait_until("the rig with the station", lambda: (e.rig.stations, e._recomputing),
+                   lambda s: s[0] == (PointMass(s=pytest.approx(0.42), m=pytest.approx(0.005), J=0.0),) and not s[1])
+        pg.wait_plot(solver_freqs(stations=[PointMass(s=float(sliders["s"].value), m=1e-3 * float(sliders["m"].value))]))
+        assert len(e.objects.station_markers) == 1
+        pg.wait_text(r"stations\[1\]: point mass at s = 0\.42 m \(m = 5 g")
+        pg.button("remove this station")
+        wait_until("the station removed", lambda: (e.rig.stations, e._recomputing), lambda s: s == ((), False))
+        pg.wait_plot(solver_freqs())
+        assert e.objects.station_markers == [] and "stations[1]" not in pg.text()
         assert pg.errors == [], pg.errors
     finally:
         pg.page.close()

@@ -10,16 +10,18 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from cablelink.solver.parameter_table import RULES
 from cablelink.solver.parameters import MATERIALS, ParameterError, Rig
 from cablelink.solver.scenario import load_scenario, scenario_names
 from cablelink.solver.shaping import DEFAULT_EI_TOLERANCE
+from cablelink.solver.stations import stations_from_list
 
 from .. import scene_geometry as geo
 from .config import DEFAULT_SCENARIO, SHOWS, default_zeta
 from .hints import HINTS
-from .messages import ALLOWED, range_for, student_refusal
+from .messages import range_for, student_refusal
 from .picker import SHAPER_MODES_DEFAULT
+from .sliders import STATION_PARAMETERS, allowed_ranges, parameter_slider, shown_value, si_value
+from .station_controls import StationControls
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -44,21 +46,25 @@ def rig_from_values(base: Rig, values: Mapping) -> Rig:
         The chosen scenario's rig (its L, EI, rho and the rest the controls do not show).
     values : mapping
         Control name (``w_k``, ``w_material``, ...: :attr:`Controls.SHARED`) to its value, in the
-        controls' units: E [GPa], density [kg/m^3], m_s [g], k_hub and k_s as log10 [N m/rad].
+        controls' units: E [GPa], density [kg/m^3], the rig parameters' as their sliders show them
+        (:func:`~.sliders.si_value`: m_s [g], k_hub and k_s as log10 [N m/rad]).
 
     The material's scaling is applied once (:func:`~cablelink.server.scene_geometry.material_rig`:
     EI with E, rho with the density only when ``w_consistent``); an unticked point mass is
-    m_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf.
+    m_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf. ``stations`` (the further stations'
+    JSON forms, :meth:`~.station_controls.StationControls.values`), when given, replace the scenario's.
     """
     v = values
     rig = geo.material_rig(base, v["w_material"], 1e9 * float(v["w_E"]), float(v["w_density"]), bool(v["w_consistent"]))
-    located = dict(m_s=1e-3 * float(v["w_ms"]), s_m=float(v["w_sm"])) if v["w_point"] else dict(m_s=0.0, s_m=0.0)
-    located.update(dict(k_s=10.0 ** float(v["w_ks"]), s_k=float(v["w_sk"])) if v["w_hinge"]
+    located = dict(m_s=si_value("m_s", float(v["w_ms"])), s_m=float(v["w_sm"])) if v["w_point"] \
+        else dict(m_s=0.0, s_m=0.0)
+    located.update(dict(k_s=si_value("k_s", float(v["w_ks"])), s_k=float(v["w_sk"])) if v["w_hinge"]
                    else dict(k_s=math.inf, s_k=0.0))
     return rig.replace(
         k=float(v["w_k"]), D=float(v["w_D"]), mp=float(v["w_mp"]), Jp=float(v["w_Jp"]), cables=bool(v["w_cables"]),
         T0=float(v["w_T0"]), e=float(v["w_e"]),
-        k_hub=math.inf if v["w_clamped"] else 10.0 ** float(v["w_khub"]), J_s=0.0, **located)
+        k_hub=math.inf if v["w_clamped"] else si_value("k_hub", float(v["w_khub"])), J_s=0.0, **located,
+        **({"stations": stations_from_list(v["stations"])} if "stations" in v else {}))
 
 
 def scenario_settings(r: Rig, limits: Mapping) -> dict:
@@ -79,16 +85,16 @@ def scenario_settings(r: Rig, limits: Mapping) -> dict:
     out["w_cables"] = bool(r.cables)
     out["w_clamped"] = math.isinf(r.k_hub)
     if not math.isinf(r.k_hub):
-        out["w_khub"] = clamp("w_khub", math.log10(r.k_hub))
+        out["w_khub"] = clamp("w_khub", shown_value("k_hub", r.k_hub))
     out["w_material"] = material
     out["w_E"], out["w_density"] = E / 1e9, density
     out["w_point"] = r.m_s > 0
     if r.m_s > 0:
-        out["w_ms"] = clamp("w_ms", 1e3 * r.m_s)
+        out["w_ms"] = clamp("w_ms", shown_value("m_s", r.m_s))
         out["w_sm"] = float(r.s_m)
     out["w_hinge"] = not math.isinf(r.k_s)
     if not math.isinf(r.k_s):
-        out["w_ks"] = clamp("w_ks", math.log10(r.k_s))
+        out["w_ks"] = clamp("w_ks", shown_value("k_s", r.k_s))
         out["w_sk"] = float(r.s_k)
     return out
 
@@ -117,14 +123,13 @@ def note_for(name: str) -> str:
     return "rig_note"
 
 
-def _rule_slider(gui, name: str, initial_value: float, hint: str):
-    """The slider of the rig parameter ``name``: its label, range and step from the one table of rules
-    (solver/parameter_table.py)."""
-    rule = RULES[name]
-    if rule.slider is None:
-        raise LookupError(f"{name} has no slider in the table of rules")
-    return gui.add_slider(rule.label, min=rule.slider.low, max=rule.slider.high, step=rule.slider.step,
-                          initial_value=initial_value, hint=hint)
+def _rule_slider(gui, name: str, rig: Rig, initial_value: float, hint: str, **kwargs):
+    """The slider of the rig parameter ``name``: its label, range, step and scale from the one table of rules
+    (solver/parameter_table.py, a station field's from solver/stations.py; :func:`~.sliders.parameter_slider`),
+    scaled by ``rig``; ``initial_value`` as the slider shows it."""
+    spec = parameter_slider(name, rig)
+    return gui.add_slider(spec.label, min=spec.low, max=spec.high, step=spec.step,
+                          initial_value=min(max(initial_value, spec.low), spec.high), hint=hint, **kwargs)
 
 
 class Controls:
@@ -141,6 +146,12 @@ class Controls:
         self.applying = False           # a bulk change of the controls: their callbacks muted (:meth:`muted`)
         self._last_good: dict = {}      # each ranged control's last value taken (a refused one is set back to it)
         self.handles: dict = {}         # control name (w_...) -> its handle, the picker's included
+        #: what a typed value of each ranged control may be, read from the table of rules when the explorer opens
+        self.allowed = allowed_ranges()
+
+    def is_applying(self) -> bool:
+        """A bulk change of the controls is under way (their callbacks muted: one recompute at its end)."""
+        return self.applying
 
     @contextmanager
     def muted(self):
@@ -166,10 +177,10 @@ class Controls:
             figures.build_lesson_table(gui)
             self.w_cables = gui.add_checkbox("cables", True, hint=H["cables"])
             r = ex.rig
-            self.w_k = _rule_slider(gui, "k", r.k, H["k"])
-            self.w_T0 = _rule_slider(gui, "T0", 0.0, H["T0"])
+            self.w_k = _rule_slider(gui, "k", r, r.k, H["k"])
+            self.w_T0 = _rule_slider(gui, "T0", r, 0.0, H["T0"])
             self.t0_note = gui.add_markdown("")
-            self.w_mp = _rule_slider(gui, "mp", r.mp, H["mp"])
+            self.w_mp = _rule_slider(gui, "mp", r, r.mp, H["mp"])
             figures.build_live_plot(gui)
             self.w_show = gui.add_dropdown("show", SHOWS, initial_value=SHOWS[0], hint=H["show"])
             buttons = gui.add_button_group("animation", ("pause", "step", "reset all"),
@@ -196,26 +207,27 @@ class Controls:
                                             visible=False, hint=H["density"])
             self.w_consistent = gui.add_checkbox("scale rho with density", VIEW_DEFAULTS["w_consistent"],
                                                  hint=H["scale_rho"])
-            self.w_D = _rule_slider(gui, "D", r.D, H["D"])
-            self.w_Jp = _rule_slider(gui, "Jp", r.Jp, H["Jp"])
-            self.w_e = _rule_slider(gui, "e", 0.0, H["e"])
+            self.w_D = _rule_slider(gui, "D", r, r.D, H["D"])
+            self.w_Jp = _rule_slider(gui, "Jp", r, r.Jp, H["Jp"])
+            self.w_e = _rule_slider(gui, "e", r, 0.0, H["e"])
             self.w_clamped = gui.add_checkbox("clamped hub (k_hub = inf)", True, hint=H["clamped"])
-            self.w_khub = gui.add_slider("log10 k_hub [N m/rad]", min=-1.0, max=4.0, step=0.1, initial_value=2.0,
-                                         disabled=True, hint=H["khub"])
+            self.w_khub = _rule_slider(gui, "k_hub", r, 2.0, H["khub"], disabled=True)
             self.w_zeta = gui.add_slider("damping zeta", min=0.0, max=0.2, step=0.001, initial_value=default_zeta(),
                                          hint=H["zeta"])
             self.rig_note = gui.add_markdown("")
         with tabs.add_tab("Located", viser.Icon.MAP_PIN):
             self.w_point = gui.add_checkbox("point mass on the link", False, hint=H["point_mass"])
-            self.w_ms = gui.add_slider("m_s [g]", min=0.5, max=50.0, step=0.5, initial_value=7.0, hint=H["m_s"])
-            self.w_sm = gui.add_slider("s_m [m]", min=0.0, max=r.L, step=0.01, initial_value=0.5 * r.L, hint=H["s_m"])
+            self.w_ms = _rule_slider(gui, "m_s", r, 7.0, H["m_s"])
+            self.w_sm = _rule_slider(gui, "s_m", r, 0.5 * r.L, H["s_m"])
             self.w_hinge = gui.add_checkbox("hinge in the link", False, hint=H["hinge"])
-            self.w_ks = gui.add_slider("log10 k_s [N m/rad]", min=-0.5, max=3.0, step=0.1, initial_value=1.0,
-                                       hint=H["k_s"])
-            self.w_sk = gui.add_slider("s_k [m]", min=0.0, max=r.L, step=0.01, initial_value=0.3 * r.L, hint=H["s_k"])
+            self.w_ks = _rule_slider(gui, "k_s", r, 1.0, H["k_s"])
+            self.w_sk = _rule_slider(gui, "s_k", r, 0.3 * r.L, H["s_k"])
             self.located_note = gui.add_markdown(
                 "Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the free vibration "
                 "are simulated on the same modes.")
+            self.stations = StationControls(gui, changed=ex.recompute, guarded=self.guarded,
+                                            scale_rig=lambda: ex.base)
+            self.stations.build()
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
                                                 hint=f"{H['frame']} Top: {H['top']} Oblique: {H['oblique']}")
@@ -249,28 +261,87 @@ class Controls:
         self.w_show.on_update(guard(lambda _e: self._show_changed()))
         self.w_buttons.on_click(guard(lambda e: self.press(e.target.value)))
         self.w_views.on_click(lambda e: ex.objects.frame_view({"top view": "top", "oblique view": "oblique"}
-                                                              .get(e.target.value, ex.objects.view)))
+                                                              .get(e.target.value, ex.objects.current_view())))
         self.w_scrub.on_update(guard(lambda e: self._scrubbed(e)))
         self.w_compare.on_update(guard(lambda _e: self._compare_changed()))
         self.w_mag.on_update(guard(lambda e: self._ranged_changed(e, then=self._view_changed)))
         self.w_auto_mag.on_update(guard(lambda _e: self._view_changed()))
         self.w_speed.on_update(guard(lambda e: self._ranged_changed(e, then=ex.share_if_teacher)))
         self.w_amp.on_update(guard(lambda e: self._ranged_changed(e, then=self._amp_changed)))
-        self._last_good = {name: self.handle(name).value for name in ALLOWED}
+        self._last_good = {name: self.handle(name).value for name in self.allowed}
+
+    # ------------------------------------------------------------------ what the other parts read and set
+    # (the parts never touch these handles themselves: each asks here)
+    def show(self) -> str:
+        """What the scene animates (the "show" control)."""
+        return str(self.w_show.value)
+
+    def choose_show(self, show: str):
+        """The "show" control set to ``show`` (its callback recomputes, as a student's choice does)."""
+        self.w_show.value = show
+
+    def speed(self) -> float:
+        """The animation's speed control."""
+        return float(self.w_speed.value)
+
+    def zeta(self) -> float:
+        """The damping ratio of the simulated runs."""
+        return float(self.w_zeta.value)
+
+    def amplitude_m(self) -> float:
+        """The free vibration's and the mode shapes' tip amplitude [m] (the control shows mm)."""
+        return 1e-3 * float(self.w_amp.value)
+
+    def comparing(self) -> bool:
+        """"compare with the previous rig" ticked."""
+        return bool(self.w_compare.value)
+
+    def magnification_choice(self) -> float | None:
+        """The manual magnification, or None when the automatic one is ticked; the manual box locked meanwhile
+        (and while following)."""
+        automatic = bool(self.w_auto_mag.value)
+        self.w_mag.disabled = automatic or self.ex.is_following()
+        return None if automatic else float(self.w_mag.value)
+
+    def show_playing(self, playing: bool):
+        """The animation buttons' first label: "pause" while playing, "play" while paused."""
+        self.ex.send(self.w_buttons, "options", ("pause" if playing else "play", "step", "reset all"))
+
+    def show_time(self, t: float | None = None, end: float | None = None):
+        """The time box at ``t`` and (or) its range's end ``end`` [s] (each sent only when it changed)."""
+        scrub = self.w_scrub
+        if end is not None and abs(float(scrub.max) - end) > 1e-9:
+            scrub.max = end
+        if t is not None and abs(float(scrub.value) - t) > 1e-9:
+            scrub.value = t
+
+    def say(self, name: str, text: str):
+        """``text`` in the note beside the controls of the parameter ``name`` (:func:`note_for`)."""
+        self.ex.send(self.note_for(name), "content", text)
+
+    def lock_hub_spring(self):
+        """The hub spring's slider locked when the hub is clamped or this browser follows."""
+        self.w_khub.disabled = bool(self.w_clamped.value) or self.ex.is_following()
+
+    def show_rig_notes(self, t0_text: str, located: str):
+        """A computed rig's notes: under T0, the Located tab's, the Rig tab's cleared."""
+        self.ex.send(self.t0_note, "content", t0_text)
+        self.ex.send(self.rig_note, "content", "")
+        self.ex.send(self.located_note, "content", located)
 
     def handle(self, name: str):
         """The handle of the control ``name`` (``w_k``, ``w_shaper``, ...)."""
         return self.handles[name]
 
     def ranged(self) -> list:
-        """The sliders whose number box takes a typed value (:data:`~.messages.ALLOWED`)."""
-        return [self.handle(name) for name in ALLOWED]
+        """The sliders whose number box takes a typed value (:attr:`allowed`)."""
+        return [self.handle(name) for name in self.allowed]
 
     def guarded(self, callback):
         """``callback`` for a control event, unless it is a following browser's own change: that is undone (the
         teacher's value back) and said; the server's own updates (``event.client`` None) pass."""
         def run(event):
-            if self.ex.roles.following and event.client is not None and not self.applying:
+            if self.ex.is_following() and event.client is not None and not self.applying:
                 self._undo_follower_change()
                 return
             callback(event)
@@ -281,28 +352,29 @@ class Controls:
         for name in self.SHARED + FOLLOWER_LOCKED:
             self.handle(name).disabled = following
         self.w_buttons.visible, self.w_buttons_locked.visible = not following, following
-        self.w_khub.disabled = following or bool(self.w_clamped.value)
+        self.lock_hub_spring()
+        self.stations.lock(following)
 
     def _undo_follower_change(self):
         ex = self.ex
         hub = ex.hub
         teacher = hub.teacher if hub is not None else None
-        values = teacher.control_values() if teacher is not None and teacher is not ex else ex.roles.followed_values
+        values = teacher.control_values() if teacher is not None and teacher is not ex else ex.roles.followed()
         if values:
             self.set_controls(dict(values))
-        ex.clock.send_scrub(ex.clock.t)
+        ex.clock.send_scrub(ex.clock.time())
         ex.notify("You follow the teacher", "Your controls are locked while you follow: press "
                   "\"explore on my own\" to change them.", color="yellow")
 
     def _ranged_changed(self, event, then=None):
-        """A slider of :data:`~.messages.ALLOWED` changed: a typed value beyond its range grows the range (to a
+        """A slider of :attr:`allowed` changed: a typed value beyond its range grows the range (to a
         round number) or, beyond what the explorer takes, is refused with that range (the last value back);
         never clamped silently."""
         ex = self.ex
-        name = next((n for n in ALLOWED if self.handle(n) is event.target), None)
+        name = next((n for n in self.allowed if self.handle(n) is event.target), None)
         if name is not None and not self.applying:
             w = self.handle(name)
-            decision = range_for(w.label, float(w.value), float(w.min), float(w.max), ALLOWED[name])
+            decision = range_for(w.label, float(w.value), float(w.min), float(w.max), self.allowed[name])
             if not decision.take:
                 with self.muted():
                     w.value = self._last_good[name]
@@ -319,8 +391,10 @@ class Controls:
         self.ex.redraw_still()
 
     def values(self) -> dict:
-        """The shared controls' values (what a follower copies)."""
-        return {name: self.handle(name).value for name in self.SHARED}
+        """The shared controls' values (what a follower copies), the further stations' under ``stations``."""
+        out = {name: self.handle(name).value for name in self.SHARED}
+        out["stations"] = self.stations.values()
+        return out
 
     def set_controls(self, values: dict):
         """Set many controls with their callbacks muted, then recompute once."""
@@ -328,14 +402,16 @@ class Controls:
             if "w_scenario" in values and values["w_scenario"] != self.w_scenario.value:
                 self.w_scenario.value = values["w_scenario"]
                 self._load_scenario_base()
+            if "stations" in values:
+                self.stations.set(values["stations"])
             for name, value in values.items():
-                if name == "w_scenario":
+                if name in ("w_scenario", "stations", "tap"):     # not a handle's value
                     continue
                 w = self.handle(name)
-                if name in ALLOWED:             # a teacher's grown range: the follower's grows too
+                if name in self.allowed:        # a teacher's grown range: the follower's grows too
                     v = float(value)
                     if v > w.max or v < w.min:
-                        decision = range_for(w.label, v, float(w.min), float(w.max), ALLOWED[name])
+                        decision = range_for(w.label, v, float(w.min), float(w.max), self.allowed[name])
                         w.min, w.max = decision.lo, decision.hi
                     self._last_good[name] = v
                 w.value = value
@@ -351,18 +427,27 @@ class Controls:
         """Every rig control to the scenario's values; the material box shows the scenario's material."""
         # a scenario's value beyond a slider's range grows the range (never clamped silently); beyond what the
         # explorer takes at all it is clamped to that (a scenario file is the author's, not a student's typing)
-        values = scenario_settings(r, {name: ALLOWED[name] for name in CLAMPED})
+        values = scenario_settings(r, {name: self.allowed[name] for name in CLAMPED})
         with self.muted():
-            self.w_sm.max = self.w_sk.max = float(r.L)      # before s_m and s_k: a longer link's stations fit
+            self.scale_sliders(r)       # before s_m and s_k: a longer link's stations fit
             for name, value in values.items():
                 w = self.handle(name)
-                if name in ALLOWED:
-                    decision = range_for(w.label, float(value), float(w.min), float(w.max), ALLOWED[name])
+                if name in self.allowed:
+                    decision = range_for(w.label, float(value), float(w.min), float(w.max), self.allowed[name])
                     if (decision.lo, decision.hi) != (w.min, w.max):
                         w.min, w.max = decision.lo, decision.hi
                     self._last_good[name] = float(value)
                 w.value = value
             self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
+            self.stations.set([st.to_dict() for st in r.stations])     # the scenario's further stations
+
+    def scale_sliders(self, r: Rig):
+        """The station fields' sliders (their ranges in units of L, rho L, EI/L: solver/stations.py) scaled to
+        the scenario's rig ``r``, widened to hold the value they show (never a value beyond its slider)."""
+        for name, parameter in (("w_ms", "m_s"), ("w_ks", "k_s"), *STATION_PARAMETERS.items()):
+            w, spec = self.handle(name), parameter_slider(parameter, r)
+            value = float(w.value)
+            w.min, w.max, w.step = min(spec.low, value), max(spec.high, value), spec.step
 
     def _material_changed(self):
         custom = self.w_material.value == "custom"
@@ -379,7 +464,7 @@ class Controls:
         try:
             sc = self._load_scenario_base()
         except ParameterError as err:
-            self.ex.figures.status.content = f"**scenario**: {err.reason}"
+            self.ex.figures.say_status(f"**scenario**: {err.reason}")
             return
         self.show_scenario(sc.rig)
         self.w_zeta.value = default_zeta(sc.name)
@@ -407,11 +492,11 @@ class Controls:
         clock = ex.clock
         if which in ("pause", "play"):
             clock.set_playing(which == "play")
-            if not clock.playing:
-                ex.draw(clock.t, force_status=True)
+            if not clock.is_playing():
+                ex.draw(clock.time(), force_status=True)
         elif which == "step":
             clock.step()
-            ex.draw(clock.t, force_status=True)
+            ex.draw(clock.time(), force_status=True)
         elif which == "reset all":
             self.reset_all()
             return
@@ -421,7 +506,7 @@ class Controls:
     def reset_all(self):
         """Every control to the default scenario and view, the animation playing from 0, the camera framed."""
         ex = self.ex
-        if ex.roles.following:
+        if ex.is_following():
             return
         sc = load_scenario(DEFAULT_SCENARIO, allow_path=False)
         with self.muted():
@@ -465,4 +550,4 @@ class Controls:
                 if other is not note:
                     ex.send(other, "content", "")
             ex.send(note, "content", message)
-            ex.send(ex.figures.status, "content", f"{message} (see the control)")
+            ex.figures.say_status(f"{message} (see the control)")

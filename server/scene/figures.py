@@ -20,6 +20,7 @@ from cablelink.solver.parameters import Rig
 from .. import scene_geometry as geo
 from .config import LIVE_PLOT_ASPECT, N_MODES, PLOT_ASPECT, RUN_PLOT_POINTS, TRACE_HZ, TRACE_POINTS
 from .messages import lesson_frequencies_markdown
+from .sliders import DISPLAY_UNITS
 from .objects import newtons
 
 if TYPE_CHECKING:
@@ -76,6 +77,18 @@ def buckling_note(rig: Rig, answer: dict) -> str:
     return text
 
 
+def station_text(st) -> str:
+    """One further station in words: its kind and its fields in the units its sliders show (a point mass in grams:
+    :data:`~.sliders.DISPLAY_UNITS`)."""
+    parts = []
+    for name, v in st.to_dict().items():
+        if name in ("kind", "s"):
+            continue
+        unit, factor = DISPLAY_UNITS.get((st.kind, name), (st.rule(name).unit, 1.0))
+        parts.append(f"{name} = {'inf' if v is None else format(factor * v, '.3g')}" + (f" {unit}" if unit != "1" else ""))
+    return f"{st.kind.replace('_', ' ')} at s = {st.s:.2f} m ({', '.join(parts)})"
+
+
 def located_text(rig: Rig) -> str:
     """The Located tab's note: the located effects of ``rig`` and where their frequencies and shapes come from."""
     if not rig.has_located_effects:
@@ -85,6 +98,8 @@ def located_text(rig: Rig) -> str:
         parts.append(f"point mass {1e3 * rig.m_s:.1f} g at s = {rig.s_m:.2f} m (green ball)")
     if not math.isinf(rig.k_s):
         parts.append(f"hinge k_s = {rig.k_s:.3g} N m/rad at s = {rig.s_k:.2f} m (magenta joint)")
+    for i, st in enumerate(rig.stations, start=1):
+        parts.append(f"stations[{i}]: {station_text(st)}")
     return ("; ".join(parts) + ". Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the "
             "free vibration are simulated on the same modes.")
 
@@ -201,7 +216,7 @@ class Figures:
         if not (force or now >= self._next_trace):
             return
         self._next_trace = now + 1.0 / TRACE_HZ
-        running = self.ex.clock.run is not None
+        running = self.ex.clock.current_run() is not None
         last = float(self.trace_t[-1])
         if not running and (t < last - 1e-9 or t > last + 2.0):   # a new show, a scrub back, a jump
             self.reset_trace(t)
@@ -215,7 +230,7 @@ class Figures:
 
     def send_live(self, t: float):
         """The live plot: the run's series (or the rolling trace) and the 'now' line at t (a step of its scale)."""
-        if self.ex.clock.run is not None and self._run_plot is not None:
+        if self.ex.clock.current_run() is not None and self._run_plot is not None:
             x, tip, T1, T2 = self._run_plot
         else:
             x, tip, T1, T2 = self.trace_t, self.trace[0], self.trace[1], self.trace[2]
@@ -223,17 +238,30 @@ class Figures:
 
     def show_run(self, run):
         """A new run as the animated one: the time slider's range, the live plot's series, the tension scale."""
-        self.ex.controls.w_scrub.max = float(run.frame_t[-1]) if run.frame_t.size else 1.0
+        self.ex.controls.show_time(end=float(run.frame_t[-1]) if run.frame_t.size else 1.0)
         self._run_plot = run_plot_series(run.result)
         self.set_tension_scale(max(float(np.max(run.frame_T1, initial=0.0)), float(np.max(run.frame_T2, initial=0.0)),
                                    1e-3))
         self.send_live(0.0)
 
+    def tension_scale(self) -> float:
+        """The top of the cables' colour scale [N]."""
+        return self.T_max
+
+    def say_status(self, text: str):
+        """``text`` as the status line (a refusal, a scenario that cannot be read)."""
+        self.ex.send(self.status, "content", text)
+
+    def show_legend(self, cables: bool):
+        """The tension legend shown with the cables."""
+        self.ex.send(self.legend, "visible", bool(cables))
+
     def send_status(self, t: float, tip: float, T1: float, T2: float, states):
         ex = self.ex
         clock, objects = ex.clock, ex.objects
-        text = status_text(t, tip, (T1, T2), states, rate=clock.time_rate(), playing=clock.playing,
-                           magnification=objects.magnification, refusal=clock.sim_refusal,
-                           show=ex.controls.w_show.value,
-                           warning=geo.deflection_warning(objects.max_deflection, ex.rig.L))
+        magnification, max_deflection = objects.drawn_scale()
+        text = status_text(t, tip, (T1, T2), states, rate=clock.time_rate(), playing=clock.is_playing(),
+                           magnification=magnification, refusal=clock.refusal(),
+                           show=ex.controls.show(),
+                           warning=geo.deflection_warning(max_deflection, ex.rig.L))
         ex.send(self.status, "content", text)

@@ -19,7 +19,7 @@ from cablelink.solver.simulation.cables import cables_at, rest_length
 
 from .. import scene_geometry as geo
 from .config import (CABLE_POINTS, HINGE_COLOR, LINK_COLOR, LINK_SEGMENTS, MASS_COLOR, PAYLOAD_COLOR, SLACK_COLOR,
-                     STATUS_HZ)
+                     STATION_COLORS, STATUS_HZ)
 
 if TYPE_CHECKING:
     from .explorer import ClientExplorer
@@ -134,6 +134,9 @@ class SceneObjects:
         #: readings of it that did not change is one cable state throughout (the browser tests' screenshots)
         self.swaps = 0
         self._next_status = 0.0
+        #: one marker per further station of the rig drawn (Rig.stations): (station, handle), replaced whole
+        self.station_markers: list = []
+        self._marked_stations: tuple = ()
 
     def build(self):
         """The scene's objects and the ghost."""
@@ -186,6 +189,30 @@ class SceneObjects:
         send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
         send(self.mass, "visible", rig.m_s > 0)
         send(self.hinge, "visible", not math.isinf(rig.k_s))
+        self._mark_stations(rig)
+
+    def _mark_stations(self, rig: Rig):
+        """A marker per further station (``rig.stations``), made again when they change: a point mass a green
+        ball, a hinge a magenta joint, a spring to ground a grey post, a band a yellow sleeve along its length."""
+        if rig.stations == self._marked_stations:
+            return
+        sc = self.ex.scene
+        for _, handle in self.station_markers:
+            handle.remove()
+        markers = []
+        for i, st in enumerate(rig.stations):
+            path, color = f"/rig/stations/{i}", STATION_COLORS.get(st.kind, (120, 120, 120))
+            if st.kind == "point_mass":
+                handle = sc.add_icosphere(path, radius=0.018, color=color)
+            elif st.kind == "hinge":
+                handle = sc.add_cylinder(path, radius=0.016, height=0.07, color=color)
+            elif st.kind == "band":
+                handle = sc.add_box(path, color=color, dimensions=(max(st.extent - st.s, 0.005), 0.02, 0.02),
+                                    opacity=0.6)
+            else:
+                handle = sc.add_box(path, color=color, dimensions=(0.012, 0.012, 0.06))
+            markers.append((st, handle))
+        self.station_markers, self._marked_stations = markers, rig.stations
 
     def _build_ghost(self):
         """The unshaped run's link and payload: translucent, in their own frame (their own hub angle)."""
@@ -207,9 +234,10 @@ class SceneObjects:
         """The translucent run drawn beside the main one: the shaper's unshaped run, else (compare ticked) the
         previous rig's run of the same show, else None."""
         ex = self.ex
-        if ex.picker.ghost_run is not None:
-            return ex.picker.ghost_run
-        if ex.controls.w_compare.value and self.compare_run is not None and ex.clock.run is not None:
+        shaper_ghost = ex.picker.ghost()
+        if shaper_ghost is not None:
+            return shaper_ghost
+        if ex.controls.comparing() and self.compare_run is not None and ex.clock.current_run() is not None:
             return self.compare_run
         return None
 
@@ -238,7 +266,7 @@ class SceneObjects:
     def update_compare_ghost(self):
         """The ghost's visibility and label for the compare toggle (the shaper's ghost has precedence)."""
         ex = self.ex
-        if ex.picker.ghost_run is not None:
+        if ex.picker.ghost() is not None:
             return
         ghost = self.ghost()
         with ex.client.atomic():
@@ -257,26 +285,33 @@ class SceneObjects:
         """The drawn factor (automatic: the largest drawn deflection 15 % of L) and the real deflection."""
         ex = self.ex
         controls = ex.controls
-        rig, run, shapes = ex.rig, ex.clock.run, ex.shapes
+        rig, run, shapes = ex.rig, ex.clock.current_run(), ex.shapes
         if run is not None and run.frame_v.size:
             vmax = max(float(np.max(np.abs(run.frame_v))), self._ghost_max_deflection())
         elif shapes is not None:
             s = np.linspace(0.0, rig.L, LINK_SEGMENTS + 1)
             psi = shapes(s)[ex.clock.shown_mode()]
-            vmax = shape_peak_deflection(psi, 1e-3 * float(controls.w_amp.value))
+            vmax = shape_peak_deflection(psi, controls.amplitude_m())
         else:
             vmax = 0.0
         self.max_deflection = vmax
-        self.magnification = (geo.auto_magnification(vmax, rig.L) if controls.w_auto_mag.value
-                              else float(controls.w_mag.value))
-        controls.w_mag.disabled = bool(controls.w_auto_mag.value) or ex.roles.following
-        ex.send(self.mag_label, "text", magnification_text(self.magnification, bool(controls.w_auto_mag.value)))
+        manual = controls.magnification_choice()
+        self.magnification = geo.auto_magnification(vmax, rig.L) if manual is None else manual
+        ex.send(self.mag_label, "text", magnification_text(self.magnification, manual is None))
+
+    def drawn_scale(self) -> tuple[float, float]:
+        """(the drawn magnification, the largest real deflection shown [m])."""
+        return self.magnification, self.max_deflection
+
+    def current_view(self) -> str:
+        """The camera's view: "top" or "oblique"."""
+        return self.view
 
     def _theta_max(self) -> float:
-        run = self.ex.clock.run
+        run = self.ex.clock.current_run()
         if run is not None and run.frame_theta.size:
             return float(np.max(np.abs(run.frame_theta)))
-        return math.pi / 2 if self.ex.controls.w_show.value == "manoeuvre" else 0.0
+        return math.pi / 2 if self.ex.controls.show() == "manoeuvre" else 0.0
 
     def frame_view(self, view: str | None = None):
         """Frame the camera on the rig's swept area, from above ("top") or obliquely.
@@ -344,8 +379,11 @@ class SceneObjects:
                 self.mass.position = (rig.s_m, float(np.interp(rig.s_m, s, vd)), 0.0)
             if not math.isinf(rig.k_s):
                 self.hinge.position = (rig.s_k, float(np.interp(rig.s_k, s, vd)), 0.0)
+            for st, handle in self.station_markers:      # at its station (a band at its middle) on the link
+                x = 0.5 * (st.s + st.extent)
+                handle.position = (x, float(np.interp(x, s, vd)), 0.0)
             for i, (cable, anchor, T) in enumerate(((self.cable1, a1, T1), (self.cable2, a2, T2))):
-                state, text, color, thickness = cable_look(rig, T, figures.T_max, i + 1)
+                state, text, color, thickness = cable_look(rig, T, figures.tension_scale(), i + 1)
                 states.append(state)
                 texts.append(text)
                 send(cable, "visible", bool(rig.cables))

@@ -319,6 +319,13 @@ class TeacherRole:
         self.followed_values: dict = {}       # the teacher's settings last copied (a follower's change undone to them)
 
     # ------------------------------------------------------------------ the panel's handles, built in its order
+    def is_following(self) -> bool:
+        return self.following
+
+    def followed(self) -> dict:
+        """The teacher's settings last copied (a follower's own change is undone to them)."""
+        return self.followed_values
+
     def build_badge(self, gui):
         """The badge of a following browser and its "explore on my own" switch (the panel's top)."""
         self.badge = gui.add_html("", visible=False)
@@ -459,6 +466,7 @@ class TeacherRole:
         if self.following:
             self.followed_values = controls.values()
         controls.lock_for_follower(self.following)
+        ex.tap.lock(self.following)
         self._remember_role()
         hub = ex.hub
         if self.following and self.leading:
@@ -479,4 +487,5 @@ class TeacherRole:
         if not self.following or self.ex.closed:
             return
         self.followed_values = dict(values)
+        self.ex.tap.take_teachers(values.get("tap"))      # before the recompute that computes its run
         self.ex.controls.set_controls(values)

@@ -32,9 +32,9 @@ test: lint
 # core (tests/solver but the verdict's file, with CHECK_MOVED; the rest, every test that opens a port in
 # the second), their outputs one after the other; its time, whole, at the end.
 .PHONY: check
-# server tests that open no port, run with the solver's half when that evens the two halves out; none since the
-# slow marks of 2026-12-24 16:35 UTC (the solver's half 92 s without them, the rest 64 s: both files in the rest)
-CHECK_MOVED :=
+# server tests that open no port, run with the solver's half when that evens the two halves out: after the merges of
+# 2026-12-24 19:30 UTC the solver's half took 75 s, the rest 85 s; test_records_cli.py (5.4 s, no port) evens them
+CHECK_MOVED := tests/server/test_records_cli.py
 check: $(STAMP)
 	@start=$$(date +%s); $(MAKE) --no-print-directory lint || exit 1; \
 	  out=$$(mktemp -d) && trap 'rm -rf "$$out"' EXIT; \

@@ -67,14 +67,23 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_compressed_problem_is_the_full_one(case):
-    N, t0, comps, at = CASES[case]
-    t = t0 + np.arange(N) / FS
-    y = record(t, comps, 0.01, seed=len(case))
+
+def poles(at) -> np.ndarray:
+    """``theta = (sigma, omega_d)`` [1/s, rad/s] of the poles at ``at``: pairs (f [Hz], zeta)."""
     wn = np.array([2 * math.pi * f for f, _ in at])
     z = np.array([z for _, z in at])
-    theta = np.concatenate([z * wn, wn * np.sqrt(1 - z * z)])
+    return np.concatenate([z * wn, wn * np.sqrt(1 - z * z)])
+
+
+def case_record(case):
+    """``(N, t, y, theta)`` of ``CASES[case]``: its samples, its noisy record and its poles."""
+    N, t0, comps, at = CASES[case]
+    t = t0 + np.arange(N) / FS
+    return N, t, record(t, comps, 0.01, seed=len(case)), poles(at)
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_compressed_problem_is_the_full_one(case):
+    N, t, y, theta = case_record(case)
     assert _uniform_step(t) is not None
     model = _GramModel(t, y, _uniform_step(t))
     assert model.B * (model.M - 1) < N < model.B * model.M          # the last block is partial
@@ -146,9 +155,7 @@ def test_amplitudes_refined_beyond_the_normal_equations():
     (numpy's lstsq on the columns, good to ``cond(A) eps``, is the reference)."""
     t = np.arange(3001) / FS
     y = record(t, [(568.5, 0.0008, 0.3, 0.1), (568.51, 0.0008, 0.3, 1.9)], 0.01, seed=3)
-    wn = 2 * math.pi * np.array([568.5, 568.51])
-    z = np.array([0.0008, 0.0008])
-    theta = np.concatenate([z * wn, wn * np.sqrt(1 - z * z)])
+    theta = poles([(568.5, 0.0008), (568.51, 0.0008)])
     _, A, coef = rss(t, y, theta)
     cond = np.linalg.cond(A)
     assert 300 < cond < 3000
@@ -162,12 +169,7 @@ def test_full_models_gram_is_its_jacobians(case):
     """The covariance's ``J^T J`` (parameters ``(c, sigma, omega, a, b)``) from the pair sums equals the one
     of the model's Jacobian taken by central differences of its values, sample by sample (steps 1e-6
     relative: truncation and rounding below 1e-6 of the largest entry)."""
-    N, t0, comps, at = CASES[case]
-    t = t0 + np.arange(N) / FS
-    y = record(t, comps, 0.01, seed=len(case))
-    wn = np.array([2 * math.pi * f for f, _ in at])
-    z = np.array([z for _, z in at])
-    theta = np.concatenate([z * wn, wn * np.sqrt(1 - z * z)])
+    N, t, y, theta = case_record(case)
     model = _GramModel(t, y, _uniform_step(t))
     p = model.parameters(theta)
     n = theta.size // 2

@@ -17,3 +17,20 @@ def viser_server():
     server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
     yield server
     server.stop()
+
+
+@pytest.fixture
+def make_explorer():
+    """``make()`` -> an explorer on its own viser server (tests/server/test_scene_logic.py's ``_explorer``), every
+    one closed and its server stopped after the test."""
+    from test_scene_logic import _explorer
+    made = []
+
+    def make():
+        server, e = _explorer()
+        made.append((server, e))
+        return e
+    yield make
+    for server, e in made:
+        e.closed = True
+        server.stop()

@@ -18,21 +18,6 @@ from cablelink.solver.parameter_table import RULES, Slider
 from cablelink.solver.stations import FLAT_VIEW, PointMass
 
 
-@pytest.fixture
-def make_explorer():
-    from test_scene_logic import _explorer
-    made = []
-
-    def make():
-        server, e = _explorer()
-        made.append((server, e))
-        return e
-    yield make
-    for server, e in made:
-        e.closed = True
-        server.stop()
-
-
 def _by_hand(name, rig):
     """(low, high, log, shown per SI) of ``name``'s slider from the rules, the station scales written out."""
     rule = RULES[name]

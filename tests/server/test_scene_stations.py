@@ -16,21 +16,6 @@ from cablelink.solver.fem import fe_frequencies
 from cablelink.solver.stations import STATION_KINDS, PointMass, slider_descriptions
 
 
-@pytest.fixture
-def make_explorer():
-    from test_scene_logic import _explorer
-    made = []
-
-    def make():
-        server, e = _explorer()
-        made.append((server, e))
-        return e
-    yield make
-    for server, e in made:
-        e.closed = True
-        server.stop()
-
-
 def settled(e, what, predicate):
     """Until the explorer's rig satisfies ``predicate`` and its recompute is idle."""
     return wait_until(what, lambda: (predicate(e.rig), e._recomputing), lambda s: s == (True, False))

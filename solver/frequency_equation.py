@@ -31,8 +31,9 @@ exactly (the paper's Eqs. 33-34 do the same for the clamped root); the tip
 conditions on them give the 2x2 determinant of Eq. 35, whose simple zeros
 are the natural frequencies. Every root is bracketed and *counted* with the
 Wittrick-Williams algorithm (:func:`eigen_count`), so none is missed or
-doubled, then refined to machine precision by Chandrupatla's method,
-vectorised over configurations and modes.
+doubled, then refined to machine precision by Anderson-Bjorck's method
+(:func:`refine_roots`: one transcription for a single configuration's floats
+and for arrays over configurations and modes).
 
 The formulas have one owner each, imported here (and re-exported under
 their names of before): the groups, wavenumbers, basis, tip conditions and
@@ -79,48 +80,111 @@ class BucklingError(ParameterError):
 # roots
 
 
-def _chandrupatla(f, x1, x2, f1, f2, maxiter=100):
-    """Vectorised Chandrupatla root refinement on brackets with ``f1 f2 < 0``.
+_NO_DIGITS = ("the frequency equation cannot be solved to full precision for these values "
+              "(a root below lam = 1e-4 or an extreme ratio of parameters)")
 
-    ``f(x, index)`` evaluates the function of the rows ``index``. Converges to
-    a few ulps (inverse quadratic steps, bisection safeguard).
+
+def refine_roots(det, lo, f_lo, hi, f_hi, xp=np, maxiter=100):
+    """The root of ``det`` in each bracket ``lo < hi`` (``f_lo f_hi < 0``), to a bracket ``4 eps lam`` wide.
+
+    The one root refinement of the frequency solver, written once for one bracket in floats (``xp = math``:
+    ``det(lam)``; the single configuration, uniform or segmented) and for arrays of brackets (``xp = numpy``:
+    ``det(lam, index)`` evaluates the rows ``index`` still open; sweeps, batches): the same steps, tolerances
+    and stopping rule, only the selections spelled as ``if`` for a float (numpy's calls cost more than the
+    arithmetic on one number) and as ``np.where`` on arrays.
+
+    Anderson-Bjorck (regula falsi, the retained end's value scaled by ``m = 1 - f_c/f_b`` when the same end
+    is kept twice, by 1/2 when ``m <= 0``: superlinear, and a bracket at every step) on ``det(lam)/lam^6``:
+    the same zeros and signs, but the polynomial growth of the determinant (its tip terms, up to ``lam^10``)
+    is mostly divided out, which leaves a nearly sinusoidal function (6.4 steps per root instead of 8.0 on
+    random rigs). Each point is kept ``tol = 2 eps lam`` inside the bracket, so the bracket closes on the
+    root: the same stopping rule as brentq (``rtol = 4 eps``). A bracket without a sign change or a NaN
+    value (the determinant lost its digits) is a :class:`SolverError`; a bracket not closed in ``maxiter``
+    steps (values near overflow) is finished by Brent's method (:func:`solver.roots.brent_root`).
+
+    Returns the root (a float) or the roots (an array shaped as ``lo``).
     """
-    x1, x2, f1, f2 = (np.array(v, float) for v in (x1, x2, f1, f2))
-    x3, f3 = x2.copy(), f2.copy()
-    # first step by regula falsi (kept off the ends) instead of bisection: saves two iterations
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.clip(f1 / (f1 - f2), 0.05, 0.95)
-    t = np.where(np.isfinite(t), t, 0.5)
-    active = np.ones(x1.shape, bool)
+    floats = xp is math
+    eps2 = 2.0 * _EPS
+    # a sign change to refine, or a root at an end, or a bracket already closed; else (also a NaN) the
+    # determinant lost its digits
+    if floats:
+        if f_lo == 0 or f_hi == 0:
+            return lo if f_lo == 0 else hi
+        if not (f_lo < 0 < f_hi or f_hi < 0 < f_lo):
+            raise SolverError("params", _NO_DIGITS)
+        a, b = lo, hi
+        fa, fb = f_lo / (a * a * a) ** 2, f_hi / (b * b * b) ** 2
+        if b - a <= 2.0 * eps2 * b:
+            return b if abs(fb) <= abs(fa) else a
+    else:
+        a, b, f_lo, f_hi = (np.asarray(v, float) for v in (lo, hi, f_lo, f_hi))
+        at_end = (f_lo == 0) | (f_hi == 0)
+        if not np.all(at_end | (f_lo < 0) & (0 < f_hi) | (f_hi < 0) & (0 < f_lo)):
+            raise SolverError("params", _NO_DIGITS)
+        fa, fb = f_lo / (a * a * a) ** 2, f_hi / (b * b * b) ** 2
+        roots = np.where(np.abs(fb) <= np.abs(fa), b, a)
+        index = np.flatnonzero(~at_end & (b - a > 2.0 * eps2 * b))
+        a, b, fa, fb = a[index], b[index], fa[index], fb[index]
     for _ in range(maxiter):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        xt = x1[idx] + t[idx] * (x2[idx] - x1[idx])
-        ft = f(xt, idx)
-        same = np.sign(ft) == np.sign(f1[idx])
-        x3[idx] = np.where(same, x1[idx], x2[idx])
-        f3[idx] = np.where(same, f1[idx], f2[idx])
-        x2[idx] = np.where(same, x2[idx], x1[idx])
-        f2[idx] = np.where(same, f2[idx], f1[idx])
-        x1[idx], f1[idx] = xt, ft
-        a1, a2, a3 = x1[idx], x2[idx], x3[idx]
-        b1, b2, b3 = f1[idx], f2[idx], f3[idx]
-        xm = np.where(np.abs(b1) < np.abs(b2), a1, a2)
-        tol = 4.0 * _EPS * np.abs(xm) + 1e-300
-        width = np.abs(a2 - a1)
-        tl = tol / np.where(width > 0, width, 1.0)
-        done = (tl > 0.5) | (b1 == 0) | (width == 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xi = (a1 - a2) / (a3 - a2)
-            ph = (b1 - b2) / (b3 - b2)
-            iq = (ph * ph < xi) & ((1 - ph) ** 2 < 1 - xi)
-            t_iq = b1 / (b2 - b1) * b3 / (b2 - b3) + (a3 - a1) / (a2 - a1) * b1 / (b3 - b1) * b2 / (b3 - b2)
-        tn = np.where(iq & np.isfinite(t_iq), t_iq, 0.5)
-        t[idx] = np.clip(tn, tl, 1 - tl)
-        x1[idx] = np.where(done & (b1 != 0), xm, x1[idx])
-        active[idx] = ~done
-    return np.where(np.abs(f1) <= np.abs(f2), x1, x2)
+        c = b - fb * (b - a) / (fb - fa)                  # regula falsi, then kept tol inside the bracket
+        tol = eps2 * abs(c)
+        if floats:
+            if a < b:
+                if not c >= a + tol:                      # (also a NaN)
+                    c = a + tol
+                elif c > b - tol:
+                    c = b - tol
+            elif not c >= b + tol:
+                c = b + tol
+            elif c > a - tol:
+                c = a - tol
+            value = det(c)
+            if value != value:
+                raise SolverError("params", _NO_DIGITS)
+        else:
+            low = np.minimum(a, b) + tol
+            c = np.where(c >= low, np.minimum(c, np.maximum(a, b) - tol), low)
+            # (the determinant's value is held until the next one is made: the array at the top of the heap
+            # keeps glibc from returning the determinant's temporaries to the system after each pass, which
+            # then page-faulted back at 40 instead of 9 ms per pass of 100 000 points)
+            value = det(c, index)
+            if np.isnan(value).any():
+                raise SolverError("params", _NO_DIGITS)
+        fc = value / (c * c * c) ** 2
+        same = (fc < 0) == (fb < 0)                       # the same end kept: its value scaled down
+        m = 1.0 - fc / fb
+        if floats:
+            if same:
+                fa *= m if m > 0 else 0.5
+            else:
+                a, fa = b, fb
+            b, fb = c, fc
+            if fc == 0 or abs(b - a) <= 2.0 * tol:
+                return b if abs(fb) <= abs(fa) else a
+        else:
+            fa = np.where(same, fa * np.where(m > 0, m, 0.5), fb)
+            a = np.where(same, a, b)
+            b, fb = c, fc
+            done = (fc == 0) | (np.abs(b - a) <= 2.0 * tol)
+            if done.any():
+                roots[index[done]] = np.where(np.abs(fb) <= np.abs(fa), b, a)[done]
+                keep = ~done
+                index, a, b, fa, fb = index[keep], a[keep], b[keep], fa[keep], fb[keep]
+                if index.size == 0:
+                    return roots
+    # not converged (values near overflow): Brent's method on what is left of each bracket
+    from .roots import brent_root
+
+    try:
+        if floats:
+            return brent_root(det, min(a, b), max(a, b), xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
+        for row, end_a, end_b in zip(index.tolist(), a.tolist(), b.tolist()):
+            roots[row] = brent_root(lambda x: float(det(np.array([x]), np.array([row]))[0]), min(end_a, end_b),
+                                    max(end_a, end_b), xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
+    except (ValueError, RuntimeError):
+        raise SolverError("params", _NO_DIGITS) from None
+    return roots
 
 
 def _upper_bound(n):
@@ -247,7 +311,7 @@ def _isolated_roots(G, modes: int, verify: bool, *, det=None, count=None, scale=
                     hint: str = " (a root below lam = 1e-4 or an extreme ratio of parameters)") -> np.ndarray:
     """The first ``modes`` roots of every configuration of ``G``, the guarantee of :func:`eigenvalues`:
     grid brackets proven by the count at the top of the last one, else bracketing by the count alone,
-    then Chandrupatla. ``det(lam, G)`` and ``count(lam, G)`` default to :func:`determinant` and
+    then :func:`refine_roots`. ``det(lam, G)`` and ``count(lam, G)`` default to :func:`determinant` and
     :func:`eigen_count`; ``scale`` (per configuration) stretches the grid and the count's upper bound
     (the segmented link, :mod:`solver.segmented`, passes its own three); ``subject`` and ``hint`` word
     the error of a determinant that lost its digits."""
@@ -280,7 +344,7 @@ def _isolated_roots(G, modes: int, verify: bool, *, det=None, count=None, scale=
         if lost.size:                          # the determinant lost its digits (extreme values)
             raise SolverError("params", f"{subject} cannot be solved to full precision for "
                                         f"configuration {int(lost[0]) // modes}{hint}")
-    return _chandrupatla(f, x1, x2, f1, f2).reshape(n_cfg, modes)
+    return refine_roots(f, x1, f1, x2, f2).reshape(n_cfg, modes)
 
 
 def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, eps: float, modes: int, *,
@@ -304,7 +368,7 @@ def eigenvalues_scalar(p: float, Kt: float, kh: float, Mp: float, Gamma: float, 
         G = Groups(*(np.array([v], dtype=float) for v in (p, Kt, kh, Mp, Gamma, eps, 1.0)))
         lo, hi = _bracket_by_count(G, modes)
         brackets = [(a, det(a), b, det(b)) for a, b in zip(lo[0].tolist(), hi[0].tolist())]
-    return [_refine_scalar(det, *bracket) for bracket in brackets]
+    return [refine_roots(det, lo, f_lo, hi, f_hi, math) for lo, f_lo, hi, f_hi in brackets]
 
 
 def _sign_changes(det, grid: list, modes: int) -> list:
@@ -329,64 +393,6 @@ def _grid_list(modes: int, refine: int = 1) -> list:
     if grid is None:
         grid = _GRID_LISTS[modes, refine] = _grid(modes, refine).tolist()
     return grid
-
-
-_NO_DIGITS = ("the frequency equation cannot be solved to full precision for these values "
-              "(a root below lam = 1e-4 or an extreme ratio of parameters)")
-
-
-def _refine_scalar(det, lo, f_lo, hi, f_hi, maxiter=100):
-    """The root of ``det`` in the bracket ``lo < hi`` (``f_lo f_hi < 0``), to a bracket ``4 eps lam`` wide.
-
-    Anderson-Bjorck (regula falsi, the retained end's value scaled down when the same end is
-    kept twice: superlinear, and a bracket at every step) on ``det(lam)/lam^6``: the same zeros
-    and signs, but the polynomial growth of the determinant (its tip terms, up to ``lam^10``)
-    is mostly divided out, which leaves a nearly sinusoidal function (6.4 steps per root instead
-    of 8.0 on random rigs). Each point is kept ``2 eps lam`` inside the bracket, so the bracket
-    closes on the root: the same stopping rule as brentq (``rtol = 4 eps``).
-    """
-    if f_lo == 0 or f_hi == 0:
-        return lo if f_lo == 0 else hi
-    if not (f_lo < 0 < f_hi or f_hi < 0 < f_lo):     # no sign change (or NaN): the determinant lost its digits
-        raise SolverError("params", _NO_DIGITS)
-    if hi - lo <= 4.0 * _EPS * hi:
-        return lo if abs(f_lo) <= abs(f_hi) else hi
-    a, fa = lo, f_lo / (lo * lo * lo) ** 2
-    b, fb = hi, f_hi / (hi * hi * hi) ** 2
-    eps2 = 2.0 * _EPS
-    for _ in range(maxiter):
-        c = b - fb * (b - a) / (fb - fa)
-        tol = eps2 * abs(c)
-        if a < b:
-            if not c >= a + tol:          # (also a NaN)
-                c = a + tol if c == c else 0.5 * (a + b)
-            elif c > b - tol:
-                c = b - tol
-        elif not c >= b + tol:
-            c = b + tol if c == c else 0.5 * (a + b)
-        elif c > a - tol:
-            c = a - tol
-        fc = det(c)
-        if fc == 0.0:
-            return c
-        if fc != fc:
-            raise SolverError("params", _NO_DIGITS)
-        fc /= (c * c * c) ** 2
-        if (fc < 0) == (fb < 0):
-            m = 1.0 - fc / fb
-            fa *= m if m > 0 else 0.5
-        else:
-            a, fa = b, fb
-        b, fb = c, fc
-        if abs(b - a) <= 2.0 * tol:
-            return b if abs(fb) <= abs(fa) else a
-    # not converged (values near overflow): Brent's method on what is left of the bracket
-    from .roots import brent_root
-
-    try:
-        return brent_root(det, min(a, b), max(a, b), xtol=1e-300, rtol=4.0 * _EPS, maxiter=200)
-    except (ValueError, RuntimeError):
-        raise SolverError("params", _NO_DIGITS) from None
 
 
 def _check_modes(modes):

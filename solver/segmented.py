@@ -73,7 +73,7 @@ import numpy as np
 from .frequency_equation import (
     _GRID_REFINEMENTS, BucklingError, Groups, _basis, _basis_table, _bracket_by_count,
     _check_modes, _grid_list, _isolated_roots,
-    _hub_weights, _refine_scalar, _sign_changes, scalar_groups, tip_conditions,
+    _hub_weights, _sign_changes, refine_roots, scalar_groups, tip_conditions,
 )
 from .beam_column import beam_column_wavenumbers as _wave    # wavenumbers a, g of a piece: one owner
 from .link_layout import LinkLayout, check_layout_matches, layout_of
@@ -358,7 +358,8 @@ def layout_eigenvalues(LG: LayoutGroups, modes: int, *, verify: bool = True) -> 
 
     The same guarantee as :func:`solver.frequency_equation.eigenvalues`: the first ``modes`` sign
     changes of :func:`layout_determinant` on a grid, accepted when :func:`layout_count` at the top
-    of the last one is ``modes`` (else bracketed by bisection on the count), refined by Chandrupatla.
+    of the last one is ``modes`` (else bracketed by bisection on the count), refined by
+    :func:`solver.frequency_equation.refine_roots` (as the single configuration's roots).
     """
     _check_modes(modes)
     _raise_if_buckled(LG)
@@ -372,7 +373,7 @@ def layout_eigenvalues_scalar(rig: Rig, modes: int, layout: LinkLayout | None = 
 
     Plain floats for the determinant (:func:`_scalar_layout_determinant`); the count at the top of
     the last bracket must be ``modes`` (else bracketing by the count alone); each root refined
-    inside its bracket to ``4 eps lam`` (:func:`_refine_scalar`)."""
+    inside its bracket to ``4 eps lam`` (:func:`solver.frequency_equation.refine_roots` in floats)."""
     _check_modes(modes)
     if layout is None:
         layout = layout_of(rig)
@@ -394,7 +395,7 @@ def layout_eigenvalues_scalar(rig: Rig, modes: int, layout: LinkLayout | None = 
         LG = _one(groups, omega_scale, pieces)
         lo, hi = _bracket_by_count(LG, modes, count=layout_count, scale=LG.scale)
         brackets = [(a, det(a), b, det(b)) for a, b in zip(lo[0].tolist(), hi[0].tolist())]
-    return [_refine_scalar(det, *bracket) for bracket in brackets]
+    return [refine_roots(det, lo, f_lo, hi, f_hi, math) for lo, f_lo, hi, f_hi in brackets]
 
 
 def _one(groups, omega_scale, pieces) -> LayoutGroups:

@@ -71,7 +71,11 @@ class LibraryEntry:
     ``lo(rigs), hi(rigs)`` over the records' rigs. ``apply(rig, amplitude, s)`` (the rig with the effect) is
     needed only by a kind with a flat view (the first point mass and hinge are written into ``m_s, s_m``,
     ``k_s, s_k``); by default the station is added to ``rig.stations``. ``auto``: part of ``--effects auto``
-    (a kind added later joins it when the golden answers are regenerated; until then it is chosen by name)."""
+    (a kind added later joins it when the golden answers are regenerated; until then it is chosen by name).
+    ``absent_at_root``: the kind does nothing at ``s = 0`` (it acts on the deflection, which the hub holds at
+    zero: a point mass without rotary inertia, a spring to ground), so there its amplitude is not determined by
+    any data; a fit that ends there is reported with the amplitude at its lower bound, the kind absent
+    (:func:`solver.calibration.fit.absent_at_root`), and the scan starts past the hub."""
 
     name: str
     field: str
@@ -82,6 +86,7 @@ class LibraryEntry:
     hi: Callable
     apply: Callable | None = None
     auto: bool = True
+    absent_at_root: bool = False
 
 
 #: the registered kinds by name, in the order they were defined
@@ -169,7 +174,7 @@ class PointMass(StationKind):
         "a point mass m_s at the station s_m from the hub (a sensor, a clamp, a fitting): it lowers most the modes "
         "that move much at s_m and leaves alone a mode with its node there",
         lambda rigs: 1e-4 * min(r.rho * r.L for r in rigs), lambda rigs: 2.0 * min(r.rho * r.L for r in rigs),
-        lambda rig, amplitude, s: rig.replace(m_s=amplitude, s_m=min(s, rig.L)))
+        lambda rig, amplitude, s: rig.replace(m_s=amplitude, s_m=min(s, rig.L)), absent_at_root=True)
 
     m: float = 0.0
     J: float = 0.0
@@ -223,7 +228,7 @@ class GroundSpring(StationKind):
         "a transverse spring k_g from the station s_g to the ground (a guide, a soft support): it raises most the "
         "modes that move much at s_g, the fundamental of a link without cables most",
         lambda rigs: 0.1 * min(r.EI / r.L**3 for r in rigs), lambda rigs: 1e3 * max(r.EI / r.L**3 for r in rigs),
-        auto=False)
+        auto=False, absent_at_root=True)
 
     k_g: float = 0.0
 

@@ -2,11 +2,13 @@
 starts at once (the located effects' scans and refinements, and pairs holding a located effect)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..frequencies import natural_frequencies_many
 from ..parameters import ParameterError
-from .fit import Fit, bound_note, parameter_uncertainty
+from .fit import Fit, absent_at_root, bound_note, parameter_uncertainty
 from .matching import match_modes
 from .observations import n_components
 
@@ -130,6 +132,15 @@ def refine_batch(recs, effect, n_modes, X0, lo, hi, max_iter: int = 40) -> list[
                 mu[i] *= 4.0
                 if mu[i] > 1e8:
                     active[i] = False
+    # a located effect ended at the hub, where it does nothing: its amplitude named at its lower bound (the kind
+    # absent) instead of where roundoff left it, and the residuals remade there (the same to roundoff)
+    canonical = absent_at_root(effect, X, effect.bounds(recs)[0])
+    moved = np.flatnonzero(np.any(canonical != X, axis=1) & np.isfinite(chi2))
+    if moved.size:
+        Rc, Jc, Mc = jac_batch(canonical[moved], h[moved])
+        for a, i in enumerate(moved.tolist()):
+            X[i], R[i], J[i], M[i] = canonical[i], Rc[a], Jc[a], Mc[a]
+            chi2[i] = float(np.sum(Rc[a] ** 2)) if np.all(np.isfinite(Rc[a])) else math.inf
     fits = []
     for i in range(k):
         phys = effect.to_phys(X[i], recs)

@@ -45,6 +45,7 @@ class Effect:
     apply: Callable             # (rig, phys, rec) -> rig
     log_params: tuple = ()      # names fitted in log space (for the uncertainty)
     station: str | None = None  # a located effect's station parameter [m]: scanned along the link
+    absent_at_root: bool = False  # a located effect that does nothing at the hub (LibraryEntry.absent_at_root)
 
 
 def _any_cables(recs):
@@ -117,7 +118,7 @@ def _located_effect(kind, second: bool = False):
                            for f in (0.25, 0.5, 0.75, 1.0)],
         to_phys=lambda x, recs: {amp: float(math.exp(x[0])), station: float(x[1])},
         from_phys=lambda d, recs: np.array([math.log(d[amp]), d[station]]),
-        apply=apply, log_params=(amp,), station=station)
+        apply=apply, log_params=(amp,), station=station, absent_at_root=entry.absent_at_root)
 
 
 _LIBRARY = (

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..frequencies import natural_frequencies
 
-__all__ = ["Fit", "model_frequencies", "residual", "errors_pct", "parameter_uncertainty", "bound_note"]
+__all__ = ["Fit", "model_frequencies", "residual", "errors_pct", "parameter_uncertainty", "bound_note",
+           "absent_at_root"]
 
 
 def model_frequencies(recs, effect, phys, n_modes) -> list[np.ndarray]:
@@ -122,3 +123,27 @@ def bound_note(effect, x, recs) -> str:
     fit is listed, never chosen), else empty."""
     lo, hi = effect.bounds(recs)
     return "at a bound of its range" if _at_bound(effect, x, lo, hi) else ""
+
+
+def absent_at_root(effect, X, lo) -> np.ndarray:
+    """The rows ``X`` of internal parameters with the amplitude of every located effect that ends at the hub,
+    where it does nothing (``absent_at_root``: a point mass, a spring to ground, on the deflection the hub holds
+    at zero), set to its lower bound ``lo``: the kind absent.
+
+    There the amplitude is not determined by any data (chi2 is the same for every value, to roundoff), so a fit
+    would report wherever the roundoff of its last steps left it (the paper's experiment: m at the lower bound
+    on one CPU, at the upper on another, with chi2 equal to 13 digits), and a plausibility check would then
+    judge that accident. The lower bound names the one model all those values are. ``X`` is ``(k, p)`` (or one
+    row), ``lo`` the effect's lower bounds; the station counts as at the hub within 1e-9 m.
+    """
+    X = np.array(X, float)
+    rows = X.reshape(-1, X.shape[-1])
+    offset = 0
+    for e in getattr(effect, "effects", (effect,)):
+        if getattr(e, "absent_at_root", False):
+            amp, station = offset + e.params.index(next(n for n in e.params if n != e.station)), \
+                offset + e.params.index(e.station)
+            at_hub = np.abs(rows[:, station] - lo[station]) < 1e-9
+            rows[at_hub, amp] = lo[amp]
+        offset += len(e.params)
+    return rows.reshape(X.shape)

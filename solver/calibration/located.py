@@ -45,8 +45,8 @@ def _profile(recs, effect, n_modes):
     lo, hi = effect.bounds(recs)
     L = hi[1]
     stations = np.linspace(0.0, L, STATION_GRID)
-    if effect.name == "point_mass":
-        stations = stations[1:]          # a mass at the clamped root moves nothing
+    if effect.absent_at_root:
+        stations = stations[1:]          # the kind does nothing at the hub (a mass there moves nothing)
     amps = np.linspace(lo[0], hi[0], AMPLITUDE_GRID)
     X = np.array([[a, s] for s in stations for a in amps])
     R, _ = batch_residuals(recs, effect, X, n_modes)

@@ -5,9 +5,9 @@ checked against the boundary conditions written again here in the classical sin/
 The Wittrick-Williams count and its sub-element stiffness are written once too (solver/wittrick_williams.py,
 one elimination for floats and arrays): the count is checked against the determinant's roots, the
 stiffness against the textbook cubic element (stiffness, geometric stiffness, consistent mass) to second
-order. The root refinement keeps two methods (Chandrupatla on arrays: sweeps, batches; Anderson-Bjorck in floats:
-one configuration; docs/performance.md says why): each is checked against the root of the classical
-boundary matrix solved in 30 digits, not against the other.
+order. The root refinement is one method written once (Anderson-Bjorck, :func:`refine_roots`) for floats (one
+configuration) and arrays (sweeps, batches): both paths are checked against the root of the classical boundary
+matrix solved in 30 digits, and against classical roots (``n pi`` of ``lam^6 sin(lam)``), not against each other.
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ import pytest
 
 import cablelink.solver.frequency_equation as feq
 from cablelink.solver.buckling import buckling_pretension
+from cablelink.solver.errors import SolverError
 from cablelink.solver.frequency_equation import Groups, scalar_groups
 from cablelink.solver.parameters import PAPER_RIG
 from cablelink.solver.wittrick_williams import _FEW_POINTS
@@ -179,11 +180,10 @@ def _classical_root(lam0, p, Kt, kh, Mp, Gamma, eps, digits=30):
 
 
 @pytest.mark.parametrize("seed", [6, 7])
-def test_both_root_refinements_reach_the_30_digit_root(seed):
-    """The two root refinements (Anderson-Bjorck in floats for one configuration, Chandrupatla on arrays;
-    docs/performance.md says why both stay), each against the root of the classical boundary matrix solved in
-    30 digits: within 64 ulps (the refinement stops at a bracket 4 eps lam wide; the rest is the determinant's
-    rounding near the root), not against each other."""
+def test_the_root_refinement_reaches_the_30_digit_root_in_floats_and_arrays(seed):
+    """The one root refinement on both paths (floats for one configuration, arrays for a sweep), against the
+    root of the classical boundary matrix solved in 30 digits: within 64 ulps (the refinement stops at a bracket
+    4 eps lam wide; the rest is the determinant's rounding near the root), not against each other."""
     worst = {"floats": 0.0, "arrays": 0.0}
     for (p, Kt, kh, Mp, Gamma, eps, _), G, _ in _random_configurations(seed, n=5):
         floats = feq.eigenvalues_scalar(p, Kt, kh, Mp, Gamma, eps, 4)
@@ -194,6 +194,40 @@ def test_both_root_refinements_reach_the_30_digit_root(seed):
                 worst[path] = max(worst[path], abs(lam - exact) / exact)
     assert worst["floats"] < 64 * np.finfo(float).eps, worst
     assert worst["arrays"] < 64 * np.finfo(float).eps, worst
+
+
+@pytest.mark.parametrize("path", ["floats", "arrays"])
+def test_the_root_refinement_closes_on_known_roots_and_refuses_lost_digits(path):
+    """:func:`refine_roots` on ``lam^6 (e^lam - e^r)`` (the growth the method divides out, times a convex
+    function whose root is ``r``) from brackets of the grid's width around ``r = n pi``: each root within 4 eps
+    (the stopping rule) in at most 7 evaluations (Anderson-Bjorck is superlinear: 6 here; regula falsi without its
+    scaling keeps the convex side's end and needs 22-23); a root at a bracket's end is that end; a bracket without
+    a sign change and a NaN value are a SolverError (never a silent number)."""
+    evaluations = []
+
+    def value(x, r):
+        evaluations.append(np.size(x))
+        return x**6 * (np.exp(x) - np.exp(r))
+
+    exact = np.pi * np.arange(1, 6)
+    lo = exact - 0.3
+    hi = lo + 0.7707
+    if path == "floats":
+        def refine(lo, hi, r, det=value):
+            return np.array([feq.refine_roots(lambda x, rk=rk: float(det(x, rk)), a, float(det(a, rk)), b,
+                                              float(det(b, rk)), math)
+                             for a, b, rk in zip(lo.tolist(), hi.tolist(), r.tolist())])
+    else:
+        def refine(lo, hi, r, det=value):
+            return feq.refine_roots(lambda x, index: det(x, r[index]), lo, det(lo, r), hi, det(hi, r))
+    roots = refine(lo, hi, exact)
+    assert np.max(np.abs(roots / exact - 1)) <= 4 * np.finfo(float).eps
+    assert sum(evaluations) - 2 * exact.size <= 7 * exact.size          # (the brackets' ends: two per root)
+    assert refine(exact[:1], exact[:1] + 0.5, exact[:1])[0] == exact[0]
+    with pytest.raises(SolverError):
+        refine(lo[:1], lo[:1] + 0.1, exact[:1])                                   # no sign change
+    with pytest.raises(SolverError):
+        refine(lo[:1], hi[:1], exact[:1], det=lambda x, r: np.where(np.abs(x - r) < 0.2, np.nan, value(x, r)))
 
 
 @pytest.mark.parametrize("param, lo, hi", [("k", 0.0, 9e3), ("D", 0.01, 0.3), ("T0", 0.0, 0.8), ("K", 1.0, 60.0)])

@@ -26,7 +26,7 @@ from .parameters import (Rig, axial_group, hub_group, inertia_group, mass_group,
                          stiffness_group, tip_spring_and_axial_load)
 
 __all__ = ["Groups", "groups_of", "scalar_groups", "group_values", "frequency_hz", "wavenumbers", "beam_column_wavenumbers",
-           "payload_inertia", "payload_mass_form", "tip_block", "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
+           "payload_inertia", "payload_mass_form", "tip_block", "tip_determinant", "tip_rows", "tip_conditions", "determinant", "determinant_scalar", "determinant_function"]
 
 
 # --------------------------------------------------------------------------
@@ -207,31 +207,53 @@ def tip_block(lam4, Kt, Mp, Gamma, eps):
     the cables' tip spring Kt less ``lam^4`` times :func:`payload_inertia` (floats or arrays). The Wittrick-Williams
     count adds the block to its tip node.
 
-    Read off :func:`tip_conditions`, the one transcription of the tip's terms (``T1 = d3 + p d1 - (b11 d0 + b12 d1)``,
-    ``T2 = d2 + b12 d0 + b22 d1``): ``b11 = -T1``, ``b12 = T2`` at ``(d0, d1) = (1, 0)`` and ``b22 = T2`` at
-    ``(0, 1)``, the other derivatives 0. Each entry is the same rounding of the same products as the tip conditions'
-    own (the products with the zeros vanish exactly), so the count and the segmented link's determinant see one
-    block."""
+    Read off :func:`tip_determinant`, the one transcription of the tip's terms, on unit solutions ``e_k``
+    (derivative k equal to 1, the others 0) with ``p = 0``: ``b11 = -D(e0, e2)``, ``b12 = -D(e0, e3)``,
+    ``b22 = -D(e1, e3)``. Each entry is the same rounding of the same products as the tip conditions' own (the
+    products with the zeros vanish exactly), so the count and the determinants see one block."""
     zero = 0.0 * lam4                                   # (zeros of lam4's shape: floats or arrays)
-    T1, b12 = tip_conditions(zero + 1.0, zero, zero, zero, lam4, 0.0, Kt, Mp, Gamma, eps)
-    b22 = tip_conditions(zero, zero + 1.0, zero, zero, lam4, 0.0, Kt, Mp, Gamma, eps)[1]
-    return -T1, b12, b22
+    one = zero + 1.0
+    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
+    return (-tip_determinant(one, zero, zero, zero, zero, zero, one, zero, lam4, 0.0, Kt, m11, m12, m22),
+            -tip_determinant(one, zero, zero, zero, zero, zero, zero, one, lam4, 0.0, Kt, m11, m12, m22),
+            -tip_determinant(zero, one, zero, zero, zero, zero, zero, one, lam4, 0.0, Kt, m11, m12, m22))
+
+
+def tip_determinant(f0, f1, f2, f3, h0, h1, h2, h3, lam4, p, Kt, m11, m12, m22):
+    """``T1(f) T2(h) - T1(h) T2(f)``: the 2x2 determinant of the tip conditions on two solutions with
+    derivatives ``f0..f3`` and ``h0..h3`` at xi = 1 (generalised Eq. 35), the payload given by its
+    :func:`payload_inertia` ``(m11, m12, m22)``. The tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a
+    solution ``d``, with the effects (:mod:`solver.frequency_equation`)::
+
+        T1 = d3 + p d1 - (b11 d0 + b12 d1),    T2 = d2 + (b12 d0 + b22 d1),
+        b11 = Kt - lam^4 m11,  b12 = -lam^4 m12,  b22 = -lam^4 m22,
+
+    i.e. ``T1 = d3 + p d1 + lam^4 Mp (d0 + eps d1) - Kt d0`` and ``T2 = d2 - lam^4 (Mp eps d0 + (Mp eps^2 +
+    Gamma) d1)``.
+
+    The one transcription of the payload's and the cables' terms at the tip (floats or arrays): the uniform
+    link's determinant calls it once per evaluation (its single configuration's inner loop, where a call per
+    solution would cost 13 % more instructions per solve; docs/performance.md), the segmented link's twice;
+    :func:`tip_rows` reads each solution's rows off it exactly (``T1(d) = D(d, e2)``, ``T2(d) = -D(d, e3)``
+    with the unit vectors ``e2 = (0, 0, 1, 0)``, ``e3 = (0, 0, 0, 1)``: the other terms vanish exactly)."""
+    b11, b12, b22 = Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
+    return ((f3 + p * f1 - (b11 * f0 + b12 * f1)) * (h2 + (b12 * h0 + b22 * h1))
+            - (h3 + p * h1 - (b11 * h0 + b12 * h1)) * (f2 + (b12 * f0 + b22 * f1)))
+
+
+def tip_rows(d0, d1, d2, d3, lam4, p, Kt, m11, m12, m22):
+    """The tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of one solution with derivatives ``d0..d3`` at
+    xi = 1, read off :func:`tip_determinant` against the unit solutions (``T1(d) = D(d, e2)``, ``T2(d) =
+    -D(d, e3)``; floats or arrays)."""
+    zero = 0.0 * d0
+    one = zero + 1.0
+    return (tip_determinant(d0, d1, d2, d3, zero, zero, one, zero, lam4, p, Kt, m11, m12, m22),
+            -tip_determinant(d0, d1, d2, d3, zero, zero, zero, one, lam4, p, Kt, m11, m12, m22))
 
 
 def tip_conditions(d0, d1, d2, d3, lam4, p, Kt, Mp, Gamma, eps):
-    """Tip shear ``T1`` (Eq. 24) and moment ``T2`` (Eq. 23) of a solution with derivatives ``d0..d3`` at
-    xi = 1, with the effects (:mod:`solver.frequency_equation`)::
-
-        T1 = d3 + p d1 + lam^4 Mp (d0 + eps d1) - Kt d0 = d3 + p d1 - (b11 d0 + b12 d1),
-        T2 = d2 - lam^4 (Mp eps d0 + (Mp eps^2 + Gamma) d1) = d2 + b12 d0 + b22 d1,
-
-    the payload's and the cables' terms at the tip written once (floats or arrays): :func:`tip_block` reads its
-    block off them. (The uniform link's determinant, :func:`determinant_function`, keeps its rows in the block's
-    form written out: it is the single configuration's inner loop, where two calls of this function cost 15-25 %
-    of an evaluation; docs/performance.md.)"""
-    T1 = d3 + p * d1 + lam4 * Mp * (d0 + eps * d1) - Kt * d0
-    T2 = d2 - lam4 * (Mp * eps * d0 + (Mp * eps * eps + Gamma) * d1)
-    return T1, T2
+    """:func:`tip_rows` of a payload given by its mass ``Mp``, inertia ``Gamma`` and offset ``eps``."""
+    return tip_rows(d0, d1, d2, d3, lam4, p, Kt, *payload_inertia(Mp, Gamma, eps))
 
 
 def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
@@ -245,7 +267,7 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
     paper = not np.any(p) if xp is np else p == 0
     floats = xp is math
     sin, cos, exp, expm1 = xp.sin, xp.cos, xp.exp, xp.expm1     # bound once: the scalar path is call-bound
-    wave = beam_column_wavenumbers
+    wave, tip_det = beam_column_wavenumbers, tip_determinant
     m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
 
     def det(lam):
@@ -274,12 +296,8 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
         h1 = q * a * c + ca * (-a * s + g * E)
         h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
         h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
-        # tip_conditions of phi1 and phi2 with tip_block, written out here: this closure is the single
-        # configuration's inner loop, where each Python call costs about 4 % (docs/performance.md)
         lam4 = lam * lam * lam * lam
-        b11, b12, b22 = Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
-        return ((f3 + p * f1 - (b11 * f0 + b12 * f1)) * (h2 + (b12 * h0 + b22 * h1))
-                - (h3 + p * h1 - (b11 * h0 + b12 * h1)) * (f2 + (b12 * f0 + b22 * f1)))
+        return tip_det(f0, f1, f2, f3, h0, h1, h2, h3, lam4, p, Kt, m11, m12, m22)
 
     return det
 

@@ -41,7 +41,7 @@ determinant in :mod:`solver.beam_column`, the count in
 :mod:`solver.wittrick_williams`; this module brackets and refines the roots.
 A link with located effects (a point mass, a hinge, segments of their own
 EI and rho; issue 11) is solved by :mod:`solver.segmented`, which reuses the
-basis, root pair, :func:`tip_conditions`, sub-element stiffness and this
+basis, root pair, the tip terms (:func:`solver.beam_column.tip_determinant`), sub-element stiffness and this
 module's bracketing; rigs without them never leave this module.
 """
 from __future__ import annotations
@@ -114,7 +114,8 @@ def refine_roots(det, lo, f_lo, hi, f_hi, xp=np, maxiter=100):
         if not (f_lo < 0 < f_hi or f_hi < 0 < f_lo):
             raise SolverError("params", _NO_DIGITS)
         a, b = lo, hi
-        fa, fb = f_lo / (a * a * a) ** 2, f_hi / (b * b * b) ** 2
+        a3, b3 = a * a * a, b * b * b
+        fa, fb = f_lo / (a3 * a3), f_hi / (b3 * b3)
         if b - a <= 2.0 * eps2 * b:
             return b if abs(fb) <= abs(fa) else a
     else:
@@ -122,7 +123,8 @@ def refine_roots(det, lo, f_lo, hi, f_hi, xp=np, maxiter=100):
         at_end = (f_lo == 0) | (f_hi == 0)
         if not np.all(at_end | (f_lo < 0) & (0 < f_hi) | (f_hi < 0) & (0 < f_lo)):
             raise SolverError("params", _NO_DIGITS)
-        fa, fb = f_lo / (a * a * a) ** 2, f_hi / (b * b * b) ** 2
+        a3, b3 = a * a * a, b * b * b
+        fa, fb = f_lo / (a3 * a3), f_hi / (b3 * b3)
         roots = np.where(np.abs(fb) <= np.abs(fa), b, a)
         index = np.flatnonzero(~at_end & (b - a > 2.0 * eps2 * b))
         a, b, fa, fb = a[index], b[index], fa[index], fb[index]
@@ -151,11 +153,12 @@ def refine_roots(det, lo, f_lo, hi, f_hi, xp=np, maxiter=100):
             value = det(c, index)
             if np.isnan(value).any():
                 raise SolverError("params", _NO_DIGITS)
-        fc = value / (c * c * c) ** 2
-        same = (fc < 0) == (fb < 0)                       # the same end kept: its value scaled down
-        m = 1.0 - fc / fb
+        c3 = c * c * c
+        fc = value / (c3 * c3)
+        same = (fc < 0) == (fb < 0)                       # the same end kept: its value scaled by m
         if floats:
             if same:
+                m = 1.0 - fc / fb
                 fa *= m if m > 0 else 0.5
             else:
                 a, fa = b, fb
@@ -163,6 +166,7 @@ def refine_roots(det, lo, f_lo, hi, f_hi, xp=np, maxiter=100):
             if fc == 0 or abs(b - a) <= 2.0 * tol:
                 return b if abs(fb) <= abs(fa) else a
         else:
+            m = 1.0 - fc / fb
             fa = np.where(same, fa * np.where(m > 0, m, 0.5), fb)
             a = np.where(same, a, b)
             b, fb = c, fc

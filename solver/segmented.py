@@ -76,6 +76,7 @@ from .frequency_equation import (
     _hub_weights, _sign_changes, refine_roots, scalar_groups, tip_conditions,
 )
 from .beam_column import beam_column_wavenumbers as _wave    # wavenumbers a, g of a piece: one owner
+from .beam_column import payload_inertia, tip_determinant
 from .link_layout import LinkLayout, check_layout_matches, layout_of
 from .parameters import Rig
 # the pieces and the count live in their own modules (issue 22, item 4); their public names stay importable here
@@ -123,7 +124,7 @@ def _root_pair_state(a, g, h0, c1, c2, xp):
     """States ``(psi, psi', psi'', psi''')`` at ``x = h_0`` of the root pair of piece 0 (wavenumbers
     ``a, g``; root condition ``c1 psi'' - c2 psi' = 0``, ``c1`` including the piece's EI factor):
     ``phi1 = 2E u1 - a u4``, ``phi2 = q u1 + c2 a (u2 - u3)``, ``E = e^(-g h0)``,
-    ``q = -(c1 (a^2 + g^2) + c2 g)``, written out as :func:`_tip_determinant` does at h = 1."""
+    ``q = -(c1 (a^2 + g^2) + c2 g)``, as :func:`solver.beam_column.determinant_function` does at h = 1."""
     s, c, E, m, S, pl = _piece_end(a, g, h0, xp)
     a2, g2 = a * a, g * g
     q = -(c1 * (a2 + g2) + c2 * g)
@@ -188,8 +189,10 @@ def _two_piece_determinant(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c,
     ``beta``, ``t`` those of ``u4``. Its determinant times ``2E > 0`` is::
 
         D = 2E det B + t1 (z1 B22 - z2 B21) + t2 (z2 B11 - z1 B12)
+          = 2E D_tip(beta_1, beta_2) + D_tip(u4, z1 beta_2 - z2 beta_1)
 
-    (exact: a rank-one update of a 2x2). Every term is bounded: no ``e^(g h)`` is formed, so
+    (exact: a rank-one update of a 2x2; ``D_tip`` is :func:`solver.beam_column.tip_determinant`, the tip
+    conditions being linear in the state, so two calls of the one transcription of the tip's terms). Every term is bounded: no ``e^(g h)`` is formed, so
     nothing cancels at high modes. ``D`` is the global determinant divided by a positive
     function and the constant-sign determinant of the local solve: the same zeros, continuous,
     without poles.
@@ -208,6 +211,8 @@ def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
     paper = xp is math and p == 0           # a = g = lam_k: no square roots (the paper's model)
     s0, s1 = (w0 ** 0.25, w1 ** 0.25) if paper else (None, None)
     c1f0 = c1 * f0
+    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
+    tip_det = tip_determinant
 
     def det(lam):
         lam4 = lam * lam * lam * lam
@@ -225,7 +230,6 @@ def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
         a2 = a * a
         g2 = g * g
         a3, g3 = a2 * a, g2 * g
-        t1, t2 = tip_conditions(S, pl, f1 * g * m, f1 * g2 * pl, lam4, p, Kt, Mp, Gamma, eps)
         ag = a2 + g2
         aag = a * ag
         cols = []
@@ -238,11 +242,13 @@ def _two_piece(p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):
             P = k0 * sn + k1 * cs           # the bounded part k0 sin + k1 cos + k2 e^(-g x) at h1
             Q = k0 * cs - k1 * sn
             R = k2 * E
-            T1, T2 = tip_conditions(P + R, a * Q - g * R, f1 * (g2 * R - a2 * P), -f1 * (a3 * Q + g3 * R),
-                                    lam4, p, Kt, Mp, Gamma, eps)
-            cols.append((T1, T2, r1 - a * k0))
-        (B11, B21, z1), (B12, B22, z2) = cols
-        return 2.0 * E * (B11 * B22 - B12 * B21) + t1 * (z1 * B22 - z2 * B21) + t2 * (z2 * B11 - z1 * B12)
+            cols.append((P + R, a * Q - g * R, f1 * (g2 * R - a2 * P), -f1 * (a3 * Q + g3 * R), r1 - a * k0))
+        (b0, b1, b2, b3, z1), (c0, c1_, c2_, c3, z2) = cols
+        # 2E det B + t1 (z1 B22 - z2 B21) + t2 (z2 B11 - z1 B12) = 2E D(beta_1, beta_2) + D(u4, z1 beta_2 - z2 beta_1)
+        # (D: tip_determinant; the tip conditions are linear in the state)
+        return (2.0 * E * tip_det(b0, b1, b2, b3, c0, c1_, c2_, c3, lam4, p, Kt, m11, m12, m22)
+                + tip_det(S, pl, f1 * g * m, f1 * g2 * pl, z1 * c0 - z2 * b0, z1 * c1_ - z2 * b1, z1 * c2_ - z2 * b2,
+                          z1 * c3 - z2 * b3, lam4, p, Kt, m11, m12, m22))
 
     return det
 

@@ -7,6 +7,9 @@
 - the beam-column wavenumbers (solver.beam_column.beam_column_wavenumbers, used by the uniform and the
   segmented link) against their characteristic polynomials, also where the compression dwarfs the
   frequency (the cancellation the formula avoids);
+- the tip's terms (solver.beam_column.tip_determinant, called by the uniform and the segmented link's
+  determinants, read off by tip_rows, tip_conditions and tip_block) against the cables' spring and the
+  payload's kinetic energy (payload_mass_form) and the shear and moment rows they make;
 each on floats and on arrays, which are one formula.
 """
 from __future__ import annotations
@@ -16,7 +19,8 @@ import math
 import numpy as np
 import pytest
 
-from cablelink.solver.beam_column import beam_column_wavenumbers
+from cablelink.solver.beam_column import (beam_column_wavenumbers, payload_inertia, payload_mass_form, tip_block,
+                                          tip_conditions, tip_determinant)
 from cablelink.solver.parameters import cables_taut_count, taut_cables_spring, tip_spring_and_axial_load
 from cablelink.solver.simulation.cables import cables_at, compression, rest_length, transverse_pull
 
@@ -83,3 +87,46 @@ def test_the_wavenumbers_solve_their_characteristic_polynomials(p_scale):
         size = z * z + p * z + lam4
         np.testing.assert_array_less(np.abs(residual), 1e-14 * size)
         assert np.all(z > 0)
+
+
+@pytest.mark.parametrize("path", ["floats", "arrays"])
+def test_the_tip_terms_are_the_cable_spring_less_the_payload_inertia(path):
+    """The tip's terms, written once (solver.beam_column.tip_determinant) and read off it by tip_rows and
+    tip_block, against what they are derived from: the block ``(b11, b12, b22)`` is the cables' tip spring Kt on
+    the deflection less ``lam^4`` times the Hessian of half the payload's mass form (``payload_mass_form``, the
+    kinetic energy the mode shapes normalise with: ``Mp (v + eps r)^2 + Gamma r^2``; central differences, exact
+    for a quadratic) to 1e-14; the rows are the tip shear with the axial load's share, ``T1 = d3 + p d1 -
+    (b11 d0 + b12 d1)``, and the moment, ``T2 = d2 + b12 d0 + b22 d1`` (Eqs. 23-24 with the effects), to 1e-13;
+    and the determinant is ``T1(f) T2(h) - T1(h) T2(f)`` of those rows exactly (the read-off is exact: the terms
+    with the unit solutions' zeros vanish)."""
+    rng = np.random.default_rng(11)
+    n = 200
+    lam4, p, Kt = rng.uniform(0, 1e4, n), rng.uniform(-5, 5, n), rng.uniform(0, 300, n)
+    Mp, Gamma, eps = rng.uniform(0, 3, n), rng.uniform(0, 0.5, n), rng.uniform(-0.3, 0.3, n)
+    f, h = rng.normal(size=(4, n)), rng.normal(size=(4, n))
+    if path == "floats":
+        def each(fun, *args):
+            out = [fun(*(float(a[i]) for a in args)) for i in range(n)]
+            return np.array(out, float).T
+    else:
+        def each(fun, *args):
+            return np.array(fun(*args), float)
+    Q = payload_mass_form
+    hessian = [(Q(1.0, 0.0, Mp, Gamma, eps) + Q(-1.0, 0.0, Mp, Gamma, eps)) / 2,
+               (Q(1.0, 1.0, Mp, Gamma, eps) - Q(1.0, -1.0, Mp, Gamma, eps) - Q(-1.0, 1.0, Mp, Gamma, eps)
+                + Q(-1.0, -1.0, Mp, Gamma, eps)) / 8,
+               (Q(0.0, 1.0, Mp, Gamma, eps) + Q(0.0, -1.0, Mp, Gamma, eps)) / 2]
+    expected = [Kt - lam4 * hessian[0], -lam4 * hessian[1], -lam4 * hessian[2]]
+    block = each(tip_block, lam4, Kt, Mp, Gamma, eps)
+    scale = np.abs(Kt) + lam4 * (Mp + Gamma + 1)
+    assert np.max(np.abs(block - np.array(expected)) / scale) < 1e-14
+    b11, b12, b22 = expected
+    rows = [each(tip_conditions, *d, lam4, p, Kt, Mp, Gamma, eps) for d in (f, h)]
+    for d, (T1, T2) in zip((f, h), rows):
+        size = np.abs(d).max(axis=0) * (1 + np.abs(p) + scale)
+        assert np.max(np.abs(T1 - (d[3] + p * d[1] - (b11 * d[0] + b12 * d[1]))) / size) < 1e-13
+        assert np.max(np.abs(T2 - (d[2] + b12 * d[0] + b22 * d[1])) / size) < 1e-13
+    m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
+    D = each(tip_determinant, *f, *h, lam4, p, Kt, m11, m12, m22)
+    (T1f, T2f), (T1h, T2h) = rows
+    assert np.array_equal(D, T1f * T2h - T1h * T2f)

@@ -15,7 +15,8 @@ backbones' own, interpolated in time, the identified decays of the modes without
 with ``epsilon`` the averaging's error :data:`~.amplitude.SHIFT_MODEL_ERROR` of the model's shift ``Delta f``
 from the linear frequency and ``phi`` the model-error floor. Started from the best point of a grid of
 linear rigs against the segments of small amplitude (``T0`` up to buckling, ``k`` 0.5-1.6 x declared),
-minimised by trust-region least squares, the standard errors from the Gauss-Newton covariance scaled by
+minimised by trust-region least squares (the Jacobian by
+:func:`.least_squares.forward_difference_jacobian`), the standard errors from the Gauss-Newton covariance scaled by
 ``max(1, chi2/dof)``; ``y_s`` and its error by the delta method.
 
 **Crossing.** The record crosses the transition when its tip amplitude (the sum of the modes' at a
@@ -38,6 +39,7 @@ from ..frequencies import natural_frequencies
 from ..parameters import ParameterError, Rig
 from ..simulation.cables import rest_length
 from .amplitude import SHIFT_MODEL_ERROR
+from .least_squares import forward_difference_jacobian
 from .verdict import ALPHA, chi2_dist
 
 __all__ = ["read_transition", "transition_rig", "TRANSITION_K_RANGE"]
@@ -175,8 +177,14 @@ def read_transition(rec, state: dict | None, floor_pct: float) -> dict | None:
     lo = np.array([0.0, TRANSITION_K_RANGE[0]])
     hi = np.array([0.99 * t_cr, TRANSITION_K_RANGE[1]])
     x0 = np.clip([T0_start, k_start / k0], lo, hi - 1e-9)
-    sol = least_squares(resid, x0, bounds=(lo, hi), x_scale=[max(0.05 * t_cr, 0.05), 0.1],
-                        diff_step=1e-4, max_nfev=MAX_EVALUATIONS)
+    # The Jacobian: forward differences with the step 1e-7 max(1, |x|) of the calibration's one rule. Not scipy's
+    # diff_step, which is relative to |x|: the start is often T0 = 0 (the grid's first column), which trf moves to
+    # 1e-10, so the step was 1e-14 N, below the cache's rounding, the T0 column zeros, and the fit never left T0 = 0
+    # (issue 24's fault). The slack needs no step of its own: the averaged spring is C1 where a segment's amplitude
+    # passes y_s (Eq. 2 of solver/cable_averaging.py: dK/dr = (4 k_t/pi) sqrt(1 - r^2), 0 at r = 1).
+    remembered, jac = forward_difference_jacobian(resid, lo, hi)
+    sol = least_squares(remembered, x0, jac=jac, bounds=(lo, hi), x_scale=[max(0.05 * t_cr, 0.05), 0.1],
+                        max_nfev=MAX_EVALUATIONS)
     T0, kf = float(sol.x[0]), float(sol.x[1])
     if sol.active_mask[0] < 0:
         T0 = 0.0                                      # the trust region stays strictly inside its bounds

@@ -70,15 +70,31 @@ def test_taut_throughout_bounds_T0_from_below():
 
 
 def test_slack_throughout_bounds_T0_from_above():
-    """T0 = 0: one cable slack at any motion: 'one cable slack throughout: T0 < y N', k still read."""
+    """T0 = 0: one cable slack at any motion: 'one cable slack throughout: T0 < y N', k still read. The fit starts
+    at the bound T0 = 0 and ends a fraction of its standard error inside it (1.6e-5 +- 1.9e-4 N: chi2 is flat
+    there to 0.01); the truth must be within two of them."""
     truth, tr = _transition(0.0)
     assert not tr["crossed"] and tr["side"] == "slack" and tr["consistent"]
-    assert tr["T0_N"] == 0.0 and tr["T0_se_N"] is None and tr["T0_lower_bound_N"] is None
+    assert tr["T0_se_N"] is not None and 0.0 <= tr["T0_N"] < 2 * tr["T0_se_N"] and tr["T0_lower_bound_N"] is None
     # y is the pretension whose slack amplitude is the record's smallest tip amplitude (micrometres here)
     assert 0.0 < tr["T0_upper_bound_N"] < 0.05
     assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
     assert "one cable slack throughout" in tr["excludes"]
 
+
+def test_small_pretension_is_read_from_the_bound_T0_0():
+    """T0 = 0.015 N (slack amplitude 25 um, near the tap's last segments): the start's grid of linear rigs finds
+    T0 = 0 best (the small half of the segments is mostly one-slack), and the fit must leave it. With scipy's
+    ``diff_step`` (relative to |x|) it could not: trf moves the start to T0 = 1e-10, the step was 1e-14 N, below
+    the model cache's 1e-12 rounding, the T0 column of the Jacobian was exactly zero, and the fit stayed at
+    T0 = 0 (no se) with k = 4201 N/m, 13.5 % high and 'consistent'. The Jacobian of
+    :func:`.least_squares.forward_difference_jacobian` (a step of 1e-7 N at T0 = 0) reads the truth within three
+    of its standard errors and k within the issue's 10 %."""
+    truth, tr = _transition(0.015)
+    assert tr["consistent"] and tr["T0_se_N"] is not None
+    assert abs(tr["T0_N"] - truth.T0) < 3 * tr["T0_se_N"]
+    assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
+    assert abs(tr["k_N_per_m"] - truth.k) < 3 * tr["k_se_N_per_m"]
 
 def test_tap_advice_of_the_papers_experiment_against_the_fe_time_model():
     """'What to measure next' of the paper's Sect. 6 measurements (not explained, the best candidates pretensioned):

@@ -9,6 +9,8 @@ uncertainty is :func:`.fit.parameter_uncertainty`.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from ..parameters import ParameterError
@@ -24,10 +26,11 @@ _PENALTY = 1e6
 DIFF_STEP = 1e-7
 
 
-def forward_difference_jacobian(fun, lo, hi, step: float = DIFF_STEP):
+def forward_difference_jacobian(fun, lo, hi, step: float | Sequence[float] = DIFF_STEP):
     """``jac(x)`` for scipy's ``least_squares``: forward differences of ``fun`` with the step
     ``h = step max(1, |x_j|)``, taken inward at an upper bound, and ``fun(x)`` reused from the solver's last call
-    at ``x``.
+    at ``x``. ``step``: one for all coordinates, or one per coordinate (a residual rough on a known scale in one of
+    them: the slack transition's T0, :mod:`.transition`).
 
     Why not scipy's own ``diff_step``: its step is ``diff_step |x_j|``, relative to the coordinate. The positive
     parameters are fitted in log space, where a factor of 1 (``EI_factor = 1``: the declared value) is ``x = 0``;
@@ -47,8 +50,9 @@ def forward_difference_jacobian(fun, lo, hi, step: float = DIFF_STEP):
         x = np.asarray(x, dtype=float)
         f0 = last["r"] if "x" in last and np.array_equal(last["x"], x) else fun(x)
         J = np.empty((f0.size, x.size))
+        steps = np.broadcast_to(np.asarray(step, dtype=float), x.shape)
         for j in range(x.size):
-            h = step * max(1.0, abs(x[j]))
+            h = float(steps[j]) * max(1.0, abs(x[j]))
             if x[j] + h > hi[j]:
                 h = -h
             xh = x.copy()

@@ -16,7 +16,7 @@ with ``epsilon`` the averaging's error :data:`~.amplitude.SHIFT_MODEL_ERROR` of 
 from the linear frequency and ``phi`` the model-error floor. Started from the best point of a grid of
 linear rigs against the segments of small amplitude (``T0`` up to buckling, ``k`` 0.5-1.6 x declared),
 minimised by trust-region least squares (the Jacobian by
-:func:`.least_squares.forward_difference_jacobian`), the standard errors from the Gauss-Newton covariance scaled by
+:func:`.least_squares.forward_difference_jacobian`, T0's step :func:`_T0_step`), the standard errors from the Gauss-Newton covariance scaled by
 ``max(1, chi2/dof)``; ``y_s`` and its error by the delta method.
 
 **Crossing.** The record crosses the transition when its tip amplitude (the sum of the modes' at a
@@ -34,12 +34,12 @@ import math
 import numpy as np
 
 from ..buckling import buckling_pretension
-from ..cable_averaging import mode_frequencies_at, slack_amplitude
+from ..cable_averaging import MAX_PHASE_POINTS, mode_frequencies_at, slack_amplitude
 from ..frequencies import natural_frequencies
 from ..parameters import ParameterError, Rig
 from ..simulation.cables import rest_length
 from .amplitude import SHIFT_MODEL_ERROR
-from .least_squares import forward_difference_jacobian
+from .least_squares import DIFF_STEP, forward_difference_jacobian
 from .verdict import ALPHA, chi2_dist
 
 __all__ = ["read_transition", "transition_rig", "TRANSITION_K_RANGE"]
@@ -52,6 +52,8 @@ GRID_T0_POINTS, GRID_K_POINTS = 20, 12
 SPIKE_SIGMA = 4.0
 #: function evaluations of the least squares (each one model backbone, ~3 ms a segment)
 MAX_EVALUATIONS = 40
+#: the Jacobian's T0 step as a fraction of ``k D A_min/l0`` (:func:`_T0_step`)
+T0_STEP_FRACTION = math.sqrt(math.pi / MAX_PHASE_POINTS)
 
 
 def _mode_amplitudes(rec, state, nearest, n_model):
@@ -90,6 +92,24 @@ def _spikes(f: np.ndarray, se: np.ndarray) -> np.ndarray:
         d_nb = (f[i + 1] - f[i - 1]) / math.hypot(se[i + 1], se[i - 1])
         out[i] = d_prev * d_next > 0 and min(abs(d_prev), abs(d_next)) > SPIKE_SIGMA and abs(d_nb) < SPIKE_SIGMA
     return out
+
+
+def _T0_step(rig: Rig, smallest_tip_m: float) -> float:
+    r"""The forward-difference step of T0 [N] for the Jacobian of Eq. (1): ``T0_STEP_FRACTION k D A_min/l0``
+    (``k`` the declared rig's, the scale; ``A_min`` the smallest tip amplitude of the record's segments [m]).
+
+    The averaged cables (:func:`solver.cable_averaging.equivalent_cables`) are a trapezoidal sum over a grid of
+    ``n`` phases (:data:`~solver.cable_averaging.MAX_PHASE_POINTS` at most along one): a cable switches at the grid
+    points where ``k D |y|/l0 = T0``, and neighbouring points of a segment of tip amplitude ``A`` are at most
+    ``2 pi A/n`` apart in ``y``, so the model is piecewise smooth in T0 with kinks up to ``(k D/l0) 2 pi A/n``
+    apart. A step below that measures one grid cell's slope: 1e-7 N on the paper's tap at T0 = 0.04 N gave standard
+    errors from 0.45 to 1.8 times the fits' scatter (docs/validation.md). The model's own slope changes on the
+    scale ``(k D/l0) A/2`` (``r = y_s/A`` from 0 to 1/2; ``dK/dr = (4 k_t/pi) sqrt(1 - r^2)`` of Eq. 2 of
+    :mod:`solver.cable_averaging` has fallen by 13 % there). The step is the geometric mean of the two for the
+    smallest segment (the finest of both): ``sqrt(pi/n) (k D/l0) A_min``, 0.11 of its ``r`` range for n = 256,
+    with several grid kinks inside it; never below the calibration's ``DIFF_STEP``.
+    """
+    return max(T0_STEP_FRACTION * rig.k * rig.D * smallest_tip_m / rest_length(rig.L, rig.D), DIFF_STEP)
 
 
 def _pm(se) -> str:
@@ -177,12 +197,13 @@ def read_transition(rec, state: dict | None, floor_pct: float) -> dict | None:
     lo = np.array([0.0, TRANSITION_K_RANGE[0]])
     hi = np.array([0.99 * t_cr, TRANSITION_K_RANGE[1]])
     x0 = np.clip([T0_start, k_start / k0], lo, hi - 1e-9)
-    # The Jacobian: forward differences with the step 1e-7 max(1, |x|) of the calibration's one rule. Not scipy's
-    # diff_step, which is relative to |x|: the start is often T0 = 0 (the grid's first column), which trf moves to
-    # 1e-10, so the step was 1e-14 N, below the cache's rounding, the T0 column zeros, and the fit never left T0 = 0
-    # (issue 24's fault). The slack needs no step of its own: the averaged spring is C1 where a segment's amplitude
-    # passes y_s (Eq. 2 of solver/cable_averaging.py: dK/dr = (4 k_t/pi) sqrt(1 - r^2), 0 at r = 1).
-    remembered, jac = forward_difference_jacobian(resid, lo, hi)
+    # The Jacobian: the calibration's one forward-difference rule. Not scipy's diff_step, which is relative to |x|:
+    # the start is often T0 = 0 (the grid's first column), which trf moves to 1e-10, so the step was 1e-14 N, below
+    # the cache's rounding, the T0 column zeros, and the fit never left T0 = 0 (issue 24's fault). The slack itself
+    # needs no other step (the averaged spring is C1 where a segment's amplitude passes y_s: Eq. 2 of
+    # solver/cable_averaging.py, dK/dr = (4 k_t/pi) sqrt(1 - r^2), 0 at r = 1), the averaging's phase grid does in T0
+    # (:func:`_T0_step`); k/k0 keeps the rule's 1e-7 (its information is the taut segments' smooth frequencies).
+    remembered, jac = forward_difference_jacobian(resid, lo, hi, step=(_T0_step(rig0, float(tip.min())), DIFF_STEP))
     sol = least_squares(remembered, x0, jac=jac, bounds=(lo, hi), x_scale=[max(0.05 * t_cr, 0.05), 0.1],
                         max_nfev=MAX_EVALUATIONS)
     T0, kf = float(sol.x[0]), float(sol.x[1])

@@ -73,3 +73,16 @@ def test_forward_differences_at_zero_and_at_the_upper_bound():
         assert J[1, 1] == pytest.approx(29.3 * np.cos(x[1]), rel=1e-6)
         assert J[0, 1] == 0 and J[1, 0] == 0
     assert all(np.all(x <= hi) for x in seen)
+
+
+def test_a_step_per_coordinate():
+    """``step`` may be one per coordinate (the slack transition's T0 takes a step of the averaging grid's scale,
+    k/k0 the rule's): a forward difference of x^2 is 2 x + h, so each column shows the step it was taken with."""
+    def fun(x):
+        return np.array([x[0] ** 2, x[1] ** 2])
+    remembered, jac = forward_difference_jacobian(fun, np.zeros(2), np.ones(2), step=(1e-3, 1e-7))
+    x = np.array([0.5, 0.25])
+    remembered(x)
+    J = jac(x)
+    assert J[0, 0] == pytest.approx(1.0 + 1e-3, abs=1e-10)
+    assert J[1, 1] == pytest.approx(0.5 + 1e-7, abs=1e-8)

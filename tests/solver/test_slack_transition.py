@@ -71,8 +71,8 @@ def test_taut_throughout_bounds_T0_from_below():
 
 def test_slack_throughout_bounds_T0_from_above():
     """T0 = 0: one cable slack at any motion: 'one cable slack throughout: T0 < y N', k still read. The fit starts
-    at the bound T0 = 0 and ends a fraction of its standard error inside it (1.6e-5 +- 1.9e-4 N: chi2 is flat
-    there to 0.01); the truth must be within two of them."""
+    at the bound T0 = 0 and ends a fraction of its standard error inside it (1.5e-5 +- 2.0e-4 N: chi2 is flat
+    to 0.04 over 2e-6-5e-5 N); the truth must be within two of them."""
     truth, tr = _transition(0.0)
     assert not tr["crossed"] and tr["side"] == "slack" and tr["consistent"]
     assert tr["T0_se_N"] is not None and 0.0 <= tr["T0_N"] < 2 * tr["T0_se_N"] and tr["T0_lower_bound_N"] is None
@@ -82,19 +82,53 @@ def test_slack_throughout_bounds_T0_from_above():
     assert "one cable slack throughout" in tr["excludes"]
 
 
+@pytest.mark.slow          # an FE decay identified and read: 13 s of CPU, load 5.5 on 2 cores, 2026-12-24
 def test_small_pretension_is_read_from_the_bound_T0_0():
-    """T0 = 0.015 N (slack amplitude 25 um, near the tap's last segments): the start's grid of linear rigs finds
-    T0 = 0 best (the small half of the segments is mostly one-slack), and the fit must leave it. With scipy's
+    """T0 = 0.015 N (slack amplitude 25 um, below the tap's smallest tip amplitude, 0.13 mm: one cable slack
+    throughout): the start's grid of linear rigs finds T0 = 0 best, and the fit must leave it. With scipy's
     ``diff_step`` (relative to |x|) it could not: trf moves the start to T0 = 1e-10, the step was 1e-14 N, below
     the model cache's 1e-12 rounding, the T0 column of the Jacobian was exactly zero, and the fit stayed at
     T0 = 0 (no se) with k = 4201 N/m, 13.5 % high and 'consistent'. The Jacobian of
-    :func:`.least_squares.forward_difference_jacobian` (a step of 1e-7 N at T0 = 0) reads the truth within three
-    of its standard errors and k within the issue's 10 %."""
+    :func:`.least_squares.forward_difference_jacobian` (its T0 step ``transition._T0_step``, 8.6 mN here) reads
+    the truth within three of its standard errors and k within the issue's 10 %."""
     truth, tr = _transition(0.015)
     assert tr["consistent"] and tr["T0_se_N"] is not None
     assert abs(tr["T0_N"] - truth.T0) < 3 * tr["T0_se_N"]
     assert tr["k_N_per_m"] == pytest.approx(truth.k, rel=0.10)
     assert abs(tr["k_N_per_m"] - truth.k) < 3 * tr["k_se_N_per_m"]
+
+@pytest.mark.slow          # an FE decay identified and read: 14 s of CPU, load 5 on 2 cores, 2026-12-24
+def test_T0_standard_error_is_the_models_slope_over_it(monkeypatch):
+    """T0 = 0.04 N (slack amplitude 66 um, crossed at 5.6 s): the averaged model is piecewise smooth in T0 (the
+    cables switch at the points of the averaging's phase grid), so a Jacobian of 1e-7 N measures one grid cell's
+    slope; on this decay 0.8-0.85 of the model's slope over +- one standard error, and on the averaged model's own
+    backbones with noise the se it gave ranged over 0.45-1.8 times the fits' scatter (docs/validation.md). The T0
+    standard error must be the Gauss-Newton one of the secant over +- itself (central differences of the fit's
+    residual at its solution, the chi2 scale max(1, chi2/dof) as the fit's) within 5 %."""
+    import scipy.optimize
+
+    fits = []
+    least_squares = scipy.optimize.least_squares
+
+    def spy(fun, x0, **kw):
+        sol = least_squares(fun, x0, **kw)
+        fits.append((fun, sol))
+        return sol
+
+    monkeypatch.setattr(scipy.optimize, "least_squares", spy)
+    truth, tr = _transition(0.04)
+    assert tr["crossed"] and tr["consistent"] and tr["T0_se_N"] is not None
+    fun, sol = fits[-1]                             # the transition's (the identification's come first)
+    r0, se = fun(sol.x), tr["T0_se_N"]
+    J = np.empty((r0.size, 2))
+    for j, h in enumerate((se, tr["k_se_N_per_m"] / Rig().k)):
+        e = np.zeros(2)
+        e[j] = h
+        J[:, j] = (fun(sol.x + e) - fun(sol.x - e)) / (2 * h)
+    scale = max(1.0, tr["chi2"] / tr["dof"])
+    se_secant = float(np.sqrt(np.linalg.inv(J.T @ J)[0, 0] * scale))
+    assert se == pytest.approx(se_secant, rel=0.05)
+    assert abs(tr["T0_N"] - truth.T0) < 3 * se
 
 def test_tap_advice_of_the_papers_experiment_against_the_fe_time_model():
     """'What to measure next' of the paper's Sect. 6 measurements (not explained, the best candidates pretensioned):

@@ -20,7 +20,7 @@ from .config import DEFAULT_SCENARIO, SHOWS, default_zeta
 from .hints import HINTS
 from .messages import range_for, student_refusal
 from .picker import SHAPER_MODES_DEFAULT
-from .sliders import STATION_PARAMETERS, allowed_ranges, parameter_slider, shown_value, si_value
+from .sliders import NUMBER_BOX_DIGITS, STATION_PARAMETERS, allowed_ranges, parameter_slider, shown_value, si_value
 from .station_controls import StationControls
 
 if TYPE_CHECKING:
@@ -29,10 +29,7 @@ if TYPE_CHECKING:
 #: the view and animation controls' first values, which "reset all" restores too (their one owner)
 VIEW_DEFAULTS = {"w_speed": 1.0, "w_amp": 5.0, "w_auto_mag": True, "w_mag": 10.0, "w_consistent": False}
 #: the controls whose range a scenario's value is clamped to (the rest take the scenario's value as it is)
-CLAMPED = ("w_k", "w_D", "w_mp", "w_Jp", "w_T0", "w_e", "w_khub", "w_ms", "w_ks")
-#: digits a slider's number box takes (viser derives them from the step: D = 0.001 was typed as 0.00); the
-#: API takes any float, six decimals is below every parameter's meaningful resolution here
-NUMBER_BOX_DIGITS = 6
+CLAMPED = ("w_k", "w_D", "w_mp", "w_Jp", "w_T0", "w_e", "w_khub", "w_ms", "w_Js", "w_ks")
 #: what a follower cannot touch besides the shared controls: the animation's buttons, the time, compare
 FOLLOWER_LOCKED = ("w_scrub", "w_compare")
 
@@ -47,23 +44,23 @@ def rig_from_values(base: Rig, values: Mapping) -> Rig:
     values : mapping
         Control name (``w_k``, ``w_material``, ...: :attr:`Controls.SHARED`) to its value, in the
         controls' units: E [GPa], density [kg/m^3], the rig parameters' as their sliders show them
-        (:func:`~.sliders.si_value`: m_s [g], k_hub and k_s as log10 [N m/rad]).
+        (:func:`~.sliders.si_value`: m_s [g], J_s [kg m^2], k_hub and k_s as log10 [N m/rad]).
 
     The material's scaling is applied once (:func:`~cablelink.server.scene_geometry.material_rig`:
     EI with E, rho with the density only when ``w_consistent``); an unticked point mass is
-    m_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf. ``stations`` (the further stations'
+    m_s = J_s = 0, an unticked hinge k_s = inf, a clamped hub k_hub = inf. ``stations`` (the further stations'
     JSON forms, :meth:`~.station_controls.StationControls.values`), when given, replace the scenario's.
     """
     v = values
     rig = geo.material_rig(base, v["w_material"], 1e9 * float(v["w_E"]), float(v["w_density"]), bool(v["w_consistent"]))
-    located = dict(m_s=si_value("m_s", float(v["w_ms"])), s_m=float(v["w_sm"])) if v["w_point"] \
-        else dict(m_s=0.0, s_m=0.0)
+    located = dict(m_s=si_value("m_s", float(v["w_ms"])), J_s=si_value("J_s", float(v["w_Js"])),
+                   s_m=float(v["w_sm"])) if v["w_point"] else dict(m_s=0.0, J_s=0.0, s_m=0.0)
     located.update(dict(k_s=si_value("k_s", float(v["w_ks"])), s_k=float(v["w_sk"])) if v["w_hinge"]
                    else dict(k_s=math.inf, s_k=0.0))
     return rig.replace(
         k=float(v["w_k"]), D=float(v["w_D"]), mp=float(v["w_mp"]), Jp=float(v["w_Jp"]), cables=bool(v["w_cables"]),
         T0=float(v["w_T0"]), e=float(v["w_e"]),
-        k_hub=math.inf if v["w_clamped"] else si_value("k_hub", float(v["w_khub"])), J_s=0.0, **located,
+        k_hub=math.inf if v["w_clamped"] else si_value("k_hub", float(v["w_khub"])), **located,
         **({"stations": stations_from_list(v["stations"])} if "stations" in v else {}))
 
 
@@ -88,9 +85,10 @@ def scenario_settings(r: Rig, limits: Mapping) -> dict:
         out["w_khub"] = clamp("w_khub", shown_value("k_hub", r.k_hub))
     out["w_material"] = material
     out["w_E"], out["w_density"] = E / 1e9, density
-    out["w_point"] = r.m_s > 0
-    if r.m_s > 0:
+    out["w_point"] = r.m_s > 0 or r.J_s > 0          # a point mass: its mass, its rotary inertia or both
+    if out["w_point"]:
         out["w_ms"] = clamp("w_ms", shown_value("m_s", r.m_s))
+        out["w_Js"] = clamp("w_Js", shown_value("J_s", r.J_s))
         out["w_sm"] = float(r.s_m)
     out["w_hinge"] = not math.isinf(r.k_s)
     if not math.isinf(r.k_s):
@@ -110,7 +108,7 @@ def reset_values() -> dict:
 
 #: the parameter each ranged control sets (where its note is)
 _PARAMETER_OF = {"w_k": "k", "w_D": "D", "w_mp": "mp", "w_Jp": "Jp", "w_T0": "T0", "w_e": "e", "w_khub": "k_hub",
-                 "w_zeta": "zeta", "w_ms": "m_s", "w_ks": "k_s"}
+                 "w_zeta": "zeta", "w_ms": "m_s", "w_Js": "J_s", "w_ks": "k_s"}
 
 
 def note_for(name: str) -> str:
@@ -118,7 +116,7 @@ def note_for(name: str) -> str:
     a refusal is shown where its cause is."""
     if name in ("T0", "k", "mp", "cables"):
         return "t0_note"
-    if name in ("m_s", "J_s", "s_m", "k_s", "s_k"):
+    if name in ("m_s", "J_s", "s_m", "k_s", "s_k", "stations") or name.startswith("stations["):
         return "located_note"
     return "rig_note"
 
@@ -138,7 +136,7 @@ class Controls:
 
     #: the controls a follower copies from the teacher (and that are locked while following)
     SHARED = ("w_scenario", "w_material", "w_E", "w_density", "w_consistent", "w_cables", "w_k", "w_D", "w_mp", "w_Jp",
-              "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_sm", "w_hinge", "w_ks", "w_sk",
+              "w_T0", "w_clamped", "w_khub", "w_e", "w_zeta", "w_point", "w_ms", "w_Js", "w_sm", "w_hinge", "w_ks", "w_sk",
               "w_show", "w_speed", "w_amp", "w_mag", "w_auto_mag", "w_shaper", "w_shaper_modes", "w_shaper_tol")
 
     def __init__(self, explorer: "ClientExplorer"):
@@ -218,6 +216,7 @@ class Controls:
         with tabs.add_tab("Located", viser.Icon.MAP_PIN):
             self.w_point = gui.add_checkbox("point mass on the link", False, hint=H["point_mass"])
             self.w_ms = _rule_slider(gui, "m_s", r, 7.0, H["m_s"])
+            self.w_Js = _rule_slider(gui, "J_s", r, 0.0, H["J_s"])
             self.w_sm = _rule_slider(gui, "s_m", r, 0.5 * r.L, H["s_m"])
             self.w_hinge = gui.add_checkbox("hinge in the link", False, hint=H["hinge"])
             self.w_ks = _rule_slider(gui, "k_s", r, 1.0, H["k_s"])
@@ -226,7 +225,7 @@ class Controls:
                 "Frequencies and mode shapes: the exact segmented solver; the manoeuvre and the free vibration "
                 "are simulated on the same modes.")
             self.stations = StationControls(gui, changed=ex.recompute, guarded=self.guarded,
-                                            scale_rig=lambda: ex.base)
+                                            scale_rig=lambda: ex.base, notify=ex.notify)
             self.stations.build()
         with tabs.add_tab("View", viser.Icon.EYE):
             self.w_views = gui.add_button_group("camera", ("frame the rig", "top view", "oblique view"),
@@ -251,7 +250,7 @@ class Controls:
         ex = self.ex
         guard = self.guarded
         for w in (self.w_k, self.w_D, self.w_mp, self.w_Jp, self.w_T0, self.w_khub, self.w_e, self.w_zeta,
-                  self.w_ms, self.w_ks):
+                  self.w_ms, self.w_Js, self.w_ks):
             w.on_update(guard(lambda e: self._ranged_changed(e)))
         for w in (self.w_cables, self.w_clamped, self.w_E, self.w_density, self.w_consistent,
                   self.w_point, self.w_sm, self.w_hinge, self.w_sk):
@@ -428,6 +427,8 @@ class Controls:
         # a scenario's value beyond a slider's range grows the range (never clamped silently); beyond what the
         # explorer takes at all it is clamped to that (a scenario file is the author's, not a student's typing)
         values = scenario_settings(r, {name: self.allowed[name] for name in CLAMPED})
+        flat_off = tuple(what for what, box in (("point mass", "w_point"), ("hinge", "w_hinge"))
+                         if self.handle(box).value and not values[box])
         with self.muted():
             self.scale_sliders(r)       # before s_m and s_k: a longer link's stations fit
             for name, value in values.items():
@@ -439,12 +440,15 @@ class Controls:
                     self._last_good[name] = float(value)
                 w.value = value
             self.w_E.visible = self.w_density.visible = values["w_material"] == "custom"
-            self.stations.set([st.to_dict() for st in r.stations])     # the scenario's further stations
+            # the scenario's further stations in place of the ones added (none when it declares none), said
+            notice = self.stations.take_scenario(self.ex.scenario, [st.to_dict() for st in r.stations], flat_off)
+        if notice:
+            self.ex.notify("Located effects from the scenario", notice.replace("**", ""))
 
     def scale_sliders(self, r: Rig):
         """The station fields' sliders (their ranges in units of L, rho L, EI/L: solver/stations.py) scaled to
         the scenario's rig ``r``, widened to hold the value they show (never a value beyond its slider)."""
-        for name, parameter in (("w_ms", "m_s"), ("w_ks", "k_s"), *STATION_PARAMETERS.items()):
+        for name, parameter in (("w_ms", "m_s"), ("w_Js", "J_s"), ("w_ks", "k_s"), *STATION_PARAMETERS.items()):
             w, spec = self.handle(name), parameter_slider(parameter, r)
             value = float(w.value)
             w.min, w.max, w.step = min(spec.low, value), max(spec.high, value), spec.step

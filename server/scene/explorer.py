@@ -239,7 +239,7 @@ class ClientExplorer:
 _VIEWS = {
     "controls": ("w_cables", "w_k", "w_T0", "t0_note", "w_mp", "w_show", "w_buttons", "w_play", "w_buttons_locked",
                  "w_scrub", "w_compare", "w_speed", "w_scenario", "w_material", "w_E", "w_density", "w_consistent",
-                 "w_D", "w_Jp", "w_e", "w_clamped", "w_khub", "w_zeta", "rig_note", "w_point", "w_ms", "w_sm",
+                 "w_D", "w_Jp", "w_e", "w_clamped", "w_khub", "w_zeta", "rig_note", "w_point", "w_ms", "w_Js", "w_sm",
                  "w_hinge", "w_ks", "w_sk", "located_note", "w_views", "w_auto_mag", "w_mag", "w_amp"),
     "roles": ("following", "leading", "browser_key", "badge", "w_explore", "w_code", "w_lead", "w_unlead",
               "w_follow", "w_follow_camera", "class_md", "attempts_md", "w_key"),

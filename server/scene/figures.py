@@ -94,8 +94,9 @@ def located_text(rig: Rig) -> str:
     if not rig.has_located_effects:
         return "No located effect. Tick one: its frequencies come from the exact segmented solver."
     parts = []
-    if rig.m_s > 0:
-        parts.append(f"point mass {1e3 * rig.m_s:.1f} g at s = {rig.s_m:.2f} m (green ball)")
+    if rig.m_s > 0 or rig.J_s > 0:
+        inertia = f", J = {rig.J_s:.3g} kg m^2" if rig.J_s > 0 else ""
+        parts.append(f"point mass {1e3 * rig.m_s:.1f} g{inertia} at s = {rig.s_m:.2f} m (green ball)")
     if not math.isinf(rig.k_s):
         parts.append(f"hinge k_s = {rig.k_s:.3g} N m/rad at s = {rig.s_k:.2f} m (magenta joint)")
     for i, st in enumerate(rig.stations, start=1):

@@ -22,6 +22,7 @@ HINTS = {
     "zeta": "Modal damping ratio of the simulation (the scenario's value by default).",
     "point_mass": "A point mass on the link (a sensor, a clamp): issue 11's located effect.",
     "m_s": "Mass of the point on the link [g].",
+    "J_s": "Rotary inertia of the point mass about its own centre [kg m^2] (a clamp's or a sensor's body).",
     "s_m": "Station of the point mass from the hub [m].",
     "hinge": "A rotational hinge in the link (a crack, a loose joint) of stiffness k_s.",
     "k_s": "Stiffness of the hinge, log10 [N m/rad]; very stiff = the intact link.",

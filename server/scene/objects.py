@@ -187,7 +187,7 @@ class SceneObjects:
         send(self.payload_label, "text", geo.payload_label(rig))
         send(self.payload_label, "position", (0.0, -0.5 * drawn[1] - 0.01, 0.0))
         send(self.bar, "dimensions", (0.02, max(2 * rig.D, 0.02), 0.02))
-        send(self.mass, "visible", rig.m_s > 0)
+        send(self.mass, "visible", rig.m_s > 0 or rig.J_s > 0)
         send(self.hinge, "visible", not math.isinf(rig.k_s))
         self._mark_stations(rig)
 
@@ -375,7 +375,7 @@ class SceneObjects:
             self.payload.position = tuple(box_pos)
             self.payload.wxyz = _rot_z(ang)
             self._draw_ghost(t, M)
-            if rig.m_s > 0:
+            if rig.m_s > 0 or rig.J_s > 0:
                 self.mass.position = (rig.s_m, float(np.interp(rig.s_m, s, vd)), 0.0)
             if not math.isinf(rig.k_s):
                 self.hinge.position = (rig.s_k, float(np.interp(rig.s_k, s, vd)), 0.0)

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from cablelink.solver import parameter_table
 from cablelink.solver import stations as station_kinds
 
-__all__ = ["DISPLAY_UNITS", "RANGED_PARAMETERS", "STATION_PARAMETERS", "VIEW_LIMITS", "SliderSpec", "allowed_ranges",
+__all__ = ["DISPLAY_UNITS", "NUMBER_BOX_DIGITS", "RANGED_PARAMETERS", "STATION_PARAMETERS", "VIEW_LIMITS", "SliderSpec", "allowed_ranges",
            "field_scale", "parameter_slider", "shown_value", "si_value", "station_sliders",
-           "typed_limits"]
+           "station_typed_limits", "typed_limits"]
 
 #: the explorer's presentation of a station field: (kind, field) -> (unit shown, shown value per SI value); a
 #: point mass in grams (the flat view's m_s is that field); one choice, here
@@ -28,11 +28,14 @@ DISPLAY_UNITS = {("point_mass", "m"): ("g", 1e3)}
 
 #: the ranged controls (a typed value beyond the slider grows its range) that set a rig parameter of the table
 RANGED_PARAMETERS = {"w_k": "k", "w_D": "D", "w_mp": "mp", "w_Jp": "Jp", "w_T0": "T0", "w_e": "e",
-                     "w_khub": "k_hub", "w_ms": "m_s", "w_ks": "k_s"}
+                     "w_khub": "k_hub", "w_ms": "m_s", "w_Js": "J_s", "w_ks": "k_s"}
 #: the stations' sliders of the flat view (range 0 .. L: not grown by a typed value)
 STATION_PARAMETERS = {"w_sm": "s_m", "w_sk": "s_k"}
 #: what a typed value of the explorer's own ranged controls may be (no rig parameter: the page's sense)
 VIEW_LIMITS = {"w_zeta": (0.0, 0.9), "w_speed": (0.01, 10.0), "w_amp": (0.01, 1000.0), "w_mag": (1.0, 1e5)}
+#: digits a slider's number box takes (viser derives them from the step: D = 0.001 was typed as 0.00); the
+#: API takes any float, six decimals is below every parameter's meaningful resolution here
+NUMBER_BOX_DIGITS = 6
 #: steps of a station's slider over its range (its kind's rules give no step: a 1-2-5 step near range/STEPS)
 STEPS = 100
 
@@ -153,6 +156,13 @@ def _is_log(name: str) -> bool:
     return False
 
 
+def _shown_limits(lo: float, hi: float, factor: float, log: bool) -> tuple[float, float]:
+    """The SI limits ``lo .. hi`` as a slider shows them (``factor`` shown per SI value; log10 when ``log``)."""
+    if log:
+        return math.log10(lo * factor), math.log10(hi * factor)
+    return lo * factor, hi * factor
+
+
 def typed_limits(name: str) -> tuple[float, float]:
     """What a typed value of the parameter ``name``'s slider may be, in its shown unit (log10 on a logarithmic
     slider): the rule's ``request_range`` (the API's), refused beyond."""
@@ -161,10 +171,22 @@ def typed_limits(name: str) -> tuple[float, float]:
         raise LookupError(f"{name} has no request range in the table of rules")
     lo, hi = rule.request_range
     _, factor = _shown_unit(rule.unit, *_flat_field(name))
-    log = _is_log(name)
-    if log:
-        return math.log10(lo * factor), math.log10(hi * factor)
-    return lo * factor, hi * factor
+    return _shown_limits(lo, hi, factor, _is_log(name))
+
+
+def station_typed_limits(kind: str, field: str, rig) -> tuple[float, float]:
+    """What a typed value of a further station's slider (``kind``, ``field``) may be, in its shown unit (log10 on
+    a logarithmic slider), from its kind's :class:`cablelink.solver.stations.FieldRule`: its ``request_range``
+    (the API's, as for the rig's own sliders), and for a field ``within_link`` (a station's ``s``) the link of
+    ``rig``, 0 .. L. A typed value within these grows the slider to it; beyond, it is refused with them."""
+    rule = station_kinds.STATION_KINDS[kind].rule(field)
+    if rule.request_range is None:
+        raise LookupError(f"the {kind} field {field} has no request range in its kind's rules")
+    lo, hi = rule.request_range
+    if rule.within_link:
+        lo, hi = max(lo, 0.0), min(hi, float(rig.L))
+    _, factor = _shown_unit(rule.unit, kind, field)
+    return _shown_limits(lo, hi, factor, rule.log)
 
 
 def _presentation(name: str) -> tuple[float, bool]:

@@ -21,7 +21,7 @@ from cablelink.solver.scenario import load_scenario, scenario_names
 
 STEEL = load_scenario("tang2021-steel", allow_path=False).rig
 #: the values of the controls a scenario does not set (an unticked effect keeps its slider)
-UNSET = dict(w_consistent=False, w_ms=7.0, w_sm=0.3, w_ks=1.0, w_sk=0.2, w_khub=2.0)
+UNSET = dict(w_consistent=False, w_ms=7.0, w_Js=0.0, w_sm=0.3, w_ks=1.0, w_sk=0.2, w_khub=2.0)
 WIDE = {name: (-1e9, 1e9) for name in controls.CLAMPED}
 
 

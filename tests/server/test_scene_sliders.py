@@ -25,7 +25,7 @@ def _by_hand(name, rig):
         return rule.slider.low, rule.slider.high, rule.slider.log, 1.0
     kind, field = FLAT_VIEW[name]
     fr = kind.rule(field)
-    scale = {"L": rig.L, "rho L": rig.rho * rig.L, "EI/L": rig.EI / rig.L}[fr.slider_scale]
+    scale = {"L": rig.L, "rho L": rig.rho * rig.L, "rho L^3": rig.rho * rig.L**3, "EI/L": rig.EI / rig.L}[fr.slider_scale]
     grams = 1e3 if (kind.kind, field) == ("point_mass", "m") else 1.0
     return fr.slider[0] * scale, fr.slider[1] * scale, fr.log, grams
 

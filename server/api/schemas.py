@@ -78,6 +78,40 @@ def check_station_ranges(stations: list) -> list:
     return stations
 
 
+#: a station list as ``GET /api/frequencies`` takes it, in its refusal
+STATIONS_QUERY_EXAMPLE = '[{"kind": "point_mass", "s": 0.15, "m": 0.008}]'
+#: the longest ``stations`` text a query takes: MAX_STATIONS stations of 200 characters each
+MAX_STATIONS_QUERY_CHARS = 200 * MAX_STATIONS
+
+
+_JSON_KINDS = {dict: "an object", str: "a string", int: "a number", float: "a number", bool: "true or false",
+               type(None): "null"}
+
+
+def _not_a_json_number(constant: str):
+    raise ValueError(f"{constant} is not a JSON number")
+
+
+def stations_from_query(text: str) -> list | None:
+    """The ``stations`` of a query string (``GET /api/frequencies?stations=...``): JSON text of the list
+    ``params.stations`` takes in a POST body (NaN and Infinity refused, as JSON has them not; a field's null = an
+    intact hinge; ``null`` alone: not given, None), at most MAX_STATIONS, its numbers within their request ranges (:func:`check_station_ranges`).
+    Anything else is a ParameterError naming ``stations`` (the rig names a bad station ``stations[i].field``)."""
+    words = f"must be a JSON list of station objects, e.g. {STATIONS_QUERY_EXAMPLE}"
+    try:
+        value = json.loads(text, parse_constant=_not_a_json_number)
+    except ValueError as err:        # json.JSONDecodeError is one, and the constants refused above
+        raise ParameterError("stations", f"{words} (not JSON: {err})") from None
+    if value is None:                # null: not given, as in a POST body
+        return None
+    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        got = "a list of other values" if isinstance(value, list) else _JSON_KINDS.get(type(value), "another value")
+        raise ParameterError("stations", f"{words}, got {got}")
+    if len(value) > MAX_STATIONS:
+        raise ParameterError("stations", f"at most {MAX_STATIONS} stations in a request, got {len(value)}")
+    return check_station_ranges(value)
+
+
 def _station_schema(kind) -> dict:
     """The documented JSON schema of one station of ``kind`` (:data:`solver.stations.STATION_KINDS`): its
     ``kind``, its fields with their units, meanings and request ranges, ``null`` where inf is allowed."""
@@ -195,7 +229,12 @@ def _query_fields() -> dict:
     text (``k=3700``, ``cables=true``), since a query has no JSON types."""
     out: dict = {}
     for name, info in RigParams.model_fields.items():
-        if name == "stations":          # a list of objects: JSON bodies only
+        if name == "stations":          # a list of objects: JSON text in the query (stations_from_query)
+            out[name] = (Optional[str], Field(
+                None, max_length=MAX_STATIONS_QUERY_CHARS,
+                description=f"{info.description}; in the query as JSON text, the list POST takes in "
+                            f"params.stations (URL-encoded), e.g. {STATIONS_QUERY_EXAMPLE}",
+                examples=[STATIONS_QUERY_EXAMPLE]))
             continue
         annotation = Optional[bool] if name == "cables" else info.annotation
         out[name] = (annotation, FieldInfo.merge_field_infos(info, description=info.description))
@@ -212,9 +251,15 @@ FrequenciesQuery = create_model(
 
 
 def query_overrides(query: BaseModel) -> dict:
-    """The parameters a query gave (as :meth:`RigParams.overrides`), without ``scenario`` and ``modes``."""
-    return {k: v for k, v in query.model_dump(exclude_unset=True).items()
-            if k not in ("scenario", "modes") and v is not None}
+    """The parameters a query gave (as :meth:`RigParams.overrides`), without ``scenario`` and ``modes``;
+    ``stations`` read from its JSON text (:func:`stations_from_query`: a ParameterError names it)."""
+    out = {k: v for k, v in query.model_dump(exclude_unset=True).items()
+           if k not in ("scenario", "modes") and v is not None}
+    if "stations" in out:
+        out["stations"] = stations_from_query(out["stations"])
+        if out["stations"] is None:
+            del out["stations"]
+    return out
 
 
 class FrequenciesAnswer(BaseModel):

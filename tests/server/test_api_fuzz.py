@@ -12,6 +12,7 @@ module checks their sum (at least 1000).
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 
@@ -133,3 +134,25 @@ def test_fuzz_stations_are_answered_or_refused_naming_the_field(client, stations
     else:
         fields = [d["field"] for d in r.json()["detail"]]
         assert fields and all(_STATION_ERROR_FIELDS.match(str(f)) for f in fields), (stations, r.json())
+
+
+#: hypothesis cases of GET /api/frequencies' ``stations`` against POST's (each a GET and a POST: ~40 ms)
+GET_STATIONS_EXAMPLES = 150
+
+
+@settings(max_examples=GET_STATIONS_EXAMPLES, deadline=None, suppress_health_check=HEALTH, derandomize=FIXED_CASES)
+@given(stations=st.one_of(st.lists(_stations, max_size=4), _field_values))
+def test_fuzz_get_stations_are_answered_as_post_answers_them(client, stations):
+    """``GET /api/frequencies?stations=<the JSON text>`` of any shape: what POST answers for the same
+    ``params.stations``, the same 200, or a 422 naming the same station field (``stations`` itself where POST's
+    schema names an item of the list, which the query's text does not have), never a 500."""
+    text = json.dumps(stations)
+    got = client.get("/api/frequencies", params={"stations": text, "modes": 3})
+    posted = client.post("/api/frequencies", json={"params": {"stations": stations}, "modes": 3})
+    assert got.status_code == posted.status_code, (stations, got.text[:300], posted.text[:300])
+    if posted.status_code == 200:
+        assert got.json() == posted.json()
+        return
+    get_fields = [d["field"] for d in got.json()["detail"]]
+    post_fields = {re.sub(r"^stations\[\d+\]$", "stations", str(d["field"])) for d in posted.json()["detail"]}
+    assert len(get_fields) == 1 and get_fields[0] in post_fields, (stations, got.json(), posted.json())

@@ -120,8 +120,12 @@ def test_api_stations_of_the_wrong_shape_are_a_422_naming_stations(client, stati
     assert {d["field"] for d in r.json()["detail"]} == {"stations"}
 
 
-def test_a_query_string_has_no_stations(client):
+def test_a_query_string_takes_stations_as_json_text(client):
+    """GET /api/frequencies' ``stations`` is the JSON text of POST's list (tests/server/test_api_frequencies_get_stations.py
+    has the rest): an empty list is POST's, anything but a list of objects a 422 naming ``stations``."""
     r = client.get("/api/frequencies", params={"stations": "[]"})
+    assert r.status_code == 200 and r.json() == client.post("/api/frequencies", json={"params": {"stations": []}}).json()
+    r = client.get("/api/frequencies", params={"stations": "{}"})
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "stations"
 
 

@@ -48,15 +48,17 @@ def scenario_notice(scenario: str, before: list, brought: list, flat_off: tuple 
     if before == brought and not flat_off:
         return ""
     said = []
+    added = "the one added" if len(before) == 1 else f"the {len(before)} added"
     if before and not brought:
-        said.append(f"it declares no further station, so the {len(before)} added ({_listed(before)}) were removed")
+        said.append(f"it declares no further station, so {added} ({_listed(before)}) "
+                    f"{'was' if len(before) == 1 else 'were'} removed")
     elif brought:
         said.append(f"it brings its own {len(brought)} further station{'s' if len(brought) > 1 else ''} "
-                    f"({_listed(brought)})" + (f" in place of the {len(before)} added" if before else ""))
+                    f"({_listed(brought)})" + (f" in place of {added}" if before else ""))
     if flat_off:
         said.append(f"it has no {' and no '.join(flat_off)}, so {'their boxes are' if len(flat_off) > 1 else 'its box is'} "
                     "unticked (the sliders keep their values)")
-    again = ' Add them again with "add the station".' if before else ""
+    again = f' Add {"it" if len(before) == 1 else "them"} again with "add the station".' if before else ""
     return f"**Scenario {scenario}**: " + "; ".join(said) + "." + again
 
 

@@ -247,7 +247,7 @@ def test_a_scenario_with_stations_over_added_ones_says_it_replaced_them(make_exp
     settled(e, "the scenario's stations", lambda r: len(r.stations) == 2)
     assert e.controls.stations.note.content == (
         "**Scenario with-stations**: it brings its own 2 further stations (stations[1] point mass, stations[2] "
-        'hinge) in place of the 1 added. Add them again with "add the station".')
+        'hinge) in place of the one added. Add it again with "add the station".')
 
 
 def test_a_scenario_point_mass_of_rotary_inertia_alone_is_shown_ticked_and_read_back():

@@ -6,7 +6,10 @@ of the rig built here; GET and POST are compared on the same stations, refused o
 """
 from __future__ import annotations
 
+import html
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -84,3 +87,12 @@ def test_the_query_documents_stations(client):
                     if p["name"] == "stations"]
     assert parameter["in"] == "query" and not parameter.get("required", False)
     assert "JSON text" in parameter["description"] and "point_mass" in parameter["description"]
+
+
+def test_the_index_pages_quick_start_query_with_stations_is_answered(client):
+    """The GET with stations the index page's quick start writes (static/index.html): its stations, answered."""
+    page = html.unescape((Path(__file__).resolve().parents[2] / "static" / "index.html").read_text())
+    (text,) = re.findall(r"--data-urlencode 'stations=(\[.*?\])'", page)
+    r = client.get("/api/frequencies", params={"stations": text})
+    assert r.status_code == 200, r.text
+    assert r.json()["params"]["stations"] == [{**station, "J": 0.0} for station in json.loads(text)]

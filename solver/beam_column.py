@@ -237,8 +237,9 @@ def tip_determinant(f0, f1, f2, f3, h0, h1, h2, h3, lam4, p, Kt, m11, m12, m22):
     :func:`tip_rows` reads each solution's rows off it exactly (``T1(d) = D(d, e2)``, ``T2(d) = -D(d, e3)``
     with the unit vectors ``e2 = (0, 0, 1, 0)``, ``e3 = (0, 0, 0, 1)``: the other terms vanish exactly)."""
     b11, b12, b22 = Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
-    return ((f3 + p * f1 - (b11 * f0 + b12 * f1)) * (h2 + (b12 * h0 + b22 * h1))
-            - (h3 + p * h1 - (b11 * h0 + b12 * h1)) * (f2 + (b12 * f0 + b22 * f1)))
+    pb = p - b12
+    return ((f3 + pb * f1 - b11 * f0) * (h2 + (b12 * h0 + b22 * h1))
+            - (h3 + pb * h1 - b11 * h0) * (f2 + (b12 * f0 + b22 * f1)))
 
 
 def tip_rows(d0, d1, d2, d3, lam4, p, Kt, m11, m12, m22):
@@ -271,10 +272,12 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
     m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
 
     def det(lam):
+        lam2 = lam * lam
+        lam4 = lam2 * lam2
         if paper:
             a = g = lam
         else:
-            a, g = wave(lam**4, p, xp)
+            a, g = wave(lam4, p, xp)
         s, c = sin(a), cos(a)
         E = exp(-g)
         m = -expm1(-2.0 * g)
@@ -286,18 +289,18 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
         a2, g2 = a * a, g * g
         q = -(c1 * (a2 + g2) + c2 * g)
         ca = c2 * a
-        E2 = 2.0 * E
-        # phi1 = 2E u1 - a u4 ; phi2 = q u1 + c2 a (u2 - u3): values and derivatives at xi = 1
-        f0 = E2 * s - a * S
-        f1 = E2 * a * c - a * pl
-        f2 = -E2 * a2 * s - a * g * m
-        f3 = -E2 * a2 * a * c - a * g2 * pl
-        h0 = q * s + ca * (c - E)
-        h1 = q * a * c + ca * (-a * s + g * E)
-        h2 = -q * a2 * s + ca * (-a2 * c - g2 * E)
-        h3 = -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)
-        lam4 = lam * lam * lam * lam
-        return tip_det(f0, f1, f2, f3, h0, h1, h2, h3, lam4, p, Kt, m11, m12, m22)
+        # phi1 = 2E u1 - a u4, phi2 = q u1 + c2 a (u2 - u3) at xi = 1 (u1..u3 = sin, cos, e^-g xi; u4 of
+        # value S, slope pl = 2 - m, u4'' = g m, u4''' = g^2 pl), their common factors taken out:
+        #   phi1: 2E s - a S,  a (2E c - pl),  -a (a 2E s + g m),  -a (a^2 2E c + g^2 pl)
+        #   phi2: u - w,  a v + g w,  -(a^2 u + g^2 w),  g^3 w - a^3 v,   u = q s + ca c, v = q c - ca s, w = ca E
+        # (37 operations instead of 53: the single configuration's ~50 evaluations are operation- and
+        # call-bound; docs/performance.md)
+        Es, Ec = 2.0 * E * s, 2.0 * E * c
+        na = -a
+        u, v, w = q * s + ca * c, q * c - ca * s, ca * E
+        return tip_det(Es - a * S, a * (Ec - pl), na * (a * Es + g * m), na * (a2 * Ec + g2 * pl),
+                       u - w, a * v + g * w, -(a2 * u + g2 * w), g2 * g * w - a2 * a * v,
+                       lam4, p, Kt, m11, m12, m22)
 
     return det
 

@@ -129,10 +129,11 @@ def _root_pair_state(a, g, h0, c1, c2, xp):
     a2, g2 = a * a, g * g
     q = -(c1 * (a2 + g2) + c2 * g)
     ca = c2 * a
-    E2 = 2.0 * E
-    return ((E2 * s - a * S, E2 * a * c - a * pl, -E2 * a2 * s - a * g * m, -E2 * a2 * a * c - a * g2 * pl),
-            (q * s + ca * (c - E), q * a * c + ca * (-a * s + g * E), -q * a2 * s + ca * (-a2 * c - g2 * E),
-             -q * a2 * a * c + ca * (a2 * a * s + g2 * g * E)))
+    Es, Ec = 2.0 * E * s, 2.0 * E * c            # the common factors taken out as in determinant_function
+    na = -a
+    u, v, w = q * s + ca * c, q * c - ca * s, ca * E
+    return ((Es - a * S, a * (Ec - pl), na * (a * Es + g * m), na * (a2 * Ec + g2 * pl)),
+            (u - w, a * v + g * w, -(a2 * u + g2 * w), g2 * g * w - a2 * a * v))
 
 
 def _layout_entries(lam, p, Kt, c1, c2, Mp, Gamma, eps, h, f, r, M, G, c, S, xp):

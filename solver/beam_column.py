@@ -236,7 +236,8 @@ def tip_determinant(f0, f1, f2, f3, h0, h1, h2, h3, lam4, p, Kt, m11, m12, m22):
     solution would cost 13 % more instructions per solve; docs/performance.md), the segmented link's twice;
     :func:`tip_rows` reads each solution's rows off it exactly (``T1(d) = D(d, e2)``, ``T2(d) = -D(d, e3)``
     with the unit vectors ``e2 = (0, 0, 1, 0)``, ``e3 = (0, 0, 0, 1)``: the other terms vanish exactly)."""
-    b11, b12, b22 = Kt - lam4 * m11, -lam4 * m12, -lam4 * m22
+    nl4 = -lam4
+    b11, b12, b22 = Kt + nl4 * m11, nl4 * m12, nl4 * m22     # (the roundings of Kt - lam4 m11, -(lam4 m12), ...)
     pb = p - b12
     return ((f3 + pb * f1 - b11 * f0) * (h2 + (b12 * h0 + b22 * h1))
             - (h3 + pb * h1 - b11 * h0) * (f2 + (b12 * f0 + b22 * f1)))
@@ -270,6 +271,7 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
     sin, cos, exp, expm1 = xp.sin, xp.cos, xp.exp, xp.expm1     # bound once: the scalar path is call-bound
     wave, tip_det = beam_column_wavenumbers, tip_determinant
     m11, m12, m22 = payload_inertia(Mp, Gamma, eps)
+    nc1 = -c1
 
     def det(lam):
         lam2 = lam * lam
@@ -287,7 +289,7 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
             S = np.where(g > 0, m / np.where(g > 0, g, 1.0), 2.0)
         pl = 2.0 - m
         a2, g2 = a * a, g * g
-        q = -(c1 * (a2 + g2) + c2 * g)
+        q = nc1 * (a2 + g2) - c2 * g              # -(c1 (a^2 + g^2) + c2 g), the same rounding, one negation fewer
         ca = c2 * a
         # phi1 = 2E u1 - a u4, phi2 = q u1 + c2 a (u2 - u3) at xi = 1 (u1..u3 = sin, cos, e^-g xi; u4 of
         # value S, slope pl = 2 - m, u4'' = g m, u4''' = g^2 pl), their common factors taken out:
@@ -295,7 +297,8 @@ def determinant_function(p, Kt, c1, c2, Mp, Gamma, eps, xp=np):
         #   phi2: u - w,  a v + g w,  -(a^2 u + g^2 w),  g^3 w - a^3 v,   u = q s + ca c, v = q c - ca s, w = ca E
         # (37 operations instead of 53: the single configuration's ~50 evaluations are operation- and
         # call-bound; docs/performance.md)
-        Es, Ec = 2.0 * E * s, 2.0 * E * c
+        E2 = 2.0 * E
+        Es, Ec = E2 * s, E2 * c
         na = -a
         u, v, w = q * s + ca * c, q * c - ca * s, ca * E
         return tip_det(Es - a * S, a * (Ec - pl), na * (a * Es + g * m), na * (a2 * Ec + g2 * pl),

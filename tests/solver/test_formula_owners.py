@@ -10,7 +10,9 @@
 - the tip's terms (solver.beam_column.tip_determinant, called by the uniform and the segmented link's
   determinants, read off by tip_rows, tip_conditions and tip_block) against the cables' spring and the
   payload's kinetic energy (payload_mass_form) and the shear and moment rows they make;
-each on floats and on arrays, which are one formula.
+- the root pair's states at the tip (the one twin kept, for the single configuration's speed: the uniform
+  closure's and segmented._root_pair_state) against the general basis combined by the root conditions;
+each on floats and on arrays, which are one formula (the root pair: floats).
 """
 from __future__ import annotations
 
@@ -130,3 +132,34 @@ def test_the_tip_terms_are_the_cable_spring_less_the_payload_inertia(path):
     D = each(tip_determinant, *f, *h, lam4, p, Kt, m11, m12, m22)
     (T1f, T2f), (T1h, T2h) = rows
     assert np.array_equal(D, T1f * T2h - T1h * T2f)
+
+
+def test_the_root_pair_states_are_the_basis_combined_by_the_root_conditions(monkeypatch):
+    """The root pair's values and derivatives at the tip, in the factored form both determinants write (the uniform
+    link's closure at xi = 1, the segmented link's ``_root_pair_state`` at any h; docs/performance.md says why the
+    closure keeps its own copy), against the general basis (``_basis``: the four functions and their derivatives)
+    combined by the root conditions' coefficients (``_root_coefficients``): each state within 16 eps of the sum of
+    its terms' magnitudes, and the two copies the same operations (equal exactly)."""
+    from cablelink.solver import beam_column
+    from cablelink.solver.beam_column import _basis, _hub_weights, _root_coefficients
+    from cablelink.solver.segmented import _root_pair_state
+
+    seen = []
+    monkeypatch.setattr(beam_column, "tip_determinant", lambda *args: seen.append(args[:8]) or 0.0)
+    rng = np.random.default_rng(4)
+    for _ in range(300):
+        lam = rng.uniform(0.05, 40.0)
+        p = float(rng.choice([0.0, rng.uniform(0.0, 2.0)]))
+        kh = float(rng.choice([math.inf, 10.0 ** rng.uniform(-1.0, 3.0)]))
+        c1, c2 = _hub_weights(kh)
+        beam_column.determinant_function(p, 1.0, c1, c2, 0.1, 0.01, 0.0, math)(lam)
+        lam2 = lam * lam
+        a, g = (lam, lam) if p == 0 else beam_column_wavenumbers(lam2 * lam2, p, math)
+        uniform = seen[-1]
+        segmented = tuple(d for state in _root_pair_state(a, g, 1.0, c1, c2, math) for d in state)
+        assert uniform == segmented
+        basis = _basis(1.0, a, g)                                     # (derivative, function)
+        for coefficients, states in zip(_root_coefficients(np.array(a), np.array(g), kh), (uniform[:4], uniform[4:])):
+            reference = basis @ coefficients
+            scale = np.abs(basis) @ np.abs(coefficients)
+            assert np.all(np.abs(np.array(states) - reference) <= 16 * np.finfo(float).eps * scale), (lam, p, kh)

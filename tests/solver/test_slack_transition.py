@@ -69,6 +69,7 @@ def test_taut_throughout_bounds_T0_from_below():
     assert "both cables stayed taut" in tr["excludes"] and f"T0 > {tr['T0_lower_bound_N']:.3g} N" in tr["excludes"]
 
 
+@pytest.mark.slow          # an FE decay identified and read: 8.4 s at load 1-2 (the Jacobian's own T0 step), 2026-12-24
 def test_slack_throughout_bounds_T0_from_above():
     """T0 = 0: one cable slack at any motion: 'one cable slack throughout: T0 < y N', k still read. The fit starts
     at the bound T0 = 0 and ends a fraction of its standard error inside it (1.5e-5 +- 2.0e-4 N: chi2 is flat

@@ -127,9 +127,10 @@ def _root_pair_state(a, g, h0, c1, c2, xp):
     ``q = -(c1 (a^2 + g^2) + c2 g)``, as :func:`solver.beam_column.determinant_function` does at h = 1."""
     s, c, E, m, S, pl = _piece_end(a, g, h0, xp)
     a2, g2 = a * a, g * g
-    q = -(c1 * (a2 + g2) + c2 * g)
+    q = -c1 * (a2 + g2) - c2 * g                  # the same operations as determinant_function's (at h = 1)
     ca = c2 * a
-    Es, Ec = 2.0 * E * s, 2.0 * E * c            # the common factors taken out as in determinant_function
+    E2 = 2.0 * E
+    Es, Ec = E2 * s, E2 * c                       # the common factors taken out as there
     na = -a
     u, v, w = q * s + ca * c, q * c - ca * s, ca * E
     return ((Es - a * S, a * (Ec - pl), na * (a * Es + g * m), na * (a2 * Ec + g2 * pl)),
